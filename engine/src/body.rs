@@ -1,0 +1,162 @@
+//! Rigid bodies: one box fixture each, as every body in the QWOP world has.
+
+use crate::collide::BoxShape;
+use crate::math::{Aabb, Rot, Transform, Vec2};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BodyType {
+    Static,
+    Dynamic,
+}
+
+/// Collision filter bits.
+#[derive(Clone, Copy, Debug)]
+pub struct Filter {
+    pub category: u16,
+    pub mask: u16,
+}
+
+impl Filter {
+    pub fn collides(&self, o: &Filter) -> bool {
+        (self.category & o.mask) != 0 && (self.mask & o.category) != 0
+    }
+}
+
+/// What a body is to the game (its `userData`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tag {
+    Track,
+    Block,
+    Hurdle,
+    /// A runner part, by its index in the public part order.
+    Part(usize),
+}
+
+/// How a body is created.
+#[derive(Clone, Copy, Debug)]
+pub struct BodyDef {
+    pub kind: BodyType,
+    pub position: Vec2,
+    pub angle: f64,
+    pub hx: f64,
+    pub hy: f64,
+    pub density: f64,
+    pub friction: f64,
+    pub restitution: f64,
+    pub filter: Filter,
+    pub awake: bool,
+    pub tag: Tag,
+}
+
+/// A body with its single box fixture and the bookkeeping the step needs.
+#[derive(Clone, Debug)]
+pub struct Body {
+    pub kind: BodyType,
+    pub tag: Tag,
+    pub shape: BoxShape,
+    pub friction: f64,
+    pub restitution: f64,
+    pub filter: Filter,
+    pub xf: Transform,
+    /// Centre of mass (= body origin for boxes) and angle; `c0`, `a0` at the
+    /// start of the last position integration.
+    pub c: Vec2,
+    pub a: f64,
+    pub c0: Vec2,
+    pub a0: f64,
+    pub v: Vec2,
+    pub w: f64,
+    /// Accumulated force and torque: never cleared, except on falling asleep.
+    pub force: Vec2,
+    pub torque: f64,
+    pub mass: f64,
+    pub inv_mass: f64,
+    pub inertia: f64,
+    pub inv_i: f64,
+    pub sleep_time: f64,
+    pub awake: bool,
+    pub island: bool,
+    /// The fixture's tight (swept) bounds and its broad-phase fat bounds.
+    pub aabb: Aabb,
+    pub fat_aabb: Aabb,
+}
+
+impl Body {
+    pub fn new(def: &BodyDef) -> Body {
+        let shape = BoxShape::new(def.hx, def.hy);
+        let (mut mass, mut inv_mass, mut inertia, mut inv_i) = (0.0, 0.0, 0.0, 0.0);
+        if def.kind == BodyType::Dynamic {
+            let (area, i_unit) = shape.mass_properties();
+            mass = def.density * area;
+            inertia = def.density * i_unit;
+            inv_mass = 1.0 / mass;
+            // The centre of mass is the origin, so no parallel-axis term.
+            inv_i = 1.0 / inertia;
+        }
+        let xf = Transform { p: Vec2::ZERO, r: Rot::IDENTITY };
+        let aabb = shape.aabb(&xf);
+        Body {
+            kind: def.kind,
+            tag: def.tag,
+            shape,
+            friction: def.friction,
+            restitution: def.restitution,
+            filter: def.filter,
+            xf,
+            c: Vec2::ZERO,
+            a: 0.0,
+            c0: Vec2::ZERO,
+            a0: 0.0,
+            v: Vec2::ZERO,
+            w: 0.0,
+            force: Vec2::ZERO,
+            torque: 0.0,
+            mass,
+            inv_mass,
+            inertia,
+            inv_i,
+            sleep_time: 0.0,
+            awake: def.awake,
+            island: false,
+            aabb,
+            fat_aabb: aabb,
+        }
+    }
+
+    #[inline]
+    pub fn is_dynamic(&self) -> bool {
+        self.kind == BodyType::Dynamic
+    }
+
+    /// Recomputes the transform from the sweep (centre = origin for boxes).
+    #[inline]
+    pub fn synchronize_transform(&mut self) {
+        self.xf.r = Rot::from_angle(self.a);
+        self.xf.p = self.c;
+    }
+
+    pub fn set_awake(&mut self, awake: bool) {
+        if awake {
+            self.awake = true;
+            self.sleep_time = 0.0;
+        } else {
+            self.awake = false;
+            self.sleep_time = 0.0;
+            self.v = Vec2::ZERO;
+            self.w = 0.0;
+            self.force = Vec2::ZERO;
+            self.torque = 0.0;
+        }
+    }
+
+    /// Adds a torque that persists (forces are never cleared); wakes the body.
+    pub fn apply_torque(&mut self, torque: f64) {
+        if !self.is_dynamic() {
+            return;
+        }
+        if !self.awake {
+            self.set_awake(true);
+        }
+        self.torque += torque;
+    }
+}

@@ -1,0 +1,18 @@
+//! Totter's native engine: a float64 rigid-body engine that reproduces the
+//! variant of Box2D inside the HTML5 QWOP, and the QWOP game on top of it.
+//!
+//! The step pipeline reads top to bottom in [`world::World::step`]; the game's
+//! per-update order is in [`qwop::Game::update`]; many runs at once are in
+//! [`rollout`].
+
+pub mod body;
+pub mod collide;
+pub mod contact;
+pub mod math;
+pub mod qwop;
+pub mod revolute;
+pub mod rollout;
+pub mod world;
+
+#[cfg(feature = "python")]
+mod python;

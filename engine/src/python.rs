@@ -1,0 +1,168 @@
+//! The Python bindings (kept thin: validation lives in `totter.game`).
+
+use crate::qwop::{Game, GAME_VERSION, PART_NAMES};
+use crate::rollout::{default_threads, run_many, spawn_game};
+use numpy::ndarray::{Array2, Array4};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray4, PyReadonlyArray1};
+use pyo3::prelude::*;
+
+/// One QWOP game, stepped update by update.
+#[pyclass(name = "NativeGame", module = "totter._engine")]
+struct NativeGame {
+    game: Game,
+}
+
+#[pymethods]
+impl NativeGame {
+    #[new]
+    fn new() -> Self {
+        NativeGame { game: spawn_game() }
+    }
+
+    /// Back to the spawn state of a fresh page load.
+    fn reset(&mut self) {
+        self.game = spawn_game();
+    }
+
+    /// Runs `n` updates with the key mask `mask`.
+    fn step(&mut self, py: Python<'_>, mask: u8, n: usize) {
+        py.allow_threads(|| {
+            for _ in 0..n {
+                self.game.update(mask);
+            }
+        });
+    }
+
+    /// (12, 6) float64: x, y, angle, vx, vy, omega of each part.
+    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let s = self.game.state();
+        let a = Array2::from_shape_fn((12, 6), |(i, j)| s[i][j]);
+        a.into_pyarray(py)
+    }
+
+    #[getter]
+    fn fallen(&self) -> bool {
+        self.game.fallen
+    }
+    #[getter]
+    fn finished(&self) -> bool {
+        self.game.finished
+    }
+    #[getter]
+    fn ended(&self) -> bool {
+        self.game.ended
+    }
+    #[getter]
+    fn jumped(&self) -> bool {
+        self.game.jumped
+    }
+    #[getter]
+    fn score(&self) -> f64 {
+        self.game.score
+    }
+    #[getter]
+    fn score_time(&self) -> f64 {
+        self.game.score_time
+    }
+    #[getter]
+    fn updates(&self) -> u32 {
+        self.game.updates
+    }
+    #[getter]
+    fn end_update(&self) -> Option<u32> {
+        self.game.end_update
+    }
+    #[getter]
+    fn head_torque(&self) -> f64 {
+        self.game.head_torque()
+    }
+    #[getter]
+    fn camera_x(&self) -> f64 {
+        self.game.cam_x
+    }
+    /// Centre x of the three floor segments.
+    #[getter]
+    fn track_x(&self) -> Vec<f64> {
+        self.game.layout.track.iter().map(|&i| self.game.world.bodies[i].c.x).collect()
+    }
+    /// Bit i set = part i is awake.
+    #[getter]
+    fn awake_mask(&self) -> u32 {
+        (0..12).filter(|&p| self.game.part(p).awake).fold(0, |m, p| m | (1 << p))
+    }
+    /// (x, y, angle) of the hurdle's base and top.
+    #[getter]
+    fn hurdle(&self) -> Vec<(f64, f64, f64)> {
+        [self.game.layout.hurdle_base, self.game.layout.hurdle_top]
+            .iter()
+            .map(|&i| {
+                let b = &self.game.world.bodies[i];
+                (b.c.x, b.c.y, b.a)
+            })
+            .collect()
+    }
+
+    fn copy(&self) -> NativeGame {
+        NativeGame { game: self.game.clone() }
+    }
+}
+
+type RolloutOutput<'py> = (
+    Bound<'py, PyArray1<u8>>,
+    Bound<'py, PyArray1<i32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Option<Bound<'py, PyArray4<f64>>>,
+);
+
+/// Runs schedules from spawn in native threads with the GIL released.
+/// Returns (outcome codes: 0 fallen, 1 finished, 2 timeout; end updates;
+/// distances; game seconds; trace or None).
+#[pyfunction]
+#[pyo3(signature = (schedules, max_updates, looped, trace, threads=None))]
+fn rollout<'py>(
+    py: Python<'py>,
+    schedules: Vec<PyReadonlyArray1<'py, u8>>,
+    max_updates: usize,
+    looped: bool,
+    trace: bool,
+    threads: Option<usize>,
+) -> PyResult<RolloutOutput<'py>> {
+    let owned: Vec<Vec<u8>> = schedules.iter().map(|s| s.as_slice().map(|x| x.to_vec())).collect::<Result<_, _>>()?;
+    let n = owned.len();
+    let threads = threads.unwrap_or_else(default_threads);
+    let per = (max_updates + 1) * 72;
+    let mut trace_buf: Option<Vec<f64>> = if trace { Some(vec![f64::NAN; n * per]) } else { None };
+    let results = py.allow_threads(|| {
+        let refs: Vec<&[u8]> = owned.iter().map(|v| v.as_slice()).collect();
+        run_many(&refs, max_updates, looped, threads, trace_buf.as_deref_mut())
+    });
+    let status: Vec<u8> = results.iter().map(|r| r.outcome as u8).collect();
+    let updates: Vec<i32> = results.iter().map(|r| r.updates as i32).collect();
+    let distance: Vec<f64> = results.iter().map(|r| r.distance).collect();
+    let seconds: Vec<f64> = results.iter().map(|r| r.game_seconds).collect();
+    let trace_arr = match trace_buf {
+        Some(buf) => {
+            let a = Array4::from_shape_vec((n, max_updates + 1, 12, 6), buf)
+                .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+            Some(a.into_pyarray(py))
+        }
+        None => None,
+    };
+    Ok((
+        status.into_pyarray(py),
+        updates.into_pyarray(py),
+        distance.into_pyarray(py),
+        seconds.into_pyarray(py),
+        trace_arr,
+    ))
+}
+
+#[pymodule]
+fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeGame>()?;
+    m.add_function(wrap_pyfunction!(rollout, m)?)?;
+    m.add("GAME_VERSION", GAME_VERSION)?;
+    m.add("PART_NAMES", PART_NAMES.to_vec())?;
+    Ok(())
+}

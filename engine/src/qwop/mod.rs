@@ -1,0 +1,20 @@
+//! The QWOP game on the engine: the world as the game builds it, the
+//! per-update order of operations, the keys, the head torque and the rules.
+
+mod layout;
+mod rules;
+
+pub use layout::{JointId, PART_NAMES};
+pub use rules::{Game, Status, UpdateReport};
+
+/// Physics time of one update (seconds).
+pub const PHYSICS_DT: f64 = 0.04;
+/// Game clock added per update (the game's 30 Hz fixed clock).
+pub const UPDATE_SECONDS: f64 = 1.0 / 30.0;
+/// Key bits of a mask.
+pub const KEY_Q: u8 = 8;
+pub const KEY_W: u8 = 4;
+pub const KEY_O: u8 = 2;
+pub const KEY_P: u8 = 1;
+/// Version of the physics and rules; bumped whenever either changes.
+pub const GAME_VERSION: &str = "QWOP-v1";

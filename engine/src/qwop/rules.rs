@@ -1,0 +1,238 @@
+//! One game update in the game's order (spec §9), the keys (§8) and the
+//! fall and finish rules (§9.1, §9.2).
+
+use super::layout::{build_world, JointId, Layout, FALL_PARTS, HEAD, LEFT_FOOT, TORSO, TRACK_SEGMENT_WIDTH, TRACK_Y};
+use super::{KEY_O, KEY_P, KEY_Q, KEY_W, PHYSICS_DT, UPDATE_SECONDS};
+use crate::body::Tag;
+use crate::math::Vec2;
+use crate::world::World;
+
+/// How a run stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    Running = 0,
+    Fallen = 1,
+    Finished = 2,
+}
+
+/// What one update changed, for callers that stop at the end of a game.
+#[derive(Clone, Copy, Debug)]
+pub struct UpdateReport {
+    pub ended_now: bool,
+}
+
+/// The game: world plus the game's own state.
+#[derive(Clone, Debug)]
+pub struct Game {
+    pub world: World,
+    pub layout: Layout,
+    pub cam_x: f64,
+    pub cam_y: f64,
+    pub score: f64,
+    pub score_time: f64,
+    pub fallen: bool,
+    pub jumped: bool,
+    pub finished: bool,
+    pub ended: bool,
+    pub paused: bool,
+    pub updates: u32,
+    pub end_update: Option<u32>,
+}
+
+/// JavaScript's `Math.round`: half rounds up.
+fn js_round(x: f64) -> f64 {
+    (x + 0.5).floor()
+}
+
+impl Default for Game {
+    fn default() -> Self {
+        Game::new()
+    }
+}
+
+impl Game {
+    /// A fresh game, as after a page load and the first click.
+    pub fn new() -> Game {
+        let (world, layout) = build_world();
+        let mut g = Game {
+            world,
+            layout,
+            cam_x: -200.0,
+            cam_y: -200.0,
+            score: 0.0,
+            score_time: 0.0,
+            fallen: false,
+            jumped: false,
+            finished: false,
+            ended: false,
+            paused: false,
+            updates: 0,
+            end_update: None,
+        };
+        g.score = js_round(g.part(TORSO).c.x) / 10.0;
+        g
+    }
+
+    #[inline]
+    pub fn part(&self, p: usize) -> &crate::body::Body {
+        &self.world.bodies[self.layout.parts[p]]
+    }
+
+    pub fn status(&self) -> Status {
+        if self.finished {
+            Status::Finished
+        } else if self.fallen {
+            Status::Fallen
+        } else {
+            Status::Running
+        }
+    }
+
+    /// The (x, y, angle, vx, vy, omega) of every part in public order.
+    pub fn state(&self) -> [[f64; 6]; 12] {
+        let mut out = [[0.0; 6]; 12];
+        for (p, row) in out.iter_mut().enumerate() {
+            let b = self.part(p);
+            *row = [b.c.x, b.c.y, b.a, b.v.x, b.v.y, b.w];
+        }
+        out
+    }
+
+    pub fn head_torque(&self) -> f64 {
+        self.part(HEAD).torque
+    }
+
+    fn joint_mut(&mut self, j: JointId) -> &mut crate::revolute::RevoluteJoint {
+        let idx = self.layout.joints[j as usize];
+        &mut self.world.joints[idx]
+    }
+
+    fn apply_keys(&mut self, mask: u8) {
+        let (q, w, o, p) = (mask & KEY_Q != 0, mask & KEY_W != 0, mask & KEY_O != 0, mask & KEY_P != 0);
+        let (hip, shoulder) = if q {
+            (2.5, 2.0)
+        } else if w {
+            (-2.5, -2.0)
+        } else {
+            (0.0, 0.0)
+        };
+        self.joint_mut(JointId::RightHip).motor_speed = hip;
+        self.joint_mut(JointId::LeftHip).motor_speed = -hip;
+        self.joint_mut(JointId::RightShoulder).motor_speed = -shoulder;
+        self.joint_mut(JointId::LeftShoulder).motor_speed = shoulder;
+        // The elbow speeds the game sets act on disabled motors: no effect.
+        if o {
+            self.joint_mut(JointId::RightKnee).motor_speed = 2.5;
+            self.joint_mut(JointId::LeftKnee).motor_speed = -2.5;
+            let lh = self.joint_mut(JointId::LeftHip);
+            lh.lower = -1.0;
+            lh.upper = 1.0;
+            let rh = self.joint_mut(JointId::RightHip);
+            rh.lower = -1.3;
+            rh.upper = 0.7;
+        } else if p {
+            self.joint_mut(JointId::RightKnee).motor_speed = -2.5;
+            self.joint_mut(JointId::LeftKnee).motor_speed = 2.5;
+            let lh = self.joint_mut(JointId::LeftHip);
+            lh.lower = -1.5;
+            lh.upper = 0.5;
+            let rh = self.joint_mut(JointId::RightHip);
+            rh.lower = -0.8;
+            rh.upper = 1.2;
+        } else {
+            self.joint_mut(JointId::RightKnee).motor_speed = 0.0;
+            self.joint_mut(JointId::LeftKnee).motor_speed = 0.0;
+        }
+    }
+
+    fn end_game(&mut self) {
+        self.ended = true;
+        self.end_update = Some(self.updates);
+        for j in [JointId::LeftHip, JointId::RightHip] {
+            let jm = self.joint_mut(j);
+            jm.motor_speed = 0.0;
+            jm.enable_motor = false;
+        }
+        for j in [JointId::LeftKnee, JointId::RightKnee, JointId::LeftShoulder, JointId::RightShoulder] {
+            let jm = self.joint_mut(j);
+            jm.enable_limit = false;
+            jm.enable_motor = false;
+        }
+    }
+
+    fn reposition_floor(&mut self) {
+        let k = (self.cam_x / 640.0).floor();
+        for i in 0..self.layout.track.len() {
+            let id = self.layout.track[i];
+            let x = (k + i as f64) * TRACK_SEGMENT_WIDTH;
+            if self.world.bodies[id].c.x != x {
+                self.world.set_position_and_angle(id, Vec2::new(x, TRACK_Y), 0.0);
+            }
+        }
+    }
+
+    fn handle_events(&mut self) {
+        let events = std::mem::take(&mut self.world.events);
+        for e in &events {
+            if self.world.bodies[e.a].tag != Tag::Track {
+                continue;
+            }
+            let Tag::Part(part) = self.world.bodies[e.b].tag else { continue };
+            if FALL_PARTS.contains(&part) && !self.fallen {
+                self.fallen = true;
+                self.score = js_round(e.max_x) / 10.0;
+                if self.jumped && !self.finished {
+                    self.finished = true;
+                }
+            }
+            if part == LEFT_FOOT && !self.ended && !self.fallen {
+                if !self.jumped && e.max_x * 20.0 > 19780.0 {
+                    self.jumped = true;
+                }
+                if self.jumped && !self.finished && e.max_x * 20.0 > 20000.0 {
+                    self.finished = true;
+                    self.score = js_round(e.max_x) / 10.0;
+                }
+            }
+        }
+        let mut events = events;
+        events.clear();
+        self.world.events = events;
+    }
+
+    /// One game update with the given key mask (Q = 8, W = 4, O = 2, P = 1).
+    pub fn update(&mut self, mask: u8) -> UpdateReport {
+        let was_ended = self.ended;
+        if !self.paused && !self.ended {
+            self.score_time += UPDATE_SECONDS;
+        }
+        self.reposition_floor();
+        if !self.fallen {
+            let head = self.layout.parts[HEAD];
+            let a = self.world.bodies[head].a;
+            self.world.bodies[head].apply_torque(-4.0 * (a + 0.2));
+        }
+        self.apply_keys(mask);
+        if !self.paused {
+            self.updates += 1;
+            self.world.step(PHYSICS_DT);
+            self.handle_events();
+        }
+        let torso = self.part(TORSO).c;
+        if torso.y < -5.0 {
+            self.cam_y = torso.y * 20.0 - 210.0;
+        } else if !self.fallen {
+            self.cam_x = ((torso.x - 14.0) * 20.0).clamp(-1200.0, 20933.0);
+        }
+        if !self.finished {
+            self.score = js_round(torso.x) / 10.0;
+        }
+        if self.finished && !self.ended {
+            self.paused = true;
+            self.end_game();
+        } else if self.fallen && !self.ended {
+            self.end_game();
+        }
+        UpdateReport { ended_now: self.ended && !was_ended }
+    }
+}

@@ -1,0 +1,130 @@
+//! Many key schedules at once, across threads. Each run is independent and
+//! starts from a copy of the same spawn state, so results do not depend on
+//! the number of threads or on which thread ran which schedule.
+
+use crate::qwop::{Game, Status};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Outcome {
+    Fallen = 0,
+    Finished = 1,
+    Timeout = 2,
+}
+
+/// The result of one run.
+#[derive(Clone, Copy, Debug)]
+pub struct RunResult {
+    pub outcome: Outcome,
+    /// The update at which the game ended, or `max_updates`.
+    pub updates: u32,
+    /// The game's score at the end (metres).
+    pub distance: f64,
+    /// The game's timer at the end.
+    pub game_seconds: f64,
+}
+
+/// The spawn state, built once and copied for every run.
+pub fn spawn_game() -> Game {
+    static SPAWN: OnceLock<Game> = OnceLock::new();
+    SPAWN.get_or_init(Game::new).clone()
+}
+
+/// The mask for update `u` (0-based) of a schedule.
+#[inline]
+pub fn mask_at(schedule: &[u8], u: usize, looped: bool) -> u8 {
+    if u < schedule.len() {
+        schedule[u]
+    } else if looped {
+        schedule[u % schedule.len()]
+    } else {
+        0
+    }
+}
+
+/// Runs one schedule from spawn until the game ends or `max_updates` pass.
+/// `trace`, when given, receives the state after every update (index 0 =
+/// spawn), `(max_updates + 1) * 72` values; entries after the end are left
+/// as they are (the caller fills them with NaN).
+pub fn run_one(schedule: &[u8], max_updates: usize, looped: bool, mut trace: Option<&mut [f64]>) -> RunResult {
+    let mut game = spawn_game();
+    if let Some(t) = trace.as_deref_mut() {
+        write_state(&game, &mut t[0..72]);
+    }
+    let mut outcome = Outcome::Timeout;
+    let mut updates = max_updates as u32;
+    for u in 0..max_updates {
+        game.update(mask_at(schedule, u, looped));
+        if let Some(t) = trace.as_deref_mut() {
+            let k = u + 1;
+            write_state(&game, &mut t[k * 72..(k + 1) * 72]);
+        }
+        if game.ended {
+            outcome = match game.status() {
+                Status::Finished => Outcome::Finished,
+                _ => Outcome::Fallen,
+            };
+            updates = (u + 1) as u32;
+            break;
+        }
+    }
+    RunResult { outcome, updates, distance: game.score, game_seconds: game.score_time }
+}
+
+fn write_state(game: &Game, out: &mut [f64]) {
+    let s = game.state();
+    for (p, row) in s.iter().enumerate() {
+        out[p * 6..p * 6 + 6].copy_from_slice(row);
+    }
+}
+
+/// The number of threads to use when the caller does not say.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+/// Runs every schedule; `trace`, when given, holds `(max_updates + 1) * 72`
+/// values per schedule.
+pub fn run_many(
+    schedules: &[&[u8]],
+    max_updates: usize,
+    looped: bool,
+    threads: usize,
+    trace: Option<&mut [f64]>,
+) -> Vec<RunResult> {
+    let n = schedules.len();
+    let per = (max_updates + 1) * 72;
+    let threads = threads.max(1).min(n.max(1));
+    let mut results: Vec<Option<RunResult>> = vec![None; n];
+    let next = AtomicUsize::new(0);
+    // Split the outputs into per-run slots so that threads write disjoint memory.
+    let mut trace_slots: Vec<Option<&mut [f64]>> = match trace {
+        Some(t) => t.chunks_mut(per).map(Some).collect(),
+        None => (0..n).map(|_| None).collect(),
+    };
+    let slots: Vec<(usize, &mut Option<RunResult>, Option<&mut [f64]>)> = results
+        .iter_mut()
+        .zip(trace_slots.iter_mut())
+        .enumerate()
+        .map(|(i, (r, t))| (i, r, t.take()))
+        .collect();
+    let slots = std::sync::Mutex::new(slots.into_iter().map(Some).collect::<Vec<_>>());
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= n {
+                    break;
+                }
+                let slot = slots.lock().unwrap()[i].take();
+                let Some((idx, out, tr)) = slot else { break };
+                *out = Some(run_one(schedules[idx], max_updates, looped, tr));
+            });
+        }
+    });
+    drop(slots);
+    results.into_iter().map(|r| r.expect("every run completes")).collect()
+}

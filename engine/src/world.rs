@@ -1,0 +1,457 @@
+//! The world and one step, in the order of the game's engine:
+//! collide (update contacts, begin-contact events) → islands: integrate
+//! velocities, warm start, velocity iterations (joints, then contacts),
+//! integrate positions, position iterations (contacts, then joints), sleep →
+//! synchronise fixtures → find new contacts.
+
+use crate::body::{Body, BodyDef};
+use crate::collide::{collide_boxes, Manifold};
+use crate::contact::{world_manifold, ContactConstraint, CONTACT_BAUMGARTE};
+use crate::math::{Aabb, Rot, Vec2};
+use crate::revolute::{RevoluteJoint, StepInfo, ANGULAR_SLOP, LINEAR_SLOP};
+
+pub const AABB_EXTENSION: f64 = 0.1;
+pub const AABB_MULTIPLIER: f64 = 2.0;
+pub const MAX_TRANSLATION: f64 = 2.0;
+pub const MAX_ROTATION: f64 = 0.5 * std::f64::consts::PI;
+pub const TIME_TO_SLEEP: f64 = 0.5;
+pub const LINEAR_SLEEP_TOLERANCE: f64 = 0.01;
+pub const ANGULAR_SLEEP_TOLERANCE: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+
+/// A contact between two bodies whose fat bounds overlap.
+#[derive(Clone, Debug)]
+pub struct Contact {
+    /// The lower proxy (earlier-created body) is A.
+    pub a: usize,
+    pub b: usize,
+    /// Creation sequence: lists run newest first.
+    pub seq: u64,
+    pub manifold: Manifold,
+    pub touching: bool,
+    pub island: bool,
+}
+
+/// A begin-contact event, with the largest x of its world points (an unused
+/// second point counts as x = 0, as in the game).
+#[derive(Clone, Copy, Debug)]
+pub struct BeginContact {
+    pub a: usize,
+    pub b: usize,
+    pub max_x: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct World {
+    pub gravity: Vec2,
+    pub bodies: Vec<Body>,
+    pub joints: Vec<RevoluteJoint>,
+    /// Contacts in the world list's order: newest first.
+    pub contacts: Vec<Contact>,
+    next_seq: u64,
+    move_buffer: Vec<usize>,
+    pub inv_dt0: f64,
+    pub velocity_iterations: usize,
+    pub position_iterations: usize,
+    pub allow_sleep: bool,
+    pub events: Vec<BeginContact>,
+    // Scratch space reused by every step.
+    island_bodies: Vec<usize>,
+    island_contacts: Vec<usize>,
+    island_joints: Vec<usize>,
+    stack: Vec<usize>,
+    constraints: Vec<ContactConstraint>,
+}
+
+impl World {
+    pub fn new(gravity: Vec2) -> World {
+        World {
+            gravity,
+            bodies: Vec::new(),
+            joints: Vec::new(),
+            contacts: Vec::new(),
+            next_seq: 0,
+            move_buffer: Vec::new(),
+            inv_dt0: 0.0,
+            velocity_iterations: 5,
+            position_iterations: 5,
+            allow_sleep: true,
+            events: Vec::new(),
+            island_bodies: Vec::new(),
+            island_contacts: Vec::new(),
+            island_joints: Vec::new(),
+            stack: Vec::new(),
+            constraints: Vec::new(),
+        }
+    }
+
+    /// Creates a body at the origin with its fixture's proxy, then moves it
+    /// to its pose with a position and an angle change, as the game does.
+    pub fn create_body(&mut self, def: &BodyDef) -> usize {
+        let body = Body::new(def);
+        let id = self.bodies.len();
+        // The proxy is created at the origin, fattened by the extension.
+        let mut b = body;
+        b.fat_aabb = Aabb {
+            lo: Vec2::new(b.aabb.lo.x - AABB_EXTENSION, b.aabb.lo.y - AABB_EXTENSION),
+            hi: Vec2::new(b.aabb.hi.x + AABB_EXTENSION, b.aabb.hi.y + AABB_EXTENSION),
+        };
+        self.bodies.push(b);
+        self.move_buffer.push(id);
+        self.set_position_and_angle(id, def.position, 0.0);
+        self.set_position_and_angle(id, def.position, def.angle);
+        id
+    }
+
+    /// Teleports a body (used for spawning and for the camera-driven floor).
+    pub fn set_position_and_angle(&mut self, id: usize, p: Vec2, angle: f64) {
+        {
+            let b = &mut self.bodies[id];
+            b.xf.r = Rot::from_angle(angle);
+            b.xf.p = p;
+            b.c = p;
+            b.c0 = p;
+            b.a = angle;
+            b.a0 = angle;
+            let aabb = b.shape.aabb(&b.xf);
+            b.aabb = aabb;
+        }
+        self.move_proxy(id, Vec2::ZERO);
+        self.find_new_contacts();
+    }
+
+    pub fn add_joint(&mut self, j: RevoluteJoint) -> usize {
+        self.joints.push(j);
+        self.joints.len() - 1
+    }
+
+    fn move_proxy(&mut self, id: usize, displacement: Vec2) {
+        let b = &mut self.bodies[id];
+        if b.fat_aabb.contains(&b.aabb) {
+            return;
+        }
+        let ex = AABB_EXTENSION + AABB_MULTIPLIER * displacement.x.abs();
+        let ey = AABB_EXTENSION + AABB_MULTIPLIER * displacement.y.abs();
+        b.fat_aabb = Aabb {
+            lo: Vec2::new(b.aabb.lo.x - ex, b.aabb.lo.y - ey),
+            hi: Vec2::new(b.aabb.hi.x + ex, b.aabb.hi.y + ey),
+        };
+        self.move_buffer.push(id);
+    }
+
+    fn contact_index(&self, a: usize, b: usize) -> Option<usize> {
+        self.contacts.iter().position(|c| c.a == a && c.b == b)
+    }
+
+    /// Creates the contacts of every moved proxy with the proxies its fat
+    /// bounds overlap.
+    fn find_new_contacts(&mut self) {
+        let moved = std::mem::take(&mut self.move_buffer);
+        for &q in &moved {
+            for other in 0..self.bodies.len() {
+                if other == q {
+                    continue;
+                }
+                let (bq, bo) = (&self.bodies[q], &self.bodies[other]);
+                if !bq.fat_aabb.overlaps(&bo.fat_aabb) {
+                    continue;
+                }
+                let (a, b) = if q < other { (q, other) } else { (other, q) };
+                self.add_pair(a, b);
+            }
+        }
+        let mut moved = moved;
+        moved.clear();
+        self.move_buffer = moved;
+    }
+
+    fn add_pair(&mut self, a: usize, b: usize) {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        if !ba.is_dynamic() && !bb.is_dynamic() {
+            return;
+        }
+        if !ba.filter.collides(&bb.filter) {
+            return;
+        }
+        if self.joints.iter().any(|j| (j.a == a && j.b == b) || (j.a == b && j.b == a)) {
+            return;
+        }
+        if self.contact_index(a, b).is_some() {
+            return;
+        }
+        let seq = self.next_seq;
+        self.next_seq += 1;
+        self.contacts.insert(
+            0,
+            Contact { a, b, seq, manifold: Manifold::default(), touching: false, island: false },
+        );
+    }
+
+    /// Updates every contact: destroys those whose fat bounds have parted,
+    /// recomputes manifolds, matches warm-start impulses by feature key and
+    /// records begin-contact events.
+    fn collide(&mut self) {
+        let mut i = 0;
+        while i < self.contacts.len() {
+            let (a, b) = (self.contacts[i].a, self.contacts[i].b);
+            let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+            if !ba.awake && !bb.awake {
+                i += 1;
+                continue;
+            }
+            if !ba.fat_aabb.overlaps(&bb.fat_aabb) {
+                self.contacts.remove(i);
+                continue;
+            }
+            let was_touching = self.contacts[i].touching;
+            let old = self.contacts[i].manifold;
+            let mut m = Manifold::default();
+            if ba.aabb.overlaps(&bb.aabb) {
+                m = collide_boxes(&ba.shape, &ba.xf, &bb.shape, &bb.xf);
+                for k in 0..m.count {
+                    m.points[k].normal_impulse = 0.0;
+                    m.points[k].tangent_impulse = 0.0;
+                    let key = m.points[k].key;
+                    for j in 0..old.count {
+                        if old.points[j].key == key {
+                            m.points[k].normal_impulse = old.points[j].normal_impulse;
+                            m.points[k].tangent_impulse = old.points[j].tangent_impulse;
+                            break;
+                        }
+                    }
+                }
+            }
+            let touching = m.count > 0;
+            if touching != was_touching {
+                self.bodies[a].set_awake(true);
+                self.bodies[b].set_awake(true);
+            }
+            if touching && !was_touching {
+                let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+                let (_, pts) = world_manifold(&m, ba, ba.shape.radius, bb, bb.shape.radius);
+                let max_x = if pts[0].x > pts[1].x { pts[0].x } else { pts[1].x };
+                self.events.push(BeginContact { a, b, max_x });
+            }
+            let c = &mut self.contacts[i];
+            c.manifold = m;
+            c.touching = touching;
+            i += 1;
+        }
+    }
+
+    /// One physics step of `dt` seconds.
+    pub fn step(&mut self, dt: f64) {
+        self.find_new_contacts();
+        let step = StepInfo {
+            dt,
+            inv_dt: if dt > 0.0 { 1.0 / dt } else { 0.0 },
+            dt_ratio: self.inv_dt0 * dt,
+        };
+        self.collide();
+        if dt > 0.0 {
+            self.solve(&step);
+            self.inv_dt0 = step.inv_dt;
+        }
+    }
+
+    fn solve(&mut self, step: &StepInfo) {
+        for b in self.bodies.iter_mut() {
+            b.island = false;
+        }
+        for c in self.contacts.iter_mut() {
+            c.island = false;
+        }
+        for j in self.joints.iter_mut() {
+            j.island = false;
+        }
+        let n = self.bodies.len();
+        // The world's body list runs newest first.
+        for seed in (0..n).rev() {
+            let sb = &self.bodies[seed];
+            if sb.island || !sb.awake || !sb.is_dynamic() {
+                continue;
+            }
+            self.island_bodies.clear();
+            self.island_contacts.clear();
+            self.island_joints.clear();
+            self.stack.clear();
+            self.stack.push(seed);
+            self.bodies[seed].island = true;
+            while let Some(bi) = self.stack.pop() {
+                self.island_bodies.push(bi);
+                if !self.bodies[bi].awake {
+                    self.bodies[bi].set_awake(true);
+                }
+                if !self.bodies[bi].is_dynamic() {
+                    continue;
+                }
+                // Contacts of this body, newest first (the list order).
+                for ci in 0..self.contacts.len() {
+                    let c = &self.contacts[ci];
+                    if c.a != bi && c.b != bi {
+                        continue;
+                    }
+                    if c.island || !c.touching {
+                        continue;
+                    }
+                    let other = if c.a == bi { c.b } else { c.a };
+                    self.island_contacts.push(ci);
+                    self.contacts[ci].island = true;
+                    if self.bodies[other].island {
+                        continue;
+                    }
+                    self.stack.push(other);
+                    self.bodies[other].island = true;
+                }
+                // Joints of this body, newest first.
+                for ji in (0..self.joints.len()).rev() {
+                    let j = &self.joints[ji];
+                    if j.a != bi && j.b != bi {
+                        continue;
+                    }
+                    if j.island {
+                        continue;
+                    }
+                    let other = if j.a == bi { j.b } else { j.a };
+                    self.island_joints.push(ji);
+                    self.joints[ji].island = true;
+                    if self.bodies[other].island {
+                        continue;
+                    }
+                    self.stack.push(other);
+                    self.bodies[other].island = true;
+                }
+            }
+            self.solve_island(step);
+            for k in 0..self.island_bodies.len() {
+                let bi = self.island_bodies[k];
+                if !self.bodies[bi].is_dynamic() {
+                    self.bodies[bi].island = false;
+                }
+            }
+        }
+        // Synchronise fixtures of the moving bodies, newest first.
+        for id in (0..n).rev() {
+            let b = &self.bodies[id];
+            if !b.awake || !b.is_dynamic() {
+                continue;
+            }
+            let xf1 = crate::math::Transform { p: b.c0, r: Rot::from_angle(b.a0) };
+            let a1 = b.shape.aabb(&xf1);
+            let a2 = b.shape.aabb(&b.xf);
+            let displacement = Vec2::new(b.xf.p.x - xf1.p.x, b.xf.p.y - xf1.p.y);
+            self.bodies[id].aabb = a1.union(&a2);
+            self.move_proxy(id, displacement);
+        }
+        self.find_new_contacts();
+    }
+
+    fn solve_island(&mut self, step: &StepInfo) {
+        let g = self.gravity;
+        for &bi in &self.island_bodies {
+            let b = &mut self.bodies[bi];
+            if !b.is_dynamic() {
+                continue;
+            }
+            b.v.x += step.dt * (g.x + b.inv_mass * b.force.x);
+            b.v.y += step.dt * (g.y + b.inv_mass * b.force.y);
+            b.w += step.dt * b.inv_i * b.torque;
+        }
+        self.constraints.clear();
+        for &ci in &self.island_contacts {
+            let c = &self.contacts[ci];
+            self.constraints.push(ContactConstraint::new(ci, c.a, c.b, &c.manifold, &self.bodies));
+        }
+        for cc in self.constraints.iter_mut() {
+            cc.warm_start(&mut self.bodies, step);
+        }
+        for &ji in &self.island_joints {
+            self.joints[ji].init_velocity(&mut self.bodies, step);
+        }
+        for _ in 0..self.velocity_iterations {
+            for &ji in &self.island_joints {
+                self.joints[ji].solve_velocity(&mut self.bodies, step);
+            }
+            for cc in self.constraints.iter_mut() {
+                cc.solve_velocity(&mut self.bodies);
+            }
+        }
+        // Store impulses for warm starting.
+        for cc in &self.constraints {
+            let m = &mut self.contacts[cc.contact].manifold;
+            for k in 0..cc.count {
+                m.points[k].normal_impulse = cc.points[k].normal_impulse;
+                m.points[k].tangent_impulse = cc.points[k].tangent_impulse;
+            }
+        }
+        let max_translation_sq = MAX_TRANSLATION * MAX_TRANSLATION;
+        let max_rotation_sq = MAX_ROTATION * MAX_ROTATION;
+        for &bi in &self.island_bodies {
+            let b = &mut self.bodies[bi];
+            if !b.is_dynamic() {
+                continue;
+            }
+            let tx = step.dt * b.v.x;
+            let ty = step.dt * b.v.y;
+            if tx * tx + ty * ty > max_translation_sq {
+                let len = b.v.length();
+                let inv = 1.0 / len;
+                b.v.x *= inv;
+                b.v.y *= inv;
+                b.v.x *= MAX_TRANSLATION * step.inv_dt;
+                b.v.y *= MAX_TRANSLATION * step.inv_dt;
+            }
+            let rot = step.dt * b.w;
+            if rot * rot > max_rotation_sq {
+                b.w = if b.w < 0.0 { -MAX_ROTATION * step.inv_dt } else { MAX_ROTATION * step.inv_dt };
+            }
+            b.c0 = b.c;
+            b.a0 = b.a;
+            b.c.x += step.dt * b.v.x;
+            b.c.y += step.dt * b.v.y;
+            b.a += step.dt * b.w;
+            b.synchronize_transform();
+        }
+        for _ in 0..self.position_iterations {
+            let mut min_sep = 0.0f64;
+            for cc in &self.constraints {
+                let s = cc.solve_position(&mut self.bodies, CONTACT_BAUMGARTE);
+                min_sep = if min_sep < s { min_sep } else { s };
+            }
+            let contacts_ok = min_sep > -1.5 * LINEAR_SLOP;
+            let mut joints_ok = true;
+            for &ji in &self.island_joints {
+                let ok = self.joints[ji].solve_position(&mut self.bodies);
+                joints_ok = joints_ok && ok;
+            }
+            if contacts_ok && joints_ok {
+                break;
+            }
+        }
+        if self.allow_sleep {
+            let mut min_sleep = f64::MAX;
+            let lin_tol_sq = LINEAR_SLEEP_TOLERANCE * LINEAR_SLEEP_TOLERANCE;
+            let ang_tol_sq = ANGULAR_SLEEP_TOLERANCE * ANGULAR_SLEEP_TOLERANCE;
+            for &bi in &self.island_bodies {
+                let b = &mut self.bodies[bi];
+                if !b.is_dynamic() {
+                    continue;
+                }
+                if b.w * b.w > ang_tol_sq || b.v.dot(b.v) > lin_tol_sq {
+                    b.sleep_time = 0.0;
+                    min_sleep = 0.0;
+                } else {
+                    b.sleep_time += step.dt;
+                    min_sleep = if min_sleep < b.sleep_time { min_sleep } else { b.sleep_time };
+                }
+            }
+            if min_sleep >= TIME_TO_SLEEP {
+                for &bi in &self.island_bodies {
+                    self.bodies[bi].set_awake(false);
+                }
+            }
+        }
+    }
+}
+
+#[allow(dead_code)]
+const _: f64 = ANGULAR_SLOP;

@@ -1,0 +1,253 @@
+"""The Python face of the native QWOP engine: :class:`Game` and :func:`rollout`.
+
+Clocks and units (see DESIGN.md): one *update* is one game tick (keys read, one
+0.04 s physics step); *game seconds* are updates / 30, the game's own timer;
+distance is the game's score in metres (torso x / 10, rounded as the game
+rounds it); bodies are in world units with +y pointing down.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from totter import _engine
+
+#: Part names in the order of every ``bodies`` / ``trace`` array.
+PARTS: tuple[str, ...] = tuple(_engine.PART_NAMES)
+#: Fields of a part's state, in array order.
+FIELDS: tuple[str, ...] = ("x", "y", "angle", "vx", "vy", "omega")
+#: Version of the simulated physics and rules; stored with every result.
+GAME_VERSION: str = _engine.GAME_VERSION
+#: Game updates per game second.
+UPDATES_PER_SECOND = 30
+#: The paper's evaluation limit: 45 game seconds.
+DEFAULT_MAX_UPDATES = 45 * UPDATES_PER_SECOND
+#: Refuse runs longer than this many updates (about 2.6 game hours).
+MAX_UPDATES_LIMIT = 300_000
+#: Refuse traces larger than this many bytes.
+MAX_TRACE_BYTES = 4 * 1024**3
+
+_STATUS_NAMES = np.array(["fallen", "finished", "timeout"])
+
+
+def _check_mask(mask: object) -> int:
+    if isinstance(mask, (bool, np.bool_)) or not isinstance(mask, (int, np.integer)):
+        raise TypeError(f"a key mask must be an integer 0-15, got {type(mask).__name__}")
+    if not 0 <= int(mask) <= 15:
+        raise ValueError(f"a key mask must be in 0-15 (Q=8, W=4, O=2, P=1), got {int(mask)}")
+    return int(mask)
+
+
+class Game:
+    """One QWOP game, stepped update by update from a fresh page load.
+
+    Example:
+        >>> g = Game()
+        >>> g.step(0b1000, n=30)  # hold Q for one game second
+        >>> g.bodies.shape
+        (12, 6)
+    """
+
+    def __init__(self) -> None:
+        self._native = _engine.NativeGame()
+
+    def reset(self) -> None:
+        """Return to the spawn state (the first game after a page load)."""
+        self._native.reset()
+
+    def step(self, mask: int, n: int = 1) -> None:
+        """Run ``n`` updates holding the keys of ``mask`` (Q=8, W=4, O=2, P=1)."""
+        mask = _check_mask(mask)
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+            raise TypeError(f"n must be an integer, got {type(n).__name__}")
+        if not 0 <= int(n) <= MAX_UPDATES_LIMIT:
+            raise ValueError(f"n must be in 0..{MAX_UPDATES_LIMIT}, got {int(n)}")
+        self._native.step(mask, int(n))
+
+    def copy(self) -> Game:
+        """An independent copy of this game, state and all."""
+        g = Game.__new__(Game)
+        g._native = self._native.copy()
+        return g
+
+    @property
+    def bodies(self) -> np.ndarray:
+        """Float64 array (12, 6): x, y, angle, vx, vy, omega per part (see PARTS)."""
+        return self._native.state()
+
+    @property
+    def fallen(self) -> bool:
+        """Whether the runner has fallen (head, upper arm or forearm hit the track)."""
+        return self._native.fallen
+
+    @property
+    def finished(self) -> bool:
+        """Whether the runner has finished (left foot landed beyond 100 m)."""
+        return self._native.finished
+
+    @property
+    def ended(self) -> bool:
+        """Whether the game is over (fallen or finished)."""
+        return self._native.ended
+
+    @property
+    def distance(self) -> float:
+        """The game's score in metres, as the game shows it."""
+        return self._native.score
+
+    @property
+    def updates(self) -> int:
+        """Updates (physics steps) run so far."""
+        return self._native.updates
+
+    @property
+    def game_seconds(self) -> float:
+        """The game's timer: 1/30 s per update until the game ends."""
+        return self._native.score_time
+
+    @property
+    def head_torque(self) -> float:
+        """The head's accumulated torque (the game never clears it)."""
+        return self._native.head_torque
+
+    @property
+    def camera_x(self) -> float:
+        """The camera's x in pixels (it drives the floor segments)."""
+        return self._native.camera_x
+
+    @property
+    def track_x(self) -> list[float]:
+        """Centre x of the three floor segments."""
+        return self._native.track_x
+
+    @property
+    def hurdle(self) -> list[tuple[float, float, float]]:
+        """(x, y, angle) of the hurdle's base and top."""
+        return self._native.hurdle
+
+    @property
+    def status(self) -> str:
+        """``"finished"``, ``"fallen"`` or ``"running"``."""
+        if self.finished:
+            return "finished"
+        return "fallen" if self.fallen else "running"
+
+
+@dataclass(frozen=True)
+class RolloutResult:
+    """Outcomes of a batch of runs, one entry per schedule.
+
+    Attributes:
+        status: ``"fallen"``, ``"finished"`` or ``"timeout"`` per run.
+        updates: The update at which the game ended, or ``max_updates``.
+        distance: The game's score at the end, in metres.
+        game_seconds: The game's timer at the end.
+        trace: Float64 (n, max_updates + 1, 12, 6) states, index 0 = spawn, NaN
+            after a run's end; ``None`` unless requested.
+    """
+
+    status: np.ndarray
+    updates: np.ndarray
+    distance: np.ndarray
+    game_seconds: np.ndarray
+    trace: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+
+def _as_schedules(schedules: object) -> list[np.ndarray]:
+    if isinstance(schedules, np.ndarray):
+        if schedules.ndim != 2:
+            raise ValueError(
+                f"a schedule array must be 2-D (one row per schedule), got {schedules.ndim}-D"
+            )
+        rows = list(schedules)
+    elif isinstance(schedules, Sequence) and not isinstance(schedules, (str, bytes)):
+        rows = list(schedules)
+    else:
+        raise TypeError(
+            "schedules must be a 2-D uint8 array or a sequence of 1-D uint8 arrays, "
+            f"got {type(schedules).__name__}"
+        )
+    out = []
+    for i, row in enumerate(rows):
+        arr = np.asarray(row)
+        if arr.ndim != 1:
+            raise ValueError(f"schedule {i} must be 1-D, got shape {arr.shape}")
+        if arr.size == 0:
+            raise ValueError(f"schedule {i} is empty")
+        if arr.dtype != np.uint8:
+            if not np.issubdtype(arr.dtype, np.integer):
+                raise TypeError(f"schedule {i} must hold integer key masks, got dtype {arr.dtype}")
+            if arr.min() < 0 or arr.max() > 15:
+                raise ValueError(f"schedule {i} has masks outside 0-15")
+            arr = arr.astype(np.uint8)
+        elif arr.max() > 15:
+            raise ValueError(f"schedule {i} has masks outside 0-15 (max {int(arr.max())})")
+        out.append(np.ascontiguousarray(arr))
+    if not out:
+        raise ValueError("no schedules given")
+    return out
+
+
+def rollout(
+    schedules: object,
+    max_updates: int = DEFAULT_MAX_UPDATES,
+    *,
+    loop: bool = True,
+    trace: bool = False,
+    threads: int | None = None,
+) -> RolloutResult:
+    """Run many key schedules from spawn in native threads (GIL released).
+
+    Args:
+        schedules: A 2-D uint8 array (one schedule per row) or a sequence of 1-D
+            uint8 arrays; each value a 4-bit key mask per update (Q=8, W=4, O=2, P=1).
+        max_updates: Stop a run after this many updates (1350 = 45 game seconds).
+        loop: Repeat a schedule shorter than ``max_updates``; if False, no keys
+            are held after it ends.
+        trace: Also return every part's state after every update.
+        threads: Native threads to use (default: all cores). Results are the
+            same bits for any value.
+
+    Returns:
+        A :class:`RolloutResult`.
+
+    Raises:
+        TypeError: For schedules of the wrong type or dtype.
+        ValueError: For bad masks, empty schedules, a bad ``max_updates`` or
+            ``threads``, or a trace that would not fit in memory.
+    """
+    rows = _as_schedules(schedules)
+    if isinstance(max_updates, bool) or not isinstance(max_updates, (int, np.integer)):
+        raise TypeError(f"max_updates must be an integer, got {type(max_updates).__name__}")
+    if not 1 <= max_updates <= MAX_UPDATES_LIMIT:
+        raise ValueError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
+    if threads is not None:
+        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
+            raise TypeError(f"threads must be an integer or None, got {type(threads).__name__}")
+        if not 1 <= threads <= 1024:
+            raise ValueError(f"threads must be in 1..1024, got {threads}")
+        threads = int(threads)
+    if trace:
+        need = len(rows) * (int(max_updates) + 1) * 12 * 6 * 8
+        if need > MAX_TRACE_BYTES:
+            raise ValueError(
+                f"a trace of {len(rows)} runs x {int(max_updates) + 1} states needs "
+                f"{need / 1024**3:.1f} GiB, over the {MAX_TRACE_BYTES / 1024**3:.0f} GiB limit; "
+                "trace fewer runs at a time"
+            )
+    codes, updates, distance, seconds, tr = _engine.rollout(
+        rows, int(max_updates), bool(loop), bool(trace), threads
+    )
+    return RolloutResult(
+        status=_STATUS_NAMES[codes],
+        updates=updates,
+        distance=distance,
+        game_seconds=seconds,
+        trace=tr,
+    )
