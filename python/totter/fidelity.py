@@ -1,0 +1,594 @@
+"""Measure how closely the engine tracks the real game on recorded reference runs.
+
+A reference file (``.npz``, format in the shared reference README) holds key schedules
+and the real game's per-update states. This module runs every schedule on the engine
+with :func:`totter.game.rollout` and reports, per run and in summary:
+
+- the first update at which any part's centre (x, y) is more than 0.01, 0.1 and 1 world
+  units (Euclidean distance) from the reference; a run that never leaves the reference
+  within its recorded states reports ``n_rec + 1`` and is marked *censored* ("never");
+- whether the outcome class (fallen / finished / timeout) agrees;
+- the end-update and final-distance differences (engine minus reference);
+- the Spearman rank correlation of final distances over all runs.
+
+Usage::
+
+    python -m totter.fidelity PATH.npz [--json] [--threads N]
+
+An engine state missing where the reference has one (the engine's game ended earlier)
+counts as diverged: the engine no longer tracks the real game there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import zipfile
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from totter.game import DEFAULT_MAX_UPDATES, PARTS, rollout
+
+#: Distances (world units) at which a run counts as having left the reference.
+THRESHOLDS: tuple[float, ...] = (0.01, 0.1, 1.0)
+#: The threshold the issue's floors are stated for.
+KEY_THRESHOLD = 0.1
+#: A run "tracks well" when its first > 0.1 update is at least this.
+GOOD_TRACKING_UPDATES = 30
+#: Outcome classes, as :func:`totter.game.rollout` reports them.
+OUTCOMES: tuple[str, ...] = ("fallen", "finished", "timeout")
+#: Keys a reference file must hold.
+REQUIRED_KEYS: tuple[str, ...] = (
+    "masks",
+    "states",
+    "n_rec",
+    "outcome",
+    "end_update",
+    "final_score",
+)
+#: The floors of issue 2, stated for the 40-run dev set (36 and 38 of 40); the two
+#: counts are applied as fractions of the runs so that other sets can be judged.
+FLOORS: dict[str, float] = {
+    "median_first_over_0.1": 90,
+    "runs_first_over_0.1_at_least_30": 36 / 40,
+    "outcome_agreement": 38 / 40,
+    "spearman_final_distance": 0.9,
+}
+#: Runs traced per native call, to bound memory for large files.
+CHUNK_RUNS = 256
+
+
+class FidelityError(ValueError):
+    """A reference file that cannot be used, with a one-line reason."""
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The parts of a reference file the comparison uses.
+
+    Attributes:
+        path: Where it was loaded from.
+        names: One name per run.
+        masks: uint8 (R, N) key schedules, one mask per update.
+        states: float64 (R, T, 12, 6) real-game states; index 0 = spawn.
+        n_rec: int (R,) last recorded state index of each run.
+        outcome: str (R,) ``fallen`` / ``finished`` / ``timeout``.
+        end_update: int (R,) the update at which the real game ended (N on timeout).
+        final_score: float64 (R,) the real game's score at the end, in metres.
+    """
+
+    path: str
+    names: list[str]
+    masks: np.ndarray
+    states: np.ndarray
+    n_rec: np.ndarray
+    outcome: np.ndarray
+    end_update: np.ndarray
+    final_score: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+
+@dataclass(frozen=True)
+class FirstOver:
+    """The first update at which a run left the reference by more than a threshold.
+
+    Attributes:
+        threshold: Distance in world units.
+        update: The first state index (= update count) above it, or ``n_rec + 1``.
+        censored: True when the run never went above it within its recorded states.
+    """
+
+    threshold: float
+    update: int
+    censored: bool
+
+
+@dataclass(frozen=True)
+class RunComparison:
+    """Engine versus reference for one schedule."""
+
+    name: str
+    n_rec: int
+    first_over: tuple[FirstOver, ...]
+    ref_outcome: str
+    sim_outcome: str
+    outcome_agrees: bool
+    ref_end_update: int
+    sim_end_update: int
+    end_update_diff: int
+    ref_distance: float
+    sim_distance: float
+    distance_diff: float
+
+    def first(self, threshold: float) -> FirstOver:
+        """The :class:`FirstOver` entry for ``threshold``."""
+        for f in self.first_over:
+            if math.isclose(f.threshold, threshold):
+                return f
+        raise KeyError(f"no first-over figure for threshold {threshold}")
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Figures over all runs of a reference file."""
+
+    n_runs: int
+    median_first_over: dict[str, float]
+    censored_first_over: dict[str, int]
+    runs_first_over_0_1_at_least_30: int
+    outcome_agreement: int
+    median_abs_end_update_diff: float
+    median_abs_distance_diff: float
+    max_abs_distance_diff: float
+    spearman_final_distance: float | None
+    floors: dict[str, bool]
+
+
+@dataclass(frozen=True)
+class FidelityReport:
+    """Per-run comparisons and their summary."""
+
+    path: str
+    max_updates: int
+    thresholds: tuple[float, ...]
+    runs: list[RunComparison]
+    summary: Summary
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dict (NaN becomes ``None``)."""
+        runs = []
+        for r in self.runs:
+            d = asdict(r)
+            d["first_over"] = {_tkey(f.threshold): asdict(f) for f in r.first_over}
+            runs.append(d)
+        out = {
+            "path": self.path,
+            "max_updates": self.max_updates,
+            "thresholds": list(self.thresholds),
+            "summary": asdict(self.summary),
+            "runs": runs,
+        }
+        return _finite(out)
+
+
+def _tkey(threshold: float) -> str:
+    return f"{threshold:g}"
+
+
+def _finite(obj: object) -> object:
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return _finite(obj.item())
+    return obj
+
+
+def load_reference(path: str | Path) -> Reference:
+    """Loads and checks a reference ``.npz`` file.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The :class:`Reference`.
+
+    Raises:
+        FidelityError: If the file is missing, unreadable, lacks a needed key, or its
+            arrays have inconsistent shapes.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FidelityError(f"reference file not found: {p}")
+    if not p.is_file():
+        raise FidelityError(f"reference path is not a file: {p}")
+    if not zipfile.is_zipfile(p):
+        raise FidelityError(f"{p} is not a .npz file (not a zip archive)")
+    try:
+        data = np.load(p, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile) as e:
+        raise FidelityError(f"cannot read {p} as a .npz file: {e}") from None
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise FidelityError(f"{p} is a single array, not a .npz reference file")
+    with data:
+        missing = [k for k in REQUIRED_KEYS if k not in data.files]
+        if missing:
+            raise FidelityError(f"{p} lacks the key(s) {', '.join(missing)} of a reference file")
+        try:
+            arrays = {k: data[k] for k in (*REQUIRED_KEYS, "names", "parts") if k in data.files}
+        except ValueError as e:
+            raise FidelityError(f"cannot read the arrays of {p}: {e}") from None
+    return _check_reference(str(p), arrays)
+
+
+def _check_reference(path: str, a: dict[str, np.ndarray]) -> Reference:
+    masks, states = a["masks"], a["states"]
+    if masks.ndim != 2 or masks.shape[0] == 0 or masks.shape[1] == 0:
+        raise FidelityError(f"{path}: masks must be a non-empty 2-D array, got {masks.shape}")
+    if not np.issubdtype(masks.dtype, np.integer):
+        raise FidelityError(f"{path}: masks must be integers, got {masks.dtype}")
+    if masks.min() < 0 or masks.max() > 15:
+        raise FidelityError(f"{path}: masks must be 0-15")
+    r = masks.shape[0]
+    if states.ndim != 4 or states.shape[0] != r or states.shape[2:] != (len(PARTS), 6):
+        raise FidelityError(
+            f"{path}: states must be ({r}, T, {len(PARTS)}, 6), got {tuple(states.shape)}"
+        )
+    for k in ("n_rec", "outcome", "end_update", "final_score"):
+        if a[k].shape != (r,):
+            raise FidelityError(f"{path}: {k} must have shape ({r},), got {tuple(a[k].shape)}")
+    n_rec = a["n_rec"].astype(np.int64)
+    if n_rec.min() < 0 or n_rec.max() >= states.shape[1]:
+        raise FidelityError(f"{path}: n_rec must be in 0..{states.shape[1] - 1}")
+    outcome = a["outcome"].astype(str)
+    bad = sorted(set(outcome) - set(OUTCOMES))
+    if bad:
+        raise FidelityError(f"{path}: unknown outcome(s) {bad}; expected {list(OUTCOMES)}")
+    if "parts" in a and tuple(a["parts"].astype(str)) != PARTS:
+        raise FidelityError(f"{path}: part order {list(a['parts'])} differs from {list(PARTS)}")
+    names = [str(n) for n in a["names"]] if "names" in a else [f"run_{i}" for i in range(r)]
+    if len(names) != r:
+        raise FidelityError(f"{path}: names must have {r} entries, got {len(names)}")
+    return Reference(
+        path=path,
+        names=names,
+        masks=masks.astype(np.uint8),
+        states=states.astype(np.float64, copy=False),
+        n_rec=n_rec,
+        outcome=outcome,
+        end_update=a["end_update"].astype(np.int64),
+        final_score=a["final_score"].astype(np.float64),
+    )
+
+
+def centre_errors(sim: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """The largest part-centre distance at each state index.
+
+    Args:
+        sim: Engine states (T, 12, 6) (or (T, 12, >=2)); NaN where the engine has none.
+        ref: Reference states of the same shape.
+
+    Returns:
+        float64 (T,): per index, the max over parts of the Euclidean distance between the
+        (x, y) centres; ``inf`` where either state is missing (NaN).
+    """
+    if sim.shape[:2] != ref.shape[:2]:
+        raise ValueError(f"state shapes differ: {sim.shape} vs {ref.shape}")
+    d = np.hypot(sim[..., 0] - ref[..., 0], sim[..., 1] - ref[..., 1])
+    d = np.where(np.isnan(d), np.inf, d)
+    return d.max(axis=-1)
+
+
+def first_over(errors: np.ndarray, n_rec: int, threshold: float) -> FirstOver:
+    """The first state index in ``0..n_rec`` whose error exceeds ``threshold``.
+
+    Args:
+        errors: Per-index errors, as from :func:`centre_errors`.
+        n_rec: Last index to compare (inclusive).
+        threshold: Distance in world units.
+
+    Returns:
+        A :class:`FirstOver`; ``update = n_rec + 1`` and ``censored = True`` if no
+        compared index exceeds the threshold.
+    """
+    if not 0 <= n_rec < len(errors):
+        raise ValueError(f"n_rec {n_rec} outside 0..{len(errors) - 1}")
+    over = np.flatnonzero(errors[: n_rec + 1] > threshold)
+    if over.size == 0:
+        return FirstOver(float(threshold), int(n_rec) + 1, True)
+    return FirstOver(float(threshold), int(over[0]), False)
+
+
+def compare_run(
+    name: str,
+    sim_states: np.ndarray,
+    ref_states: np.ndarray,
+    n_rec: int,
+    sim_outcome: str,
+    ref_outcome: str,
+    sim_end: int,
+    ref_end: int,
+    sim_distance: float,
+    ref_distance: float,
+    thresholds: Sequence[float] = THRESHOLDS,
+) -> RunComparison:
+    """Compares one engine run with its reference run.
+
+    Args:
+        name: The run's name.
+        sim_states: Engine trace (at least ``n_rec + 1`` indices, (.., 12, 6)).
+        ref_states: Reference states (at least ``n_rec + 1`` indices).
+        n_rec: Last recorded reference index.
+        sim_outcome: The engine's outcome class.
+        ref_outcome: The real game's outcome class.
+        sim_end: The engine's end update.
+        ref_end: The real game's end update.
+        sim_distance: The engine's final score (m).
+        ref_distance: The real game's final score (m).
+        thresholds: Distances for the first-over figures.
+
+    Returns:
+        The :class:`RunComparison`.
+    """
+    k = n_rec + 1
+    if len(sim_states) < k or len(ref_states) < k:
+        raise ValueError(f"{name}: need {k} states, got {len(sim_states)} and {len(ref_states)}")
+    errors = centre_errors(sim_states[:k], ref_states[:k])
+    return RunComparison(
+        name=name,
+        n_rec=int(n_rec),
+        first_over=tuple(first_over(errors, n_rec, t) for t in thresholds),
+        ref_outcome=str(ref_outcome),
+        sim_outcome=str(sim_outcome),
+        outcome_agrees=str(ref_outcome) == str(sim_outcome),
+        ref_end_update=int(ref_end),
+        sim_end_update=int(sim_end),
+        end_update_diff=int(sim_end) - int(ref_end),
+        ref_distance=float(ref_distance),
+        sim_distance=float(sim_distance),
+        distance_diff=float(sim_distance) - float(ref_distance),
+    )
+
+
+def spearman(a: Sequence[float], b: Sequence[float]) -> float | None:
+    """Spearman rank correlation, or ``None`` when undefined (fewer than 2 or constant)."""
+    from scipy.stats import spearmanr
+
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if len(x) < 2 or np.all(x == x[0]) or np.all(y == y[0]):
+        return None
+    rho = float(spearmanr(x, y).statistic)
+    return rho if math.isfinite(rho) else None
+
+
+def summarize(runs: Sequence[RunComparison], thresholds: Sequence[float] = THRESHOLDS) -> Summary:
+    """Summary figures over runs (censored first-over values count as ``n_rec + 1``).
+
+    Args:
+        runs: Per-run comparisons.
+        thresholds: The thresholds they were computed for.
+
+    Returns:
+        The :class:`Summary`, including which of the issue's floors hold.
+    """
+    if not runs:
+        raise ValueError("no runs to summarize")
+    med = {_tkey(t): float(np.median([r.first(t).update for r in runs])) for t in thresholds}
+    cens = {_tkey(t): sum(r.first(t).censored for r in runs) for t in thresholds}
+    good = sum(r.first(KEY_THRESHOLD).update >= GOOD_TRACKING_UPDATES for r in runs)
+    agree = sum(r.outcome_agrees for r in runs)
+    dd = np.abs([r.distance_diff for r in runs])
+    rho = spearman([r.sim_distance for r in runs], [r.ref_distance for r in runs])
+    key = _tkey(KEY_THRESHOLD)
+    floors = {
+        "median_first_over_0.1": med[key] >= FLOORS["median_first_over_0.1"],
+        "runs_first_over_0.1_at_least_30": good
+        >= FLOORS["runs_first_over_0.1_at_least_30"] * len(runs) - 1e-9,
+        "outcome_agreement": agree >= FLOORS["outcome_agreement"] * len(runs) - 1e-9,
+        "spearman_final_distance": rho is not None and rho >= FLOORS["spearman_final_distance"],
+    }
+    return Summary(
+        n_runs=len(runs),
+        median_first_over=med,
+        censored_first_over=cens,
+        runs_first_over_0_1_at_least_30=int(good),
+        outcome_agreement=int(agree),
+        median_abs_end_update_diff=float(np.median(np.abs([r.end_update_diff for r in runs]))),
+        median_abs_distance_diff=float(np.median(dd)),
+        max_abs_distance_diff=float(dd.max()),
+        spearman_final_distance=rho,
+        floors=floors,
+    )
+
+
+def evaluate(
+    ref: Reference,
+    *,
+    threads: int | None = None,
+    max_updates: int = DEFAULT_MAX_UPDATES,
+    thresholds: Sequence[float] = THRESHOLDS,
+) -> FidelityReport:
+    """Runs every schedule of ``ref`` on the engine and compares.
+
+    Args:
+        ref: A loaded reference.
+        threads: Native threads for :func:`totter.game.rollout` (default: all cores).
+        max_updates: Updates per run (the outcome class is defined at 1350).
+        thresholds: Distances for the first-over figures.
+
+    Returns:
+        The :class:`FidelityReport`.
+    """
+    if ref.n_rec.max() > max_updates:
+        raise FidelityError(
+            f"{ref.path}: recorded states reach update {int(ref.n_rec.max())}, "
+            f"beyond max_updates {max_updates}"
+        )
+    runs: list[RunComparison] = []
+    for lo in range(0, len(ref), CHUNK_RUNS):
+        hi = min(lo + CHUNK_RUNS, len(ref))
+        res = rollout(ref.masks[lo:hi], max_updates, trace=True, threads=threads)
+        assert res.trace is not None
+        for j in range(hi - lo):
+            i = lo + j
+            runs.append(
+                compare_run(
+                    ref.names[i],
+                    res.trace[j],
+                    ref.states[i],
+                    int(ref.n_rec[i]),
+                    str(res.status[j]),
+                    str(ref.outcome[i]),
+                    int(res.updates[j]),
+                    int(ref.end_update[i]),
+                    float(res.distance[j]),
+                    float(ref.final_score[i]),
+                    thresholds,
+                )
+            )
+        del res
+    return FidelityReport(
+        path=ref.path,
+        max_updates=int(max_updates),
+        thresholds=tuple(float(t) for t in thresholds),
+        runs=runs,
+        summary=summarize(runs, thresholds),
+    )
+
+
+def run_fidelity(path: str | Path, *, threads: int | None = None) -> FidelityReport:
+    """Loads ``path`` and evaluates the engine on it (see :func:`evaluate`)."""
+    return evaluate(load_reference(path), threads=threads)
+
+
+def _fmt_first(f: FirstOver) -> str:
+    return f"never ({f.update})" if f.censored else str(f.update)
+
+
+def _fmt_float(v: float | None, spec: str = ".3f") -> str:
+    return "n/a" if v is None or not math.isfinite(v) else format(v, spec)
+
+
+def _count_floor(key: str, n: int) -> str:
+    return f">= {math.ceil(FLOORS[key] * n - 1e-9)}/{n}"
+
+
+def print_report(report: FidelityReport, console: object | None = None) -> None:
+    """Prints the per-run table and the summary with Rich.
+
+    Args:
+        report: The report.
+        console: A ``rich.console.Console`` (default: a new one on stdout).
+    """
+    from rich.console import Console
+    from rich.table import Table
+
+    # Wide enough for every column when stdout is a pipe or a file.
+    con = console if console is not None else Console(width=None if sys.stdout.isatty() else 150)
+    assert isinstance(con, Console)
+    table = Table(title=f"Fidelity: {report.path}", show_lines=False)
+    table.add_column("run")
+    for t in report.thresholds:
+        table.add_column(f"first >{t:g}", justify="right")
+    for col in ("real", "engine", "agree", "Δend", "real m", "engine m", "Δm"):
+        table.add_column(col, justify="right")
+    for r in report.runs:
+        table.add_row(
+            r.name,
+            *(_fmt_first(f) for f in r.first_over),
+            r.ref_outcome,
+            r.sim_outcome,
+            "yes" if r.outcome_agrees else "[red]NO[/red]",
+            f"{r.end_update_diff:+d}",
+            f"{r.ref_distance:.1f}",
+            f"{r.sim_distance:.1f}",
+            f"{r.distance_diff:+.1f}",
+        )
+    con.print(table)
+    s = report.summary
+    n = s.n_runs
+    st = Table(
+        title="Summary",
+        show_header=True,
+        caption="floors: issue 2 (stated for the 40-run dev set; counts scale with the runs)",
+    )
+    st.add_column("figure")
+    st.add_column("value", justify="right")
+    st.add_column("floor", justify="right")
+    st.add_column("met", justify="center")
+    met = {k: ("yes" if v else "[red]no[/red]") for k, v in s.floors.items()}
+    for t in report.thresholds:
+        k = _tkey(t)
+        floor = f">= {FLOORS['median_first_over_0.1']:g}" if math.isclose(t, KEY_THRESHOLD) else ""
+        st.add_row(
+            f"median first update > {k} (censored runs)",
+            f"{s.median_first_over[k]:g} ({s.censored_first_over[k]})",
+            floor,
+            met["median_first_over_0.1"] if floor else "",
+        )
+    st.add_row(
+        f"runs with first > {KEY_THRESHOLD:g} at >= {GOOD_TRACKING_UPDATES}",
+        f"{s.runs_first_over_0_1_at_least_30}/{n}",
+        _count_floor("runs_first_over_0.1_at_least_30", n),
+        met["runs_first_over_0.1_at_least_30"],
+    )
+    st.add_row(
+        "outcome class agreement",
+        f"{s.outcome_agreement}/{n}",
+        _count_floor("outcome_agreement", n),
+        met["outcome_agreement"],
+    )
+    st.add_row("median |Δ end update|", f"{s.median_abs_end_update_diff:g}", "", "")
+    st.add_row(
+        "median / max |Δ final distance| (m)",
+        f"{s.median_abs_distance_diff:.2f} / {s.max_abs_distance_diff:.2f}",
+        "",
+        "",
+    )
+    st.add_row(
+        "Spearman of final distances",
+        _fmt_float(s.spearman_final_distance),
+        f">= {FLOORS['spearman_final_distance']:g}",
+        met["spearman_final_distance"],
+    )
+    con.print(st)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry: ``python -m totter.fidelity PATH.npz [--json] [--threads N]``.
+
+    Returns:
+        0 on success, 2 on a usage or input error.
+    """
+    ap = argparse.ArgumentParser(
+        prog="python -m totter.fidelity",
+        description="Compare the engine with recorded real-game runs.",
+    )
+    ap.add_argument("path", help="reference .npz file (e.g. reference/dev/dev.npz)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object instead")
+    ap.add_argument("--threads", type=int, default=None, help="native threads (default: all)")
+    args = ap.parse_args(argv)
+    try:
+        report = run_fidelity(args.path, threads=args.threads)
+    except (ValueError, TypeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(report.to_dict(), allow_nan=False))
+    else:
+        print_report(report)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
