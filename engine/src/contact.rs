@@ -55,9 +55,9 @@ pub fn world_manifold(
     match m.kind {
         ManifoldKind::FaceA => {
             let n = ba.xf.r.mul(m.local_normal);
-            let pp = ba.xf.apply(m.local_point);
+            let pp = ba.xf.apply_flat(m.local_point);
             for i in 0..m.count {
-                let cp = bb.xf.apply(m.points[i].local_point);
+                let cp = bb.xf.apply_flat(m.points[i].local_point);
                 let s = ra - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - rb;
                 pts[i] = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
             }
@@ -65,9 +65,9 @@ pub fn world_manifold(
         }
         ManifoldKind::FaceB => {
             let n = bb.xf.r.mul(m.local_normal);
-            let pp = bb.xf.apply(m.local_point);
+            let pp = bb.xf.apply_flat(m.local_point);
             for i in 0..m.count {
-                let cp = ba.xf.apply(m.points[i].local_point);
+                let cp = ba.xf.apply_flat(m.points[i].local_point);
                 let s = rb - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - ra;
                 pts[i] = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
             }
@@ -285,31 +285,34 @@ impl ContactConstraint {
     }
 
     /// One position iteration for this contact; returns its smallest separation.
+    /// Both points' positions and separations are taken from the transforms
+    /// at the start of the iteration, before either point is corrected.
     pub fn solve_position(&self, bodies: &mut [Body], baumgarte: f64) -> f64 {
         let (ba, bb) = pair_mut(bodies, self.a, self.b);
         let ima = ba.mass * ba.inv_mass;
         let iia = ba.mass * ba.inv_i;
         let imb = bb.mass * bb.inv_mass;
         let iib = bb.mass * bb.inv_i;
+        let (reference, incident) = match self.kind {
+            ManifoldKind::FaceA => (&ba.xf, &bb.xf),
+            ManifoldKind::FaceB => (&bb.xf, &ba.xf),
+        };
+        let n = reference.r.mul(self.local_normal);
+        let pp = reference.apply(self.local_point);
+        let mut points = [Vec2::ZERO; 2];
+        let mut separations = [0.0; 2];
+        for j in 0..self.count {
+            let cp = incident.apply(self.points[j].local_point);
+            separations[j] = (cp.x - pp.x) * n.x + (cp.y - pp.y) * n.y - self.radius;
+            points[j] = cp;
+        }
+        let normal = match self.kind {
+            ManifoldKind::FaceA => n,
+            ManifoldKind::FaceB => Vec2::new(-n.x, -n.y),
+        };
         let mut min_sep = 0.0f64;
         for j in 0..self.count {
-            // The position manifold, from the current transforms.
-            let (normal, point, separation) = match self.kind {
-                ManifoldKind::FaceA => {
-                    let n = ba.xf.r.mul(self.local_normal);
-                    let pp = ba.xf.apply(self.local_point);
-                    let cp = bb.xf.apply(self.points[j].local_point);
-                    let s = (cp.x - pp.x) * n.x + (cp.y - pp.y) * n.y - self.radius;
-                    (n, cp, s)
-                }
-                ManifoldKind::FaceB => {
-                    let n = bb.xf.r.mul(self.local_normal);
-                    let pp = bb.xf.apply(self.local_point);
-                    let cp = ba.xf.apply(self.points[j].local_point);
-                    let s = (cp.x - pp.x) * n.x + (cp.y - pp.y) * n.y - self.radius;
-                    (Vec2::new(-n.x, -n.y), cp, s)
-                }
-            };
+            let (point, separation) = (points[j], separations[j]);
             let rax = point.x - ba.c.x;
             let ray = point.y - ba.c.y;
             let rbx = point.x - bb.c.x;

@@ -48,8 +48,8 @@ impl Rot {
     /// engine uses, so that the last bits agree.
     #[inline]
     pub fn from_angle(angle: f64) -> Rot {
-        let c = libm::cos(angle);
-        let s = libm::sin(angle);
+        let c = angle.cos();
+        let s = angle.sin();
         Rot { c1x: c, c1y: s, c2x: -s, c2y: c }
     }
 
@@ -79,6 +79,16 @@ impl Transform {
     pub fn apply(&self, v: Vec2) -> Vec2 {
         let rv = self.r.mul(v);
         Vec2 { x: self.p.x + rv.x, y: self.p.y + rv.y }
+    }
+
+    /// `p + R*v` summed left to right, `(p.x + R11 v.x) + R12 v.y`: the
+    /// association the game's world-manifold code uses.
+    #[inline]
+    pub fn apply_flat(&self, v: Vec2) -> Vec2 {
+        Vec2 {
+            x: self.p.x + self.r.c1x * v.x + self.r.c2x * v.y,
+            y: self.p.y + self.r.c1y * v.x + self.r.c2y * v.y,
+        }
     }
 
     /// `R^T * (v - p)`.

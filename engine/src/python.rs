@@ -102,6 +102,69 @@ impl NativeGame {
             .collect()
     }
 
+    /// Solver internals of the runner's joints (creation order), for debugging
+    /// against the real game's recorded internals.
+    fn joint_internals(&self) -> Vec<std::collections::HashMap<&'static str, Vec<f64>>> {
+        self.game
+            .layout
+            .joints
+            .iter()
+            .map(|&ji| {
+                let j = &self.game.world.joints[ji];
+                let mut m = std::collections::HashMap::new();
+                m.insert("pivotForce", vec![j.pivot_force.x, j.pivot_force.y]);
+                m.insert("motorForce", vec![j.motor_force]);
+                m.insert("limitForce", vec![j.limit_force]);
+                m.insert("limitPositionImpulse", vec![j.limit_position_impulse]);
+                m.insert("motorMass", vec![j.motor_mass]);
+                m.insert("pivotMass", vec![j.pivot_mass.c1x, j.pivot_mass.c2x, j.pivot_mass.c1y, j.pivot_mass.c2y]);
+                m.insert("localAnchorA", vec![j.local_anchor_a.x, j.local_anchor_a.y]);
+                m.insert("localAnchorB", vec![j.local_anchor_b.x, j.local_anchor_b.y]);
+                m.insert("limitState", vec![j.limit_state as u8 as f64]);
+                m
+            })
+            .collect()
+    }
+
+    /// Touching contacts in world-list order: (body A index, body B index,
+    /// [local point x, y, normal impulse, tangent impulse, key] per point).
+    fn contact_internals(&self) -> Vec<(usize, usize, Vec<Vec<f64>>)> {
+        self.game
+            .world
+            .contacts
+            .iter()
+            .filter(|c| c.touching)
+            .map(|c| {
+                let pts = (0..c.manifold.count)
+                    .map(|k| {
+                        let p = &c.manifold.points[k];
+                        vec![p.local_point.x, p.local_point.y, p.normal_impulse, p.tangent_impulse, p.key as f64]
+                    })
+                    .collect();
+                (c.a, c.b, pts)
+            })
+            .collect()
+    }
+
+    /// The last island's contact constraints: (a, b, count, per point
+    /// [rA.x, rA.y, rB.x, rB.y, normalMass, tangentMass, equalizedMass]).
+    fn constraint_internals(&self) -> Vec<(usize, usize, usize, Vec<Vec<f64>>)> {
+        self.game
+            .world
+            .constraints
+            .iter()
+            .map(|c| {
+                let pts = (0..c.count)
+                    .map(|k| {
+                        let p = &c.points[k];
+                        vec![p.ra.x, p.ra.y, p.rb.x, p.rb.y, p.normal_mass, p.tangent_mass, p.equalized_mass]
+                    })
+                    .collect();
+                (c.a, c.b, c.count, pts)
+            })
+            .collect()
+    }
+
     fn copy(&self) -> NativeGame {
         NativeGame { game: self.game.clone() }
     }

@@ -59,7 +59,7 @@ pub struct World {
     island_contacts: Vec<usize>,
     island_joints: Vec<usize>,
     stack: Vec<usize>,
-    constraints: Vec<ContactConstraint>,
+    pub constraints: Vec<ContactConstraint>,
 }
 
 impl World {
