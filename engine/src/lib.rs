@@ -6,6 +6,7 @@
 //! [`rollout`].
 
 pub mod body;
+pub mod broadphase;
 pub mod collide;
 pub mod contact;
 pub mod math;

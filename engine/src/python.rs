@@ -165,6 +165,12 @@ impl NativeGame {
             .collect()
     }
 
+    /// Every contact (touching or not) in world-list order: (a, b, creation
+    /// sequence number, touching).
+    fn contact_list(&self) -> Vec<(usize, usize, u64, bool)> {
+        self.game.world.contacts.iter().map(|c| (c.a, c.b, c.seq, c.touching)).collect()
+    }
+
     fn copy(&self) -> NativeGame {
         NativeGame { game: self.game.clone() }
     }

@@ -5,6 +5,7 @@
 //! synchronise fixtures → find new contacts.
 
 use crate::body::{Body, BodyDef};
+use crate::broadphase::DynamicTree;
 use crate::collide::{collide_boxes, Manifold};
 use crate::contact::{world_manifold, ContactConstraint, CONTACT_BAUMGARTE};
 use crate::math::{Aabb, Rot, Vec2};
@@ -49,6 +50,10 @@ pub struct World {
     pub contacts: Vec<Contact>,
     next_seq: u64,
     move_buffer: Vec<usize>,
+    tree: DynamicTree,
+    /// Proxy (tree leaf) of each body.
+    proxies: Vec<usize>,
+    query_out: Vec<usize>,
     pub inv_dt0: f64,
     pub velocity_iterations: usize,
     pub position_iterations: usize,
@@ -71,6 +76,9 @@ impl World {
             contacts: Vec::new(),
             next_seq: 0,
             move_buffer: Vec::new(),
+            tree: DynamicTree::new(),
+            proxies: Vec::new(),
+            query_out: Vec::new(),
             inv_dt0: 0.0,
             velocity_iterations: 5,
             position_iterations: 5,
@@ -95,7 +103,9 @@ impl World {
             lo: Vec2::new(b.aabb.lo.x - AABB_EXTENSION, b.aabb.lo.y - AABB_EXTENSION),
             hi: Vec2::new(b.aabb.hi.x + AABB_EXTENSION, b.aabb.hi.y + AABB_EXTENSION),
         };
+        let proxy = self.tree.create_proxy(b.fat_aabb, id);
         self.bodies.push(b);
+        self.proxies.push(proxy);
         self.move_buffer.push(id);
         self.set_position_and_angle(id, def.position, 0.0);
         self.set_position_and_angle(id, def.position, def.angle);
@@ -135,6 +145,8 @@ impl World {
             lo: Vec2::new(b.aabb.lo.x - ex, b.aabb.lo.y - ey),
             hi: Vec2::new(b.aabb.hi.x + ex, b.aabb.hi.y + ey),
         };
+        let fat = b.fat_aabb;
+        self.tree.move_proxy(self.proxies[id], fat);
         self.move_buffer.push(id);
     }
 
@@ -145,23 +157,21 @@ impl World {
     /// Creates the contacts of every moved proxy with the proxies its fat
     /// bounds overlap.
     fn find_new_contacts(&mut self) {
-        let moved = std::mem::take(&mut self.move_buffer);
+        let mut moved = std::mem::take(&mut self.move_buffer);
+        let mut found = std::mem::take(&mut self.query_out);
         for &q in &moved {
-            for other in 0..self.bodies.len() {
+            let fat = self.bodies[q].fat_aabb;
+            self.tree.query(&fat, &mut found);
+            for &other in &found {
                 if other == q {
                     continue;
                 }
-                let (bq, bo) = (&self.bodies[q], &self.bodies[other]);
-                if !bq.fat_aabb.overlaps(&bo.fat_aabb) {
-                    continue;
-                }
-                let (a, b) = if q < other { (q, other) } else { (other, q) };
-                self.add_pair(a, b);
+                self.add_pair(q.min(other), q.max(other));
             }
         }
-        let mut moved = moved;
         moved.clear();
         self.move_buffer = moved;
+        self.query_out = found;
     }
 
     fn add_pair(&mut self, a: usize, b: usize) {
