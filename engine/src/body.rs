@@ -64,6 +64,11 @@ pub struct Body {
     pub a: f64,
     pub c0: Vec2,
     pub a0: f64,
+    /// The rotation at `a0` (saved when positions are integrated).
+    pub r0: Rot,
+    /// Bits of the angle `xf.r` was last computed from: recomputing the
+    /// rotation for an unchanged angle would give the same bits, so skip it.
+    rot_bits: u64,
     pub v: Vec2,
     pub w: f64,
     /// Accumulated force and torque: never cleared, except on falling asleep.
@@ -107,6 +112,8 @@ impl Body {
             a: 0.0,
             c0: Vec2::ZERO,
             a0: 0.0,
+            r0: Rot::IDENTITY,
+            rot_bits: 0.0f64.to_bits(),
             v: Vec2::ZERO,
             w: 0.0,
             force: Vec2::ZERO,
@@ -131,7 +138,11 @@ impl Body {
     /// Recomputes the transform from the sweep (centre = origin for boxes).
     #[inline]
     pub fn synchronize_transform(&mut self) {
-        self.xf.r = Rot::from_angle(self.a);
+        let bits = self.a.to_bits();
+        if bits != self.rot_bits {
+            self.xf.r = Rot::from_angle(self.a);
+            self.rot_bits = bits;
+        }
         self.xf.p = self.c;
     }
 

@@ -325,12 +325,14 @@ impl ContactConstraint {
             ba.c.x -= ima * px;
             ba.c.y -= ima * py;
             ba.a -= iia * (rax * py - ray * px);
-            ba.synchronize_transform();
             bb.c.x += imb * px;
             bb.c.y += imb * py;
             bb.a += iib * (rbx * py - rby * px);
-            bb.synchronize_transform();
         }
+        // Both points were measured before either was corrected, so the
+        // transforms need updating only once.
+        ba.synchronize_transform();
+        bb.synchronize_transform();
         min_sep
     }
 }

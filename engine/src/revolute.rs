@@ -204,8 +204,8 @@ impl RevoluteJoint {
         b2.c.x += b2.inv_mass * imp.x;
         b2.c.y += b2.inv_mass * imp.y;
         b2.a += b2.inv_i * (r2.x * imp.y - r2.y * imp.x);
-        b1.synchronize_transform();
-        b2.synchronize_transform();
+        // The transforms are brought up to date once, below: nothing in
+        // between reads them.
 
         let mut angular_error = 0.0;
         if self.enable_limit && self.limit_state != LimitState::Inactive {
@@ -241,9 +241,9 @@ impl RevoluteJoint {
             }
             b1.a -= b1.inv_i * impulse;
             b2.a += b2.inv_i * impulse;
-            b1.synchronize_transform();
-            b2.synchronize_transform();
         }
+        b1.synchronize_transform();
+        b2.synchronize_transform();
         position_error <= LINEAR_SLOP && angular_error <= ANGULAR_SLOP
     }
 }

@@ -8,7 +8,7 @@ use crate::body::{Body, BodyDef};
 use crate::broadphase::DynamicTree;
 use crate::collide::{collide_boxes, Manifold};
 use crate::contact::{world_manifold, ContactConstraint, CONTACT_BAUMGARTE};
-use crate::math::{Aabb, Rot, Vec2};
+use crate::math::{Aabb, Vec2};
 use crate::revolute::{RevoluteJoint, StepInfo, ANGULAR_SLOP, LINEAR_SLOP};
 
 pub const AABB_EXTENSION: f64 = 0.1;
@@ -116,12 +116,12 @@ impl World {
     pub fn set_position_and_angle(&mut self, id: usize, p: Vec2, angle: f64) {
         {
             let b = &mut self.bodies[id];
-            b.xf.r = Rot::from_angle(angle);
-            b.xf.p = p;
             b.c = p;
             b.c0 = p;
             b.a = angle;
             b.a0 = angle;
+            b.synchronize_transform();
+            b.r0 = b.xf.r;
             let aabb = b.shape.aabb(&b.xf);
             b.aabb = aabb;
         }
@@ -345,7 +345,7 @@ impl World {
             if !b.awake || !b.is_dynamic() {
                 continue;
             }
-            let xf1 = crate::math::Transform { p: b.c0, r: Rot::from_angle(b.a0) };
+            let xf1 = crate::math::Transform { p: b.c0, r: b.r0 };
             let a1 = b.shape.aabb(&xf1);
             let a2 = b.shape.aabb(&b.xf);
             let displacement = Vec2::new(b.xf.p.x - xf1.p.x, b.xf.p.y - xf1.p.y);
@@ -416,6 +416,7 @@ impl World {
             }
             b.c0 = b.c;
             b.a0 = b.a;
+            b.r0 = b.xf.r;
             b.c.x += step.dt * b.v.x;
             b.c.y += step.dt * b.v.y;
             b.a += step.dt * b.w;
