@@ -1,0 +1,239 @@
+"""Speed benchmark: native engine updates per second against a stock pybox2d baseline.
+
+Usage::
+
+    python benchmarks/engine.py [--json] [--quick] [--repeats N]
+
+Workloads (the same schedules for the engine and the baseline, in the same run):
+
+- ``reference``: the 40 schedules of the shared dev reference set, run to 1350 updates
+  (or until the game ends). If the shared set is absent, 40 stand-ins are used instead
+  (its 8 hand-made schedules rebuilt from their description plus 32 seeded random gaits)
+  and the output says so.
+- ``random``: 2000 random Bitmask gaits (20-40 letters from the 16 key subsets, each held
+  150 ms: update k uses letter floor(2k/9) mod L), run until they end (at most 1350).
+
+The native engine runs every schedule on one thread and on all threads (best of
+``--repeats`` timings). The pybox2d baseline (``benchmarks/pybox2d_qwop.py``, driven from
+Python) runs on one thread on a prefix of each workload (the reference schedules truncated
+to 300 updates, the first 200 random gaits). Every rate counts only updates actually
+simulated, so the rates compare although the counts differ.
+
+Headline figures: ``ratio_vs_baseline`` = native one thread / pybox2d one thread and
+``thread_scaling`` = native all threads / native one thread, each the *lower* of the two
+workloads' values. ``--json`` ends stdout with one JSON line holding them and the raw
+figures. ``--quick`` runs a tiny version (a smoke test; its timings mean little).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REFERENCE_DIR = Path(
+    os.environ.get("TOTTER_REFERENCE_DIR", HERE.parents[1] / "shared" / "reference")
+)
+MAX_UPDATES = 1350
+SEED = 2026
+
+
+def bitmask_gait(letters: np.ndarray, n: int) -> np.ndarray:
+    """Masks of a Bitmask gait for ``n`` updates: update k holds letter floor(2k/9) mod L."""
+    k = np.arange(n)
+    return np.asarray(letters, dtype=np.uint8)[(2 * k // 9) % len(letters)]
+
+
+def random_gaits(count: int, rng: np.random.Generator, n: int = MAX_UPDATES) -> np.ndarray:
+    """``count`` random Bitmask gaits (20-40 letters from the 16 masks) as (count, n) uint8."""
+    out = np.empty((count, n), dtype=np.uint8)
+    for i in range(count):
+        out[i] = bitmask_gait(rng.integers(0, 16, size=int(rng.integers(20, 41))), n)
+    return out
+
+
+def _pattern(phases: list[tuple[int, int]], n: int, lead: Sequence[int] = ()) -> np.ndarray:
+    one = [m for m, k in phases for _ in range(k)]
+    seq = list(lead) + one * (n // len(one) + 1)
+    return np.array(seq[:n], dtype=np.uint8)
+
+
+def reference_schedules() -> tuple[np.ndarray, str]:
+    """The dev reference schedules (40, 1350), or stand-ins; and where they came from."""
+    path = REFERENCE_DIR / "dev" / "dev.npz"
+    if path.is_file():
+        with np.load(path) as d:
+            return d["masks"].astype(np.uint8), "dev reference set"
+    n = MAX_UPDATES
+    hand = [_pattern([(m, 1)], n) for m in (0, 8, 4, 2, 1)] + [
+        _pattern([(9, 6), (6, 6)], n),
+        _pattern([(8, 10), (4, 10)], n),
+        _pattern([(10, 6), (5, 6)], n, lead=[6] * 20),
+    ]
+    rest = random_gaits(32, np.random.default_rng(1001), n)
+    return np.vstack([np.array(hand), rest]), "stand-ins (dev reference set not found)"
+
+
+def best_time(fn: Callable[[], int], repeats: int) -> tuple[float, int]:
+    """Runs ``fn`` (returning updates simulated) ``repeats`` times; (best seconds, updates)."""
+    best, updates = float("inf"), 0
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        updates = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, updates
+
+
+def native_figures(
+    schedules: np.ndarray, max_updates: int, threads: int, repeats: int, copies: int = 1
+) -> dict:
+    """Native updates/s on one thread and on ``threads`` threads.
+
+    ``copies`` > 1 runs that many copies of the batch per timed call, for a timing long
+    enough to measure (the rate is unchanged: every copy's updates are counted).
+    """
+    from totter.game import rollout
+
+    schedules = np.tile(schedules, (copies, 1))
+
+    def run(t: int) -> Callable[[], int]:
+        return lambda: int(rollout(schedules, max_updates, loop=False, threads=t).updates.sum())
+
+    run(threads)()  # warm up (spawn state, thread start-up)
+    s1, u1 = best_time(run(1), repeats)
+    sn, un = best_time(run(threads), repeats)
+    return {
+        "schedules": len(schedules) // copies,
+        "copies_per_call": copies,
+        "max_updates": max_updates,
+        "updates": u1,
+        "seconds_1_thread": s1,
+        "updates_per_s_1_thread": u1 / s1,
+        "seconds_all_threads": sn,
+        "updates_per_s_all_threads": un / sn,
+        "thread_scaling": (un / sn) / (u1 / s1),
+    }
+
+
+def baseline_figures(schedules: np.ndarray, max_updates: int, repeats: int) -> dict:
+    """pybox2d updates/s on one thread (Python drives every update)."""
+    import pybox2d_qwop
+
+    s, u = best_time(lambda: pybox2d_qwop.run_many(schedules, max_updates), repeats)
+    return {
+        "schedules": len(schedules),
+        "max_updates": max_updates,
+        "updates": u,
+        "seconds_1_thread": s,
+        "updates_per_s_1_thread": u / s,
+    }
+
+
+def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
+    """Measures every figure; returns the result dict (see the module docstring)."""
+    sys.path.insert(0, str(HERE))
+    try:
+        import Box2D  # noqa: F401
+    except ImportError:
+        raise SystemExit(
+            "error: the baseline needs Box2D: pip install 'box2d==2.3.10' (extra 'bench')"
+        ) from None
+    threads = os.cpu_count() or 1
+    ref, ref_source = reference_schedules()
+    rnd = random_gaits(2000, np.random.default_rng(SEED))
+    if quick:
+        ref, rnd = ref[:8, :120], rnd[:40, :120]
+        base_ref, base_ref_updates, base_rnd = ref[:4], 60, rnd[:8]
+        repeats, ref_copies = repeats or 1, 1
+    else:
+        base_ref, base_ref_updates, base_rnd = ref, 300, rnd[:200]
+        # Most reference runs fall early: 4 copies per call make a measurable timing.
+        repeats, ref_copies = repeats or 3, 4
+    workloads = {
+        "reference": (ref, ref_copies, base_ref, base_ref_updates),
+        "random": (rnd, 1, base_rnd, rnd.shape[1]),
+    }
+    out: dict = {
+        "quick": quick,
+        "threads_all": threads,
+        "repeats": repeats,
+        "reference_source": ref_source,
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "workloads": {},
+    }
+    for name, (native_s, copies, base_s, base_max) in workloads.items():
+        nat = native_figures(native_s, native_s.shape[1], threads, repeats, copies)
+        base = baseline_figures(base_s, base_max, 1)
+        out["workloads"][name] = {
+            "native": nat,
+            "pybox2d": base,
+            "ratio_vs_baseline": nat["updates_per_s_1_thread"] / base["updates_per_s_1_thread"],
+            "thread_scaling": nat["thread_scaling"],
+        }
+    w = out["workloads"].values()
+    out["ratio_vs_baseline"] = min(x["ratio_vs_baseline"] for x in w)
+    out["thread_scaling"] = min(x["thread_scaling"] for x in w)
+    return out
+
+
+def print_lines(res: dict) -> None:
+    """Human-readable lines, one per measured figure."""
+    print(
+        f"threads: 1 and {res['threads_all']} (all); best of {res['repeats']}; "
+        f"reference schedules: {res['reference_source']}"
+        + ("; QUICK run, timings not meaningful" if res["quick"] else "")
+    )
+    for name, w in res["workloads"].items():
+        n, b = w["native"], w["pybox2d"]
+        print(
+            f"{name:9s} native  1 thread : {n['updates_per_s_1_thread']:>12,.0f} updates/s "
+            f"({n['updates']:,} updates, {n['schedules']} schedules"
+            + (f" x{n['copies_per_call']} per call" if n["copies_per_call"] > 1 else "")
+            + ")"
+        )
+        print(
+            f"{name:9s} native  {res['threads_all']} threads: "
+            f"{n['updates_per_s_all_threads']:>12,.0f} updates/s"
+        )
+        print(
+            f"{name:9s} pybox2d 1 thread : {b['updates_per_s_1_thread']:>12,.0f} updates/s "
+            f"({b['updates']:,} updates, {b['schedules']} schedules, "
+            f"at most {b['max_updates']} updates each)"
+        )
+        print(
+            f"{name:9s} ratio native/pybox2d (1 thread): {w['ratio_vs_baseline']:.1f}x; "
+            f"all threads / 1 thread: {w['thread_scaling']:.2f}x"
+        )
+    print(
+        f"ratio_vs_baseline (lower of the two): {res['ratio_vs_baseline']:.1f}x; "
+        f"thread_scaling (lower of the two): {res['thread_scaling']:.2f}x"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry."""
+    ap = argparse.ArgumentParser(description="Native engine vs pybox2d: updates per second.")
+    ap.add_argument("--json", action="store_true", help="end stdout with one JSON line")
+    ap.add_argument("--quick", action="store_true", help="tiny run (smoke test)")
+    ap.add_argument("--repeats", type=int, default=None, help="timings per native figure")
+    args = ap.parse_args(argv)
+    if args.repeats is not None and args.repeats < 1:
+        ap.error("--repeats must be at least 1")
+    res = run_benchmark(quick=args.quick, repeats=args.repeats)
+    print_lines(res)
+    if args.json:
+        print(json.dumps(res))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,50 @@
+"""Smoke test of ``benchmarks/engine.py --quick --json``: it runs and reports its figures.
+
+Only the JSON keys and the sanity of the counts are checked, never the timings.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "engine.py"
+
+pytestmark = pytest.mark.skipif(
+    importlib.util.find_spec("Box2D") is None,
+    reason="the pybox2d baseline needs Box2D: pip install 'box2d==2.3.10' (extra 'bench')",
+)
+
+
+def test_quick_benchmark_json():
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--quick", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert any("updates/s" in line for line in lines[:-1]), "no human-readable lines"
+    res = json.loads(lines[-1])
+    assert res["quick"] is True
+    for key in ("ratio_vs_baseline", "thread_scaling", "threads_all", "workloads"):
+        assert key in res, key
+    assert res["ratio_vs_baseline"] > 0 and res["thread_scaling"] > 0
+    assert set(res["workloads"]) == {"reference", "random"}
+    for w in res["workloads"].values():
+        nat, base = w["native"], w["pybox2d"]
+        for key in ("updates_per_s_1_thread", "updates_per_s_all_threads", "thread_scaling"):
+            assert nat[key] > 0, key
+        assert base["updates_per_s_1_thread"] > 0
+        assert nat["updates"] >= nat["schedules"] and base["updates"] >= base["schedules"]
+        assert w["ratio_vs_baseline"] > 0
+    assert res["ratio_vs_baseline"] == min(
+        w["ratio_vs_baseline"] for w in res["workloads"].values()
+    )
