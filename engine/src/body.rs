@@ -98,7 +98,10 @@ impl Body {
             // The centre of mass is the origin, so no parallel-axis term.
             inv_i = 1.0 / inertia;
         }
-        let xf = Transform { p: Vec2::ZERO, r: Rot::IDENTITY };
+        let xf = Transform {
+            p: Vec2::ZERO,
+            r: Rot::IDENTITY,
+        };
         let aabb = shape.aabb(&xf);
         Body {
             kind: def.kind,

@@ -39,11 +39,25 @@ pub struct DynamicTree {
 
 impl DynamicTree {
     pub fn new() -> DynamicTree {
-        DynamicTree { nodes: Vec::new(), free: Vec::new(), root: NULL, stack: Vec::new() }
+        DynamicTree {
+            nodes: Vec::new(),
+            free: Vec::new(),
+            root: NULL,
+            stack: Vec::new(),
+        }
     }
 
     fn allocate(&mut self) -> usize {
-        let node = Node { aabb: Aabb { lo: Vec2::ZERO, hi: Vec2::ZERO }, parent: NULL, child1: NULL, child2: NULL, body: NULL };
+        let node = Node {
+            aabb: Aabb {
+                lo: Vec2::ZERO,
+                hi: Vec2::ZERO,
+            },
+            parent: NULL,
+            child1: NULL,
+            child2: NULL,
+            body: NULL,
+        };
         // Freed nodes are reused last-in, first-out.
         if let Some(id) = self.free.pop() {
             self.nodes[id] = node;
@@ -126,8 +140,11 @@ impl DynamicTree {
         }
         let node2 = self.nodes[leaf].parent;
         let node1 = self.nodes[node2].parent;
-        let sibling =
-            if self.nodes[node2].child1 == leaf { self.nodes[node2].child2 } else { self.nodes[node2].child1 };
+        let sibling = if self.nodes[node2].child1 == leaf {
+            self.nodes[node2].child2
+        } else {
+            self.nodes[node2].child1
+        };
         self.free.push(node2);
         if node1 == NULL {
             self.root = sibling;

@@ -49,9 +49,11 @@ impl BoxShape {
             let e2 = self.vertices[(i + 1) % 4];
             let d = e1.x * e2.y - e1.y * e2.x;
             area += 0.5 * d;
-            let intx2 = k_inv3 * (0.25 * (e1.x * e1.x + e2.x * e1.x + e2.x * e2.x) + (0.0 * e1.x + 0.0 * e2.x))
+            let intx2 = k_inv3
+                * (0.25 * (e1.x * e1.x + e2.x * e1.x + e2.x * e2.x) + (0.0 * e1.x + 0.0 * e2.x))
                 + 0.5 * 0.0 * 0.0;
-            let inty2 = k_inv3 * (0.25 * (e1.y * e1.y + e2.y * e1.y + e2.y * e2.y) + (0.0 * e1.y + 0.0 * e2.y))
+            let inty2 = k_inv3
+                * (0.25 * (e1.y * e1.y + e2.y * e1.y + e2.y * e2.y) + (0.0 * e1.y + 0.0 * e2.y))
                 + 0.5 * 0.0 * 0.0;
             inertia += d * (intx2 + inty2);
         }
@@ -127,7 +129,13 @@ fn feature_key(reference_edge: usize, incident_edge: usize, incident_vertex: u32
 }
 
 /// Separation of `poly2` from edge `edge1` of `poly1`.
-fn edge_separation(p1: &BoxShape, xf1: &Transform, edge1: usize, p2: &BoxShape, xf2: &Transform) -> f64 {
+fn edge_separation(
+    p1: &BoxShape,
+    xf1: &Transform,
+    edge1: usize,
+    p2: &BoxShape,
+    xf2: &Transform,
+) -> f64 {
     let n_world = xf1.r.mul(p1.normals[edge1]);
     let n = xf2.r.mul_t(n_world);
     let mut index = 0;
@@ -146,7 +154,12 @@ fn edge_separation(p1: &BoxShape, xf1: &Transform, edge1: usize, p2: &BoxShape, 
 
 /// The edge of `p1` with the largest separation from `p2`, by hill climbing
 /// from the edge facing `p2`'s centre.
-fn find_max_separation(p1: &BoxShape, xf1: &Transform, p2: &BoxShape, xf2: &Transform) -> (usize, f64) {
+fn find_max_separation(
+    p1: &BoxShape,
+    xf1: &Transform,
+    p2: &BoxShape,
+    xf2: &Transform,
+) -> (usize, f64) {
     // Both centroids are the body origins.
     let d = Vec2::new(xf2.p.x - xf1.p.x, xf2.p.y - xf1.p.y);
     let d_local = xf1.r.mul_t(d);
@@ -199,7 +212,13 @@ fn find_max_separation(p1: &BoxShape, xf1: &Transform, p2: &BoxShape, xf2: &Tran
     (best_edge, best_sep)
 }
 
-fn find_incident_edge(p1: &BoxShape, xf1: &Transform, edge1: usize, p2: &BoxShape, xf2: &Transform) -> [ClipVertex; 2] {
+fn find_incident_edge(
+    p1: &BoxShape,
+    xf1: &Transform,
+    edge1: usize,
+    p2: &BoxShape,
+    xf2: &Transform,
+) -> [ClipVertex; 2] {
     let n = xf2.r.mul_t(xf1.r.mul(p1.normals[edge1]));
     let mut index = 0;
     let mut min_dot = f64::MAX;
@@ -213,8 +232,14 @@ fn find_incident_edge(p1: &BoxShape, xf1: &Transform, edge1: usize, p2: &BoxShap
     let i1 = index;
     let i2 = if i1 + 1 < 4 { i1 + 1 } else { 0 };
     [
-        ClipVertex { v: xf2.apply(p2.vertices[i1]), key: feature_key(edge1, i1, 0) },
-        ClipVertex { v: xf2.apply(p2.vertices[i2]), key: feature_key(edge1, i2, 1) },
+        ClipVertex {
+            v: xf2.apply(p2.vertices[i1]),
+            key: feature_key(edge1, i1, 0),
+        },
+        ClipVertex {
+            v: xf2.apply(p2.vertices[i2]),
+            key: feature_key(edge1, i2, 1),
+        },
     ]
 }
 

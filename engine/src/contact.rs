@@ -44,32 +44,26 @@ pub struct ContactConstraint {
 
 /// World-space normal and points of a manifold: each point midway between
 /// the two skin surfaces.
-pub fn world_manifold(
-    m: &Manifold,
-    ba: &Body,
-    ra: f64,
-    bb: &Body,
-    rb: f64,
-) -> (Vec2, [Vec2; 2]) {
+pub fn world_manifold(m: &Manifold, ba: &Body, ra: f64, bb: &Body, rb: f64) -> (Vec2, [Vec2; 2]) {
     let mut pts = [Vec2::ZERO; 2];
     match m.kind {
         ManifoldKind::FaceA => {
             let n = ba.xf.r.mul(m.local_normal);
             let pp = ba.xf.apply_flat(m.local_point);
-            for i in 0..m.count {
-                let cp = bb.xf.apply_flat(m.points[i].local_point);
+            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
+                let cp = bb.xf.apply_flat(mp.local_point);
                 let s = ra - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - rb;
-                pts[i] = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
+                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
             }
             (n, pts)
         }
         ManifoldKind::FaceB => {
             let n = bb.xf.r.mul(m.local_normal);
             let pp = bb.xf.apply_flat(m.local_point);
-            for i in 0..m.count {
-                let cp = ba.xf.apply_flat(m.points[i].local_point);
+            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
+                let cp = ba.xf.apply_flat(mp.local_point);
                 let s = rb - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - ra;
-                pts[i] = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
+                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
             }
             // Ensure the normal points from A to B.
             (Vec2::new(-n.x, -n.y), pts)
@@ -79,13 +73,23 @@ pub fn world_manifold(
 
 impl ContactConstraint {
     #[allow(clippy::too_many_arguments)]
-    pub fn new(contact: usize, a: usize, b: usize, m: &Manifold, bodies: &[Body]) -> ContactConstraint {
+    pub fn new(
+        contact: usize,
+        a: usize,
+        b: usize,
+        m: &Manifold,
+        bodies: &[Body],
+    ) -> ContactConstraint {
         let ba = &bodies[a];
         let bb = &bodies[b];
         let ra = ba.shape.radius;
         let rb = bb.shape.radius;
         let friction = (ba.friction * bb.friction).sqrt();
-        let restitution = if ba.restitution > bb.restitution { ba.restitution } else { bb.restitution };
+        let restitution = if ba.restitution > bb.restitution {
+            ba.restitution
+        } else {
+            bb.restitution
+        };
         let (normal, wp) = world_manifold(m, ba, ra, bb, rb);
         let mut cc = ContactConstraint {
             contact,
@@ -104,14 +108,12 @@ impl ContactConstraint {
             normal_mass: Mat22::default(),
         };
         let (nx, ny) = (normal.x, normal.y);
-        for k in 0..m.count {
-            let mp = &m.points[k];
-            let p = &mut cc.points[k];
+        for ((p, mp), w) in cc.points.iter_mut().zip(&m.points[..m.count]).zip(wp) {
             p.normal_impulse = mp.normal_impulse;
             p.tangent_impulse = mp.tangent_impulse;
             p.local_point = mp.local_point;
-            p.ra = Vec2::new(wp[k].x - ba.c.x, wp[k].y - ba.c.y);
-            p.rb = Vec2::new(wp[k].x - bb.c.x, wp[k].y - bb.c.y);
+            p.ra = Vec2::new(w.x - ba.c.x, w.y - ba.c.y);
+            p.rb = Vec2::new(w.x - bb.c.x, w.y - bb.c.y);
             let mut rn_a = p.ra.x * ny - p.ra.y * nx;
             let mut rn_b = p.rb.x * ny - p.rb.y * nx;
             rn_a *= rn_a;
@@ -148,7 +150,12 @@ impl ContactConstraint {
             let k12 = ima + imb + iia * rn1a * rn2a + iib * rn1b * rn2b;
             const MAX_CONDITION_NUMBER: f64 = 100.0;
             if k11 * k11 < MAX_CONDITION_NUMBER * (k11 * k22 - k12 * k12) {
-                cc.k = Mat22 { c1x: k11, c1y: k12, c2x: k12, c2y: k22 };
+                cc.k = Mat22 {
+                    c1x: k11,
+                    c1y: k12,
+                    c2x: k12,
+                    c2y: k22,
+                };
                 cc.normal_mass = cc.k.inverse();
             } else {
                 cc.count = 1;
@@ -317,8 +324,16 @@ impl ContactConstraint {
             let ray = point.y - ba.c.y;
             let rbx = point.x - bb.c.x;
             let rby = point.y - bb.c.y;
-            min_sep = if min_sep < separation { min_sep } else { separation };
-            let c = clamp(baumgarte * (separation + LINEAR_SLOP), -MAX_LINEAR_CORRECTION, 0.0);
+            min_sep = if min_sep < separation {
+                min_sep
+            } else {
+                separation
+            };
+            let c = clamp(
+                baumgarte * (separation + LINEAR_SLOP),
+                -MAX_LINEAR_CORRECTION,
+                0.0,
+            );
             let impulse = -self.points[j].equalized_mass * c;
             let px = impulse * normal.x;
             let py = impulse * normal.y;

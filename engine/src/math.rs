@@ -41,7 +41,12 @@ pub struct Rot {
 }
 
 impl Rot {
-    pub const IDENTITY: Rot = Rot { c1x: 1.0, c1y: 0.0, c2x: -0.0, c2y: 1.0 };
+    pub const IDENTITY: Rot = Rot {
+        c1x: 1.0,
+        c1y: 0.0,
+        c2x: -0.0,
+        c2y: 1.0,
+    };
 
     /// The rotation by `angle` radians. Uses fdlibm-style sine and cosine
     /// (the `libm` crate), the same family of routines the game's JavaScript
@@ -50,19 +55,30 @@ impl Rot {
     pub fn from_angle(angle: f64) -> Rot {
         let c = angle.cos();
         let s = angle.sin();
-        Rot { c1x: c, c1y: s, c2x: -s, c2y: c }
+        Rot {
+            c1x: c,
+            c1y: s,
+            c2x: -s,
+            c2y: c,
+        }
     }
 
     /// `R * v`.
     #[inline]
     pub fn mul(&self, v: Vec2) -> Vec2 {
-        Vec2 { x: self.c1x * v.x + self.c2x * v.y, y: self.c1y * v.x + self.c2y * v.y }
+        Vec2 {
+            x: self.c1x * v.x + self.c2x * v.y,
+            y: self.c1y * v.x + self.c2y * v.y,
+        }
     }
 
     /// `R^T * v`.
     #[inline]
     pub fn mul_t(&self, v: Vec2) -> Vec2 {
-        Vec2 { x: v.x * self.c1x + v.y * self.c1y, y: v.x * self.c2x + v.y * self.c2y }
+        Vec2 {
+            x: v.x * self.c1x + v.y * self.c1y,
+            y: v.x * self.c2x + v.y * self.c2y,
+        }
     }
 }
 
@@ -78,7 +94,10 @@ impl Transform {
     #[inline]
     pub fn apply(&self, v: Vec2) -> Vec2 {
         let rv = self.r.mul(v);
-        Vec2 { x: self.p.x + rv.x, y: self.p.y + rv.y }
+        Vec2 {
+            x: self.p.x + rv.x,
+            y: self.p.y + rv.y,
+        }
     }
 
     /// `p + R*v` summed left to right, `(p.x + R11 v.x) + R12 v.y`: the
@@ -94,7 +113,10 @@ impl Transform {
     /// `R^T * (v - p)`.
     #[inline]
     pub fn apply_inv(&self, v: Vec2) -> Vec2 {
-        self.r.mul_t(Vec2 { x: v.x - self.p.x, y: v.y - self.p.y })
+        self.r.mul_t(Vec2 {
+            x: v.x - self.p.x,
+            y: v.y - self.p.y,
+        })
     }
 }
 
@@ -116,7 +138,12 @@ impl Mat22 {
         if det != 0.0 {
             det = 1.0 / det;
         }
-        Mat22 { c1x: det * d, c2x: -det * b, c1y: -det * c, c2y: det * a }
+        Mat22 {
+            c1x: det * d,
+            c2x: -det * b,
+            c1y: -det * c,
+            c2y: det * a,
+        }
     }
 
     /// Solves `A x = b`.
@@ -126,7 +153,10 @@ impl Mat22 {
         if det != 0.0 {
             det = 1.0 / det;
         }
-        Vec2 { x: det * (a22 * bx - a12 * by), y: det * (a11 * by - a21 * bx) }
+        Vec2 {
+            x: det * (a22 * bx - a12 * by),
+            y: det * (a11 * by - a21 * bx),
+        }
     }
 }
 

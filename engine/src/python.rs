@@ -83,12 +83,19 @@ impl NativeGame {
     /// Centre x of the three floor segments.
     #[getter]
     fn track_x(&self) -> Vec<f64> {
-        self.game.layout.track.iter().map(|&i| self.game.world.bodies[i].c.x).collect()
+        self.game
+            .layout
+            .track
+            .iter()
+            .map(|&i| self.game.world.bodies[i].c.x)
+            .collect()
     }
     /// Bit i set = part i is awake.
     #[getter]
     fn awake_mask(&self) -> u32 {
-        (0..12).filter(|&p| self.game.part(p).awake).fold(0, |m, p| m | (1 << p))
+        (0..12)
+            .filter(|&p| self.game.part(p).awake)
+            .fold(0, |m, p| m | (1 << p))
     }
     /// (x, y, angle) of the hurdle's base and top.
     #[getter]
@@ -117,7 +124,15 @@ impl NativeGame {
                 m.insert("limitForce", vec![j.limit_force]);
                 m.insert("limitPositionImpulse", vec![j.limit_position_impulse]);
                 m.insert("motorMass", vec![j.motor_mass]);
-                m.insert("pivotMass", vec![j.pivot_mass.c1x, j.pivot_mass.c2x, j.pivot_mass.c1y, j.pivot_mass.c2y]);
+                m.insert(
+                    "pivotMass",
+                    vec![
+                        j.pivot_mass.c1x,
+                        j.pivot_mass.c2x,
+                        j.pivot_mass.c1y,
+                        j.pivot_mass.c2y,
+                    ],
+                );
                 m.insert("localAnchorA", vec![j.local_anchor_a.x, j.local_anchor_a.y]);
                 m.insert("localAnchorB", vec![j.local_anchor_b.x, j.local_anchor_b.y]);
                 m.insert("limitState", vec![j.limit_state as u8 as f64]);
@@ -138,7 +153,13 @@ impl NativeGame {
                 let pts = (0..c.manifold.count)
                     .map(|k| {
                         let p = &c.manifold.points[k];
-                        vec![p.local_point.x, p.local_point.y, p.normal_impulse, p.tangent_impulse, p.key as f64]
+                        vec![
+                            p.local_point.x,
+                            p.local_point.y,
+                            p.normal_impulse,
+                            p.tangent_impulse,
+                            p.key as f64,
+                        ]
                     })
                     .collect();
                 (c.a, c.b, pts)
@@ -157,7 +178,15 @@ impl NativeGame {
                 let pts = (0..c.count)
                     .map(|k| {
                         let p = &c.points[k];
-                        vec![p.ra.x, p.ra.y, p.rb.x, p.rb.y, p.normal_mass, p.tangent_mass, p.equalized_mass]
+                        vec![
+                            p.ra.x,
+                            p.ra.y,
+                            p.rb.x,
+                            p.rb.y,
+                            p.normal_mass,
+                            p.tangent_mass,
+                            p.equalized_mass,
+                        ]
                     })
                     .collect();
                 (c.a, c.b, c.count, pts)
@@ -168,11 +197,18 @@ impl NativeGame {
     /// Every contact (touching or not) in world-list order: (a, b, creation
     /// sequence number, touching).
     fn contact_list(&self) -> Vec<(usize, usize, u64, bool)> {
-        self.game.world.contacts.iter().map(|c| (c.a, c.b, c.seq, c.touching)).collect()
+        self.game
+            .world
+            .contacts
+            .iter()
+            .map(|c| (c.a, c.b, c.seq, c.touching))
+            .collect()
     }
 
     fn copy(&self) -> NativeGame {
-        NativeGame { game: self.game.clone() }
+        NativeGame {
+            game: self.game.clone(),
+        }
     }
 }
 
@@ -197,14 +233,27 @@ fn rollout<'py>(
     trace: bool,
     threads: Option<usize>,
 ) -> PyResult<RolloutOutput<'py>> {
-    let owned: Vec<Vec<u8>> = schedules.iter().map(|s| s.as_slice().map(|x| x.to_vec())).collect::<Result<_, _>>()?;
+    let owned: Vec<Vec<u8>> = schedules
+        .iter()
+        .map(|s| s.as_slice().map(|x| x.to_vec()))
+        .collect::<Result<_, _>>()?;
     let n = owned.len();
     let threads = threads.unwrap_or_else(default_threads);
     let per = (max_updates + 1) * 72;
-    let mut trace_buf: Option<Vec<f64>> = if trace { Some(vec![f64::NAN; n * per]) } else { None };
+    let mut trace_buf: Option<Vec<f64>> = if trace {
+        Some(vec![f64::NAN; n * per])
+    } else {
+        None
+    };
     let results = py.allow_threads(|| {
         let refs: Vec<&[u8]> = owned.iter().map(|v| v.as_slice()).collect();
-        run_many(&refs, max_updates, looped, threads, trace_buf.as_deref_mut())
+        run_many(
+            &refs,
+            max_updates,
+            looped,
+            threads,
+            trace_buf.as_deref_mut(),
+        )
     });
     let status: Vec<u8> = results.iter().map(|r| r.outcome as u8).collect();
     let updates: Vec<i32> = results.iter().map(|r| r.updates as i32).collect();

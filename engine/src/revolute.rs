@@ -64,7 +64,12 @@ pub(crate) fn pair_mut(bodies: &mut [Body], i: usize, j: usize) -> (&mut Body, &
 }
 
 fn effective_mass(inv_m1: f64, inv_m2: f64, inv_i1: f64, inv_i2: f64, r1: Vec2, r2: Vec2) -> Mat22 {
-    let k1 = Mat22 { c1x: inv_m1 + inv_m2, c2x: 0.0, c1y: 0.0, c2y: inv_m1 + inv_m2 };
+    let k1 = Mat22 {
+        c1x: inv_m1 + inv_m2,
+        c2x: 0.0,
+        c1y: 0.0,
+        c2y: inv_m1 + inv_m2,
+    };
     let k2 = Mat22 {
         c1x: inv_i1 * r1.y * r1.y,
         c2x: -inv_i1 * r1.x * r1.y,
@@ -156,7 +161,11 @@ impl RevoluteJoint {
             let cdot = b2.w - b1.w - self.motor_speed;
             let mut force = -step.inv_dt * self.motor_mass * cdot;
             let old = self.motor_force;
-            self.motor_force = clamp(self.motor_force + force, -self.max_motor_torque, self.max_motor_torque);
+            self.motor_force = clamp(
+                self.motor_force + force,
+                -self.max_motor_torque,
+                self.max_motor_torque,
+            );
             force = self.motor_force - old;
             b1.w -= b1.inv_i * step.dt * force;
             b2.w += b2.inv_i * step.dt * force;

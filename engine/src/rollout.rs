@@ -4,7 +4,7 @@
 
 use crate::qwop::{Game, Status};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,7 +49,12 @@ pub fn mask_at(schedule: &[u8], u: usize, looped: bool) -> u8 {
 /// `trace`, when given, receives the state after every update (index 0 =
 /// spawn), `(max_updates + 1) * 72` values; entries after the end are left
 /// as they are (the caller fills them with NaN).
-pub fn run_one(schedule: &[u8], max_updates: usize, looped: bool, mut trace: Option<&mut [f64]>) -> RunResult {
+pub fn run_one(
+    schedule: &[u8],
+    max_updates: usize,
+    looped: bool,
+    mut trace: Option<&mut [f64]>,
+) -> RunResult {
     let mut game = spawn_game();
     if let Some(t) = trace.as_deref_mut() {
         write_state(&game, &mut t[0..72]);
@@ -71,7 +76,12 @@ pub fn run_one(schedule: &[u8], max_updates: usize, looped: bool, mut trace: Opt
             break;
         }
     }
-    RunResult { outcome, updates, distance: game.score, game_seconds: game.score_time }
+    RunResult {
+        outcome,
+        updates,
+        distance: game.score,
+        game_seconds: game.score_time,
+    }
 }
 
 fn write_state(game: &Game, out: &mut [f64]) {
@@ -83,11 +93,18 @@ fn write_state(game: &Game, out: &mut [f64]) {
 
 /// The number of threads to use when the caller does not say.
 pub fn default_threads() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
 }
 
+/// One run's output slot: its result and, when traced, its part of the trace.
+type Slot<'a> = (Option<RunResult>, Option<&'a mut [f64]>);
+
 /// Runs every schedule; `trace`, when given, holds `(max_updates + 1) * 72`
-/// values per schedule.
+/// values per schedule. Threads take runs one at a time from a shared
+/// counter; each run writes only its own slot, so the output does not depend
+/// on the schedule of threads.
 pub fn run_many(
     schedules: &[&[u8]],
     max_updates: usize,
@@ -98,20 +115,14 @@ pub fn run_many(
     let n = schedules.len();
     let per = (max_updates + 1) * 72;
     let threads = threads.max(1).min(n.max(1));
-    let mut results: Vec<Option<RunResult>> = vec![None; n];
-    let next = AtomicUsize::new(0);
-    // Split the outputs into per-run slots so that threads write disjoint memory.
-    let mut trace_slots: Vec<Option<&mut [f64]>> = match trace {
-        Some(t) => t.chunks_mut(per).map(Some).collect(),
-        None => (0..n).map(|_| None).collect(),
+    let slots: Vec<Mutex<Slot>> = match trace {
+        Some(t) => t
+            .chunks_mut(per)
+            .map(|c| Mutex::new((None, Some(c))))
+            .collect(),
+        None => (0..n).map(|_| Mutex::new((None, None))).collect(),
     };
-    let slots: Vec<(usize, &mut Option<RunResult>, Option<&mut [f64]>)> = results
-        .iter_mut()
-        .zip(trace_slots.iter_mut())
-        .enumerate()
-        .map(|(i, (r, t))| (i, r, t.take()))
-        .collect();
-    let slots = std::sync::Mutex::new(slots.into_iter().map(Some).collect::<Vec<_>>());
+    let next = AtomicUsize::new(0);
     std::thread::scope(|scope| {
         for _ in 0..threads {
             scope.spawn(|| loop {
@@ -119,12 +130,19 @@ pub fn run_many(
                 if i >= n {
                     break;
                 }
-                let slot = slots.lock().unwrap()[i].take();
-                let Some((idx, out, tr)) = slot else { break };
-                *out = Some(run_one(schedules[idx], max_updates, looped, tr));
+                let mut slot = slots[i].lock().expect("a run's slot is never poisoned");
+                let result = run_one(schedules[i], max_updates, looped, slot.1.as_deref_mut());
+                slot.0 = Some(result);
             });
         }
     });
-    drop(slots);
-    results.into_iter().map(|r| r.expect("every run completes")).collect()
+    slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .expect("a run's slot is never poisoned")
+                .0
+                .expect("every run completes")
+        })
+        .collect()
 }

@@ -182,7 +182,11 @@ impl World {
         if !ba.filter.collides(&bb.filter) {
             return;
         }
-        if self.joints.iter().any(|j| (j.a == a && j.b == b) || (j.a == b && j.b == a)) {
+        if self
+            .joints
+            .iter()
+            .any(|j| (j.a == a && j.b == b) || (j.a == b && j.b == a))
+        {
             return;
         }
         if self.contact_index(a, b).is_some() {
@@ -192,7 +196,14 @@ impl World {
         self.next_seq += 1;
         self.contacts.insert(
             0,
-            Contact { a, b, seq, manifold: Manifold::default(), touching: false, island: false },
+            Contact {
+                a,
+                b,
+                seq,
+                manifold: Manifold::default(),
+                touching: false,
+                island: false,
+            },
         );
     }
 
@@ -238,7 +249,11 @@ impl World {
             if touching && !was_touching {
                 let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
                 let (_, pts) = world_manifold(&m, ba, ba.shape.radius, bb, bb.shape.radius);
-                let max_x = if pts[0].x > pts[1].x { pts[0].x } else { pts[1].x };
+                let max_x = if pts[0].x > pts[1].x {
+                    pts[0].x
+                } else {
+                    pts[1].x
+                };
                 self.events.push(BeginContact { a, b, max_x });
             }
             let c = &mut self.contacts[i];
@@ -369,7 +384,13 @@ impl World {
         self.constraints.clear();
         for &ci in &self.island_contacts {
             let c = &self.contacts[ci];
-            self.constraints.push(ContactConstraint::new(ci, c.a, c.b, &c.manifold, &self.bodies));
+            self.constraints.push(ContactConstraint::new(
+                ci,
+                c.a,
+                c.b,
+                &c.manifold,
+                &self.bodies,
+            ));
         }
         for cc in self.constraints.iter_mut() {
             cc.warm_start(&mut self.bodies, step);
@@ -412,7 +433,11 @@ impl World {
             }
             let rot = step.dt * b.w;
             if rot * rot > max_rotation_sq {
-                b.w = if b.w < 0.0 { -MAX_ROTATION * step.inv_dt } else { MAX_ROTATION * step.inv_dt };
+                b.w = if b.w < 0.0 {
+                    -MAX_ROTATION * step.inv_dt
+                } else {
+                    MAX_ROTATION * step.inv_dt
+                };
             }
             b.c0 = b.c;
             b.a0 = b.a;
@@ -452,7 +477,11 @@ impl World {
                     min_sleep = 0.0;
                 } else {
                     b.sleep_time += step.dt;
-                    min_sleep = if min_sleep < b.sleep_time { min_sleep } else { b.sleep_time };
+                    min_sleep = if min_sleep < b.sleep_time {
+                        min_sleep
+                    } else {
+                        b.sleep_time
+                    };
                 }
             }
             if min_sleep >= TIME_TO_SLEEP {

@@ -51,18 +51,126 @@ struct PartSpec {
 
 /// In the game's creation order.
 const PARTS: [PartSpec; 12] = [
-    PartSpec { part: 0, hx: 3.275, hy: 1.425, x: 2.5111726226000157, y: -1.8709517533957938, angle: -1.2514497119301329, density: 1.0, friction: 0.2 },
-    PartSpec { part: 1, hx: 1.075, hy: 1.325, x: 3.888130278719558, y: -5.621802929095265, angle: 0.06448415835225099, density: 1.0, friction: 0.2 },
-    PartSpec { part: 3, hx: 1.75, hy: 0.55, x: 5.830008603424893, y: -2.8733539631159584, angle: -1.2049772618421237, density: 1.0, friction: 0.2 },
-    PartSpec { part: 4, hx: 2.525, hy: 1.0, x: 2.5648987628203876, y: 1.648090668682522, angle: -2.0177234426823394, density: 1.0, friction: 0.2 },
-    PartSpec { part: 2, hx: 1.85, hy: 0.625, x: 4.417861014480877, y: -2.806563606410589, angle: 0.9040095895272826, density: 1.0, friction: 0.2 },
-    PartSpec { part: 5, hx: 2.5, hy: 0.75, x: 3.12585731974087, y: 5.525511655361298, angle: -1.5903971528225265, density: 1.0, friction: 0.2 },
-    PartSpec { part: 6, hx: 1.35, hy: 0.675, x: 3.926921842806667, y: 8.08884032049622, angle: 0.12027524643408766, density: 3.0, friction: 1.5 },
-    PartSpec { part: 8, hx: 2.225, hy: 0.675, x: 0.4078206420797428, y: -1.0599953233084172, angle: -1.7553358283857299, density: 1.0, friction: 0.2 },
-    PartSpec { part: 7, hx: 1.95, hy: 0.75, x: 1.1812303663272852, y: -3.5000256518601014, angle: -0.5222217404634386, density: 1.0, friction: 0.2 },
-    PartSpec { part: 10, hx: 2.5, hy: 0.75, x: -0.07253905736790486, y: 5.347881871063159, angle: -0.7588859967104447, density: 1.0, friction: 0.2 },
-    PartSpec { part: 11, hx: 1.35, hy: 0.725, x: -1.1254742643908706, y: 7.567193169625567, angle: 0.5897605418219602, density: 3.0, friction: 1.5 },
-    PartSpec { part: 9, hx: 2.65, hy: 1.0, x: 1.6120186135678773, y: 2.0615320561881516, angle: 1.4849422964528027, density: 1.0, friction: 0.2 },
+    PartSpec {
+        part: 0,
+        hx: 3.275,
+        hy: 1.425,
+        x: 2.5111726226000157,
+        y: -1.8709517533957938,
+        angle: -1.2514497119301329,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 1,
+        hx: 1.075,
+        hy: 1.325,
+        x: 3.888130278719558,
+        y: -5.621802929095265,
+        angle: 0.06448415835225099,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 3,
+        hx: 1.75,
+        hy: 0.55,
+        x: 5.830008603424893,
+        y: -2.8733539631159584,
+        angle: -1.2049772618421237,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 4,
+        hx: 2.525,
+        hy: 1.0,
+        x: 2.5648987628203876,
+        y: 1.648090668682522,
+        angle: -2.0177234426823394,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 2,
+        hx: 1.85,
+        hy: 0.625,
+        x: 4.417861014480877,
+        y: -2.806563606410589,
+        angle: 0.9040095895272826,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 5,
+        hx: 2.5,
+        hy: 0.75,
+        x: 3.12585731974087,
+        y: 5.525511655361298,
+        angle: -1.5903971528225265,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 6,
+        hx: 1.35,
+        hy: 0.675,
+        x: 3.926921842806667,
+        y: 8.08884032049622,
+        angle: 0.12027524643408766,
+        density: 3.0,
+        friction: 1.5,
+    },
+    PartSpec {
+        part: 8,
+        hx: 2.225,
+        hy: 0.675,
+        x: 0.4078206420797428,
+        y: -1.0599953233084172,
+        angle: -1.7553358283857299,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 7,
+        hx: 1.95,
+        hy: 0.75,
+        x: 1.1812303663272852,
+        y: -3.5000256518601014,
+        angle: -0.5222217404634386,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 10,
+        hx: 2.5,
+        hy: 0.75,
+        x: -0.07253905736790486,
+        y: 5.347881871063159,
+        angle: -0.7588859967104447,
+        density: 1.0,
+        friction: 0.2,
+    },
+    PartSpec {
+        part: 11,
+        hx: 1.35,
+        hy: 0.725,
+        x: -1.1254742643908706,
+        y: 7.567193169625567,
+        angle: 0.5897605418219602,
+        density: 3.0,
+        friction: 1.5,
+    },
+    PartSpec {
+        part: 9,
+        hx: 2.65,
+        hy: 1.0,
+        x: 1.6120186135678773,
+        y: 2.0615320561881516,
+        angle: 1.4849422964528027,
+        density: 1.0,
+        friction: 0.2,
+    },
 ];
 
 /// The runner's joints, in the game's creation order.
@@ -94,17 +202,127 @@ struct JointSpec {
 }
 
 const JOINTS: [JointSpec; 11] = [
-    JointSpec { a: 1, b: 0, pa: (3.5885141908253755, -4.526224223627244), pb: (3.588733341630704, -4.526434658500262), reference: -1.308996406363529, lower: -0.5, upper: 0.0, motor: false, max_torque: 0.0 },
-    JointSpec { a: 7, b: 0, pa: (2.228476821818547, -4.086468732185028), pb: (2.228929993886102, -4.08707555939957), reference: -0.7853907065463961, lower: -0.5, upper: 1.5, motor: true, max_torque: 1000.0 },
-    JointSpec { a: 2, b: 0, pa: (3.6241979856895377, -3.5334881618011442), pb: (3.6241778782207157, -3.533950434531982), reference: -2.09438311816829, lower: -2.0, upper: 0.0, motor: true, max_torque: 1000.0 },
-    JointSpec { a: 4, b: 0, pa: (2.0030339754142847, 0.23737160622781284), pb: (2.003367181376716, 0.23802590387419476), reference: 0.7258477508944043, lower: -1.5, upper: 0.5, motor: true, max_torque: 6000.0 },
-    JointSpec { a: 9, b: 0, pa: (1.2475900729227194, -0.011046642863645761), pb: (1.2470052823973599, -0.011635347168778898), reference: -2.719359381718199, lower: -1.3, upper: 0.7, motor: true, max_torque: 6000.0 },
-    JointSpec { a: 3, b: 2, pa: (5.525375332758792, -1.63856204930891), pb: (5.52537532948459, -1.6385620366077662), reference: 2.09438311816829, lower: -0.1, upper: 0.5, motor: false, max_torque: 0.0 },
-    JointSpec { a: 8, b: 7, pa: (-0.006090859076100963, -2.8004758838752157), pb: (-0.0060908611708438976, -2.8004758929205846), reference: 1.2968199012274688, lower: -0.1, upper: 0.5, motor: false, max_torque: 0.0 },
-    JointSpec { a: 5, b: 4, pa: (3.384323411985692, 3.5168931240916876), pb: (3.3844684376952108, 3.5174122997898016), reference: -0.3953113764119829, lower: -1.6, upper: 0.0, motor: true, max_torque: 3000.0 },
-    JointSpec { a: 10, b: 9, pa: (1.4982369235492752, 4.175600306005656), pb: (1.4982043532615996, 4.17493520671361), reference: 2.2893406247158676, lower: -1.3, upper: 0.3, motor: true, max_torque: 3000.0 },
-    JointSpec { a: 6, b: 5, pa: (3.312322507818897, 7.947704853895541), pb: (3.3123224825088817, 7.947704836256229), reference: -1.7244327585010226, lower: -0.5, upper: 0.5, motor: false, max_torque: 2000.0 },
-    JointSpec { a: 11, b: 10, pa: (-1.6562855402197227, 6.961551452557676), pb: (-1.655726670462596, 6.961493826969391), reference: -1.5708045825942758, lower: -0.5, upper: 0.5, motor: false, max_torque: 2000.0 },
+    JointSpec {
+        a: 1,
+        b: 0,
+        pa: (3.5885141908253755, -4.526224223627244),
+        pb: (3.588733341630704, -4.526434658500262),
+        reference: -1.308996406363529,
+        lower: -0.5,
+        upper: 0.0,
+        motor: false,
+        max_torque: 0.0,
+    },
+    JointSpec {
+        a: 7,
+        b: 0,
+        pa: (2.228476821818547, -4.086468732185028),
+        pb: (2.228929993886102, -4.08707555939957),
+        reference: -0.7853907065463961,
+        lower: -0.5,
+        upper: 1.5,
+        motor: true,
+        max_torque: 1000.0,
+    },
+    JointSpec {
+        a: 2,
+        b: 0,
+        pa: (3.6241979856895377, -3.5334881618011442),
+        pb: (3.6241778782207157, -3.533950434531982),
+        reference: -2.09438311816829,
+        lower: -2.0,
+        upper: 0.0,
+        motor: true,
+        max_torque: 1000.0,
+    },
+    JointSpec {
+        a: 4,
+        b: 0,
+        pa: (2.0030339754142847, 0.23737160622781284),
+        pb: (2.003367181376716, 0.23802590387419476),
+        reference: 0.7258477508944043,
+        lower: -1.5,
+        upper: 0.5,
+        motor: true,
+        max_torque: 6000.0,
+    },
+    JointSpec {
+        a: 9,
+        b: 0,
+        pa: (1.2475900729227194, -0.011046642863645761),
+        pb: (1.2470052823973599, -0.011635347168778898),
+        reference: -2.719359381718199,
+        lower: -1.3,
+        upper: 0.7,
+        motor: true,
+        max_torque: 6000.0,
+    },
+    JointSpec {
+        a: 3,
+        b: 2,
+        pa: (5.525375332758792, -1.63856204930891),
+        pb: (5.52537532948459, -1.6385620366077662),
+        reference: 2.09438311816829,
+        lower: -0.1,
+        upper: 0.5,
+        motor: false,
+        max_torque: 0.0,
+    },
+    JointSpec {
+        a: 8,
+        b: 7,
+        pa: (-0.006090859076100963, -2.8004758838752157),
+        pb: (-0.0060908611708438976, -2.8004758929205846),
+        reference: 1.2968199012274688,
+        lower: -0.1,
+        upper: 0.5,
+        motor: false,
+        max_torque: 0.0,
+    },
+    JointSpec {
+        a: 5,
+        b: 4,
+        pa: (3.384323411985692, 3.5168931240916876),
+        pb: (3.3844684376952108, 3.5174122997898016),
+        reference: -0.3953113764119829,
+        lower: -1.6,
+        upper: 0.0,
+        motor: true,
+        max_torque: 3000.0,
+    },
+    JointSpec {
+        a: 10,
+        b: 9,
+        pa: (1.4982369235492752, 4.175600306005656),
+        pb: (1.4982043532615996, 4.17493520671361),
+        reference: 2.2893406247158676,
+        lower: -1.3,
+        upper: 0.3,
+        motor: true,
+        max_torque: 3000.0,
+    },
+    JointSpec {
+        a: 6,
+        b: 5,
+        pa: (3.312322507818897, 7.947704853895541),
+        pb: (3.3123224825088817, 7.947704836256229),
+        reference: -1.7244327585010226,
+        lower: -0.5,
+        upper: 0.5,
+        motor: false,
+        max_torque: 2000.0,
+    },
+    JointSpec {
+        a: 11,
+        b: 10,
+        pa: (-1.6562855402197227, 6.961551452557676),
+        pb: (-1.655726670462596, 6.961493826969391),
+        reference: -1.5708045825942758,
+        lower: -0.5,
+        upper: 0.5,
+        motor: false,
+        max_torque: 2000.0,
+    },
 ];
 
 /// Where everything sits in a built world.
@@ -120,8 +338,14 @@ pub struct Layout {
     pub joints: [usize; 11],
 }
 
-const TRACK_FILTER: Filter = Filter { category: 0x0001, mask: 0xFFFF };
-const PART_FILTER: Filter = Filter { category: 0x0002, mask: 0xFFFD };
+const TRACK_FILTER: Filter = Filter {
+    category: 0x0001,
+    mask: 0xFFFF,
+};
+const PART_FILTER: Filter = Filter {
+    category: 0x0002,
+    mask: 0xFFFD,
+};
 
 fn static_box(x: f64, y: f64, hx: f64, hy: f64, tag: Tag) -> BodyDef {
     BodyDef {
@@ -157,7 +381,12 @@ fn joint(world: &World, a: usize, b: usize, pa: Vec2, pb: Vec2, reference: f64) 
         limit_force: 0.0,
         limit_position_impulse: 0.0,
         limit_state: LimitState::Inactive,
-        pivot_mass: crate::math::Mat22 { c1x: 0.0, c1y: 1.0, c2x: 0.0, c2y: 1.0 },
+        pivot_mass: crate::math::Mat22 {
+            c1x: 0.0,
+            c1y: 1.0,
+            c2x: 0.0,
+            c2y: 1.0,
+        },
         motor_mass: 0.0,
         island: false,
     }
@@ -168,7 +397,13 @@ pub fn build_world() -> (World, Layout) {
     let mut world = World::new(Vec2::new(0.0, 10.0));
     let mut track = [0; TRACK_SEGMENTS];
     for (i, t) in track.iter_mut().enumerate() {
-        *t = world.create_body(&static_box(i as f64 * TRACK_SEGMENT_WIDTH, TRACK_Y, 16.0, 1.6, Tag::Track));
+        *t = world.create_body(&static_box(
+            i as f64 * TRACK_SEGMENT_WIDTH,
+            TRACK_Y,
+            16.0,
+            1.6,
+            Tag::Track,
+        ));
     }
     let block = world.create_body(&static_box(-39.99625, 2.10625, 6.275, 7.475, Tag::Block));
     let hurdle = |x: f64, y: f64, hx: f64, hy: f64, mask: u16| BodyDef {
@@ -180,7 +415,10 @@ pub fn build_world() -> (World, Layout) {
         density: 1.0,
         friction: 0.2,
         restitution: 0.0,
-        filter: Filter { category: 0x0004, mask },
+        filter: Filter {
+            category: 0x0004,
+            mask,
+        },
         awake: false,
         tag: Tag::Hurdle,
     };
@@ -218,12 +456,29 @@ pub fn build_world() -> (World, Layout) {
     let mut joints = [0; 11];
     for (k, s) in JOINTS.iter().enumerate() {
         let (a, b) = (parts[s.a], parts[s.b]);
-        let mut j = joint(&world, a, b, Vec2::new(s.pa.0, s.pa.1), Vec2::new(s.pb.0, s.pb.1), s.reference);
+        let mut j = joint(
+            &world,
+            a,
+            b,
+            Vec2::new(s.pa.0, s.pa.1),
+            Vec2::new(s.pb.0, s.pb.1),
+            s.reference,
+        );
         j.lower = s.lower;
         j.upper = s.upper;
         j.enable_motor = s.motor;
         j.max_motor_torque = s.max_torque;
         joints[k] = world.add_joint(j);
     }
-    (world, Layout { track, block, hurdle_base, hurdle_top, parts, joints })
+    (
+        world,
+        Layout {
+            track,
+            block,
+            hurdle_base,
+            hurdle_top,
+            parts,
+            joints,
+        },
+    )
 }

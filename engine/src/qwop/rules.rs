@@ -1,7 +1,9 @@
 //! One game update in the game's order (spec §9), the keys (§8) and the
 //! fall and finish rules (§9.1, §9.2).
 
-use super::layout::{build_world, JointId, Layout, FALL_PARTS, HEAD, LEFT_FOOT, TORSO, TRACK_SEGMENT_WIDTH, TRACK_Y};
+use super::layout::{
+    build_world, JointId, Layout, FALL_PARTS, HEAD, LEFT_FOOT, TORSO, TRACK_SEGMENT_WIDTH, TRACK_Y,
+};
 use super::{KEY_O, KEY_P, KEY_Q, KEY_W, PHYSICS_DT, UPDATE_SECONDS};
 use crate::body::Tag;
 use crate::math::Vec2;
@@ -108,7 +110,12 @@ impl Game {
     }
 
     fn apply_keys(&mut self, mask: u8) {
-        let (q, w, o, p) = (mask & KEY_Q != 0, mask & KEY_W != 0, mask & KEY_O != 0, mask & KEY_P != 0);
+        let (q, w, o, p) = (
+            mask & KEY_Q != 0,
+            mask & KEY_W != 0,
+            mask & KEY_O != 0,
+            mask & KEY_P != 0,
+        );
         let (hip, shoulder) = if q {
             (2.5, 2.0)
         } else if w {
@@ -153,7 +160,12 @@ impl Game {
             jm.motor_speed = 0.0;
             jm.enable_motor = false;
         }
-        for j in [JointId::LeftKnee, JointId::RightKnee, JointId::LeftShoulder, JointId::RightShoulder] {
+        for j in [
+            JointId::LeftKnee,
+            JointId::RightKnee,
+            JointId::LeftShoulder,
+            JointId::RightShoulder,
+        ] {
             let jm = self.joint_mut(j);
             jm.enable_limit = false;
             jm.enable_motor = false;
@@ -166,7 +178,8 @@ impl Game {
             let id = self.layout.track[i];
             let x = (k + i as f64) * TRACK_SEGMENT_WIDTH;
             if self.world.bodies[id].c.x != x {
-                self.world.set_position_and_angle(id, Vec2::new(x, TRACK_Y), 0.0);
+                self.world
+                    .set_position_and_angle(id, Vec2::new(x, TRACK_Y), 0.0);
             }
         }
     }
@@ -177,7 +190,9 @@ impl Game {
             if self.world.bodies[e.a].tag != Tag::Track {
                 continue;
             }
-            let Tag::Part(part) = self.world.bodies[e.b].tag else { continue };
+            let Tag::Part(part) = self.world.bodies[e.b].tag else {
+                continue;
+            };
             if FALL_PARTS.contains(&part) && !self.fallen {
                 self.fallen = true;
                 self.score = js_round(e.max_x) / 10.0;
@@ -233,6 +248,8 @@ impl Game {
         } else if self.fallen && !self.ended {
             self.end_game();
         }
-        UpdateReport { ended_now: self.ended && !was_ended }
+        UpdateReport {
+            ended_now: self.ended && !was_ended,
+        }
     }
 }
