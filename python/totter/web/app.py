@@ -1,0 +1,250 @@
+"""The ``totter serve`` web app: play our QWOP in a browser and watch stored gaits.
+
+Pages (hand-written HTML/JS/CSS in ``static/``):
+    ``/``: the index (gait files from ``--gaits DIR`` and an experiment's best gaits).
+    ``/play``: play the game with Q, W, O, P and R; the physics runs here, in the server.
+    ``/watch?id=...``: replay a stored gait with play / pause / step / scrub / speed.
+
+API:
+    ``GET /api/world``: static drawing data (part sizes, hurdle, lines).
+    ``GET /api/gaits``: the gait listing.
+    ``GET /api/replay?id=file:NAME|trial:ID``: a replay computed with ``rollout(trace=True)``.
+    ``POST /api/replay``: the same for a gait file sent as the request body.
+    ``WS /ws/play``: a play session (see :mod:`totter.web.session`).
+
+Files are served only through Starlette's ``StaticFiles`` on the static folder; a
+gait is looked up by name in the gait folder's listing, never by joining a path.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import collections
+import contextlib
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from starlette.applications import Starlette
+from starlette.concurrency import run_in_threadpool
+from starlette.requests import Request
+from starlette.responses import FileResponse, JSONResponse, Response
+from starlette.routing import Mount, Route, WebSocketRoute
+from starlette.staticfiles import StaticFiles
+from starlette.websockets import WebSocket, WebSocketDisconnect
+
+from totter.game import UPDATES_PER_SECOND
+from totter.web.replay import (
+    MAX_GAIT_BYTES,
+    GaitError,
+    GaitNotFoundError,
+    compute_replay,
+    gait_from_json,
+    list_gait_files,
+    load_gait_file,
+    resolve_gait_file,
+)
+from totter.web.session import PlaySession
+from totter.web.store import (
+    StoreUnavailableError,
+    TrialNotFoundError,
+    list_best_gaits,
+    load_trial_gait,
+)
+from totter.web.world import world_description
+
+log = logging.getLogger("totter.web")
+
+#: The folder of the page files.
+STATIC_DIR = Path(__file__).parent / "static"
+#: Play sessions served at once; more are refused (close code 1013, try again later).
+MAX_SESSIONS = 64
+#: Replays computed at once.
+MAX_CONCURRENT_REPLAYS = 2
+#: Largest WebSocket message the protocol layer accepts (larger closes with 1009).
+WS_MAX_BYTES = 1024 * 1024
+_SECURITY_HEADERS = {
+    "X-Content-Type-Options": "nosniff",
+    "Referrer-Policy": "no-referrer",
+    "Cache-Control": "no-store",
+}
+
+
+def _page(name: str) -> Any:
+    path = STATIC_DIR / name
+
+    async def endpoint(request: Request) -> Response:
+        return FileResponse(path, media_type="text/html", headers=_SECURITY_HEADERS)
+
+    return endpoint
+
+
+def _error(status: int, message: str) -> JSONResponse:
+    return JSONResponse({"error": message}, status_code=status, headers=_SECURITY_HEADERS)
+
+
+async def api_world(request: Request) -> Response:
+    """Static drawing data."""
+    return JSONResponse(world_description(), headers=_SECURITY_HEADERS)
+
+
+async def api_gaits(request: Request) -> Response:
+    """Gait files and, with ``--store``, the experiment's best gaits."""
+    state = request.app.state
+    gaits = await run_in_threadpool(list_gait_files, state.gaits_dir)
+    body: dict[str, Any] = {"gaits": gaits, "store": None, "store_error": None}
+    if state.store_dir is not None:
+        try:
+            body["store"] = await run_in_threadpool(list_best_gaits, state.store_dir)
+        except StoreUnavailableError as exc:
+            body["store_error"] = str(exc)
+    return JSONResponse(body, headers=_SECURITY_HEADERS)
+
+
+def _max_updates(request: Request) -> int | None:
+    raw = request.query_params.get("max_updates")
+    if raw is None:
+        return None
+    if not raw.isdigit() or len(raw) > 7:
+        raise GaitError("max_updates must be a positive integer")
+    return int(raw)
+
+
+async def _replay_response(request: Request, load: Any) -> Response:
+    state = request.app.state
+    try:
+        max_updates = _max_updates(request)
+        async with state.replay_slots:
+            gait = await run_in_threadpool(load)
+            data = await run_in_threadpool(compute_replay, gait, max_updates)
+    except (GaitError, StoreUnavailableError) as exc:
+        return _error(
+            404 if isinstance(exc, (GaitNotFoundError, TrialNotFoundError)) else 400, str(exc)
+        )
+    return JSONResponse(data, headers=_SECURITY_HEADERS)
+
+
+async def api_replay_get(request: Request) -> Response:
+    """Replay a listed gait: ``?id=file:NAME`` or ``?id=trial:ID``."""
+    ident = request.query_params.get("id", "")
+    state = request.app.state
+    kind, _, key = ident.partition(":")
+    if kind == "file" and key:
+        return await _replay_response(
+            request, lambda: load_gait_file(resolve_gait_file(state.gaits_dir, key))
+        )
+    if kind == "trial" and key.isdigit() and len(key) < 12:
+        if state.store_dir is None:
+            return _error(404, "the server was started without an experiment store (--store)")
+        return await _replay_response(request, lambda: load_trial_gait(state.store_dir, int(key)))
+    return _error(400, "id must be file:NAME or trial:ID")
+
+
+async def api_replay_post(request: Request) -> Response:
+    """Replay a gait file sent as the request body (the watch page's file picker)."""
+    chunks = []
+    size = 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size > MAX_GAIT_BYTES:
+            return _error(413, f"gait files are limited to {MAX_GAIT_BYTES // 1024} KiB")
+        chunks.append(chunk)
+    try:
+        obj = json.loads(b"".join(chunks).decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError):
+        return _error(400, "the body is not a JSON gait file")
+    name = request.query_params.get("name", "uploaded gait")[:200]
+    return await _replay_response(request, lambda: gait_from_json(obj, name))
+
+
+async def _clock(ws: WebSocket, session: PlaySession, errors: collections.deque) -> None:
+    """Step the session at 30 Hz and send what changed (the only sender on ``ws``)."""
+    loop = asyncio.get_running_loop()
+    period = 1.0 / UPDATES_PER_SECOND
+    next_t = loop.time()
+    while True:
+        now = loop.time()
+        if now >= next_t:
+            due = int((now - next_t) / period) + 1
+            session.tick(due)
+            next_t += due * period
+        frame = session.frame()
+        if frame is not None:
+            await ws.send_text(json.dumps(frame, separators=(",", ":")))
+        while errors:
+            await ws.send_text(json.dumps({"type": "error", "error": errors.popleft()}))
+        await asyncio.sleep(max(0.0, next_t - loop.time()))
+
+
+async def ws_play(ws: WebSocket) -> None:
+    """One play session per connection."""
+    state = ws.app.state
+    if len(state.sessions) >= MAX_SESSIONS:
+        await ws.close(code=1013, reason="too many sessions")
+        return
+    await ws.accept()
+    session = PlaySession()
+    state.sessions[session.id] = session
+    errors: collections.deque = collections.deque(maxlen=8)
+    try:
+        hello = {"type": "hello", "session": session.id, "world": world_description()}
+        await ws.send_text(json.dumps(hello))
+        clock = asyncio.create_task(_clock(ws, session, errors))
+        try:
+            while not clock.done():
+                recv = asyncio.create_task(ws.receive())
+                await asyncio.wait({recv, clock}, return_when=asyncio.FIRST_COMPLETED)
+                if not recv.done():
+                    recv.cancel()
+                    break
+                msg = recv.result()
+                if msg["type"] == "websocket.disconnect":
+                    break
+                raw = msg.get("text")
+                if raw is None:
+                    raw = msg.get("bytes")
+                error = session.handle(raw)
+                if error is not None:
+                    errors.append(error)
+        finally:
+            clock.cancel()
+            with contextlib.suppress(asyncio.CancelledError, Exception):  # client gone
+                await clock
+    except (WebSocketDisconnect, RuntimeError, OSError):
+        pass
+    finally:
+        state.sessions.pop(session.id, None)
+        state.closed_sessions.append(session)
+
+
+def create_app(store: Path | None = None, gaits: Path | None = None) -> Starlette:
+    """Build the app.
+
+    Args:
+        store: An experiment run directory whose best gaits the index lists.
+        gaits: A folder of gait ``*.json`` files to list and replay.
+
+    Returns:
+        The Starlette app; ``app.state.sessions`` maps session ids to live
+        :class:`~totter.web.session.PlaySession` objects (``closed_sessions`` keeps
+        the last few ended ones).
+    """
+    routes = [
+        Route("/", _page("index.html")),
+        Route("/play", _page("play.html")),
+        Route("/watch", _page("watch.html")),
+        Route("/api/world", api_world),
+        Route("/api/gaits", api_gaits),
+        Route("/api/replay", api_replay_get, methods=["GET"]),
+        Route("/api/replay", api_replay_post, methods=["POST"]),
+        WebSocketRoute("/ws/play", ws_play),
+        Mount("/static", StaticFiles(directory=STATIC_DIR), name="static"),
+    ]
+    app = Starlette(routes=routes)
+    app.state.store_dir = Path(store) if store is not None else None
+    app.state.gaits_dir = Path(gaits) if gaits is not None else None
+    app.state.sessions = {}
+    app.state.closed_sessions = collections.deque(maxlen=32)
+    app.state.replay_slots = asyncio.Semaphore(MAX_CONCURRENT_REPLAYS)
+    return app

@@ -1,0 +1,332 @@
+"""Gait files and replays for the watch page.
+
+A gait file is JSON with ``representation``, ``genome``, ``game_version`` and
+``schedule`` (one loop of 4-bit key masks, one per update); see docs/interfaces.md.
+Replays are computed here, on the server, with ``rollout(trace=True)``: the page
+only draws the frames it is sent.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from totter.game import DEFAULT_MAX_UPDATES, GAME_VERSION, UPDATES_PER_SECOND, Game, rollout
+
+#: Refuse gait files larger than this (bytes).
+MAX_GAIT_BYTES = 2 * 1024 * 1024
+#: Longest replay the server computes (10 game minutes).
+MAX_REPLAY_UPDATES = 600 * UPDATES_PER_SECOND
+#: Longest schedule loop accepted from a file.
+MAX_UPDATES_LIMIT_SCHEDULE = 100_000
+#: Keys of a gait file that are not extras.
+_OWN_KEYS = frozenset(
+    (
+        "format",
+        "representation",
+        "genome",
+        "game_version",
+        "schedule",
+        "schedule_intro",
+        "schedule_passes",
+    )
+)
+#: Digits kept in the frames sent to the page.
+_DIGITS = 4
+
+
+class GaitError(ValueError):
+    """A gait that cannot be read or replayed; the message says why."""
+
+
+class GaitNotFoundError(GaitError):
+    """No gait by that name."""
+
+
+@dataclass(frozen=True)
+class GaitData:
+    """What a replay needs from a gait, wherever it was stored.
+
+    Attributes:
+        name: A label for the page.
+        schedule: One loop of key masks (uint8, 0-15), repeated after ``intro``.
+        representation: The genome's representation, if known.
+        genome: The genome as stored (JSON-ready), if any.
+        game_version: The game version the gait was evolved on, if recorded.
+        extra: Other stored fields (fitness, distance, seed, ...).
+        intro: Masks played once before the loop (Keyup-Keydown's first pass).
+    """
+
+    name: str
+    schedule: np.ndarray
+    representation: str | None = None
+    genome: Any = None
+    game_version: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+    intro: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
+
+    def unrolled(self, n: int) -> np.ndarray:
+        """The masks of the first ``n`` updates: the intro, then the loop repeated."""
+        head = self.intro[:n]
+        rest = n - head.size
+        reps = -(-rest // self.schedule.size) if rest > 0 else 0
+        return np.concatenate([head, np.tile(self.schedule, reps)[:rest]]).astype(np.uint8)
+
+
+def _check_schedule(raw: object, key: str = "schedule", empty_ok: bool = False) -> np.ndarray:
+    if not isinstance(raw, list) or (not raw and not empty_ok):
+        raise GaitError(f"'{key}' must be a non-empty list of key masks (integers 0-15)")
+    if len(raw) > MAX_UPDATES_LIMIT_SCHEDULE:
+        raise GaitError(f"'{key}' is longer than {MAX_UPDATES_LIMIT_SCHEDULE} updates")
+    for i, m in enumerate(raw):
+        if isinstance(m, bool) or not isinstance(m, int) or not 0 <= m <= 15:
+            raise GaitError(f"{key}[{i}] = {m!r} is not a key mask (an integer 0-15)")
+    return np.asarray(raw, dtype=np.uint8)
+
+
+def gait_from_json(obj: object, name: str) -> GaitData:
+    """Validate a parsed gait file.
+
+    Args:
+        obj: The parsed JSON.
+        name: A label for the page.
+
+    Returns:
+        The gait.
+
+    Raises:
+        GaitError: When a field is missing or malformed.
+    """
+    if not isinstance(obj, dict):
+        raise GaitError("a gait file must hold a JSON object")
+    if "schedule" not in obj:
+        raise GaitError("the gait has no 'schedule' (a list of per-update key masks)")
+    schedule = _check_schedule(obj["schedule"])
+    intro = _check_schedule(obj.get("schedule_intro", []), "schedule_intro", empty_ok=True)
+    rep = obj.get("representation")
+    version = obj.get("game_version")
+    extra = {k: v for k, v in obj.items() if k not in _OWN_KEYS}
+    return GaitData(
+        name=name,
+        schedule=schedule,
+        representation=rep if isinstance(rep, str) else None,
+        genome=obj.get("genome"),
+        game_version=version if isinstance(version, str) else None,
+        extra=extra,
+        intro=intro,
+    )
+
+
+def load_gait_file(path: Path) -> GaitData:
+    """Read a gait JSON file.
+
+    Uses ``totter.gaits.load_gait`` when that package is installed (it also checks
+    the genome against its schedule); otherwise reads the documented fields here.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The gait.
+
+    Raises:
+        GaitError: For a missing, oversized or malformed file.
+    """
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise GaitError(f"cannot read gait file {path.name}: {exc.strerror}") from exc
+    if size > MAX_GAIT_BYTES:
+        raise GaitError(f"gait file {path.name} is over {MAX_GAIT_BYTES // 1024} KiB")
+    try:
+        from totter.gaits import load_gait  # type: ignore[attr-defined]
+    except ImportError:
+        load_gait = None
+    if load_gait is not None:
+        try:
+            g = load_gait(path)
+        except (ValueError, OSError) as exc:
+            # Name the file, not where it lives on the server.
+            raise GaitError(str(exc).replace(str(path), path.name)) from None
+        schedule = g.schedule
+        return GaitData(
+            name=path.name,
+            schedule=np.asarray(getattr(schedule, "masks", schedule), dtype=np.uint8),
+            representation=g.representation,
+            genome=_jsonable(g.genome),
+            game_version=g.game_version,
+            extra=dict(g.extra or {}),
+            intro=np.asarray(getattr(schedule, "intro", []), dtype=np.uint8),
+        )
+    try:
+        obj = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise GaitError(f"{path.name} is not a readable JSON file: {exc}") from exc
+    return gait_from_json(obj, path.name)
+
+
+def _jsonable(obj: Any) -> Any:
+    try:
+        json.dumps(obj)
+        return obj
+    except (TypeError, ValueError):
+        return repr(obj)
+
+
+def list_gait_files(directory: Path | None) -> list[dict[str, Any]]:
+    """Summaries of the ``*.json`` gait files directly inside ``directory``.
+
+    Args:
+        directory: The folder given with ``--gaits`` (None: no gait folder).
+
+    Returns:
+        One dict per file, sorted by name: ``id``, ``name``, ``source`` and, when the
+        file reads, ``representation``, ``fitness`` and ``distance``; else ``error``.
+    """
+    if directory is None or not directory.is_dir():
+        return []
+    out = []
+    for path in sorted(directory.iterdir()):
+        if path.suffix != ".json" or not path.is_file():
+            continue
+        entry: dict[str, Any] = {"id": f"file:{path.name}", "name": path.name, "source": "file"}
+        try:
+            g = load_gait_file(path)
+        except GaitError as exc:
+            entry["error"] = str(exc)
+        else:
+            entry["representation"] = g.representation
+            entry["length"] = int(g.schedule.size)
+            for key in ("fitness", "distance"):
+                value = g.extra.get(key)
+                if isinstance(value, (int, float)) and not isinstance(value, bool):
+                    entry[key] = float(value)
+        out.append(entry)
+    return out
+
+
+def resolve_gait_file(directory: Path | None, name: str) -> Path:
+    """The file called ``name`` directly inside ``directory``, never anything else.
+
+    The name is matched against the folder's listing, so no path the client sends
+    is ever joined onto the file system.
+
+    Raises:
+        GaitError: When there is no such gait file.
+    """
+    if directory is None or not directory.is_dir():
+        raise GaitNotFoundError("the server was started without a gait folder (--gaits DIR)")
+    for path in directory.iterdir():
+        if path.name == name and path.suffix == ".json" and path.is_file():
+            return path
+    raise GaitNotFoundError(f"no gait file named {name!r}")
+
+
+def _fitness_values(distance: float, seconds: float) -> dict[str, float] | None:
+    try:
+        from totter.fitness import FITNESS  # type: ignore[attr-defined]
+    except ImportError:
+        return None
+    values = {}
+    for key, fn in FITNESS.items():
+        try:
+            v = float(fn(distance, seconds))
+        except Exception:  # a broken fitness must not break a replay
+            continue
+        if math.isfinite(v):
+            values[key] = v
+    return values
+
+
+def _round(a: np.ndarray) -> list:
+    return np.round(a, _DIGITS).tolist()
+
+
+def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, Any]:
+    """Replay a gait from spawn and package it for the watch page.
+
+    The outcome and the runner's frames come from ``rollout(trace=True)``; the
+    hurdle, camera and displayed score per frame come from a :class:`Game` stepped
+    with the same masks (the trace holds only the 12 parts).
+
+    Args:
+        gait: The gait.
+        max_updates: The limit (default: the gait's ``max_updates`` if stored, else
+            1350 = 45 game seconds).
+
+    Returns:
+        JSON-ready dict: ``outcome`` (status, updates, distance, game_seconds),
+        ``fitness`` (per registered fitness, or None), ``frames`` (per update, 12
+        parts x (x, y, angle)), ``hurdle``, ``camera``, ``distance``, ``masks``.
+
+    Raises:
+        GaitError: For a bad ``max_updates``.
+    """
+    if max_updates is None:
+        stored = gait.extra.get("max_updates")
+        ok = isinstance(stored, int) and not isinstance(stored, bool)
+        max_updates = stored if ok else DEFAULT_MAX_UPDATES
+    if isinstance(max_updates, bool) or not isinstance(max_updates, int):
+        raise GaitError("max_updates must be an integer")
+    if not 1 <= max_updates <= MAX_REPLAY_UPDATES:
+        raise GaitError(f"max_updates must be in 1..{MAX_REPLAY_UPDATES}")
+    masks_all = gait.unrolled(max_updates)
+    res = rollout([masks_all], max_updates, loop=False, trace=True, threads=1)
+    status = str(res.status[0])
+    updates = int(res.updates[0])
+    distance = float(res.distance[0])
+    seconds = float(res.game_seconds[0])
+    assert res.trace is not None
+    frames = res.trace[0, : updates + 1, :, :3]
+
+    game = Game()
+    hurdle = [_flat_hurdle(game)]
+    camera = [game.camera_x]
+    shown = [game.distance]
+    masks = []
+    for k in range(updates):
+        mask = int(masks_all[k])
+        game.step(mask)
+        masks.append(mask)
+        hurdle.append(_flat_hurdle(game))
+        camera.append(game.camera_x)
+        shown.append(game.distance)
+    return {
+        "name": gait.name,
+        "representation": gait.representation,
+        "genome": gait.genome,
+        "game_version": gait.game_version,
+        "version_ok": gait.game_version in (None, GAME_VERSION),
+        "engine_version": GAME_VERSION,
+        "stored": {k: v for k, v in gait.extra.items() if _is_scalar(v)},
+        "schedule_length": int(gait.schedule.size),
+        "intro_length": int(gait.intro.size),
+        "max_updates": max_updates,
+        "outcome": {
+            "status": status,
+            "updates": updates,
+            "distance": distance,
+            "game_seconds": seconds,
+        },
+        "fitness": _fitness_values(distance, seconds),
+        "frames": _round(frames),
+        "hurdle": _round(np.asarray(hurdle)),
+        "camera": _round(np.asarray(camera)),
+        "distance": _round(np.asarray(shown)),
+        "masks": masks,
+    }
+
+
+def _flat_hurdle(game: Game) -> list[float]:
+    (bx, by, ba), (tx, ty, ta) = game.hurdle
+    return [bx, by, ba, tx, ty, ta]
+
+
+def _is_scalar(v: object) -> bool:
+    return v is None or isinstance(v, (str, int, float, bool))
