@@ -253,3 +253,184 @@ impl Game {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::qwop::layout::PART_NAMES;
+
+    /// Moves the whole runner by `dx` and puts the camera (and so the floor)
+    /// under it, as if it had run there.
+    fn runner_at(dx: f64) -> Game {
+        let mut g = Game::new();
+        for p in 0..PART_NAMES.len() {
+            let id = g.layout.parts[p];
+            let b = &g.world.bodies[id];
+            let (c, a) = (b.c, b.a);
+            g.world
+                .set_position_and_angle(id, Vec2::new(c.x + dx, c.y), a);
+        }
+        g.cam_x = (g.part(TORSO).c.x - 14.0) * 20.0;
+        g
+    }
+
+    fn left_foot_x(g: &Game) -> f64 {
+        g.part(LEFT_FOOT).c.x
+    }
+
+    #[test]
+    fn spawn_score_and_clock() {
+        let g = Game::new();
+        assert_eq!(g.score, 0.3);
+        assert_eq!(g.score_time, 0.0);
+        assert!(!g.fallen && !g.finished && !g.ended);
+    }
+
+    #[test]
+    fn left_foot_landing_beyond_100m_finishes_and_freezes() {
+        let mut g = runner_at(1000.5 - 3.93);
+        assert!(left_foot_x(&g) > 1000.0);
+        for _ in 0..30 {
+            g.update(0);
+            if g.ended {
+                break;
+            }
+        }
+        assert!(
+            g.jumped && g.finished && g.ended && g.paused,
+            "finished: {:?}",
+            g.status()
+        );
+        assert!(g.score >= 100.0, "score {}", g.score);
+        let (score, time, state) = (g.score, g.score_time, g.state());
+        for _ in 0..10 {
+            g.update(8);
+        }
+        // The world pauses after a finish: nothing moves, the clock stops.
+        assert_eq!(g.score, score);
+        assert_eq!(g.score_time, time);
+        assert_eq!(g.state(), state);
+    }
+
+    #[test]
+    fn landing_between_98_9_and_100m_only_jumps() {
+        let mut g = runner_at(995.0 - 3.93);
+        for _ in 0..30 {
+            g.update(0);
+        }
+        assert!(g.jumped, "the left foot touched beyond 98.9 m");
+        assert!(!g.finished && !g.ended);
+    }
+
+    #[test]
+    fn fall_after_jump_counts_as_a_finish() {
+        let mut g = runner_at(995.0 - 3.93);
+        for _ in 0..30 {
+            g.update(0);
+        }
+        assert!(g.jumped && !g.ended);
+        // Holding O alone topples the runner.
+        for _ in 0..200 {
+            g.update(KEY_O);
+            if g.ended {
+                break;
+            }
+        }
+        assert!(g.fallen && g.finished, "status {:?}", g.status());
+    }
+
+    #[test]
+    fn only_the_left_foot_on_the_track_finishes() {
+        use crate::world::BeginContact;
+        let mut g = Game::new();
+        let track = g.layout.track[1];
+        let event = |part: usize| BeginContact {
+            a: track,
+            b: g.layout.parts[part],
+            max_x: 1001.0,
+        };
+        let (right, left, torso) = (event(11), event(LEFT_FOOT), event(TORSO));
+        g.world.events.push(right);
+        g.world.events.push(torso);
+        g.handle_events();
+        assert!(
+            !g.jumped && !g.finished && !g.fallen,
+            "right foot and torso never count"
+        );
+        g.world.events.push(left);
+        g.handle_events();
+        assert!(g.jumped && g.finished);
+        assert_eq!(g.score, 100.1);
+    }
+
+    #[test]
+    fn head_arms_and_forearms_fall_but_legs_do_not() {
+        use crate::world::BeginContact;
+        for part in 0..PART_NAMES.len() {
+            let mut g = Game::new();
+            let track = g.layout.track[1];
+            g.world.events.push(BeginContact {
+                a: track,
+                b: g.layout.parts[part],
+                max_x: 3.0,
+            });
+            g.handle_events();
+            assert_eq!(g.fallen, FALL_PARTS.contains(&part), "{}", PART_NAMES[part]);
+        }
+        // A contact whose fixture A is not the track never counts.
+        let mut g = Game::new();
+        let block = g.layout.block;
+        g.world.events.push(BeginContact {
+            a: block,
+            b: g.layout.parts[HEAD],
+            max_x: -40.0,
+        });
+        g.handle_events();
+        assert!(!g.fallen);
+    }
+
+    #[test]
+    fn fall_freezes_camera_and_ends_game_but_physics_runs_on() {
+        let mut g = Game::new();
+        let mut n = 0;
+        while !g.ended && n < 200 {
+            g.update(KEY_O);
+            n += 1;
+        }
+        assert!(g.fallen && !g.finished);
+        assert_eq!(g.end_update, Some(48));
+        let cam = g.cam_x;
+        let time = g.score_time;
+        let before = g.state();
+        for _ in 0..5 {
+            g.update(0);
+        }
+        assert_eq!(g.cam_x, cam, "the camera freezes after a fall");
+        assert_eq!(g.score_time, time, "the timer stops at the end");
+        assert_ne!(g.state(), before, "physics keeps running after a fall");
+        let hip = &g.world.joints[g.layout.joints[JointId::LeftHip as usize]];
+        assert!(!hip.enable_motor && hip.enable_limit);
+        let knee = &g.world.joints[g.layout.joints[JointId::LeftKnee as usize]];
+        assert!(!knee.enable_motor && !knee.enable_limit);
+    }
+
+    #[test]
+    fn hurdle_sleeps_until_touched() {
+        let g0 = Game::new();
+        assert!(!g0.world.bodies[g0.layout.hurdle_top].awake);
+        // Drop the runner onto the hurdle.
+        let mut g = runner_at(500.0 - 2.5);
+        for p in 0..PART_NAMES.len() {
+            let id = g.layout.parts[p];
+            let (c, a) = (g.world.bodies[id].c, g.world.bodies[id].a);
+            g.world
+                .set_position_and_angle(id, Vec2::new(c.x, c.y - 6.0), a);
+        }
+        let top0 = g.world.bodies[g.layout.hurdle_top].c;
+        for _ in 0..60 {
+            g.update(0);
+        }
+        let top = &g.world.bodies[g.layout.hurdle_top];
+        assert!(top.c != top0, "the hurdle moved once the runner hit it");
+    }
+}
