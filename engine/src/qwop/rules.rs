@@ -366,7 +366,7 @@ mod tests {
     #[test]
     fn head_arms_and_forearms_fall_but_legs_do_not() {
         use crate::world::BeginContact;
-        for part in 0..PART_NAMES.len() {
+        for (part, name) in PART_NAMES.iter().enumerate() {
             let mut g = Game::new();
             let track = g.layout.track[1];
             g.world.events.push(BeginContact {
@@ -375,7 +375,7 @@ mod tests {
                 max_x: 3.0,
             });
             g.handle_events();
-            assert_eq!(g.fallen, FALL_PARTS.contains(&part), "{}", PART_NAMES[part]);
+            assert_eq!(g.fallen, FALL_PARTS.contains(&part), "{name}");
         }
         // A contact whose fixture A is not the track never counts.
         let mut g = Game::new();
