@@ -1,0 +1,83 @@
+"""The result of one evaluation, and the protocol every evaluator implements."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Protocol, runtime_checkable
+
+from totter.fitness import WORST_FITNESS
+from totter.gaits.base import Genome, Representation
+
+#: Status values an :class:`Evaluation` may carry.
+STATUSES = ("fallen", "finished", "timeout", "error")
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The outcome of one genome's run and its fitness.
+
+    Attributes:
+        fitness: The fitness (higher is better); ``WORST_FITNESS`` on error.
+        distance: Distance at the end of the run, in metres (NaN on error).
+        game_seconds: The game's timer at the end of the run (NaN on error).
+        status: ``"fallen"``, ``"finished"``, ``"timeout"`` or ``"error"``.
+        updates: Updates run (0 on error).
+        error: What went wrong, for ``status == "error"``.
+    """
+
+    fitness: float
+    distance: float
+    game_seconds: float
+    status: str
+    updates: int
+    error: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"unknown status {self.status!r} (valid: {', '.join(STATUSES)})")
+
+    @property
+    def ok(self) -> bool:
+        """Whether the evaluation succeeded."""
+        return self.status != "error"
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (NaN floats become ``None``)."""
+        out = asdict(self)
+        for key in ("fitness", "distance", "game_seconds"):
+            if isinstance(out[key], float) and math.isnan(out[key]):
+                out[key] = None
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Evaluation:
+        """Inverse of :meth:`to_dict`."""
+        vals = dict(data)
+        for key in ("fitness", "distance", "game_seconds"):
+            if vals.get(key) is None:
+                vals[key] = math.nan
+        return cls(**vals)
+
+    @classmethod
+    def failure(cls, error: str) -> Evaluation:
+        """An error evaluation: worst fitness, NaN outcome, the message kept."""
+        return cls(WORST_FITNESS, math.nan, math.nan, "error", 0, error)
+
+
+@runtime_checkable
+class Evaluator(Protocol):
+    """Evaluates batches of genomes of one representation.
+
+    Attributes:
+        representation: The representation of the genomes it takes.
+        max_updates: The evaluation time limit, in game updates.
+    """
+
+    representation: Representation
+    max_updates: int
+
+    def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
+        """One :class:`Evaluation` per genome, in the same order."""
+        ...

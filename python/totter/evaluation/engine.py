@@ -1,0 +1,118 @@
+"""The default evaluator: decode a batch and run it with one native ``rollout`` call."""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from totter.evaluation.base import Evaluation
+from totter.fitness import DEFAULT_MAX_UPDATES, FITNESS, get_fitness
+from totter.gaits.base import Genome, KeySchedule, Representation
+from totter.gaits.registry import get_representation
+from totter.game import MAX_UPDATES_LIMIT, rollout
+
+log = logging.getLogger(__name__)
+
+
+class EngineEvaluator:
+    """Evaluate genomes on the native engine, a whole batch per ``rollout`` call.
+
+    Args:
+        representation: A representation name (see ``REPRESENTATIONS``) or instance.
+        fitness: A fitness name (see ``FITNESS``).
+        max_updates: Time limit per run in updates (1350 = 45 game seconds).
+        threads: Native threads for ``rollout`` (``None``: all cores). Results do not
+            depend on it.
+
+    A genome that fails to decode, or a run whose distance or timer comes back NaN,
+    becomes an ``"error"`` evaluation with ``WORST_FITNESS`` and is logged.
+
+    Example:
+        >>> ev = EngineEvaluator("bitmask", max_updates=300)
+        >>> [e.status for e in ev.evaluate([["P"] * 20])]
+        ['timeout']
+    """
+
+    def __init__(
+        self,
+        representation: str | Representation,
+        fitness: str = "paper",
+        max_updates: int = DEFAULT_MAX_UPDATES,
+        threads: int | None = None,
+    ) -> None:
+        self.representation = get_representation(representation)
+        if fitness not in FITNESS:
+            raise ValueError(f"unknown fitness {fitness!r} (valid: {', '.join(FITNESS)})")
+        self.fitness = fitness
+        self._fitness_fn = get_fitness(fitness)
+        if isinstance(max_updates, bool) or not isinstance(max_updates, (int, np.integer)):
+            raise ValueError(f"max_updates must be an integer, got {max_updates!r}")
+        if not 1 <= max_updates <= MAX_UPDATES_LIMIT:
+            raise ValueError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
+        self.max_updates = int(max_updates)
+        if threads is not None and (
+            isinstance(threads, bool) or not isinstance(threads, int) or threads < 1
+        ):
+            raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+        self.threads = threads
+        #: Genomes evaluated so far by this evaluator.
+        self.count = 0
+
+    def variant(
+        self, *, fitness: str | None = None, max_updates: int | None = None
+    ) -> EngineEvaluator:
+        """A new evaluator like this one with another fitness and/or time limit."""
+        return EngineEvaluator(
+            self.representation,
+            fitness=self.fitness if fitness is None else fitness,
+            max_updates=self.max_updates if max_updates is None else max_updates,
+            threads=self.threads,
+        )
+
+    def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
+        """Evaluate every genome; the result list is in the same order."""
+        results: list[Evaluation | None] = [None] * len(genomes)
+        rows: list[np.ndarray] = []
+        where: list[int] = []
+        for i, genome in enumerate(genomes):
+            try:
+                schedule: KeySchedule = self.representation.decode(genome)
+            except (ValueError, TypeError, KeyError, IndexError) as exc:
+                log.warning("genome %d does not decode: %s", i, exc)
+                results[i] = Evaluation.failure(f"decode: {exc}")
+                continue
+            rows.append(schedule.for_rollout(self.max_updates))
+            where.append(i)
+        if rows:
+            out = rollout(rows, self.max_updates, loop=True, threads=self.threads)
+            for j, i in enumerate(where):
+                results[i] = self._score(
+                    str(out.status[j]),
+                    float(out.distance[j]),
+                    float(out.game_seconds[j]),
+                    int(out.updates[j]),
+                )
+        self.count += len(genomes)
+        return results  # type: ignore[return-value]
+
+    def _score(self, status: str, distance: float, seconds: float, updates: int) -> Evaluation:
+        if not (math.isfinite(distance) and math.isfinite(seconds)):
+            log.warning("engine returned distance=%r, game_seconds=%r", distance, seconds)
+            return Evaluation.failure(f"engine returned distance={distance}, seconds={seconds}")
+        try:
+            fit = float(self._fitness_fn(distance, seconds, finished=status == "finished"))
+        except ValueError as exc:
+            log.warning("fitness failed: %s", exc)
+            return Evaluation.failure(f"fitness: {exc}")
+        if not math.isfinite(fit):
+            return Evaluation.failure(f"fitness is {fit}")
+        return Evaluation(fit, distance, seconds, status, updates)
+
+    def __repr__(self) -> str:
+        return (
+            f"EngineEvaluator({self.representation.name!r}, fitness={self.fitness!r}, "
+            f"max_updates={self.max_updates}, threads={self.threads})"
+        )
