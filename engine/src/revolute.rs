@@ -39,6 +39,10 @@ pub struct RevoluteJoint {
     pub pivot_mass: Mat22,
     pub motor_mass: f64,
     pub island: bool,
+    /// Anchor arms `R_A a_A`, `R_B a_B` for this step's velocity iterations
+    /// (the rotations do not change until positions are integrated).
+    pub arm_a: Vec2,
+    pub arm_b: Vec2,
 }
 
 /// Temporary values of one step.
@@ -99,6 +103,8 @@ impl RevoluteJoint {
         let (b1, b2) = two_mut(bodies, self.a, self.b);
         let r1 = b1.xf.r.mul(self.local_anchor_a);
         let r2 = b2.xf.r.mul(self.local_anchor_b);
+        self.arm_a = r1;
+        self.arm_b = r2;
         let (im1, im2, ii1, ii2) = (b1.inv_mass, b2.inv_mass, b1.inv_i, b2.inv_i);
         self.pivot_mass = effective_mass(im1, im2, ii1, ii2, r1, r2).inverse();
         self.motor_mass = 1.0 / (ii1 + ii2);
@@ -139,8 +145,7 @@ impl RevoluteJoint {
 
     pub fn solve_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
         let (b1, b2) = two_mut(bodies, self.a, self.b);
-        let r1 = b1.xf.r.mul(self.local_anchor_a);
-        let r2 = b2.xf.r.mul(self.local_anchor_b);
+        let (r1, r2) = (self.arm_a, self.arm_b);
         let cdot_x = b2.v.x + (-b2.w * r2.y) - b1.v.x - (-b1.w * r1.y);
         let cdot_y = b2.v.y + (b2.w * r2.x) - b1.v.y - (b1.w * r1.x);
         let pm = self.pivot_mass;

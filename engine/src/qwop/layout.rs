@@ -389,6 +389,8 @@ fn joint(world: &World, a: usize, b: usize, pa: Vec2, pb: Vec2, reference: f64) 
         },
         motor_mass: 0.0,
         island: false,
+        arm_a: Vec2::ZERO,
+        arm_b: Vec2::ZERO,
     }
 }
 
