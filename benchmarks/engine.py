@@ -15,9 +15,9 @@ Workloads (the same schedules for the engine and the baseline, in the same run):
 
 The native engine runs every schedule on one thread and on all threads (best of
 ``--repeats`` timings). The pybox2d baseline (``benchmarks/pybox2d_qwop.py``, driven from
-Python) runs on one thread on a prefix of each workload (the reference schedules truncated
-to 300 updates, the first 200 random gaits). Every rate counts only updates actually
-simulated, so the rates compare although the counts differ.
+Python) runs on one thread, and in one process per core, on a prefix of each workload (the
+reference schedules truncated to 300 updates, the first 200 random gaits). Every rate
+counts only updates actually simulated, so the rates compare although the counts differ.
 
 Headline figures: ``ratio_vs_baseline`` = native one thread / pybox2d one thread and
 ``thread_scaling`` = native all threads / native one thread, each the *lower* of the two
@@ -34,6 +34,7 @@ import platform
 import sys
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -123,18 +124,52 @@ def native_figures(
     }
 
 
-def baseline_figures(schedules: np.ndarray, max_updates: int, repeats: int) -> dict:
-    """pybox2d updates/s on one thread (Python drives every update)."""
+def _baseline_chunk(job: tuple[np.ndarray, int]) -> int:
     import pybox2d_qwop
 
-    s, u = best_time(lambda: pybox2d_qwop.run_many(schedules, max_updates), repeats)
-    return {
+    schedules, max_updates = job
+    return pybox2d_qwop.run_many(schedules, max_updates)
+
+
+def _baseline_warm(_: int) -> int:
+    import pybox2d_qwop
+
+    pybox2d_qwop.QwopBox2D().update(0)
+    return os.getpid()
+
+
+def baseline_figures(schedules: np.ndarray, max_updates: int, processes: int) -> dict:
+    """pybox2d updates/s on one thread, and in ``processes`` worker processes.
+
+    Python drives every update, and pybox2d holds the GIL, so "all cores" for the
+    baseline means one process per core (started and warmed up before timing).
+    """
+    import pybox2d_qwop
+
+    s1, u1 = best_time(lambda: pybox2d_qwop.run_many(schedules, max_updates), 1)
+    out = {
         "schedules": len(schedules),
         "max_updates": max_updates,
-        "updates": u,
-        "seconds_1_thread": s,
-        "updates_per_s_1_thread": u / s,
+        "updates": u1,
+        "seconds_1_thread": s1,
+        "updates_per_s_1_thread": u1 / s1,
     }
+    if processes > 1:
+        jobs = [(schedules[i :: 4 * processes], max_updates) for i in range(4 * processes)]
+        jobs = [j for j in jobs if len(j[0])]
+        with ProcessPoolExecutor(processes) as pool:
+            list(pool.map(_baseline_warm, range(processes)))
+            t0 = time.perf_counter()
+            un = sum(pool.map(_baseline_chunk, jobs))
+            sn = time.perf_counter() - t0
+        out.update(
+            {
+                "processes": processes,
+                "seconds_all_processes": sn,
+                "updates_per_s_all_processes": un / sn,
+            }
+        )
+    return out
 
 
 def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
@@ -172,13 +207,17 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
     }
     for name, (native_s, copies, base_s, base_max) in workloads.items():
         nat = native_figures(native_s, native_s.shape[1], threads, repeats, copies)
-        base = baseline_figures(base_s, base_max, 1)
+        base = baseline_figures(base_s, base_max, threads)
         out["workloads"][name] = {
             "native": nat,
             "pybox2d": base,
             "ratio_vs_baseline": nat["updates_per_s_1_thread"] / base["updates_per_s_1_thread"],
             "thread_scaling": nat["thread_scaling"],
         }
+        if "updates_per_s_all_processes" in base:
+            out["workloads"][name]["ratio_vs_baseline_all_cores"] = (
+                nat["updates_per_s_all_threads"] / base["updates_per_s_all_processes"]
+            )
     w = out["workloads"].values()
     out["ratio_vs_baseline"] = min(x["ratio_vs_baseline"] for x in w)
     out["thread_scaling"] = min(x["thread_scaling"] for x in w)
@@ -209,9 +248,19 @@ def print_lines(res: dict) -> None:
             f"({b['updates']:,} updates, {b['schedules']} schedules, "
             f"at most {b['max_updates']} updates each)"
         )
+        if "updates_per_s_all_processes" in b:
+            print(
+                f"{name:9s} pybox2d {b['processes']} procs  : "
+                f"{b['updates_per_s_all_processes']:>12,.0f} updates/s"
+            )
         print(
             f"{name:9s} ratio native/pybox2d (1 thread): {w['ratio_vs_baseline']:.1f}x; "
             f"all threads / 1 thread: {w['thread_scaling']:.2f}x"
+            + (
+                f"; native/pybox2d on all cores: {w['ratio_vs_baseline_all_cores']:.1f}x"
+                if "ratio_vs_baseline_all_cores" in w
+                else ""
+            )
         )
     print(
         f"ratio_vs_baseline (lower of the two): {res['ratio_vs_baseline']:.1f}x; "
