@@ -1,0 +1,83 @@
+import json
+
+import numpy as np
+import pytest
+
+from totter.gaits import REPRESENTATIONS, get_representation, load_gait, save_gait
+from totter.game import GAME_VERSION
+
+
+@pytest.mark.parametrize("name", list(REPRESENTATIONS))
+def test_save_load_round_trip(tmp_path, name):
+    rep = get_representation(name)
+    genome = rep.random(np.random.default_rng(7))
+    path = save_gait(tmp_path / "g.json", name, genome, fitness=12.5, distance=10.0, seed=3)
+    obj = json.loads(path.read_text())
+    assert obj["representation"] == name
+    assert obj["game_version"] == GAME_VERSION
+    assert obj["schedule"] == rep.decode(genome).masks.tolist()
+    g = load_gait(path)
+    assert g.representation == name
+    assert g.genome == genome
+    assert g.schedule == rep.decode(genome)
+    assert g.game_version == GAME_VERSION
+    assert g.extra == {"fitness": 12.5, "distance": 10.0, "seed": 3}
+
+
+def test_keyup_keydown_file_keeps_the_intro(tmp_path):
+    path = save_gait(tmp_path / "k.json", "keyup-keydown", ["P", "p", "Q"])
+    obj = json.loads(path.read_text())
+    assert obj["schedule_intro"] == [1] * 5 + [0] * 4 + [8] * 5
+    assert load_gait(path).schedule.intro.tolist() == obj["schedule_intro"]
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no gait file"):
+        load_gait(tmp_path / "nope.json")
+
+
+def _write(tmp_path, obj):
+    p = tmp_path / "bad.json"
+    p.write_text(obj if isinstance(obj, str) else json.dumps(obj))
+    return p
+
+
+def test_bad_json(tmp_path):
+    with pytest.raises(ValueError, match="not valid JSON"):
+        load_gait(_write(tmp_path, "{not json"))
+    with pytest.raises(ValueError, match="JSON object"):
+        load_gait(_write(tmp_path, [1, 2]))
+    with pytest.raises(ValueError, match="missing key 'genome'"):
+        load_gait(_write(tmp_path, {"representation": "bitmask"}))
+
+
+def test_unknown_representation(tmp_path):
+    with pytest.raises(ValueError, match="unknown representation 'walk'"):
+        load_gait(_write(tmp_path, {"representation": "walk", "genome": ["A"]}))
+    with pytest.raises(ValueError, match="unknown representation"):
+        save_gait(tmp_path / "x.json", "walk", ["A"])
+
+
+def test_bad_genome(tmp_path):
+    with pytest.raises(ValueError, match="bad genome.*gene 1"):
+        load_gait(_write(tmp_path, {"representation": "bitmask", "genome": ["A", "Z"]}))
+    with pytest.raises(ValueError, match="bad genome"):
+        load_gait(_write(tmp_path, {"representation": "bitmask-duration", "genome": [["A"]]}))
+    with pytest.raises(ValueError):
+        save_gait(tmp_path / "x.json", "bitmask", [])
+
+
+def test_schedule_mismatch(tmp_path):
+    path = save_gait(tmp_path / "g.json", "bitmask", ["A", "P"])
+    obj = json.loads(path.read_text())
+    obj["schedule"][0] = 3
+    with pytest.raises(ValueError, match="does not match"):
+        load_gait(_write(tmp_path, obj))
+    obj["schedule"] = [99]
+    with pytest.raises(ValueError, match="bad schedule"):
+        load_gait(_write(tmp_path, obj))
+
+
+def test_reserved_extra(tmp_path):
+    with pytest.raises(ValueError, match="reserved"):
+        save_gait(tmp_path / "g.json", "bitmask", ["A"], schedule=[1])
