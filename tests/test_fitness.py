@@ -45,7 +45,7 @@ def test_finish_time_fitness():
 def test_registry_and_lookup():
     assert list(FITNESS) == ["paper", "distance", "finish-time"]
     assert get_fitness("paper") is paper_fitness
-    with pytest.raises(ValueError, match="unknown fitness 'speed'.*paper"):
+    with pytest.raises(ValueError, match=r"unknown fitness 'speed'.*paper"):
         get_fitness("speed")
 
 
@@ -65,4 +65,4 @@ def test_zero_minutes_beyond_ten_metres_is_an_error():
 
 
 def test_worst_fitness_is_below_any_real_outcome():
-    assert WORST_FITNESS < paper_fitness(-3.4, 45.0)
+    assert paper_fitness(-3.4, 45.0) > WORST_FITNESS

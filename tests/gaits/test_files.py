@@ -59,7 +59,7 @@ def test_unknown_representation(tmp_path):
 
 
 def test_bad_genome(tmp_path):
-    with pytest.raises(ValueError, match="bad genome.*gene 1"):
+    with pytest.raises(ValueError, match=r"bad genome.*gene 1"):
         load_gait(_write(tmp_path, {"representation": "bitmask", "genome": ["A", "Z"]}))
     with pytest.raises(ValueError, match="bad genome"):
         load_gait(_write(tmp_path, {"representation": "bitmask-duration", "genome": [["A"]]}))

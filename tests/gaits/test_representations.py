@@ -30,7 +30,7 @@ def test_registry_names():
 
 
 def test_unknown_representation_lists_valid_names():
-    with pytest.raises(ValueError, match="unknown representation 'bogus'.*keystroke.*bitmask"):
+    with pytest.raises(ValueError, match=r"unknown representation 'bogus'.*keystroke.*bitmask"):
         get_representation("bogus")
     with pytest.raises(ValueError, match="unknown representation"):
         get_representation(None)
@@ -275,9 +275,9 @@ def test_malformed_genome_json_is_a_clear_error(name, bad):
 
 
 def test_validate_messages_name_the_gene():
-    with pytest.raises(ValueError, match="gene 1 .* 'X'"):
+    with pytest.raises(ValueError, match=r"gene 1 .* 'X'"):
         get_representation("keystroke").validate(["Q", "X"])
-    with pytest.raises(ValueError, match="gene 0 .* 20 ms"):
+    with pytest.raises(ValueError, match=r"gene 0 .* 20 ms"):
         get_representation("bitmask-duration").validate([("A", 20)])
     with pytest.raises(ValueError, match="must not be empty"):
         get_representation("bitmask").validate([])
