@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from totter import fidelity as fid
-from totter.game import PARTS
+from totter.game import PARTS, rollout
 
 #: The shared reference data sits beside the repository (``../shared/reference``);
 #: ``TOTTER_REFERENCE_DIR`` overrides the location.
@@ -198,7 +198,7 @@ def test_spearman_matches_scipy_and_handles_degenerate_input():
 
 
 def _write_ref(path: Path, r: int = 3, t: int = 11, **override) -> Path:
-    spawn = fid.rollout(np.zeros((1, 1), np.uint8), 1, trace=True).trace[0, 0]
+    spawn = rollout(np.zeros((1, 1), np.uint8), 1, trace=True).trace[0, 0]
     arrays = {
         "masks": np.zeros((r, 20), np.uint8),
         "states": np.broadcast_to(spawn, (r, t, 12, 6)).copy(),

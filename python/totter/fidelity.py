@@ -29,10 +29,14 @@ import zipfile
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from totter.game import DEFAULT_MAX_UPDATES, PARTS, rollout
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 #: Distances (world units) at which a run counts as having left the reference.
 THRESHOLDS: tuple[float, ...] = (0.01, 0.1, 1.0)
@@ -483,7 +487,7 @@ def _count_floor(key: str, n: int) -> str:
     return f">= {math.ceil(FLOORS[key] * n - 1e-9)}/{n}"
 
 
-def print_report(report: FidelityReport, console: object | None = None) -> None:
+def print_report(report: FidelityReport, console: Console | None = None) -> None:
     """Prints the per-run table and the summary with Rich.
 
     Args:
@@ -495,7 +499,6 @@ def print_report(report: FidelityReport, console: object | None = None) -> None:
 
     # Wide enough for every column when stdout is a pipe or a file.
     con = console if console is not None else Console(width=None if sys.stdout.isatty() else 150)
-    assert isinstance(con, Console)
     table = Table(title=f"Fidelity: {report.path}", show_lines=False)
     table.add_column("run")
     for t in report.thresholds:
