@@ -1,0 +1,175 @@
+"""``totter play-in-browser``: play a gait file on a QWOP page in headless Chromium."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from totter.browser.detect import ColourSignature
+
+
+def _fail(message: str) -> typer.Exit:
+    typer.echo(f"error: {message}", err=True)
+    return typer.Exit(2)
+
+
+def _floats(text: str | None, n: int, name: str) -> tuple[float, ...] | None:
+    if text is None:
+        return None
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n:
+        raise _fail(f"{name} takes {n} comma-separated numbers, got {text!r}")
+    return values
+
+
+def play_in_browser(
+    gait: Annotated[Path, typer.Argument(help="A gait JSON file (from evolve or a report).")],
+    url: Annotated[
+        str | None,
+        typer.Option(help="The page to play on; default: start our own `totter serve` page."),
+    ] = None,
+    max_updates: Annotated[
+        int | None,
+        typer.Option(min=1, help="Time limit in updates (30 per second); default 1350 (45 s)."),
+    ] = None,
+    page: Annotated[
+        str,
+        typer.Option(
+            help="Page layout: 'totter' (our play page) or 'other' (set the options below)."
+        ),
+    ] = "totter",
+    canvas: Annotated[str | None, typer.Option(help="CSS selector of the game canvas.")] = None,
+    click: Annotated[str | None, typer.Option(help="Where to click to start: X,Y in 0-1.")] = None,
+    over_colour: Annotated[
+        str | None, typer.Option(help="Game-over screen colour R,G,B (0-255).")
+    ] = None,
+    over_fraction: Annotated[
+        float | None, typer.Option(help="Share of the canvas in that colour that means game over.")
+    ] = None,
+    over_reference: Annotated[
+        Path | None, typer.Option(help="A screenshot of the game-over screen to learn its colour.")
+    ] = None,
+    result_box: Annotated[
+        str | None, typer.Option(help="Where the result text is: LEFT,TOP,RIGHT,BOTTOM in 0-1.")
+    ] = None,
+    hud_box: Annotated[
+        str | None,
+        typer.Option(help="Where the running distance is: LEFT,TOP,RIGHT,BOTTOM in 0-1."),
+    ] = None,
+    settle: Annotated[
+        float | None, typer.Option(help="Seconds to wait after loading, before the click.")
+    ] = None,
+    headed: Annotated[bool, typer.Option(help="Show the browser window.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON line.")] = False,
+) -> None:
+    """Play GAIT on a QWOP page as the paper did, in real time.
+
+    Key presses at least 50 ms apart, game over detected by colour sampling every
+    0.25 s, the distance read by Tesseract OCR. Reports outcome, distance and time
+    (the fields of a simulated evaluation) beside what our engine predicts for the
+    same schedule.
+    """
+    from totter.browser.interface import BrowserPlayer, PageProfile
+    from totter.game import DEFAULT_MAX_UPDATES, rollout
+    from totter.web.replay import GaitError, load_gait_file
+
+    if page not in ("totter", "other"):
+        raise _fail("--page must be 'totter' or 'other'")
+    try:
+        g = load_gait_file(gait)
+    except GaitError as exc:
+        raise _fail(str(exc)) from None
+    limit = max_updates
+    if limit is None:
+        stored = g.extra.get("max_updates")
+        limit = stored if isinstance(stored, int) and stored > 0 else DEFAULT_MAX_UPDATES
+
+    server = None
+    try:
+        if url is None:
+            if page != "totter":
+                raise _fail("--page other needs --url")
+            from totter.web.server import ServerThread
+
+            server = ServerThread().start()
+            profile = PageProfile.totter(server.url)
+        elif page == "totter":
+            profile = PageProfile.totter("http://x").with_url(url)
+        else:
+            profile = PageProfile(url=url, settle_seconds=3.0)
+        changes: dict = {}
+        if canvas is not None:
+            changes["canvas"] = canvas
+        if page == "other" or canvas is not None:
+            changes["ready"] = None
+        if (xy := _floats(click, 2, "--click")) is not None:
+            changes["click"] = xy
+        if (box := _floats(result_box, 4, "--result-box")) is not None:
+            changes["result_box"] = box
+        if (box := _floats(hud_box, 4, "--hud-box")) is not None:
+            changes["hud_box"] = box
+        if settle is not None:
+            changes["settle_seconds"] = settle
+        sig = profile.game_over
+        if over_reference is not None:
+            if not over_reference.is_file():
+                raise _fail(f"--over-reference {over_reference} is not a file")
+            sig = ColourSignature.from_reference(over_reference)
+        if (rgb := _floats(over_colour, 3, "--over-colour")) is not None:
+            sig = replace(sig, colour=tuple(int(c) for c in rgb))
+        if over_fraction is not None:
+            sig = replace(sig, min_fraction=over_fraction)
+        changes["game_over"] = sig
+        profile = replace(profile, **changes)
+
+        with BrowserPlayer(profile, headless=not headed) as player:
+            run = player.play(g.schedule, limit, intro=g.intro)
+    except typer.Exit:
+        raise
+    except RuntimeError as exc:  # no Chromium, no Playwright, page not loading
+        raise _fail(str(exc)) from None
+    finally:
+        if server is not None:
+            server.stop()
+
+    sim = rollout([g.unrolled(limit)], limit, loop=False)
+    simulated = {
+        "status": str(sim.status[0]),
+        "distance": float(sim.distance[0]),
+        "game_seconds": float(sim.game_seconds[0]),
+        "updates": int(sim.updates[0]),
+    }
+    result = run.to_dict()
+    if json_out:
+        typer.echo(json.dumps({"url": profile.url, **result, "simulated": simulated}))
+    else:
+        d = "?" if result["distance"] is None else f"{result['distance']:.1f} m"
+        typer.echo(f"page:          {profile.url}")
+        typer.echo(f"outcome:       {run.status}")
+        typer.echo(f"distance:      {d}")
+        typer.echo(f"game seconds:  {run.game_seconds:.2f}")
+        typer.echo(f"updates:       {run.updates}")
+        typer.echo(
+            f"our engine:    {simulated['status']}, {simulated['distance']:.1f} m, "
+            f"{simulated['game_seconds']:.2f} s"
+        )
+        if run.error:
+            typer.echo(f"error:         {run.error}")
+    if run.status == "error":
+        raise typer.Exit(1)
+
+
+def main() -> None:  # pragma: no cover - for python -m totter.browser.cli
+    """Run ``play_in_browser`` as a stand-alone command."""
+    typer.run(play_in_browser)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

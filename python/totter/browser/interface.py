@@ -1,0 +1,470 @@
+"""The paper's interface to a QWOP page, with Playwright and Tesseract.
+
+The paper's Totter opened the game's page with Selenium, clicked it to start and
+give it focus, played a gait's key presses in real time (presses at least 50 ms
+apart), sampled the screen's colours every 0.25 s for the game-over screen, then
+read the distance with Tesseract OCR. :class:`BrowserPlayer` does the same with
+Playwright driving Debian's Chromium. Its default page is our own ``totter serve``
+play page (:meth:`PageProfile.totter`); another page (the real game's) is
+described by a :class:`PageProfile` (see docs/browser.md).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+from PIL import Image
+
+from totter.browser.detect import ColourSignature
+from totter.browser.ocr import read_result
+from totter.game import DEFAULT_MAX_UPDATES, UPDATES_PER_SECOND
+
+#: Debian's Chromium (override with the TOTTER_CHROMIUM environment variable).
+DEFAULT_CHROMIUM = "/usr/bin/chromium"
+#: Flags that let headless Chromium run as root on a machine with a closed network.
+CHROMIUM_ARGS: tuple[str, ...] = (
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+)
+#: The paper's sampling period for the game-over screen, in seconds.
+SAMPLE_INTERVAL = 0.25
+#: The paper's shortest gap between key presses, in seconds.
+MIN_KEY_GAP = 0.05
+#: Playwright key names of the mask bits.
+KEY_NAMES: dict[int, str] = {8: "q", 4: "w", 2: "o", 1: "p"}
+
+Box = tuple[float, float, float, float]
+
+
+def chromium_path() -> str:
+    """The Chromium executable to launch."""
+    return os.environ.get("TOTTER_CHROMIUM", DEFAULT_CHROMIUM)
+
+
+@dataclass(frozen=True)
+class PageProfile:
+    """How to drive and read one QWOP page.
+
+    Boxes are (left, top, right, bottom) as fractions of the game canvas.
+
+    Attributes:
+        url: The page.
+        canvas: CSS selector of the game's canvas.
+        click: Where to click to start (fractions of the canvas).
+        game_over: The colour signature of the game-over screen.
+        result_box: Where the game-over screen shows the distance (and time).
+        hud_box: Where the running distance is shown (read on a time-out).
+        ready: A JavaScript expression that is true once the page can be played, or
+            None to wait only for the canvas.
+        settle_seconds: Extra wait after the page is ready, before the click.
+        ocr_delay: Wait between detecting the game-over screen and reading it (for
+            pages that animate the panel in).
+    """
+
+    url: str
+    canvas: str = "canvas"
+    click: tuple[float, float] = (0.5, 0.5)
+    game_over: ColourSignature = field(default_factory=ColourSignature)
+    result_box: Box = (0.0, 0.0, 1.0, 1.0)
+    hud_box: Box = (0.0, 0.0, 1.0, 0.2)
+    ready: str | None = None
+    settle_seconds: float = 0.0
+    ocr_delay: float = 0.0
+
+    @classmethod
+    def totter(cls, base_url: str) -> PageProfile:
+        """The ``totter serve`` play page at ``base_url`` (e.g. http://127.0.0.1:8000)."""
+        return cls(
+            url=base_url.rstrip("/") + "/play",
+            canvas="#game",
+            click=(0.5, 0.8),
+            game_over=ColourSignature(),
+            # Inside the panel's white frame (static/draw.js: 60..580 x 70..330 px).
+            result_box=(75 / 640, 85 / 400, 565 / 640, 290 / 400),
+            hud_box=(160 / 640, 0.0, 480 / 640, 68 / 400),
+            ready="document.body.dataset.drawn !== undefined && "
+            "document.body.dataset.session !== undefined",
+        )
+
+    def with_url(self, url: str) -> PageProfile:
+        """The same profile for another URL."""
+        return replace(self, url=url)
+
+
+@dataclass(frozen=True)
+class BrowserRun:
+    """One run of a gait on a page, with the same fields as a simulated evaluation.
+
+    Attributes:
+        status: ``"fallen"``, ``"finished"``, ``"timeout"`` or ``"error"``.
+        distance: Metres read by OCR (NaN if unreadable).
+        game_seconds: The time read on the page if shown, else the wall-clock time
+            from the click to the detection (the game's timer runs in real time).
+        updates: ``round(game_seconds * 30)``.
+        started_at: ``time.monotonic()`` of the starting click.
+        detected_at: ``time.monotonic()`` of the sample that saw the game-over screen
+            (None on a time-out or error).
+        key_events: Key state changes sent.
+        samples: Colour samples taken.
+        ocr_text: What OCR read.
+        error: What went wrong, for ``status == "error"``.
+    """
+
+    status: str
+    distance: float
+    game_seconds: float
+    updates: int
+    started_at: float
+    detected_at: float | None
+    key_events: int
+    samples: int
+    ocr_text: str = ""
+    error: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields (NaN becomes None)."""
+        out: dict[str, Any] = {
+            "status": self.status,
+            "distance": None if math.isnan(self.distance) else self.distance,
+            "game_seconds": None if math.isnan(self.game_seconds) else self.game_seconds,
+            "updates": self.updates,
+            "key_events": self.key_events,
+            "samples": self.samples,
+        }
+        if self.error:
+            out["error"] = self.error
+        return out
+
+
+def key_plan(
+    masks: Sequence[int] | np.ndarray, max_updates: int, min_gap: float = MIN_KEY_GAP
+) -> list[tuple[float, int]]:
+    """When to change the held keys: ``(seconds after the click, new mask)``.
+
+    Update k of the schedule starts at k / 30 s. A change closer than ``min_gap`` to
+    the previous one is delayed to ``min_gap`` after it (the paper's 50 ms rule), and
+    later changes keep their own times unless they too would come too soon.
+
+    Args:
+        masks: One mask per update (already unrolled to ``max_updates``).
+        max_updates: Updates to play.
+        min_gap: Shortest time between two key changes.
+
+    Returns:
+        The changes, in time order; the first is at 0 s unless the first mask is 0.
+    """
+    plan: list[tuple[float, int]] = []
+    held = 0
+    last_t = -math.inf
+    for k, m in enumerate(np.asarray(masks[:max_updates], dtype=np.int64)):
+        m = int(m)
+        if m == held:
+            continue
+        t = max(k / UPDATES_PER_SECOND, last_t + min_gap)
+        if t >= max_updates / UPDATES_PER_SECOND:
+            break
+        plan.append((t, m))
+        held = m
+        last_t = t
+    return plan
+
+
+def unroll(loop: Sequence[int] | np.ndarray, n: int, intro: Sequence[int] = ()) -> np.ndarray:
+    """The first ``n`` masks of a schedule: ``intro`` once, then ``loop`` repeated."""
+    head = np.asarray(intro, dtype=np.uint8)[:n]
+    body = np.asarray(loop, dtype=np.uint8)
+    if body.size == 0:
+        raise ValueError("a schedule needs at least one mask")
+    rest = n - head.size
+    reps = -(-rest // body.size) if rest > 0 else 0
+    return np.concatenate([head, np.tile(body, reps)[:rest]]).astype(np.uint8)
+
+
+def _crop(image: Image.Image, box: Box) -> Image.Image:
+    w, h = image.size
+    return image.crop((round(box[0] * w), round(box[1] * h), round(box[2] * w), round(box[3] * h)))
+
+
+class BrowserPlayer:
+    """Plays key schedules on a QWOP page in headless Chromium, one run at a time.
+
+    Example:
+        >>> with BrowserPlayer(PageProfile.totter("http://127.0.0.1:8000")) as p:  # doctest: +SKIP
+        ...     run = p.play([2], max_updates=300)
+
+    Args:
+        profile: The page and how to read it.
+        headless: Run Chromium without a window.
+        executable_path: Chromium to launch (default: :func:`chromium_path`).
+        sample_interval: Seconds between colour samples (the paper: 0.25).
+        min_key_gap: Shortest time between key changes (the paper: 0.05).
+        viewport: Browser viewport (width, height).
+    """
+
+    def __init__(
+        self,
+        profile: PageProfile,
+        *,
+        headless: bool = True,
+        executable_path: str | None = None,
+        sample_interval: float = SAMPLE_INTERVAL,
+        min_key_gap: float = MIN_KEY_GAP,
+        viewport: tuple[int, int] = (900, 700),
+    ) -> None:
+        self.profile = profile
+        self.headless = headless
+        self.executable_path = executable_path or chromium_path()
+        self.sample_interval = float(sample_interval)
+        self.min_key_gap = float(min_key_gap)
+        self.viewport = viewport
+        self._pw: Any = None
+        self._browser: Any = None
+        self._page: Any = None
+        self._max_updates = DEFAULT_MAX_UPDATES
+
+    # ------------------------------------------------------------ lifecycle
+
+    def open(self) -> BrowserPlayer:
+        """Launch Chromium (once)."""
+        if self._browser is not None:
+            return self
+        try:
+            from playwright.sync_api import sync_playwright
+        except ImportError as exc:
+            raise RuntimeError(
+                "the browser interface needs Playwright: pip install 'totter[web]'"
+            ) from exc
+        if not Path(self.executable_path).exists():
+            raise RuntimeError(
+                f"no Chromium at {self.executable_path} (apt-get install chromium, or set "
+                "TOTTER_CHROMIUM); Playwright's own browser download is not used"
+            )
+        self._pw = sync_playwright().start()
+        try:
+            self._browser = self._pw.chromium.launch(
+                executable_path=self.executable_path,
+                headless=self.headless,
+                args=list(CHROMIUM_ARGS),
+            )
+            ctx = self._browser.new_context(
+                viewport={"width": self.viewport[0], "height": self.viewport[1]}
+            )
+            self._page = ctx.new_page()
+        except Exception:
+            self.close()
+            raise
+        return self
+
+    def close(self) -> None:
+        """Close the browser and Playwright."""
+        if self._browser is not None:
+            try:
+                self._browser.close()
+            finally:
+                self._browser = None
+                self._page = None
+        if self._pw is not None:
+            self._pw.stop()
+            self._pw = None
+
+    def __enter__(self) -> BrowserPlayer:
+        return self.open()
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def page(self) -> Any:
+        """The Playwright page (after :meth:`open`)."""
+        if self._page is None:
+            raise RuntimeError("the player is not open")
+        return self._page
+
+    # ------------------------------------------------------------ one run
+
+    def load(self) -> Any:
+        """Load the page fresh and wait until it can be played; return the canvas box."""
+        page = self.page
+        prof = self.profile
+        page.goto(prof.url, wait_until="load")
+        page.wait_for_selector(prof.canvas, state="visible", timeout=30_000)
+        if prof.ready:
+            page.wait_for_function(prof.ready, timeout=30_000)
+        if prof.settle_seconds > 0:
+            time.sleep(prof.settle_seconds)
+        box = page.locator(prof.canvas).first.bounding_box()
+        if box is None:
+            raise RuntimeError(f"the canvas {prof.canvas!r} is not on screen")
+        return box
+
+    def sample(self, box: dict[str, float]) -> Image.Image:
+        """A screenshot of the canvas."""
+        png = self.page.screenshot(
+            clip={"x": box["x"], "y": box["y"], "width": box["width"], "height": box["height"]},
+            type="png",
+            animations="allow",
+            caret="initial",
+        )
+        return Image.open(io.BytesIO(png)).convert("RGB")
+
+    def _set_keys(self, held: int, mask: int) -> None:
+        kb = self.page.keyboard
+        for bit, name in KEY_NAMES.items():
+            if held & bit and not mask & bit:
+                kb.up(name)
+        for bit, name in KEY_NAMES.items():
+            if mask & bit and not held & bit:
+                kb.down(name)
+
+    def play(
+        self,
+        loop: Sequence[int] | np.ndarray,
+        max_updates: int = DEFAULT_MAX_UPDATES,
+        *,
+        intro: Sequence[int] = (),
+    ) -> BrowserRun:
+        """Load the page, click, play the schedule in real time, and read the result.
+
+        Args:
+            loop: Key masks, one per update, repeated (Q=8, W=4, O=2, P=1).
+            max_updates: The time limit in updates (1350 = 45 s of real time).
+            intro: Masks played once before the loop.
+
+        Returns:
+            The run's outcome. Problems reading the page come back as
+            ``status="error"`` with the reason, never as an exception.
+        """
+        self._max_updates = int(max_updates)
+        masks = unroll(loop, max_updates, intro)
+        plan = key_plan(masks, max_updates, self.min_key_gap)
+        prof = self.profile
+        try:
+            box = self.load()
+            cx = box["x"] + prof.click[0] * box["width"]
+            cy = box["y"] + prof.click[1] * box["height"]
+            self.page.mouse.click(cx, cy)
+        except Exception as exc:  # the page did not load or has no canvas
+            now = time.monotonic()
+            msg = str(exc).splitlines()[0] if str(exc) else repr(exc)
+            return BrowserRun("error", math.nan, math.nan, 0, now, None, 0, 0, "", msg)
+        t0 = time.monotonic()
+        held = 0
+        events = 0
+        samples = 0
+        i = 0
+        next_sample = t0 + self.sample_interval
+        deadline = t0 + max_updates / UPDATES_PER_SECOND
+        over: Image.Image | None = None
+        detected_at: float | None = None
+        try:
+            while True:
+                now = time.monotonic()
+                if i < len(plan) and now >= t0 + plan[i][0]:
+                    self._set_keys(held, plan[i][1])
+                    held = plan[i][1]
+                    events += 1
+                    i += 1
+                    continue
+                if now >= next_sample:
+                    img = self.sample(box)
+                    samples += 1
+                    if prof.game_over.matches(img):
+                        detected_at = time.monotonic()
+                        over = img
+                        break
+                    next_sample += self.sample_interval
+                    if next_sample < time.monotonic():
+                        next_sample = time.monotonic() + self.sample_interval
+                    continue
+                if now >= deadline:
+                    break
+                wake = min(next_sample, deadline, t0 + plan[i][0] if i < len(plan) else deadline)
+                time.sleep(max(0.0, min(wake - time.monotonic(), 0.05)))
+        finally:
+            self._set_keys(held, 0)
+        elapsed = (detected_at if detected_at is not None else time.monotonic()) - t0
+        return self._result(box, over, t0, detected_at, elapsed, events, samples)
+
+    def _result(
+        self,
+        box: dict[str, float],
+        over: Image.Image | None,
+        t0: float,
+        detected_at: float | None,
+        elapsed: float,
+        events: int,
+        samples: int,
+    ) -> BrowserRun:
+        prof = self.profile
+        try:
+            if over is None:  # time-out: read the running distance
+                hud = read_result(_crop(self.sample(box), prof.hud_box))
+                status = "timeout"
+                read = hud
+                seconds = hud.seconds
+            else:
+                if prof.ocr_delay > 0:
+                    time.sleep(prof.ocr_delay)
+                    over = self.sample(box)
+                read = read_result(_crop(over, prof.result_box))
+                if read.distance is None:  # a frame late? look once more
+                    time.sleep(0.1)
+                    over = self.sample(box)
+                    read = read_result(_crop(over, prof.result_box))
+                seconds = read.seconds
+                if seconds is None:
+                    seconds = read_result(_crop(over, prof.hud_box)).seconds
+                done = read.seconds is not None or (read.distance or 0.0) >= 100.0
+                status = "finished" if done else "fallen"
+        except Exception as exc:  # a run must never crash its caller
+            return BrowserRun(
+                "error", math.nan, elapsed, 0, t0, detected_at, events, samples, "", repr(exc)
+            )
+        if read.distance is None:
+            return BrowserRun(
+                "error",
+                math.nan,
+                elapsed,
+                0,
+                t0,
+                detected_at,
+                events,
+                samples,
+                read.text,
+                f"OCR found no distance in {read.text!r}",
+            )
+        secs = float(seconds) if seconds is not None else elapsed
+        updates = round(secs * UPDATES_PER_SECOND)
+        if over is None:  # a time-out lasts the limit, as in a simulated evaluation
+            updates = self._max_updates
+            secs = updates / UPDATES_PER_SECOND
+        return BrowserRun(
+            status=status,
+            distance=float(read.distance),
+            game_seconds=secs,
+            updates=updates,
+            started_at=t0,
+            detected_at=detected_at,
+            key_events=events,
+            samples=samples,
+            ocr_text=read.text,
+        )

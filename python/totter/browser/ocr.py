@@ -1,0 +1,93 @@
+"""Read the distance (and time) from a screenshot with Tesseract OCR.
+
+Tesseract is Debian's ``tesseract-ocr`` program, called through ``pytesseract``.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from dataclasses import dataclass
+
+from PIL import Image, ImageOps
+
+_DASHES = str.maketrans({"\u2212": "-", "\u2013": "-", "\u2014": "-", "~": "-"})
+_DISTANCE = re.compile(r"(-?\s?\d{1,4}(?:[.,]\d{1,2})?)\s*(?:metres|meters|metre|meter|m\b)", re.I)
+_SECONDS = re.compile(r"(\d{1,5}(?:[.,]\d{1,2})?)\s*(?:seconds|second|secs|sec|s\b)", re.I)
+_TIME_LABEL = re.compile(r"time\s*(\d{1,5}(?:[.,]\d{1,2})?)", re.I)
+
+
+class OcrUnavailableError(RuntimeError):
+    """Tesseract or pytesseract is missing; the message says what to install."""
+
+
+@dataclass(frozen=True)
+class ReadResult:
+    """What OCR read from a result text.
+
+    Attributes:
+        text: The raw OCR text.
+        distance: Metres, if a "<number> metres" was found.
+        seconds: Seconds, if a "<number> seconds" (or "time <number>") was found.
+    """
+
+    text: str
+    distance: float | None
+    seconds: float | None
+
+
+def tesseract_available() -> bool:
+    """Whether the ``tesseract`` program is on the PATH."""
+    return shutil.which("tesseract") is not None
+
+
+def prepare(image: Image.Image, scale: int = 2) -> Image.Image:
+    """Greyscale, dark text on a light background, enlarged and thresholded."""
+    grey = ImageOps.grayscale(image)
+    hist = grey.histogram()
+    mean = sum(i * n for i, n in enumerate(hist)) / max(1, sum(hist))
+    if mean < 128:  # light text on a dark panel
+        grey = ImageOps.invert(grey)
+    if scale > 1:
+        grey = grey.resize((grey.width * scale, grey.height * scale), Image.Resampling.LANCZOS)
+    return grey.point(lambda v: 255 if v > 150 else 0)
+
+
+def ocr_text(image: Image.Image, psm: int = 6) -> str:
+    """Run Tesseract on an image (after :func:`prepare`).
+
+    Raises:
+        OcrUnavailableError: When pytesseract or the tesseract program is missing.
+    """
+    try:
+        import pytesseract
+    except ImportError as exc:
+        raise OcrUnavailableError(
+            "reading the distance needs pytesseract: pip install 'totter[web]'"
+        ) from exc
+    if not tesseract_available():
+        raise OcrUnavailableError(
+            "reading the distance needs Tesseract: apt-get install tesseract-ocr"
+        )
+    return pytesseract.image_to_string(prepare(image), config=f"--psm {psm}")
+
+
+def _number(raw: str) -> float:
+    return float(raw.replace(" ", "").replace(",", "."))
+
+
+def parse_result(text: str) -> ReadResult:
+    """Find "<number> metres" and "<number> seconds" (or "time <number>") in OCR text."""
+    clean = text.translate(_DASHES)
+    d = _DISTANCE.search(clean)
+    s = _SECONDS.search(clean) or _TIME_LABEL.search(clean)
+    return ReadResult(
+        text=text,
+        distance=_number(d.group(1)) if d else None,
+        seconds=_number(s.group(1)) if s else None,
+    )
+
+
+def read_result(image: Image.Image) -> ReadResult:
+    """OCR an image and parse its distance and time."""
+    return parse_result(ocr_text(image))

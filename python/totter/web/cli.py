@@ -1,0 +1,59 @@
+"""``totter serve``: the play and watch pages on a local web server."""
+
+from __future__ import annotations
+
+import ipaddress
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from totter.web.server import DEFAULT_HOST, DEFAULT_PORT
+
+
+def _fail(message: str) -> typer.Exit:
+    typer.echo(f"error: {message}", err=True)
+    return typer.Exit(2)
+
+
+def serve(
+    host: Annotated[
+        str, typer.Option(help="Interface to bind; the default serves this machine only.")
+    ] = DEFAULT_HOST,
+    port: Annotated[int, typer.Option(min=1, max=65535, help="TCP port.")] = DEFAULT_PORT,
+    store: Annotated[
+        Path | None,
+        typer.Option(help="An experiment run directory: list its best gaits on the index page."),
+    ] = None,
+    gaits: Annotated[
+        Path | None, typer.Option(help="A folder of gait JSON files to list and replay.")
+    ] = None,
+) -> None:
+    """Play QWOP on our engine in a browser, and watch stored gaits.
+
+    Open http://HOST:PORT/ for the index, /play to play (Q W O P, R to restart) and
+    /watch to replay a gait file. The physics runs in this server, 30 updates/s.
+    """
+    if gaits is not None and not gaits.is_dir():
+        raise _fail(f"--gaits {gaits} is not a folder")
+    if store is not None and not store.exists():
+        raise _fail(f"--store {store} does not exist")
+    try:
+        loopback = ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loopback = host == "localhost"
+    if not loopback:
+        typer.echo(f"warning: serving on {host}: other machines can reach this server", err=True)
+    from totter.web.server import serve as run
+
+    typer.echo(f"Totter: http://{host}:{port}/  (Ctrl-C to stop)")
+    run(host=host, port=port, store=store, gaits=gaits)
+
+
+def main() -> None:  # pragma: no cover - for python -m totter.web.cli
+    """Run ``serve`` as a stand-alone command."""
+    typer.run(serve)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
