@@ -10,6 +10,7 @@ pub mod broadphase;
 pub mod collide;
 pub mod contact;
 pub mod math;
+pub mod policy;
 pub mod qwop;
 pub mod revolute;
 pub mod rollout;
@@ -17,3 +18,5 @@ pub mod world;
 
 #[cfg(feature = "python")]
 mod python;
+#[cfg(feature = "python")]
+mod python_policy;

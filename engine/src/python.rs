@@ -282,5 +282,6 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rollout, m)?)?;
     m.add("GAME_VERSION", GAME_VERSION)?;
     m.add("PART_NAMES", PART_NAMES.to_vec())?;
+    crate::python_policy::register(m)?;
     Ok(())
 }
