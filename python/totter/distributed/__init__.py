@@ -1,0 +1,45 @@
+"""Scale out on Dask: an evaluator, cluster helpers, and (in ``totter.experiments``) a runner.
+
+Dask is optional: install the ``distributed`` extra (``pip install -e '.[distributed]'``).
+Importing this package does not import Dask; the functions below do, with a
+:class:`DaskNotInstalledError` error naming the extra if it is missing.
+
+- :class:`DaskEvaluator`: the Evaluator protocol on a cluster.
+- :func:`dask_client`: a client for ``tcp://HOST:PORT`` or for a local cluster.
+- :func:`connect`, :func:`start_local_cluster`: the pieces of :func:`dask_client`.
+- Experiments: :func:`totter.experiments.dask_runner.execute_run_dask`.
+"""
+
+from totter.distributed.cluster import (
+    INSTALL_HINT,
+    LOCAL_HOST,
+    DaskNotInstalledError,
+    SchedulerUnreachableError,
+    check_address,
+    connect,
+    dask_client,
+    require_distributed,
+    start_local_cluster,
+)
+from totter.distributed.evaluator import (
+    DaskEvaluator,
+    DistributedEvaluationError,
+    auto_batch_size,
+    evaluate_chunk,
+)
+
+__all__ = [
+    "INSTALL_HINT",
+    "LOCAL_HOST",
+    "DaskEvaluator",
+    "DaskNotInstalledError",
+    "DistributedEvaluationError",
+    "SchedulerUnreachableError",
+    "auto_batch_size",
+    "check_address",
+    "connect",
+    "dask_client",
+    "evaluate_chunk",
+    "require_distributed",
+    "start_local_cluster",
+]

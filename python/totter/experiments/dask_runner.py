@@ -1,0 +1,463 @@
+"""Run a stored study's trials on a Dask cluster; the store stays on the client.
+
+Each pending trial is one Dask task: the worker runs the trial's GA with
+:func:`~totter.experiments.runner.run_trial` against a stand-in store
+(:class:`_WorkerStore`) that holds the evaluations already stored for that trial (they
+are replayed, exactly as a local resume replays them) and streams every new evaluation
+back to the client as a Dask event. The client alone writes the SQLite store: rows as
+they arrive, then the trial's history and summary when its task returns (its result
+carries every new row again, so nothing depends on the event stream being complete).
+
+Failures:
+
+- A worker that dies: the scheduler re-runs its trial on another worker. The re-run
+  recomputes the same evaluations (same seed, same engine bits); the client checks each
+  against the row already stored and skips it, so the store ends as an undisturbed run's.
+- A lost client: every row written so far stays; ``totter experiment resume`` (locally or
+  on Dask) replays them and finishes the run.
+- Large seeding pools (``pool >= seed_split``): the worker running the trial spreads
+  the pool's evaluations over the cluster with a :class:`~totter.distributed.DaskEvaluator`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import inspect
+import math
+import queue
+import time
+import uuid
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from totter.experiments.config import TrialConfig
+from totter.experiments.runner import ReplayMismatch, RunOutcome, run_trial
+from totter.experiments.store import EvaluationRow, Store
+
+#: Seeding pools at least this large have their evaluations spread over the cluster
+#: (smaller pools run inside the trial's task: ~3 ms per random gait on one core).
+DEFAULT_SEED_SPLIT = 2000
+#: A worker sends its new rows to the client after this many rows ...
+FLUSH_ROWS = 256
+#: ... or this many seconds, whichever comes first.
+FLUSH_SECONDS = 0.5
+
+
+class DaskRunError(RuntimeError):
+    """A trial could not be run on the cluster."""
+
+
+# --------------------------------------------------------------------------- worker side
+
+
+def _row_tuple(row: EvaluationRow) -> tuple:
+    return dataclasses.astuple(row)
+
+
+def _row_from(values: Any) -> EvaluationRow:
+    return EvaluationRow(*values)
+
+
+class _WorkerStore:
+    """The part of :class:`Store` that ``run_trial`` uses, for one trial on a worker.
+
+    Args:
+        trial_id: The trial's row id in the client's store.
+        stored: Rows already stored for the trial (replayed by ``run_trial``).
+        emit: Called with a list of row tuples to send to the client (``None``: keep).
+    """
+
+    def __init__(
+        self,
+        trial_id: int,
+        stored: list[EvaluationRow],
+        emit: Callable[[list[tuple]], None] | None,
+    ) -> None:
+        self.trial_id = trial_id
+        self._rows = list(stored)
+        self.new: list[EvaluationRow] = []
+        self._emit = emit
+        self._buffer: list[tuple] = []
+        self._last = time.monotonic()
+
+    def evaluations(self, trial_id: int, phase: str | None = None) -> list[EvaluationRow]:
+        """Rows of one phase (or all), ordered by phase then index, as ``Store`` does."""
+        rows = [r for r in self._rows if phase is None or r.phase == phase]
+        return sorted(rows, key=lambda r: (r.phase, r.idx))
+
+    def add_evaluations(self, trial_id: int, rows: list[EvaluationRow]) -> None:
+        """Keep new rows and send them to the client in batches."""
+        self._rows.extend(rows)
+        self.new.extend(rows)
+        self._buffer.extend(_row_tuple(r) for r in rows)
+        if len(self._buffer) >= FLUSH_ROWS or time.monotonic() - self._last >= FLUSH_SECONDS:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send the buffered rows now."""
+        if self._buffer and self._emit is not None:
+            self._emit(self._buffer)
+        self._buffer = []
+        self._last = time.monotonic()
+
+
+class _SpreadEvaluator:
+    """Wrap an engine evaluator so that its batches run as Dask tasks across the cluster.
+
+    Used from inside a trial's task: it secedes from the worker's thread pool while the
+    pool's chunks run (``distributed.worker_client``), so it cannot deadlock the worker.
+    """
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.representation = inner.representation
+        self.max_updates = inner.max_updates
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def evaluate(self, genomes: list[Any]) -> list[Any]:
+        """Evaluate on the cluster, in order."""
+        import distributed
+        from totter.distributed import DaskEvaluator
+
+        with distributed.worker_client() as client:
+            ev = DaskEvaluator(
+                self.inner.representation,
+                fitness=self.inner.fitness,
+                max_updates=self.inner.max_updates,
+                client=client,
+                threads=self.inner.threads,
+            )
+            return ev.evaluate(genomes)
+
+
+def _supports_hook() -> bool:
+    return "evaluator_hook" in inspect.signature(run_trial).parameters
+
+
+def _dask_trial(
+    trial_id: int,
+    config: dict[str, Any],
+    stored: list[tuple],
+    topic: str | None,
+    seed_split: int,
+    threads: int | None,
+) -> dict[str, Any]:
+    """The task: run one trial on this worker; new rows go to ``topic`` as they come."""
+    emit = None
+    if topic is not None:
+        import distributed
+
+        worker = distributed.get_worker()
+
+        def emit(rows: list[tuple]) -> None:
+            worker.log_event(topic, {"trial": trial_id, "rows": rows})
+
+    cfg = TrialConfig.from_dict(config)
+    proxy = _WorkerStore(trial_id, [_row_from(r) for r in stored], emit)
+    kwargs: dict[str, Any] = {}
+    if cfg.init == "seeded" and cfg.pool >= seed_split and _supports_hook():
+
+        def hook(inner: Any, phase: str) -> Any:
+            return _SpreadEvaluator(inner) if phase == "seed" else inner
+
+        kwargs["evaluator_hook"] = hook
+    start = time.perf_counter()
+    result = run_trial(cfg, store=proxy, trial_id=trial_id, threads=threads, **kwargs)  # type: ignore[arg-type]
+    proxy.flush()
+    return {
+        "trial_id": trial_id,
+        "rows": [_row_tuple(r) for r in proxy.new],
+        "best_curve": result.best_curve,
+        "mean_curve": result.mean_curve,
+        "summary": result.summary(),
+        "wall_seconds": time.perf_counter() - start,
+    }
+
+
+# --------------------------------------------------------------------------- client side
+
+
+def _same(a: EvaluationRow, b: EvaluationRow) -> bool:
+    """Whether two rows hold the same evaluation (NaN equal to NaN)."""
+
+    def norm(r: EvaluationRow) -> tuple:
+        return tuple(repr(v) if isinstance(v, float) else v for v in _row_tuple(r))
+
+    return norm(a) == norm(b)
+
+
+def _prefix(rows: list[EvaluationRow]) -> list[EvaluationRow]:
+    """Per phase, the stored rows 0, 1, ... up to the first gap (what replay can use)."""
+    out: list[EvaluationRow] = []
+    for phase in sorted({r.phase for r in rows}):
+        ordered = sorted((r for r in rows if r.phase == phase), key=lambda r: r.idx)
+        for expected, r in enumerate(ordered):
+            if r.idx != expected:
+                break
+            out.append(r)
+    return out
+
+
+class _Writer:
+    """Writes arriving rows to the store once each, checking repeats against the first."""
+
+    def __init__(self, store: Store, trial_ids: list[int]) -> None:
+        self.store = store
+        self.known: dict[int, dict[tuple[str, int], EvaluationRow]] = {}
+        for tid in trial_ids:
+            self.known[tid] = {(r.phase, r.idx): r for r in store.evaluations(tid)}
+        self.written = 0
+        self.best = -math.inf
+
+    def stored(self, trial_id: int) -> list[EvaluationRow]:
+        return list(self.known[trial_id].values())
+
+    def write(self, trial_id: int, rows: list[EvaluationRow]) -> None:
+        known = self.known.setdefault(trial_id, {})
+        fresh: list[EvaluationRow] = []
+        for row in rows:
+            key = (row.phase, row.idx)
+            old = known.get(key)
+            if old is not None:
+                if not _same(old, row):
+                    raise ReplayMismatch(
+                        f"trial {trial_id}: a re-run gave another {row.phase} evaluation "
+                        f"{row.idx} than the stored one (non-deterministic workers? check "
+                        "that every worker runs the same Totter and game version)"
+                    )
+                continue
+            known[key] = row
+            fresh.append(row)
+        if fresh:
+            self.store.add_evaluations(trial_id, fresh)
+            self.written += len(fresh)
+            for r in fresh:
+                if r.phase == "budget" and r.fitness > self.best:
+                    self.best = r.fitness
+
+
+def _expected(cfg: dict[str, Any]) -> int:
+    return int(cfg["evaluations"]) + (int(cfg["pool"]) if cfg["init"] == "seeded" else 0)
+
+
+def run_trials_on_dask(
+    store: Store,
+    client: Any,
+    *,
+    seed_split: int = DEFAULT_SEED_SPLIT,
+    threads: int | None = 1,
+    on_progress: Callable[[int, int, int, float], None] | None = None,
+    poll: float = 0.2,
+) -> tuple[int, int]:
+    """Run every pending trial of an open store on the client's cluster.
+
+    Args:
+        store: The run's open store (written only from this thread).
+        client: A ``distributed.Client``.
+        seed_split: Spread seeding pools at least this large over the cluster.
+        threads: Native threads per rollout inside a trial task (1: one core per task).
+        on_progress: Called as ``(trials done, trials total, rows written, best)``.
+        poll: Seconds between checks for arrived rows and finished trials.
+
+    Returns:
+        ``(trials finished now, rows written now)``.
+
+    Raises:
+        DaskRunError: If a trial's task failed (its error is chained).
+        ReplayMismatch: If a re-run disagreed with a stored evaluation.
+    """
+    trials = store.trials()
+    pending = [t for t in trials if t.status != "done"]
+    total = len(trials)
+    done = total - len(pending)
+    writer = _Writer(store, [t.id for t in pending])
+    if not pending:
+        return 0, 0
+    pending.sort(key=lambda t: -_expected(t.config))
+    events: queue.SimpleQueue[Any] = queue.SimpleQueue()
+    token = uuid.uuid4().hex
+    topic = f"totter-rows-{token}"
+    client.subscribe_topic(topic, lambda event: events.put(event[1]))
+    futures: dict[Any, int] = {}
+    finished = 0
+
+    def drain() -> None:
+        while True:
+            try:
+                msg = events.get_nowait()
+            except queue.Empty:
+                return
+            writer.write(int(msg["trial"]), [_row_from(r) for r in msg["rows"]])
+
+    try:
+        for t in pending:
+            stored = [_row_tuple(r) for r in _prefix(writer.stored(t.id))]
+            fut = client.submit(
+                _dask_trial,
+                t.id,
+                t.config,
+                stored,
+                topic,
+                seed_split,
+                threads,
+                key=f"totter-trial-{token}-{t.id}",
+                pure=False,
+            )
+            futures[fut] = t.id
+        while futures:
+            drain()
+            for fut in [f for f in futures if f.done()]:
+                tid = futures.pop(fut)
+                if fut.status != "finished":
+                    exc = fut.exception() if fut.status == "error" else None
+                    raise DaskRunError(
+                        f"trial {tid} failed on the cluster: "
+                        f"{type(exc).__name__ + ': ' + str(exc) if exc else fut.status}"
+                    ) from exc
+                out = fut.result()
+                drain()
+                writer.write(tid, [_row_from(r) for r in out["rows"]])
+                store.finish_trial(
+                    tid, out["best_curve"], out["mean_curve"], out["summary"], out["wall_seconds"]
+                )
+                fut.release()
+                done += 1
+                finished += 1
+            if on_progress is not None:
+                on_progress(done, total, writer.written, writer.best)
+            if futures:
+                time.sleep(poll)
+        drain()
+    finally:
+        for fut in futures:
+            fut.cancel()
+        with contextlib.suppress(Exception):  # the client may already be gone
+            client.unsubscribe_topic(topic)
+    return finished, writer.written
+
+
+def execute_run_dask(
+    run_dir: str | Path,
+    *,
+    client: Any = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    timeout: float = 10.0,
+    seed_split: int = DEFAULT_SEED_SPLIT,
+    threads: int | None = 1,
+    progress: bool = True,
+    console: Any = None,
+) -> RunOutcome:
+    """Run (or finish) every pending trial of a stored run on Dask.
+
+    Args:
+        run_dir: A run directory made by ``create_run``.
+        client: A ``distributed.Client`` to use; otherwise one is made from ``scheduler``.
+        scheduler: ``tcp://HOST:PORT`` of a running scheduler, or ``None``/``"local"`` for
+            a local cluster of ``workers`` processes on 127.0.0.1 (started and stopped here).
+        workers: Worker processes of the local cluster (default: usable CPUs).
+        timeout: Seconds to wait for a remote scheduler.
+        seed_split: Spread seeding pools at least this large over the cluster.
+        threads: Native threads per rollout inside a trial's task.
+        progress: Show a Rich progress display (on stderr).
+        console: A ``rich.console.Console`` (default: stderr).
+
+    Returns:
+        A :class:`~totter.experiments.runner.RunOutcome` (``interrupted`` after Ctrl-C;
+        the run can then be resumed).
+
+    Raises:
+        StoreError: For a bad store or a game-version mismatch.
+        SchedulerUnreachableError: If the scheduler does not answer within ``timeout``.
+        DaskNotInstalledError: Without the ``distributed`` extra.
+        DaskRunError: If a trial failed on the cluster.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from totter.distributed import dask_client
+    from totter.experiments.runner import default_workers
+    from totter.game import GAME_VERSION
+
+    run_dir = Path(run_dir)
+    console = console or Console(stderr=True)
+    start = time.perf_counter()
+    interrupted = False
+    with Store.open(run_dir, game_version=GAME_VERSION) as store:
+        trials = store.trials()
+        total_evals = sum(_expected(t.config) for t in trials)
+        done_evals0 = sum(n for n, _ in store.progress().values())
+        prog = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[info]}"),
+            TimeElapsedColumn(),
+            console=console,
+            disable=not progress,
+        )
+        done0 = sum(1 for t in trials if t.status == "done")
+        t_trials = prog.add_task("trials", total=len(trials), completed=done0, info="")
+        t_evals = prog.add_task(
+            "evaluations", total=total_evals, completed=done_evals0, info="on Dask"
+        )
+
+        def show(done: int, total: int, written: int, best: float) -> None:
+            rate = written / max(time.perf_counter() - start, 1e-9)
+            best_text = f"{best:.2f}" if math.isfinite(best) else "-"
+            prog.update(t_trials, completed=done)
+            prog.update(
+                t_evals,
+                completed=min(total_evals, done_evals0 + written),
+                info=f"{rate:,.0f} eval/s  best so far {best_text}",
+            )
+
+        if client is not None:
+            ctx: Any = _borrowed(client)
+        else:
+            local = scheduler is None or scheduler == "local"
+            n = workers or (default_workers() if local else None)
+            ctx = dask_client(scheduler, n, timeout=timeout)
+        with prog, ctx as c:
+            try:
+                run_trials_on_dask(
+                    store, c, seed_split=seed_split, threads=threads, on_progress=show
+                )
+            except KeyboardInterrupt:
+                interrupted = True
+                console.print("[yellow]stopped: every evaluation received is stored; resume later")
+        now_done = sum(1 for t in store.trials() if t.status == "done")
+        n_evals = sum(n for n, _ in store.progress().values())
+    return RunOutcome(
+        run_dir=run_dir,
+        done=now_done,
+        total=len(trials),
+        interrupted=interrupted,
+        wall_seconds=time.perf_counter() - start,
+        evaluations=n_evals - done_evals0,
+    )
+
+
+class _borrowed:  # noqa: N801 - a tiny context manager
+    """Use a caller's client as a context manager without closing it."""
+
+    def __init__(self, client: Any) -> None:
+        self.client = client
+
+    def __enter__(self) -> Any:
+        return self.client
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+__all__ = [
+    "DEFAULT_SEED_SPLIT",
+    "DaskRunError",
+    "execute_run_dask",
+    "run_trials_on_dask",
+]
