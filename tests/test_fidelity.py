@@ -166,7 +166,9 @@ def test_summarize_counts_censored_runs_at_n_rec_plus_one():
     ]
     s = fid.summarize(runs)
     assert s.n_runs == 4
-    assert s.median_first_over["0.1"] == 80.0  # median of 10, 40, 120, 301
+    assert s.median_first_over["0.1"] == 80.0  # median of 10, 40, 120, never
+    assert s.median_first_over_lower_bound["0.1"] == 80.0  # median of 10, 40, 120, 301
+    assert s.median_first_over_never["0.1"] is False
     assert s.censored_first_over["0.1"] == 1
     assert s.runs_first_over_0_1_at_least_30 == 3
     assert s.outcome_agreement == 3
@@ -181,6 +183,32 @@ def test_summarize_counts_censored_runs_at_n_rec_plus_one():
     }
     with pytest.raises(ValueError):
         fid.summarize([])
+
+
+def test_censored_runs_count_as_never_in_the_summary():
+    # Every run matched the real game to its (early) end: a perfect engine passes.
+    runs = [_run(f"r{i}", 21 + i, censored=True, ref_distance=i, sim_distance=i) for i in range(5)]
+    s = fid.summarize(runs)
+    assert s.median_first_over["0.1"] == float("inf")
+    assert s.median_first_over_never["0.1"] is True
+    assert s.median_first_over_lower_bound["0.1"] == 23.0
+    assert s.runs_first_over_0_1_at_least_30 == 5
+    assert all(s.floors.values())
+    d = fid.FidelityReport("x", 1350, fid.THRESHOLDS, runs, s).to_dict()
+    assert d["summary"]["median_first_over"]["0.1"] is None
+    assert d["summary"]["median_first_over_never"]["0.1"] is True
+    json.dumps(d, allow_nan=False)
+
+
+def test_censored_median():
+    inf = float("inf")
+    assert fid.censored_median([3, 1, 2]) == 2
+    assert fid.censored_median([4, 1, 2, 3]) == 2.5
+    assert fid.censored_median([1, inf, inf]) == inf
+    assert fid.censored_median([1, 60, inf, inf]) == 60  # conservative: not (60 + inf) / 2
+    assert fid.censored_median([1, inf, inf, inf]) == inf
+    with pytest.raises(ValueError):
+        fid.censored_median([])
 
 
 def test_spearman_matches_scipy_and_handles_degenerate_input():
@@ -301,7 +329,11 @@ def test_dev_cli_json_is_the_last_line():
 @needs_dev
 def test_dev_floor_median_first_over_0_1(dev_report):
     med = dev_report.summary.median_first_over["0.1"]
-    assert med >= 90, f"median first update > 0.1 from the real game is {med}, floor 90"
+    low = dev_report.summary.median_first_over_lower_bound["0.1"]
+    assert med >= 90, (
+        f"median first update > 0.1 from the real game is {med} (censored runs counted as "
+        f"never; {low} counting them at n_rec + 1), floor 90"
+    )
 
 
 @needs_dev

@@ -16,7 +16,10 @@ Usage::
     python -m totter.fidelity PATH.npz [--json] [--threads N]
 
 An engine state missing where the reference has one (the engine's game ended earlier)
-counts as diverged: the engine no longer tracks the real game there.
+counts as diverged: the engine no longer tracks the real game there. In the summary a
+censored run counts as never leaving the reference (it matched the whole recorded game),
+so a perfect engine meets every floor; the medians with censored runs taken at
+``n_rec + 1`` are also given, as lower bounds.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ if TYPE_CHECKING:
 THRESHOLDS: tuple[float, ...] = (0.01, 0.1, 1.0)
 #: The threshold the issue's floors are stated for.
 KEY_THRESHOLD = 0.1
-#: A run "tracks well" when its first > 0.1 update is at least this.
+#: A run "tracks well" when its first > 0.1 update is at least this (or never).
 GOOD_TRACKING_UPDATES = 30
 #: Outcome classes, as :func:`totter.game.rollout` reports them.
 OUTCOMES: tuple[str, ...] = ("fallen", "finished", "timeout")
@@ -141,10 +144,16 @@ class RunComparison:
 
 @dataclass(frozen=True)
 class Summary:
-    """Figures over all runs of a reference file."""
+    """Figures over all runs of a reference file (see :func:`summarize`).
+
+    ``median_first_over`` is ``inf`` ("never"; ``null`` in JSON, with
+    ``median_first_over_never`` true) when most runs never left the reference.
+    """
 
     n_runs: int
     median_first_over: dict[str, float]
+    median_first_over_never: dict[str, bool]
+    median_first_over_lower_bound: dict[str, float]
     censored_first_over: dict[str, int]
     runs_first_over_0_1_at_least_30: int
     outcome_agreement: int
@@ -375,8 +384,34 @@ def spearman(a: Sequence[float], b: Sequence[float]) -> float | None:
     return rho if math.isfinite(rho) else None
 
 
+def censored_median(values: Sequence[float]) -> float:
+    """The median, with ``inf`` standing for "never" (a censored run).
+
+    With an even count whose upper middle value is ``inf`` and lower one finite, the
+    lower one is taken (conservative); otherwise it is the ordinary median.
+    """
+    v = np.sort(np.asarray(values, dtype=float))
+    if v.size == 0:
+        raise ValueError("median of no values")
+    n = v.size
+    lo, hi = v[(n - 1) // 2], v[n // 2]
+    if math.isinf(hi) and not math.isinf(lo):
+        return float(lo)
+    return float(lo) if lo == hi else float((lo + hi) / 2)
+
+
+def _first_or_never(f: FirstOver) -> float:
+    return math.inf if f.censored else float(f.update)
+
+
 def summarize(runs: Sequence[RunComparison], thresholds: Sequence[float] = THRESHOLDS) -> Summary:
-    """Summary figures over runs (censored first-over values count as ``n_rec + 1``).
+    """Summary figures over runs.
+
+    A censored run (it never left the reference while the real game was recorded, up to
+    the end of that game) counts as *never* (``inf``) in the medians and as tracking in the
+    count of runs with first > 0.1 at or after update 30: a perfect engine passes every
+    floor. ``median_first_over_lower_bound`` instead counts censored runs at their
+    ``n_rec + 1`` (what is observed), a lower bound of the median.
 
     Args:
         runs: Per-run comparisons.
@@ -387,9 +422,15 @@ def summarize(runs: Sequence[RunComparison], thresholds: Sequence[float] = THRES
     """
     if not runs:
         raise ValueError("no runs to summarize")
-    med = {_tkey(t): float(np.median([r.first(t).update for r in runs])) for t in thresholds}
+    med = {
+        _tkey(t): censored_median([_first_or_never(r.first(t)) for r in runs]) for t in thresholds
+    }
+    low = {_tkey(t): float(np.median([r.first(t).update for r in runs])) for t in thresholds}
     cens = {_tkey(t): sum(r.first(t).censored for r in runs) for t in thresholds}
-    good = sum(r.first(KEY_THRESHOLD).update >= GOOD_TRACKING_UPDATES for r in runs)
+    good = sum(
+        r.first(KEY_THRESHOLD).censored or r.first(KEY_THRESHOLD).update >= GOOD_TRACKING_UPDATES
+        for r in runs
+    )
     agree = sum(r.outcome_agrees for r in runs)
     dd = np.abs([r.distance_diff for r in runs])
     rho = spearman([r.sim_distance for r in runs], [r.ref_distance for r in runs])
@@ -404,6 +445,8 @@ def summarize(runs: Sequence[RunComparison], thresholds: Sequence[float] = THRES
     return Summary(
         n_runs=len(runs),
         median_first_over=med,
+        median_first_over_never={k: math.isinf(v) for k, v in med.items()},
+        median_first_over_lower_bound=low,
         censored_first_over=cens,
         runs_first_over_0_1_at_least_30=int(good),
         outcome_agreement=int(agree),
@@ -483,6 +526,10 @@ def _fmt_float(v: float | None, spec: str = ".3f") -> str:
     return "n/a" if v is None or not math.isfinite(v) else format(v, spec)
 
 
+def _fmt_median(v: float) -> str:
+    return "never" if math.isinf(v) else f"{v:g}"
+
+
 def _count_floor(key: str, n: int) -> str:
     return f">= {math.ceil(FLOORS[key] * n - 1e-9)}/{n}"
 
@@ -534,8 +581,10 @@ def print_report(report: FidelityReport, console: Console | None = None) -> None
         k = _tkey(t)
         floor = f">= {FLOORS['median_first_over_0.1']:g}" if math.isclose(t, KEY_THRESHOLD) else ""
         st.add_row(
-            f"median first update > {k} (censored runs)",
-            f"{s.median_first_over[k]:g} ({s.censored_first_over[k]})",
+            f"median first update > {k}",
+            f"{_fmt_median(s.median_first_over[k])} "
+            f"({s.censored_first_over[k]} censored; {s.median_first_over_lower_bound[k]:g} "
+            "at n_rec+1)",
             floor,
             met["median_first_over_0.1"] if floor else "",
         )
