@@ -14,7 +14,7 @@ Workloads (the same schedules for the engine and the baseline, in the same run):
   150 ms: update k uses letter floor(2k/9) mod L), run until they end (at most 1350).
 
 The native engine runs every schedule on one thread and on all threads (best of
-``--repeats`` timings). The pybox2d baseline (``benchmarks/pybox2d_qwop.py``, driven from
+``--repeats`` timings, alternating the two). The pybox2d baseline (``benchmarks/pybox2d_qwop.py``, driven from
 Python) runs on one thread, and in one process per core, on a prefix of each workload (the
 reference schedules truncated to 300 updates, the first 200 random gaits). Every rate
 counts only updates actually simulated, so the rates compare although the counts differ.
@@ -109,8 +109,13 @@ def native_figures(
         return lambda: int(rollout(schedules, max_updates, loop=False, threads=t).updates.sum())
 
     run(threads)()  # warm up (spawn state, thread start-up)
-    s1, u1 = best_time(run(1), repeats)
-    sn, un = best_time(run(threads), repeats)
+    # Alternate the two so that both see the same load from other processes.
+    s1, sn, u1, un = float("inf"), float("inf"), 0, 0
+    for _ in range(max(1, repeats)):
+        t, u1 = best_time(run(1), 1)
+        s1 = min(s1, t)
+        t, un = best_time(run(threads), 1)
+        sn = min(sn, t)
     return {
         "schedules": len(schedules) // copies,
         "copies_per_call": copies,
