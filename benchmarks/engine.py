@@ -14,10 +14,11 @@ Workloads (the same schedules for the engine and the baseline, in the same run):
   150 ms: update k uses letter floor(2k/9) mod L), run until they end (at most 1350).
 
 The native engine runs every schedule on one thread and on all threads (best of
-``--repeats`` timings, alternating the two). The pybox2d baseline (``benchmarks/pybox2d_qwop.py``, driven from
-Python) runs on one thread, and in one process per core, on a prefix of each workload (the
-reference schedules truncated to 300 updates, the first 200 random gaits). Every rate
-counts only updates actually simulated, so the rates compare although the counts differ.
+``--repeats`` timings, alternating the two). The pybox2d baseline
+(``benchmarks/pybox2d_qwop.py``, driven from Python) runs on one thread, and in one
+process per core, on a prefix of each workload (the reference schedules truncated to 300
+updates, the first 200 random gaits). Every rate counts only updates actually simulated,
+so the rates compare although the counts differ.
 
 Headline figures: ``ratio_vs_baseline`` = native one thread / pybox2d one thread and
 ``thread_scaling`` = native all threads / native one thread, each the *lower* of the two
