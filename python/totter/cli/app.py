@@ -1,0 +1,687 @@
+"""The ``totter`` command: Typer commands over the experiments, render and game layers.
+
+Every user error (bad flag value, unknown preset, arm or parameter, a bad store, a missing
+gait file, ...) ends the command with one ``error: ...`` line on stderr and exit status 2;
+no traceback. Machine-readable output (``--json``) is one JSON line at the end of stdout.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+
+from totter.experiments.config import (
+    ALGORITHM_NAMES,
+    INIT_NAMES,
+    REPRESENTATION_NAMES,
+    ConfigError,
+    TrialConfig,
+)
+from totter.experiments.store import StoreError
+
+err = Console(stderr=True, highlight=False, soft_wrap=True)
+out = Console(highlight=False)
+
+app = typer.Typer(
+    name="totter",
+    help="Evolve QWOP gaits with genetic algorithms on a native QWOP simulator.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode="rich",
+)
+experiment_app = typer.Typer(
+    help="Run, resume and list studies (named arms x trials from TOML).",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode="rich",
+)
+app.add_typer(experiment_app, name="experiment")
+
+
+class UserError(Exception):
+    """An error caused by the user's input; shown as one line."""
+
+
+@contextlib.contextmanager
+def _user_errors() -> Iterator[None]:
+    """Turn expected errors into one ``error:`` line and exit status 2."""
+    from totter.experiments.runner import ReplayMismatchError
+
+    try:
+        yield
+    except (UserError, ConfigError, StoreError, ReplayMismatchError, FileNotFoundError) as exc:
+        err.print(f"[red]error:[/red] {_one_line(exc)}")
+        raise typer.Exit(2) from None
+    except ValueError as exc:
+        err.print(f"[red]error:[/red] {_one_line(exc)}")
+        raise typer.Exit(2) from None
+    except OSError as exc:
+        name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        err.print(f"[red]error:[/red] {exc.strerror or exc}{name and ':' + name}")
+        raise typer.Exit(2) from None
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, FileNotFoundError) and exc.filename and exc.strerror:
+        text = f"{exc.strerror}: {exc.filename}"
+    return " ".join(text.split())
+
+
+def _epilog(*lines: str) -> str:
+    body = "\n\n".join(f"  [bold]$[/bold] {line}" for line in lines)
+    return f"[bold]Examples[/bold]\n\n{body}"
+
+
+def _print_json(obj: dict[str, Any]) -> None:
+    sys.stderr.flush()
+    sys.stdout.write(json.dumps(obj, allow_nan=False, default=_jsonable) + "\n")
+    sys.stdout.flush()
+
+
+def _jsonable(x: Any) -> Any:
+    if hasattr(x, "item"):
+        return x.item()
+    return str(x)
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if x is not None and math.isfinite(float(x)) else None
+
+
+# =========================================================================== evolve
+
+
+@app.command(
+    epilog=_epilog(
+        "totter evolve --representation keystroke --evaluations 1000 --seed 7 --out best.json",
+        "totter evolve --algorithm cellular --init random --population 25 --json",
+        "totter evolve --config my-trial.toml --seed 3",
+    )
+)
+def evolve(
+    representation: Annotated[
+        str | None,
+        typer.Option(help=f"Gait representation: {', '.join(REPRESENTATION_NAMES)}."),
+    ] = None,
+    algorithm: Annotated[
+        str | None, typer.Option(help=f"GA type: {', '.join(ALGORITHM_NAMES)}.")
+    ] = None,
+    population: Annotated[int | None, typer.Option(help="Population size (25).")] = None,
+    init: Annotated[
+        str | None, typer.Option(help=f"Initialisation: {', '.join(INIT_NAMES)}.")
+    ] = None,
+    pool: Annotated[int | None, typer.Option(help="Seeding pool size M (500).")] = None,
+    evaluations: Annotated[
+        int | None, typer.Option(help="Budget in fitness evaluations (1000).")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="The trial's seed (0).")] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option(help="TOML file of trial parameters (flags given override it)."),
+    ] = None,
+    out_path: Annotated[
+        Path, typer.Option("--out", help="Where to write the best gait (JSON).")
+    ] = Path("best-gait.json"),
+    threads: Annotated[
+        int | None, typer.Option(help="Native engine threads (default: all cores).")
+    ] = None,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="End the output with one JSON line of results.")
+    ] = False,
+) -> None:
+    """Run one GA trial, print the best gait and write it as a gait file.
+
+    Parameters not given come from --config, else from the paper's defaults (steady-state
+    Bitmask GA, population 25, Seeding(500, 25), 1000 evaluations of 45 game seconds).
+    """
+    from totter.experiments.runner import _Counter, run_trial
+
+    with _user_errors():
+        cfg = load_trial(config) if config is not None else TrialConfig()
+        changes = {
+            k: v
+            for k, v in {
+                "representation": representation,
+                "algorithm": algorithm,
+                "population": population,
+                "init": init,
+                "pool": pool,
+                "evaluations": evaluations,
+                "seed": seed,
+            }.items()
+            if v is not None
+        }
+        if "population" in changes and "pool" not in changes and cfg.pool < changes["population"]:
+            changes["pool"] = changes["population"]
+        cfg = cfg.replace(**changes)
+        if threads is not None and threads < 1:
+            raise UserError("--threads must be at least 1")
+        if out_path.exists() and out_path.is_dir():
+            raise UserError(f"--out {out_path} is a directory")
+        counter = _Counter()
+        log: list = []
+        start = time.perf_counter()
+        result = _with_progress(
+            lambda stop: run_trial(cfg, counter=counter, threads=threads, log=log, stop=stop),
+            counter,
+            total=cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0),
+        )
+        wall = time.perf_counter() - start
+        from totter.gaits import get_representation, save_gait
+
+        rep = get_representation(cfg.representation)
+        genome = rep.from_json(json.loads(result.best_genome))
+        save_gait(
+            out_path,
+            cfg.representation,
+            genome,
+            fitness=_finite(result.best_fitness),
+            fitness_name=cfg.fitness,
+            distance=_finite(result.best_distance),
+            game_seconds=_finite(result.best_game_seconds),
+            status=result.best_status,
+            max_updates=cfg.max_updates,
+            seed=cfg.seed,
+            config=cfg.to_dict(),
+        )
+    n_all = result.evaluations + result.seed_evaluations
+    err.print(
+        f"best fitness [bold]{result.best_fitness:.2f}[/bold] "
+        f"(initial population best {result.initial_best_fitness:.2f}): "
+        f"{result.best_distance:.1f} m in {result.best_game_seconds:.1f} game s, "
+        f"{result.best_status}; {result.evaluations} evaluations"
+        + (f" + {result.seed_evaluations} seeding" if result.seed_evaluations else "")
+        + f" in {wall:.1f} s ({n_all / max(wall, 1e-9):,.0f}/s)"
+    )
+    err.print(f"best gait ({cfg.representation}): {_genome_text(genome)}")
+    err.print(f"wrote {out_path}")
+    if json_out:
+        _print_json(
+            {
+                "best_fitness": _finite(result.best_fitness),
+                "best_distance": _finite(result.best_distance),
+                "best_game_seconds": _finite(result.best_game_seconds),
+                "best_status": result.best_status,
+                "initial_best_fitness": _finite(result.initial_best_fitness),
+                "evaluations": result.evaluations,
+                "seed_evaluations": result.seed_evaluations,
+                "mean_fitness": _finite(result.mean_fitness),
+                "representation": cfg.representation,
+                "algorithm": cfg.algorithm,
+                "init": cfg.init,
+                "seed": cfg.seed,
+                "out": str(out_path),
+                "wall_seconds": round(wall, 3),
+            }
+        )
+
+
+def load_trial(path: Path) -> TrialConfig:
+    """Load a trial TOML (``totter evolve --config``)."""
+    from totter.experiments.config import load_trial_config
+
+    return load_trial_config(path)
+
+
+def _genome_text(genome: list) -> str:
+    parts = [g if isinstance(g, str) else f"{g[0]}:{g[1]}" for g in genome]
+    return " ".join(parts)
+
+
+def _with_progress(fn: Any, counter: Any, total: int) -> Any:
+    """Run ``fn(stop)`` under a Rich progress bar fed by ``counter``; Ctrl-C stops it."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from totter.experiments.runner import TrialInterruptedError
+
+    prog = Progress(
+        TextColumn("evaluations"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[info]}"),
+        console=err,
+        transient=True,
+    )
+    task = prog.add_task("run", total=total, info="")
+    start = time.perf_counter()
+    last = [0.0]
+
+    def stop() -> bool:
+        now = time.perf_counter()
+        if now - last[0] > 0.2:
+            last[0] = now
+            rate = counter.evaluations / max(now - start, 1e-9)
+            best = counter.best if math.isfinite(counter.best) else float("nan")
+            prog.update(
+                task,
+                completed=counter.evaluations,
+                info=f"{rate:,.0f} eval/s  best so far {best:.2f}",
+            )
+        return False
+
+    try:
+        with prog:
+            return fn(stop)
+    except (KeyboardInterrupt, TrialInterruptedError):
+        err.print("[yellow]interrupted[/yellow]")
+        raise typer.Exit(130) from None
+
+
+# =========================================================================== experiment
+
+
+@experiment_app.command(
+    "run",
+    epilog=_epilog(
+        "totter experiment run paper",
+        "totter experiment run paper --trials 2 --evaluations 200 --dir runs/quick",
+        "totter experiment run my-study.toml --workers 4 --experiments 1,3",
+    ),
+)
+def experiment_run(
+    study: Annotated[str, typer.Argument(help="A preset name (see `list`) or a study TOML.")],
+    run_dir: Annotated[
+        Path | None,
+        typer.Option("--dir", help="Run directory (default: runs/STUDY-TIMESTAMP)."),
+    ] = None,
+    trials: Annotated[int | None, typer.Option(help="Trials per arm (override).")] = None,
+    evaluations: Annotated[
+        int | None, typer.Option(help="Budget per trial (override; for quick runs).")
+    ] = None,
+    pool_scale: Annotated[
+        float | None,
+        typer.Option(help="Multiply every seeding pool M by this (for quick runs)."),
+    ] = None,
+    experiments: Annotated[
+        str | None, typer.Option(help="Comma-separated experiment keys to run (e.g. 1,3).")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="Study seed (override).")] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="End the output with one JSON line.")
+    ] = False,
+) -> None:
+    """Run every experiment of a study; arms shared between experiments run once.
+
+    Trials run in parallel worker processes; each trial's seed comes from the study seed,
+    so the results do not depend on the number of workers. Every evaluation is stored in
+    DIR/results.sqlite as it happens: Ctrl-C (or a crash, or kill -9) loses at most the
+    evaluations in flight, and `totter experiment resume DIR` finishes the run exactly as
+    an uninterrupted run would have.
+    """
+    from totter.experiments.config import load_study
+    from totter.experiments.runner import create_run
+
+    with _user_errors():
+        st = load_study(study)
+        keys = [k.strip() for k in experiments.split(",") if k.strip()] if experiments else None
+        if pool_scale is not None and pool_scale <= 0:
+            raise UserError("--pool-scale must be positive")
+        st = st.with_overrides(
+            trials=trials,
+            evaluations=evaluations,
+            pool_scale=pool_scale,
+            seed=seed,
+            experiments=keys,
+        )
+        if workers is not None and workers < 1:
+            raise UserError("--workers must be at least 1")
+        if run_dir is None:
+            run_dir = Path("runs") / f"{st.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+        create_run(st, run_dir)
+        n_trials = len(st.trial_configs())
+        err.print(
+            f"study [bold]{st.name}[/bold]: {len(st.experiments)} experiments, "
+            f"{len(st.used_arms())} distinct arms x {st.trials} trials = {n_trials} trials "
+            f"-> {run_dir}"
+        )
+    _execute(run_dir, workers, progress, json_out)
+
+
+def _execute(run_dir: Path, workers: int | None, progress: bool, json_out: bool) -> None:
+    from totter.experiments.runner import execute_run
+
+    with _user_errors():
+        outcome = execute_run(run_dir, workers=workers, progress=progress, console=err)
+    rate = outcome.evaluations / max(outcome.wall_seconds, 1e-9)
+    if outcome.interrupted:
+        err.print(
+            f"[yellow]interrupted[/yellow]: {outcome.done}/{outcome.total} trials done; "
+            f"finish with: totter experiment resume {run_dir}"
+        )
+    else:
+        err.print(
+            f"done: {outcome.done}/{outcome.total} trials, {outcome.evaluations} evaluations "
+            f"in {outcome.wall_seconds:.1f} s ({rate:,.0f}/s); report: totter report {run_dir}"
+        )
+    if json_out:
+        _print_json(
+            {
+                "run_dir": str(run_dir),
+                "done": outcome.done,
+                "total": outcome.total,
+                "interrupted": outcome.interrupted,
+                "wall_seconds": round(outcome.wall_seconds, 3),
+                "evaluations": outcome.evaluations,
+                "evaluations_per_second": round(rate, 1),
+            }
+        )
+    if outcome.interrupted:
+        raise typer.Exit(130)
+
+
+@experiment_app.command(
+    "resume",
+    epilog=_epilog(
+        "totter experiment resume runs/paper-20240101-120000",
+        "totter experiment resume runs/quick --workers 1",
+    ),
+)
+def experiment_resume(
+    run_dir: Annotated[Path, typer.Argument(help="The run directory to finish.")],
+    workers: Annotated[
+        int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="End the output with one JSON line.")
+    ] = False,
+) -> None:
+    """Finish an interrupted run: replay stored evaluations, compute only the missing ones.
+
+    The result is the store an uninterrupted run would have produced. A store from a newer
+    Totter or from another game version is refused.
+    """
+    with _user_errors():
+        from totter.experiments.store import Store
+        from totter.game import GAME_VERSION
+
+        with Store.open(run_dir, game_version=GAME_VERSION) as store:
+            trials = store.trials()
+        left = sum(1 for t in trials if t.status != "done")
+        err.print(f"{run_dir}: {len(trials) - left}/{len(trials)} trials done, {left} to finish")
+        if workers is not None and workers < 1:
+            raise UserError("--workers must be at least 1")
+    _execute(run_dir, workers, progress, json_out)
+
+
+@experiment_app.command(
+    "list",
+    epilog=_epilog("totter experiment list", "totter experiment list paper"),
+)
+def experiment_list(
+    study: Annotated[str | None, typer.Argument(help="Show this preset or TOML in detail.")] = None,
+) -> None:
+    """List the shipped study presets, or the experiments and arms of one study."""
+    from rich.table import Table
+
+    from totter.experiments.config import load_study, preset_names
+
+    with _user_errors():
+        if study is None:
+            table = Table(title="Study presets")
+            for col in ("name", "experiments", "distinct arms", "trials per arm", "title"):
+                table.add_column(col)
+            for name in preset_names():
+                st = load_study(name)
+                table.add_row(
+                    name,
+                    str(len(st.experiments)),
+                    str(len(st.used_arms())),
+                    str(st.trials),
+                    st.title,
+                )
+            out.print(table)
+            return
+        st = load_study(study)
+        defaults = TrialConfig()
+        out.print(
+            f"[bold]{st.name}[/bold]: {st.title} ({st.trials} trials per arm, seed {st.seed})"
+        )
+        for exp in st.experiments:
+            table = Table(title=f"Experiment {exp.key}: {exp.title} {exp.note}".strip())
+            table.add_column("label")
+            table.add_column("arm")
+            table.add_column("settings (beyond the defaults)")
+            for label, arm in exp.arms.items():
+                cfg = st.arms[arm]
+                diff = {
+                    k: v
+                    for k, v in cfg.to_dict().items()
+                    if k != "seed" and getattr(defaults, k) != v
+                }
+                table.add_row(label, arm, ", ".join(f"{k}={v}" for k, v in diff.items()) or "-")
+            out.print(table)
+
+
+# =========================================================================== report
+
+
+@app.command(
+    epilog=_epilog(
+        "totter report runs/paper-20240101-120000",
+        "totter report runs/quick --json",
+        "totter report runs/quick --out /tmp/quick-report",
+    )
+)
+def report(
+    run_dir: Annotated[Path, typer.Argument(help="A run directory.")],
+    out_dir: Annotated[
+        Path | None, typer.Option("--out", help="Where to write (default: RUN/report).")
+    ] = None,
+    json_out: Annotated[
+        bool,
+        typer.Option(
+            "--json", help='Print only {"experiments": {KEY: {ARM: {MBF, MAF, sigma_MBF}}}}.'
+        ),
+    ] = False,
+) -> None:
+    """Tables (Markdown, CSV), figures (PNG, SVG) and the findings checklist of a run.
+
+    Everything is computed from the run's store, so it works after the run and on a copy.
+    """
+    from totter.experiments.report import markdown, write_report
+
+    with _user_errors():
+        rep, where = write_report(run_dir, out_dir)
+    if json_out:
+        _print_json(rep.table_json())
+        return
+    text = markdown(rep)
+    sys.stdout.write(text)
+    err.print(f"wrote {where}/report.md, tables.csv, report.json and experiment-*.png/.svg/.csv")
+
+
+# =========================================================================== replay
+
+
+@app.command(
+    epilog=_epilog(
+        "totter replay best.json",
+        "totter replay best.json --gif run.gif --stride 2",
+        "totter replay best.json --mp4 run.mp4 --seconds 20 --json",
+    )
+)
+def replay(
+    gait: Annotated[Path, typer.Argument(help="A gait file written by totter.")],
+    gif: Annotated[Path | None, typer.Option(help="Write the run as an animated GIF.")] = None,
+    mp4: Annotated[
+        Path | None, typer.Option(help="Write the run as an MP4 (needs imageio-ffmpeg).")
+    ] = None,
+    seconds: Annotated[float, typer.Option(help="Time limit in game seconds.")] = 45.0,
+    stride: Annotated[int, typer.Option(help="Draw every STRIDE-th update.")] = 2,
+    width: Annotated[int, typer.Option(help="Video width in pixels (height = 5/8).")] = 640,
+    fitness: Annotated[str, typer.Option(help="Fitness function to score the run.")] = "paper",
+    json_out: Annotated[
+        bool, typer.Option("--json", help="End the output with one JSON line of the outcome.")
+    ] = False,
+) -> None:
+    """Replay a gait on the engine: print the outcome, optionally render a GIF or MP4.
+
+    The runner is drawn from the engine's trace as the game draws it: its 12 boxes, the
+    track, the hurdle at 50 m, the start and finish lines, and the distance.
+    """
+    with _user_errors():
+        from totter.fitness import get_fitness
+        from totter.gaits import load_gait
+        from totter.game import GAME_VERSION, UPDATES_PER_SECOND, rollout
+
+        if seconds <= 0:
+            raise UserError("--seconds must be positive")
+        if stride < 1:
+            raise UserError("--stride must be at least 1")
+        if width < 64:
+            raise UserError("--width must be at least 64")
+        for target in (gif, mp4):
+            if target is not None and target.is_dir():
+                raise UserError(f"{target} is a directory")
+        if mp4 is not None:
+            try:
+                import imageio_ffmpeg  # noqa: F401
+            except ImportError:
+                raise UserError(
+                    "MP4 output needs imageio-ffmpeg: pip install 'totter[video]' (or use --gif)"
+                ) from None
+        fit_fn = get_fitness(fitness)
+        gf = load_gait(gait)
+        if gf.game_version and gf.game_version != GAME_VERSION:
+            err.print(
+                f"[yellow]warning:[/yellow] {gait} was written for {gf.game_version}; "
+                f"this engine is {GAME_VERSION}"
+            )
+        max_updates = round(seconds * UPDATES_PER_SECOND)
+        want_video = gif is not None or mp4 is not None
+        res = rollout(
+            [gf.schedule.for_rollout(max_updates)], max_updates, loop=True, trace=want_video
+        )
+        status = str(res.status[0])
+        updates = int(res.updates[0])
+        distance = float(res.distance[0])
+        game_seconds = float(res.game_seconds[0])
+        fit = float(fit_fn(distance, game_seconds, finished=status == "finished"))
+        if want_video:
+            from totter.render import render_frames, save_gif, save_mp4
+
+            frames = render_frames(
+                res.trace[0],
+                updates,
+                stride=stride,
+                width=width,
+                height=width * 5 // 8,
+                caption=f"{gf.representation} gait",
+            )
+            fps = UPDATES_PER_SECOND / stride
+            if gif is not None:
+                save_gif(frames, gif, fps=fps)
+                err.print(f"wrote {gif} ({len(frames)} frames)")
+            if mp4 is not None:
+                save_mp4(frames, mp4, fps=fps)
+                err.print(f"wrote {mp4} ({len(frames)} frames)")
+    err.print(
+        f"{gait}: {status} after {updates} updates ({game_seconds:.2f} game s), "
+        f"{distance:.1f} m, fitness {fit:.2f}"
+    )
+    if json_out:
+        _print_json(
+            {
+                "status": status,
+                "updates": updates,
+                "distance": distance,
+                "game_seconds": game_seconds,
+                "fitness": fit,
+            }
+        )
+
+
+# =========================================================================== bench
+
+
+@app.command(
+    epilog=_epilog("totter bench", "totter bench --gaits 500 --evaluations 300 --json"),
+)
+def bench(
+    gaits: Annotated[int, typer.Option(help="Random Bitmask gaits for the engine alone.")] = 2000,
+    evaluations: Annotated[
+        int, typer.Option(help="Budget of the GA trial (steady-state, random init).")
+    ] = 1000,
+    seed: Annotated[int, typer.Option(help="Seed of the random gaits and the trial.")] = 0,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="End the output with one JSON line.")
+    ] = False,
+) -> None:
+    """Measure evaluations per second: the engine alone, and a GA trial on top of it.
+
+    The engine runs random Bitmask gaits (45 s limit) in one batched call, on one thread
+    and on all threads; the GA runs a steady-state Bitmask trial (random initialisation,
+    one engine thread) through the experiments layer. The ratio shows the GA's overhead.
+    """
+    with _user_errors():
+        if gaits < 1 or evaluations < 2:
+            raise UserError("--gaits must be at least 1 and --evaluations at least 2")
+        figures = run_bench(gaits, evaluations, seed)
+    for line in figures["lines"]:
+        out.print(line)
+    if json_out:
+        _print_json({k: v for k, v in figures.items() if k != "lines"})
+
+
+def run_bench(gaits: int, evaluations: int, seed: int) -> dict[str, Any]:
+    """The figures of ``totter bench`` (also used by benchmarks/paper.py)."""
+    import numpy as np
+
+    from totter.evaluation import EngineEvaluator
+    from totter.experiments.runner import default_workers, run_trial
+    from totter.gaits import get_representation
+
+    rep = get_representation("bitmask")
+    rng = np.random.default_rng(seed)
+    genomes = [rep.random(rng) for _ in range(gaits)]
+    rates = {}
+    for label, threads in (("1 thread", 1), ("all threads", None)):
+        ev = EngineEvaluator(rep, max_updates=1350, threads=threads)
+        t0 = time.perf_counter()
+        ev.evaluate(genomes)
+        rates[label] = gaits / (time.perf_counter() - t0)
+    cfg = TrialConfig(init="random", evaluations=evaluations, seed=seed)
+    t0 = time.perf_counter()
+    result = run_trial(cfg, threads=1)
+    ga_rate = result.evaluations / (time.perf_counter() - t0)
+    ratio = ga_rate / rates["1 thread"]
+    lines = [
+        f"engine alone, {gaits} random Bitmask gaits, 45 s limit: "
+        f"{rates['1 thread']:,.0f} evaluations/s on 1 thread, "
+        f"{rates['all threads']:,.0f}/s on all {default_workers()} cores",
+        f"steady-state GA trial ({evaluations} evaluations, 1 engine thread): "
+        f"{ga_rate:,.0f} evaluations/s",
+        f"GA / engine ratio (1 thread): {ratio:.2f}",
+    ]
+    return {
+        "engine_evaluations_per_second_1_thread": round(rates["1 thread"], 1),
+        "engine_evaluations_per_second_all_threads": round(rates["all threads"], 1),
+        "ga_evaluations_per_second": round(ga_rate, 1),
+        "ga_over_engine": round(ratio, 3),
+        "lines": lines,
+    }
+
+
+def main() -> None:
+    """Entry point of the ``totter`` script."""
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,591 @@
+"""Configuration of trials and experiments, and their TOML form.
+
+A *trial* is one GA run, fully described by a :class:`TrialConfig`. An *arm* is a named
+trial configuration repeated over several seeds. An *experiment* is a set of arms shown
+side by side (one table, one figure); a *study* is a set of experiments loaded from one
+TOML file. Arms are defined once, by name, and experiments refer to them, so an arm
+shared by several experiments (the paper's steady-state Bitmask GA with Seeding(500, 25)
+appears in all four) is run once.
+
+TOML layout::
+
+    [study]
+    name = "paper"
+    trials = 5            # trials per arm
+    seed = 1              # study seed; trial i of every arm gets trial_seed(seed, i)
+
+    [defaults]            # TrialConfig fields shared by every arm
+    population = 25
+
+    [arms.bitmask-seeded-500]
+    representation = "bitmask"
+    init = "seeded"
+    pool = 500
+
+    [experiments.2]
+    title = "Initial population seeding"
+    arms = { "Random" = "bitmask-random", "Seeded-500" = "bitmask-seeded-500" }
+
+Every unknown key or arm name is an error naming the key and its line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomllib
+
+#: Names accepted for ``TrialConfig.representation``.
+REPRESENTATION_NAMES = ("keystroke", "keyup-keydown", "bitmask", "bitmask-duration")
+#: Names accepted for ``TrialConfig.algorithm``.
+ALGORITHM_NAMES = ("steady-state", "generational", "cellular")
+#: Names accepted for ``TrialConfig.init``.
+INIT_NAMES = ("random", "seeded")
+#: Names accepted for ``TrialConfig.fitness``.
+FITNESS_NAMES = ("paper", "distance", "finish-time")
+
+
+class ConfigError(ValueError):
+    """A configuration problem, with a message fit to show a user as one line."""
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """Everything that defines one GA trial (one seed of one arm).
+
+    Attributes:
+        representation: Gait representation: ``keystroke``, ``keyup-keydown``, ``bitmask``
+            or ``bitmask-duration``.
+        algorithm: ``steady-state``, ``generational`` or ``cellular``.
+        population: Population size (25 in the paper; the cellular GA needs a grid).
+        init: Initialisation: ``random`` or ``seeded`` (Seeding(M, N) with N = population).
+        pool: M, the seeding pool size (ignored for random initialisation).
+        seeding_seconds: Game-second limit of a seeding evaluation (20 in the paper).
+        seeding_counts: Whether seeding evaluations count toward the budget (the paper and
+            the original code: no; they are stored and reported separately).
+        crossover_probability: Probability that two parents are crossed (0.9).
+        mutation_probability: Probability that a child is mutated (0.15); the start value
+            when ``dynamic_mutation`` is on is 1.0 as in the paper's m(t).
+        dynamic_mutation: Use m(t) = 1 - 0.85 t/T over the budget.
+        dynamic_replacement: Use P_r(x) = (1 - f_x / F)^alpha(t) replacement.
+        tournament_size: Tournament size; ``None`` means population / 4 as in the paper.
+        time_limit_seconds: Game-second limit of an evaluation (45 in the paper).
+        evaluations: The budget, in fitness evaluations (1000 in the paper).
+        fitness: Fitness function name (``paper``: the paper's F(distance, minutes)).
+        seed: The trial's seed; the runner sets it from the study seed and trial index.
+        options: Extra algorithm options passed through unchanged (e.g. the cellular
+            neighbourhood), for choices the paper leaves open.
+    """
+
+    representation: str = "bitmask"
+    algorithm: str = "steady-state"
+    population: int = 25
+    init: str = "seeded"
+    pool: int = 500
+    seeding_seconds: float = 20.0
+    seeding_counts: bool = False
+    crossover_probability: float = 0.9
+    mutation_probability: float = 0.15
+    dynamic_mutation: bool = False
+    dynamic_replacement: bool = False
+    tournament_size: int | None = None
+    time_limit_seconds: float = 45.0
+    evaluations: int = 1000
+    fitness: str = "paper"
+    seed: int = 0
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        """Validate every field; raise ConfigError naming the bad one."""
+        _choice("representation", self.representation, REPRESENTATION_NAMES)
+        _choice("algorithm", self.algorithm, ALGORITHM_NAMES)
+        _choice("init", self.init, INIT_NAMES)
+        _choice("fitness", self.fitness, FITNESS_NAMES)
+        _int_at_least("population", self.population, 2)
+        _int_at_least("pool", self.pool, 1)
+        _int_at_least("evaluations", self.evaluations, 1)
+        _int_at_least("seed", self.seed, 0)
+        if self.tournament_size is not None:
+            _int_at_least("tournament_size", self.tournament_size, 1)
+        for name in ("crossover_probability", "mutation_probability"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"{name} must be a number in [0, 1], got {value!r}")
+            if not 0.0 <= float(value) <= 1.0:
+                raise ConfigError(f"{name} must be in [0, 1], got {value}")
+        for name in ("seeding_seconds", "time_limit_seconds"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 0:
+                raise ConfigError(f"{name} must be a positive number of game seconds")
+        for name in ("seeding_counts", "dynamic_mutation", "dynamic_replacement"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name} must be true or false")
+        if not isinstance(self.options, dict):
+            raise ConfigError("options must be a table")
+        from totter.experiments.gaadapter import ga_config, ga_option_names
+
+        valid = ga_option_names()
+        for key in self.options:
+            if key not in valid:
+                raise ConfigError(f"unknown option {key!r} (valid: {', '.join(valid)})")
+        if self.init == "seeded" and self.pool < self.population:
+            raise ConfigError(
+                f"pool (M = {self.pool}) must be at least the population (N = {self.population})"
+            )
+        try:
+            ga_config(self)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+
+    @property
+    def max_updates(self) -> int:
+        """The evaluation limit in game updates (30 per game second)."""
+        return round(self.time_limit_seconds * 30)
+
+    @property
+    def seeding_max_updates(self) -> int:
+        """The seeding evaluation limit in game updates."""
+        return round(self.seeding_seconds * 30)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict of every field."""
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        """Canonical JSON (sorted keys), as stored."""
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrialConfig:
+        """Build from a dict, rejecting unknown keys with ConfigError."""
+        unknown = sorted(set(data) - set(TRIAL_FIELDS))
+        if unknown:
+            raise ConfigError(
+                f"unknown trial parameter {unknown[0]!r} (valid: {', '.join(TRIAL_FIELDS)})"
+            )
+        return cls(**data)
+
+    def replace(self, **changes: Any) -> TrialConfig:
+        """A copy with some fields changed (validated)."""
+        return dataclasses.replace(self, **changes)
+
+
+#: Field names of TrialConfig, in declaration order.
+TRIAL_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialConfig))
+
+
+def _choice(name: str, value: object, valid: tuple[str, ...]) -> None:
+    if value not in valid:
+        raise ConfigError(f"unknown {name} {value!r} (valid: {', '.join(valid)})")
+
+
+def _int_at_least(name: str, value: object, low: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{name} must be an integer, got {value!r}")
+    if value < low:
+        raise ConfigError(f"{name} must be at least {low}, got {value}")
+
+
+def trial_seed(study_seed: int, trial_index: int) -> int:
+    """The seed of trial ``trial_index`` in a study seeded with ``study_seed``.
+
+    Derived with :class:`numpy.random.SeedSequence`, so it depends only on the two
+    numbers, never on the worker that runs the trial. Every arm's trial ``i`` shares the
+    seed (common random numbers across arms).
+    """
+    state = np.random.SeedSequence([int(study_seed), int(trial_index)]).generate_state(1, np.uint64)
+    return int(state[0] >> np.uint64(1))
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One experiment: arms shown in one table and one figure.
+
+    Attributes:
+        key: The experiment's key in the TOML (``"1"`` ... for the paper).
+        title: A human title.
+        arms: Display label -> arm name, in table order.
+        note: Free text (e.g. which table of the paper it reproduces).
+    """
+
+    key: str
+    title: str
+    arms: dict[str, str]
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Study:
+    """A set of experiments over named arms, as loaded from TOML.
+
+    Attributes:
+        name: Study name (``paper`` for the preset).
+        title: A human title.
+        trials: Trials per arm.
+        seed: Study seed; trial seeds derive from it (see :func:`trial_seed`).
+        arms: Arm name -> configuration (without the per-trial seed).
+        experiments: Experiments in file order.
+        source: Where it came from (file name), for messages.
+    """
+
+    name: str
+    title: str
+    trials: int
+    seed: int
+    arms: dict[str, TrialConfig]
+    experiments: list[Experiment]
+    source: str = ""
+
+    def used_arms(self) -> list[str]:
+        """Arm names used by at least one experiment, each once, in first-use order."""
+        seen: dict[str, None] = {}
+        for exp in self.experiments:
+            for arm in exp.arms.values():
+                seen.setdefault(arm, None)
+        return list(seen)
+
+    def trial_configs(self) -> list[tuple[str, int, TrialConfig]]:
+        """(arm name, trial index, config with its seed) for every trial to run."""
+        out = []
+        for arm in self.used_arms():
+            for i in range(self.trials):
+                out.append((arm, i, self.arms[arm].replace(seed=trial_seed(self.seed, i))))
+        return out
+
+    def with_overrides(
+        self,
+        *,
+        trials: int | None = None,
+        evaluations: int | None = None,
+        pool_scale: float | None = None,
+        seed: int | None = None,
+        experiments: list[str] | None = None,
+    ) -> Study:
+        """A copy with fewer trials, a smaller budget, a chosen subset of experiments, etc.
+
+        Args:
+            trials: Trials per arm.
+            evaluations: Budget per trial for every arm.
+            pool_scale: Multiply every seeding pool by this (at least the population).
+            seed: Study seed.
+            experiments: Keep only these experiment keys (ConfigError for unknown ones).
+        """
+        exps = self.experiments
+        if experiments is not None:
+            known = {e.key for e in exps}
+            for key in experiments:
+                if key not in known:
+                    raise ConfigError(
+                        f"unknown experiment {key!r} in study {self.name!r} "
+                        f"(valid: {', '.join(e.key for e in exps)})"
+                    )
+            exps = [e for e in exps if e.key in experiments]
+        arms = dict(self.arms)
+        for name, cfg in arms.items():
+            changes: dict[str, Any] = {}
+            if evaluations is not None:
+                changes["evaluations"] = evaluations
+            if pool_scale is not None:
+                changes["pool"] = max(cfg.population, round(cfg.pool * pool_scale))
+            if changes:
+                try:
+                    arms[name] = cfg.replace(**changes)
+                except ConfigError as exc:
+                    raise ConfigError(f"arm {name!r}: {exc}") from None
+        if trials is not None:
+            _int_at_least("trials", trials, 1)
+        if seed is not None:
+            _int_at_least("seed", seed, 0)
+        return dataclasses.replace(
+            self,
+            trials=self.trials if trials is None else trials,
+            seed=self.seed if seed is None else seed,
+            arms=arms,
+            experiments=list(exps),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (stored with a run, so resume needs no TOML)."""
+        return {
+            "name": self.name,
+            "title": self.title,
+            "trials": self.trials,
+            "seed": self.seed,
+            "source": self.source,
+            "arms": {name: cfg.to_dict() for name, cfg in self.arms.items()},
+            "experiments": [dataclasses.asdict(e) for e in self.experiments],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Study:
+        """Inverse of :meth:`to_dict`."""
+        return cls(
+            name=data["name"],
+            title=data["title"],
+            trials=data["trials"],
+            seed=data["seed"],
+            source=data.get("source", ""),
+            arms={n: TrialConfig.from_dict(c) for n, c in data["arms"].items()},
+            experiments=[Experiment(**e) for e in data["experiments"]],
+        )
+
+
+# --------------------------------------------------------------------------- TOML
+
+
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _split_key(text: str) -> list[str]:
+    """Split a dotted TOML key (bare or quoted parts) into its parts."""
+    parts: list[str] = []
+    i, n = 0, len(text)
+    while i < n:
+        ch = text[i]
+        if ch in " \t.":
+            i += 1
+        elif ch in "\"'":
+            end = text.find(ch, i + 1)
+            if end < 0:
+                break
+            parts.append(text[i + 1 : end])
+            i = end + 1
+        else:
+            m = _BARE_KEY.match(text, i)
+            if not m:
+                break
+            parts.append(m.group(0))
+            i = m.end()
+    return parts
+
+
+def _key_lines(text: str) -> dict[tuple[str, ...], int]:
+    """Map every key path in a TOML text to its 1-based line (tables and their keys).
+
+    tomllib does not report positions, so this scans the text: table headers set the
+    current path; ``key = value`` lines add ``path + key``; keys of a one-line inline
+    table are found too. Multi-line strings and arrays are skipped roughly, which is
+    enough to point at a line for a message.
+    """
+    lines: dict[tuple[str, ...], int] = {}
+    table: tuple[str, ...] = ()
+    in_multiline = False
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if in_multiline:
+            if '"""' in line or "'''" in line:
+                in_multiline = False
+            continue
+        if not line or line.startswith("#"):
+            continue
+        if line.startswith("["):
+            header = line.lstrip("[").split("]")[0]
+            table = tuple(_split_key(header))
+            lines.setdefault(table, lineno)
+            continue
+        if "=" not in line:
+            continue
+        key_text, value = line.split("=", 1)
+        path = table + tuple(_split_key(key_text))
+        lines.setdefault(path, lineno)
+        value = value.strip()
+        if value.count('"""') == 1 or value.count("'''") == 1:
+            in_multiline = True
+        if value.startswith("{"):
+            for m in re.finditer(r'(?:^|[{,])\s*("[^"]*"|\'[^\']*\'|[A-Za-z0-9_-]+)\s*=', value):
+                lines.setdefault(path + tuple(_split_key(m.group(1))), lineno)
+    return lines
+
+
+class _Located:
+    """Raise ConfigErrors that name the file and the line of a key path."""
+
+    def __init__(self, source: str, text: str) -> None:
+        self.source = source
+        self.lines = _key_lines(text)
+
+    def error(self, path: tuple[str, ...], message: str) -> ConfigError:
+        line = None
+        for k in range(len(path), 0, -1):
+            if path[:k] in self.lines:
+                line = self.lines[path[:k]]
+                break
+        where = f"{self.source}:{line}" if line else self.source
+        return ConfigError(f"{where}: {message}")
+
+
+_STUDY_KEYS = ("name", "title", "trials", "seed")
+_EXPERIMENT_KEYS = ("title", "arms", "note")
+
+
+def _trial_from_table(loc: _Located, path: tuple[str, ...], table: object, base: dict) -> dict:
+    if not isinstance(table, dict):
+        raise loc.error(path, f"[{'.'.join(path)}] must be a table")
+    merged = dict(base)
+    for key, value in table.items():
+        if key not in TRIAL_FIELDS or key == "seed":
+            valid = ", ".join(f for f in TRIAL_FIELDS if f != "seed")
+            raise loc.error(
+                (*path, key), f"unknown parameter {key!r} in [{'.'.join(path)}] (valid: {valid})"
+            )
+        merged[key] = value
+    return merged
+
+
+def parse_study(text: str, source: str = "<toml>") -> Study:
+    """Parse a study from TOML text.
+
+    Args:
+        text: The TOML document.
+        source: File name used in error messages.
+
+    Returns:
+        The validated :class:`Study`.
+
+    Raises:
+        ConfigError: For bad TOML, unknown sections, parameters or arm names (with the
+            line), or invalid values.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: invalid TOML: {exc}") from None
+    loc = _Located(source, text)
+    for key in data:
+        if key not in ("study", "defaults", "arms", "experiments"):
+            raise loc.error(
+                (key,),
+                f"unknown section {key!r} (valid: study, defaults, arms, experiments)",
+            )
+    study = data.get("study", {})
+    for key in study:
+        if key not in _STUDY_KEYS:
+            raise loc.error(
+                ("study", key), f"unknown key {key!r} in [study] (valid: {', '.join(_STUDY_KEYS)})"
+            )
+    defaults = _trial_from_table(loc, ("defaults",), data.get("defaults", {}), {})
+    arms: dict[str, TrialConfig] = {}
+    for name, table in data.get("arms", {}).items():
+        merged = _trial_from_table(loc, ("arms", name), table, defaults)
+        try:
+            arms[name] = TrialConfig(**merged)
+        except (ConfigError, TypeError) as exc:
+            raise loc.error(("arms", name), f"arm {name!r}: {exc}") from None
+    experiments = []
+    for key, table in data.get("experiments", {}).items():
+        path = ("experiments", key)
+        if not isinstance(table, dict):
+            raise loc.error(path, f"[experiments.{key}] must be a table")
+        for k in table:
+            if k not in _EXPERIMENT_KEYS:
+                raise loc.error(
+                    (*path, k),
+                    f"unknown key {k!r} in [experiments.{key}] "
+                    f"(valid: {', '.join(_EXPERIMENT_KEYS)})",
+                )
+        raw_arms = table.get("arms")
+        if isinstance(raw_arms, list):
+            raw_arms = {a: a for a in raw_arms}
+        if not isinstance(raw_arms, dict) or not raw_arms:
+            raise loc.error(path, f'experiment {key!r} needs arms = {{ Label = "arm-name" }}')
+        for label, arm in raw_arms.items():
+            if arm not in arms:
+                valid = ", ".join(arms) or "none defined"
+                raise loc.error(
+                    (*path, "arms", label),
+                    f"unknown arm {arm!r} in experiment {key!r} (defined arms: {valid})",
+                )
+        experiments.append(
+            Experiment(
+                key=str(key),
+                title=str(table.get("title", f"Experiment {key}")),
+                arms={str(label): str(arm) for label, arm in raw_arms.items()},
+                note=str(table.get("note", "")),
+            )
+        )
+    if not experiments:
+        raise ConfigError(f"{source}: no [experiments.*] defined")
+    trials = study.get("trials", 5)
+    seed = study.get("seed", 1)
+    try:
+        _int_at_least("trials", trials, 1)
+        _int_at_least("seed", seed, 0)
+    except ConfigError as exc:
+        raise loc.error(("study",), str(exc)) from None
+    name = str(study.get("name", Path(source).stem))
+    return Study(
+        name=name,
+        title=str(study.get("title", name)),
+        trials=trials,
+        seed=seed,
+        arms=arms,
+        experiments=experiments,
+        source=Path(source).name,
+    )
+
+
+def preset_names() -> list[str]:
+    """Names of the studies shipped with Totter (``paper``, ...)."""
+    root = resources.files("totter.experiments") / "presets"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def load_study(name_or_path: str | Path) -> Study:
+    """Load a shipped preset by name (``"paper"``) or a study TOML file by path.
+
+    Raises:
+        ConfigError: For an unknown preset, a missing file, or a bad study.
+    """
+    text_name = str(name_or_path)
+    path = Path(text_name)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ConfigError(f"study file not found: {text_name}")
+        return parse_study(path.read_text(encoding="utf-8"), source=str(path))
+    if text_name not in preset_names():
+        raise ConfigError(
+            f"unknown study {text_name!r}: not a preset ({', '.join(preset_names())}) "
+            "nor a .toml file"
+        )
+    res = resources.files("totter.experiments") / "presets" / f"{text_name}.toml"
+    return parse_study(res.read_text(encoding="utf-8"), source=f"{text_name}.toml")
+
+
+def load_trial_config(path: str | Path) -> TrialConfig:
+    """Load one trial from a TOML file of TrialConfig keys (top level or under [trial]).
+
+    Raises:
+        ConfigError: For a missing file, bad TOML or unknown parameters (with the line).
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"config file not found: {path}")
+    text = p.read_text(encoding="utf-8")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: invalid TOML: {exc}") from None
+    loc = _Located(str(path), text)
+    prefix: tuple[str, ...] = ()
+    if "trial" in data and isinstance(data["trial"], dict):
+        for key in data:
+            if key != "trial":
+                raise loc.error((key,), f"unknown key {key!r} beside [trial]")
+        data, prefix = data["trial"], ("trial",)
+    for key in data:
+        if key not in TRIAL_FIELDS:
+            raise loc.error(
+                (*prefix, key),
+                f"unknown parameter {key!r} (valid: {', '.join(TRIAL_FIELDS)})",
+            )
+    try:
+        return TrialConfig(**data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None

@@ -1,0 +1,101 @@
+"""The one place where a :class:`TrialConfig` meets ``totter.ga`` and ``totter.evaluation``.
+
+A trial runs as: build the GA from ``GAConfig`` fields taken from the trial config (plus
+its ``options``), seed a ``numpy.random.Generator`` with the trial's seed, and call
+``ga.run`` with two evaluators, both wrapped by the caller (to store or replay
+evaluations): the main one (the trial's fitness and time limit) and the seeding one
+(distance within the seeding limit).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from totter.experiments.config import TrialConfig
+
+#: TrialConfig fields passed to GAConfig under the same name.
+_SHARED = (
+    "algorithm",
+    "representation",
+    "population",
+    "init",
+    "pool",
+    "seeding_counts",
+    "tournament_size",
+    "crossover_probability",
+    "mutation_probability",
+    "dynamic_mutation",
+    "dynamic_replacement",
+)
+
+
+def ga_option_names() -> tuple[str, ...]:
+    """GAConfig fields a trial may set through ``options`` (the ones it does not cover)."""
+    import dataclasses
+
+    from totter.ga import GAConfig
+
+    covered = set(_SHARED) | {"seeding_max_updates"}
+    return tuple(f.name for f in dataclasses.fields(GAConfig) if f.name not in covered)
+
+
+def ga_config(cfg: TrialConfig) -> Any:
+    """The ``totter.ga.GAConfig`` of a trial (raises ``GAConfigError``, a ValueError)."""
+    from totter.ga import GAConfig
+
+    values = {name: getattr(cfg, name) for name in _SHARED}
+    values["seeding_max_updates"] = cfg.seeding_max_updates
+    values.update(cfg.options)
+    return GAConfig(**values)
+
+
+@dataclass
+class GARun:
+    """A finished GA run.
+
+    Attributes:
+        history: The GA's ``History``.
+        budget_evaluator: The wrapped main evaluator (its ``next_index`` = evaluations).
+        seed_evaluator: The wrapped seeding evaluator, or ``None`` for random init.
+        extra: JSON-ready statistics (seeding).
+    """
+
+    history: Any
+    budget_evaluator: Any
+    seed_evaluator: Any
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def run_ga(cfg: TrialConfig, wrap: Callable[[Any, str], Any], threads: int | None = 1) -> GARun:
+    """Run one trial's GA to the end of its budget.
+
+    Args:
+        cfg: The trial (its ``seed`` seeds the GA's generator).
+        wrap: ``wrap(evaluator, phase)`` returns the evaluator to use for that phase
+            (``"budget"`` or ``"seed"``).
+        threads: Native engine threads per batch.
+    """
+    from totter.evaluation import EngineEvaluator
+    from totter.ga import make_algorithm
+
+    gcfg = ga_config(cfg)
+    rng = np.random.default_rng(cfg.seed)
+    algo = make_algorithm(gcfg, rng, budget=cfg.evaluations)
+    inner = EngineEvaluator(
+        cfg.representation, fitness=cfg.fitness, max_updates=cfg.max_updates, threads=threads
+    )
+    budget = wrap(inner, "budget")
+    seed = None
+    if cfg.init == "seeded":
+        seed = wrap(inner.variant(fitness="distance", max_updates=cfg.seeding_max_updates), "seed")
+    history = algo.run(budget, seed_evaluator=seed)
+    extra: dict[str, Any] = {}
+    if history.seeding is not None:
+        extra["seeding"] = history.seeding.to_dict()
+    extra["initial_mean_fitness"] = float(history.initial_mean_fitness)
+    return GARun(history=history, budget_evaluator=budget, seed_evaluator=seed, extra=extra)

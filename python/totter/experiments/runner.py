@@ -1,0 +1,561 @@
+"""Run trials and studies: local processes, a Rich progress display, stored results.
+
+Every trial is independent and fully determined by its :class:`TrialConfig` (which holds
+its seed), so a study gives the same store whatever the number of workers or the order in
+which trials run.
+
+Resume works by replay: a trial that was interrupted is run again from its seed, and
+every evaluation whose index is already in the store is answered from the store instead of
+the engine (the genome asked for must match the stored one, which checks determinism).
+Because the GA's ``ask()`` sequence depends only on its config, seed and the evaluation
+results (see docs/interfaces.md), the resumed trial continues exactly where the killed one
+stopped and ends with exactly what an uninterrupted run would have stored.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import json
+import math
+import multiprocessing
+import os
+import signal
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from totter.experiments.config import Study, TrialConfig
+from totter.experiments.store import EvaluationRow, Store, StoreError
+
+
+class TrialInterruptedError(Exception):
+    """Raised inside a trial when the user asked to stop (Ctrl-C)."""
+
+
+class ReplayMismatchError(RuntimeError):
+    """A resumed trial asked for a genome other than the stored one (non-determinism)."""
+
+
+def genome_json(representation: Any, genome: Any) -> str:
+    """Compact canonical JSON of a genome, as stored."""
+    return json.dumps(representation.to_json(genome), separators=(",", ":"))
+
+
+@dataclass
+class _Counter:
+    """Evaluations done in this process (for progress in the in-process path)."""
+
+    evaluations: int = 0
+    best: float = -math.inf
+
+
+class RecordingEvaluator:
+    """Wrap an evaluator: store every evaluation, and answer stored ones on resume.
+
+    Args:
+        inner: The evaluator that really runs the engine.
+        phase: ``"budget"`` or ``"seed"``: the stored phase of these evaluations.
+        trial_id: The trial's row id (with ``store``).
+        store: Where to write; ``None`` keeps nothing (``totter evolve`` without a run).
+        stored: Evaluations of this phase already in the store, in index order.
+        stop: Called before each batch; returns True to stop the trial.
+        counter: Progress counter updated after each batch.
+        log: If given, every (index, genome, Evaluation) is appended (for in-memory runs).
+    """
+
+    def __init__(
+        self,
+        inner: Any,
+        phase: str,
+        trial_id: int | None = None,
+        store: Store | None = None,
+        stored: Sequence[EvaluationRow] = (),
+        stop: Callable[[], bool] | None = None,
+        counter: _Counter | None = None,
+        log: list | None = None,
+    ) -> None:
+        self.inner = inner
+        self.representation = inner.representation
+        self.max_updates = inner.max_updates
+        self.phase = phase
+        self.trial_id = trial_id
+        self.store = store
+        self.stored = list(stored)
+        self.stop = stop
+        self.counter = counter if counter is not None else _Counter()
+        self.log = log
+        self.next_index = 0
+        self.replayed = 0
+        self.engine_runs = 0
+        self.cache: dict[str, Any] = {}
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def evaluate(self, genomes: Sequence[Any]) -> list[Any]:
+        """Evaluate a batch (same order), from the store where possible."""
+        from totter.evaluation import Evaluation
+
+        if self.stop is not None and self.stop():
+            raise TrialInterruptedError
+        genomes = list(genomes)
+        texts = [genome_json(self.representation, g) for g in genomes]
+        out: list[Any] = [None] * len(genomes)
+        todo: list[int] = []
+        for k, text in enumerate(texts):
+            i = self.next_index + k
+            if i < len(self.stored):
+                row = self.stored[i]
+                if row.genome != text:
+                    raise ReplayMismatchError(
+                        f"resume of trial {self.trial_id} diverged at {self.phase} evaluation "
+                        f"{i}: the GA asked for another genome than the stored one (was the "
+                        "code changed since the run started?)"
+                    )
+                out[k] = Evaluation(
+                    fitness=row.fitness,
+                    distance=row.distance,
+                    game_seconds=row.game_seconds,
+                    status=row.status,
+                    updates=row.updates,
+                    error=row.error,
+                )
+                self.replayed += 1
+            else:
+                todo.append(k)
+        if todo:
+            # Identical genomes give identical runs (the engine is deterministic), so a
+            # genome already evaluated in this phase is answered from memory; it still
+            # counts as an evaluation and is stored like any other.
+            fresh: dict[str, int] = {}
+            for k in todo:
+                if texts[k] not in self.cache and texts[k] not in fresh:
+                    fresh[texts[k]] = k
+            if fresh:
+                results = self.inner.evaluate([genomes[k] for k in fresh.values()])
+                for text, ev in zip(fresh, results, strict=True):
+                    self.cache[text] = ev
+                self.engine_runs += len(fresh)
+            rows = []
+            for k in todo:
+                ev = self.cache[texts[k]]
+                out[k] = ev
+                rows.append(
+                    EvaluationRow(
+                        phase=self.phase,
+                        idx=self.next_index + k,
+                        genome=texts[k],
+                        status=ev.status,
+                        updates=int(ev.updates),
+                        distance=float(ev.distance),
+                        game_seconds=float(ev.game_seconds),
+                        fitness=float(ev.fitness),
+                        error=ev.error,
+                    )
+                )
+            if self.store is not None:
+                self.store.add_evaluations(self.trial_id, rows)
+        for text, ev in zip(texts, out, strict=True):
+            self.cache.setdefault(text, ev)
+        if self.log is not None:
+            for k, ev in enumerate(out):
+                self.log.append((self.phase, self.next_index + k, texts[k], ev))
+        self.next_index += len(genomes)
+        self.counter.evaluations += len(genomes)
+        if self.phase == "budget":
+            for ev in out:
+                if ev.fitness > self.counter.best:
+                    self.counter.best = float(ev.fitness)
+        return out
+
+
+@dataclass
+class TrialResult:
+    """What a finished trial produced (also stored as the trial's summary).
+
+    Attributes:
+        best_fitness: Best fitness at the end of the budget.
+        mean_fitness: Population mean fitness at the end of the budget.
+        initial_best_fitness: Best fitness of the initial population.
+        best_genome: The best genome's JSON text.
+        best_status: Outcome of the best genome's evaluation.
+        best_distance: Its distance (m).
+        best_game_seconds: Its game seconds.
+        evaluations: Budget evaluations used.
+        seed_evaluations: Seeding evaluations used.
+        best_curve: Best fitness after each budget evaluation.
+        mean_curve: Population mean fitness after each budget evaluation.
+        extra: Other GA statistics (seeding stats, ...).
+    """
+
+    best_fitness: float
+    mean_fitness: float
+    initial_best_fitness: float
+    best_genome: str
+    best_status: str
+    best_distance: float
+    best_game_seconds: float
+    evaluations: int
+    seed_evaluations: int
+    best_curve: list[float] = field(repr=False, default_factory=list)
+    mean_curve: list[float] = field(repr=False, default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON-ready summary (without the curves)."""
+        return {
+            "best_fitness": self.best_fitness,
+            "mean_fitness": self.mean_fitness,
+            "initial_best_fitness": self.initial_best_fitness,
+            "best_genome": self.best_genome,
+            "best_status": self.best_status,
+            "best_distance": self.best_distance,
+            "best_game_seconds": self.best_game_seconds,
+            "evaluations": self.evaluations,
+            "seed_evaluations": self.seed_evaluations,
+            "extra": self.extra,
+        }
+
+
+def run_trial(
+    cfg: TrialConfig,
+    *,
+    store: Store | None = None,
+    trial_id: int | None = None,
+    stop: Callable[[], bool] | None = None,
+    counter: _Counter | None = None,
+    threads: int | None = 1,
+    log: list | None = None,
+) -> TrialResult:
+    """Run one trial (in this process), storing evaluations if a store is given.
+
+    Args:
+        cfg: The trial's configuration, seed included.
+        store: Store to write to; evaluations already stored for ``trial_id`` are replayed.
+        trial_id: The trial's row id in ``store``.
+        stop: Polled before each batch; True stops the trial with TrialInterruptedError.
+        counter: Progress counter.
+        threads: Native threads per rollout (1 when trials run in parallel processes).
+        log: Optional list receiving (phase, index, genome JSON, Evaluation) per evaluation.
+
+    Returns:
+        The trial's result.
+    """
+    from totter.experiments import gaadapter
+
+    counter = counter if counter is not None else _Counter()
+    stored_budget: list[EvaluationRow] = []
+    stored_seed: list[EvaluationRow] = []
+    if store is not None and trial_id is not None:
+        stored_budget = store.evaluations(trial_id, "budget")
+        stored_seed = store.evaluations(trial_id, "seed")
+
+    def wrap(inner: Any, phase: str) -> RecordingEvaluator:
+        return RecordingEvaluator(
+            inner,
+            phase,
+            trial_id=trial_id,
+            store=store,
+            stored=stored_seed if phase == "seed" else stored_budget,
+            stop=stop,
+            counter=counter,
+            log=log,
+        )
+
+    out = gaadapter.run_ga(cfg, wrap, threads=threads)
+    budget_eval, seed_eval = out.budget_evaluator, out.seed_evaluator
+    history = out.history
+    rep = budget_eval.representation
+    best_curve = [float(x) for x in history.best_fitness]
+    mean_curve = [float(x) for x in history.mean_fitness]
+    best_genome = history.best_genome[-1] if len(history.best_genome) else None
+    best_text = genome_json(rep, best_genome) if best_genome is not None else ""
+    best_ev = budget_eval.cache.get(best_text)
+    if best_ev is None and seed_eval is not None:
+        best_ev = seed_eval.cache.get(best_text)
+    best_row = (
+        (best_ev.status, float(best_ev.distance), float(best_ev.game_seconds)) if best_ev else None
+    )
+    return TrialResult(
+        best_fitness=best_curve[-1] if best_curve else math.nan,
+        mean_fitness=mean_curve[-1] if mean_curve else math.nan,
+        initial_best_fitness=float(history.initial_best_fitness),
+        best_genome=best_text,
+        best_status=best_row[0] if best_row else "unknown",
+        best_distance=best_row[1] if best_row else math.nan,
+        best_game_seconds=best_row[2] if best_row else math.nan,
+        evaluations=budget_eval.next_index,
+        seed_evaluations=seed_eval.next_index if seed_eval is not None else 0,
+        best_curve=best_curve,
+        mean_curve=mean_curve,
+        extra={
+            **out.extra,
+            # Distinct genomes (the engine runs needed); the same however often resumed.
+            "distinct_genomes": len(budget_eval.cache),
+            "distinct_seed_genomes": len(seed_eval.cache) if seed_eval is not None else 0,
+        },
+    )
+
+
+# --------------------------------------------------------------------------- workers
+
+_STOP_EVENT: Any = None
+
+
+def _worker_init(stop_event: Any) -> None:
+    """Pool initializer: ignore SIGINT (the parent handles Ctrl-C) and keep the stop event."""
+    global _STOP_EVENT
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _STOP_EVENT = stop_event
+
+
+def _stopped() -> bool:
+    return _STOP_EVENT is not None and _STOP_EVENT.is_set()
+
+
+def _trial_worker(store_path: str, trial_id: int, threads: int | None) -> tuple[int, str]:
+    """Run one stored trial to the end; returns (trial id, "done" or "interrupted")."""
+    start = time.perf_counter()
+    with Store.open(store_path) as store:
+        row = store.trial(trial_id)
+        if row.status == "done":
+            return trial_id, "done"
+        cfg = TrialConfig.from_dict(row.config)
+        try:
+            result = run_trial(cfg, store=store, trial_id=trial_id, stop=_stopped, threads=threads)
+        except TrialInterruptedError:
+            return trial_id, "interrupted"
+        store.finish_trial(
+            trial_id,
+            result.best_curve,
+            result.mean_curve,
+            result.summary(),
+            time.perf_counter() - start,
+        )
+    return trial_id, "done"
+
+
+# --------------------------------------------------------------------------- studies
+
+
+@dataclass
+class RunOutcome:
+    """How a study run ended.
+
+    Attributes:
+        run_dir: The run directory.
+        done: Trials finished (in total, including earlier runs).
+        total: Trials in the study.
+        interrupted: Whether the user stopped it.
+        wall_seconds: Wall time of this invocation.
+        evaluations: Evaluations (both phases) computed or replayed in this invocation.
+    """
+
+    run_dir: Path
+    done: int
+    total: int
+    interrupted: bool
+    wall_seconds: float
+    evaluations: int
+
+
+def create_run(study: Study, run_dir: str | Path) -> Path:
+    """Create a run directory and its store with every trial pending.
+
+    Raises:
+        StoreError: If ``run_dir`` already holds a run.
+    """
+    from totter.game import GAME_VERSION
+
+    store = Store.create(run_dir, GAME_VERSION, study.to_dict())
+    with store:
+        store.add_trials(
+            [(arm, i, cfg.seed, cfg.to_json()) for arm, i, cfg in study.trial_configs()],
+            GAME_VERSION,
+        )
+    return Path(run_dir)
+
+
+def default_workers() -> int:
+    """Worker processes by default: the CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _expected_evaluations(cfg: dict[str, Any]) -> int:
+    seed = cfg["pool"] if cfg["init"] == "seeded" else 0
+    return int(cfg["evaluations"]) + int(seed)
+
+
+def execute_run(
+    run_dir: str | Path,
+    *,
+    workers: int | None = None,
+    progress: bool = True,
+    console: Any = None,
+) -> RunOutcome:
+    """Run (or finish) every pending trial of a stored run.
+
+    Args:
+        run_dir: A run directory made by :func:`create_run`.
+        workers: Worker processes (default: all usable CPUs). 1 runs in this process.
+        progress: Show a Rich progress display (on stderr).
+        console: A ``rich.console.Console`` to draw on (default: stderr).
+
+    Returns:
+        A :class:`RunOutcome`; ``interrupted`` is True after Ctrl-C (the run can be resumed).
+
+    Raises:
+        StoreError: For a bad store or a game-version mismatch.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from totter.game import GAME_VERSION
+
+    run_dir = Path(run_dir)
+    console = console or Console(stderr=True)
+    workers = workers or default_workers()
+    start = time.perf_counter()
+    with Store.open(run_dir, game_version=GAME_VERSION) as store:
+        trials = store.trials()
+        pending = [t for t in trials if t.status != "done"]
+        base = store.progress()
+    total_evals = sum(_expected_evaluations(t.config) for t in trials)
+    done_evals0 = sum(n for n, _ in base.values())
+    total = len(trials)
+    done = total - len(pending)
+    # Longest trials first: better load balance; the order never changes any result.
+    pending.sort(key=lambda t: -_expected_evaluations(t.config))
+    interrupted = False
+
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+    )
+    prog = Progress(*columns, console=console, disable=not progress, transient=False)
+    t_trials = prog.add_task("trials", total=total, completed=done, info="")
+    t_evals = prog.add_task("evaluations", total=total_evals, completed=done_evals0, info="")
+    last_evals = done_evals0
+
+    def refresh(store: Store) -> None:
+        nonlocal last_evals
+        snap = store.progress()
+        n = sum(v[0] for v in snap.values())
+        bests = [b for _, b in snap.values() if b is not None]
+        elapsed = max(time.perf_counter() - start, 1e-9)
+        rate = (n - done_evals0) / elapsed
+        best = max(bests) if bests else float("nan")
+        prog.update(t_evals, completed=n, info=f"{rate:,.0f} eval/s  best so far {best:.2f}")
+        prog.update(t_trials, completed=done)
+        last_evals = n
+
+    with prog, Store.open(run_dir) as reader:
+        if workers == 1:
+            counter = _Counter()
+            try:
+                for t in pending:
+                    cfg = TrialConfig.from_dict(t.config)
+                    with Store.open(run_dir) as store:
+                        t0 = time.perf_counter()
+
+                        def tick(store: Store = reader) -> bool:
+                            refresh(store)
+                            return False
+
+                        result = run_trial(
+                            cfg,
+                            store=store,
+                            trial_id=t.id,
+                            counter=counter,
+                            threads=None,
+                            stop=tick,
+                        )
+                        store.finish_trial(
+                            t.id,
+                            result.best_curve,
+                            result.mean_curve,
+                            result.summary(),
+                            time.perf_counter() - t0,
+                        )
+                    done += 1
+                    refresh(reader)
+            except KeyboardInterrupt:
+                interrupted = True
+        else:
+            ctx = multiprocessing.get_context("spawn")
+            stop_event = ctx.Event()
+            pool = cf.ProcessPoolExecutor(
+                max_workers=min(workers, max(1, len(pending))),
+                mp_context=ctx,
+                initializer=_worker_init,
+                initargs=(stop_event,),
+            )
+            futures = {pool.submit(_trial_worker, str(reader.path), t.id, 1) for t in pending}
+            error: BaseException | None = None
+            try:
+                while futures:
+                    finished, futures = cf.wait(
+                        futures, timeout=0.5, return_when=cf.FIRST_COMPLETED
+                    )
+                    for fut in finished:
+                        exc = fut.exception()
+                        if exc is not None:
+                            error = exc
+                            break
+                        if fut.result()[1] == "done":
+                            done += 1
+                    if error is not None:
+                        stop_event.set()
+                        for f in futures:
+                            f.cancel()
+                        cf.wait(futures)
+                        break
+                    refresh(reader)
+            except KeyboardInterrupt:
+                interrupted = True
+                stop_event.set()
+                for f in futures:
+                    f.cancel()
+                console.print("[yellow]stopping: finishing the evaluations in flight...")
+                with contextlib.suppress(KeyboardInterrupt):
+                    cf.wait(futures)
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
+            if error is not None:
+                raise error
+        refresh(reader)
+    del last_evals
+    with Store.open(run_dir) as store:
+        now_done = sum(1 for t in store.trials() if t.status == "done")
+        n_evals = sum(n for n, _ in store.progress().values())
+    return RunOutcome(
+        run_dir=run_dir,
+        done=now_done,
+        total=total,
+        interrupted=interrupted,
+        wall_seconds=time.perf_counter() - start,
+        evaluations=n_evals - done_evals0,
+    )
+
+
+__all__ = [
+    "RecordingEvaluator",
+    "ReplayMismatchError",
+    "RunOutcome",
+    "StoreError",
+    "TrialInterruptedError",
+    "TrialResult",
+    "create_run",
+    "default_workers",
+    "execute_run",
+    "run_trial",
+]

@@ -1,0 +1,466 @@
+"""The results store: one SQLite database per run directory (stdlib :mod:`sqlite3`).
+
+Tables:
+    ``meta``: key/value pairs: ``schema_version``, ``game_version``, ``code_version``,
+        ``created_utc``, and ``study`` (the study as JSON, so resume needs no TOML).
+    ``trials``: one row per (arm, trial index): seed, config JSON, code and game version,
+        ``status`` (``pending``, ``done``), and at the end the summary JSON.
+    ``evaluations``: every evaluation: trial, phase (``seed`` for seeding-pool evaluations,
+        ``budget`` for evaluations counted in the budget), index within the phase
+        (0-based, in the order the GA asked for them), genome JSON, outcome status,
+        updates, distance, game seconds, fitness and error text.
+    ``history``: per budget evaluation of a finished trial, the GA's best and mean
+        population fitness (the MBF and MAF curves).
+
+Writes are transactions: a batch of evaluations is committed at once, and a trial's history
+and summary are committed together with its ``done`` status, so a process killed at any
+moment (even with SIGKILL) loses at most the batch in flight. The database runs in WAL
+mode so that several worker processes can write while the parent reads progress.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import json
+import math
+import sqlite3
+import subprocess
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+#: Version of the store's schema; bumped on any incompatible change.
+SCHEMA_VERSION = 1
+#: File name of the store inside a run directory.
+STORE_NAME = "results.sqlite"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (
+    key TEXT PRIMARY KEY,
+    value TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS trials (
+    id INTEGER PRIMARY KEY,
+    arm TEXT NOT NULL,
+    trial_index INTEGER NOT NULL,
+    seed INTEGER NOT NULL,
+    config TEXT NOT NULL,
+    code_version TEXT NOT NULL,
+    game_version TEXT NOT NULL,
+    status TEXT NOT NULL DEFAULT 'pending',
+    summary TEXT,
+    wall_seconds REAL,
+    UNIQUE (arm, trial_index)
+);
+CREATE TABLE IF NOT EXISTS evaluations (
+    trial_id INTEGER NOT NULL REFERENCES trials(id),
+    phase TEXT NOT NULL,
+    idx INTEGER NOT NULL,
+    genome TEXT NOT NULL,
+    status TEXT NOT NULL,
+    updates INTEGER NOT NULL,
+    distance REAL,
+    game_seconds REAL,
+    fitness REAL,
+    error TEXT,
+    PRIMARY KEY (trial_id, phase, idx)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS history (
+    trial_id INTEGER NOT NULL REFERENCES trials(id),
+    idx INTEGER NOT NULL,
+    best_fitness REAL NOT NULL,
+    mean_fitness REAL NOT NULL,
+    PRIMARY KEY (trial_id, idx)
+) WITHOUT ROWID;
+"""
+
+
+class StoreError(RuntimeError):
+    """A problem with a results store, with a message fit to show a user as one line."""
+
+
+@functools.cache
+def code_version() -> str:
+    """Totter's version, plus the git commit (and ``+dirty``) when run from a checkout."""
+    from totter import __version__
+
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(
+            ["git", "describe", "--always", "--dirty", "--abbrev=12"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
+        rev = out.stdout.strip() if out.returncode == 0 else ""
+    except (OSError, subprocess.SubprocessError):
+        rev = ""
+    return f"{__version__}+{rev}" if rev else __version__
+
+
+@dataclass(frozen=True)
+class EvaluationRow:
+    """One stored evaluation.
+
+    Attributes:
+        phase: ``"seed"`` or ``"budget"``.
+        idx: Index within the phase.
+        genome: The genome's JSON text (the representation's ``to_json`` form).
+        status: ``fallen``, ``finished``, ``timeout`` or ``error``.
+        updates: Updates the run lasted.
+        distance: Metres at the end.
+        game_seconds: The game's timer at the end.
+        fitness: The fitness assigned.
+        error: Error text for ``status == "error"``.
+    """
+
+    phase: str
+    idx: int
+    genome: str
+    status: str
+    updates: int
+    distance: float
+    game_seconds: float
+    fitness: float
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class TrialRow:
+    """One stored trial.
+
+    Attributes:
+        id: Row id.
+        arm: Arm name.
+        trial_index: Index of the trial within its arm.
+        seed: The trial's seed.
+        config: The trial's configuration (dict, TrialConfig fields).
+        code_version: Totter version that created the trial.
+        game_version: Game version the trial runs on.
+        status: ``pending`` or ``done``.
+        summary: The finished trial's summary dict (``None`` until done).
+        wall_seconds: Wall time of the run that finished it.
+    """
+
+    id: int
+    arm: str
+    trial_index: int
+    seed: int
+    config: dict[str, Any]
+    code_version: str
+    game_version: str
+    status: str
+    summary: dict[str, Any] | None
+    wall_seconds: float | None
+
+
+class Store:
+    """A run's SQLite store. Use :meth:`create` for a new run and :meth:`open` otherwise.
+
+    Args:
+        path: The database file.
+        conn: An open connection (internal; use the class methods).
+    """
+
+    def __init__(self, path: Path, conn: sqlite3.Connection) -> None:
+        self.path = path
+        self._conn = conn
+
+    # ----------------------------------------------------------------- opening
+
+    @staticmethod
+    def locate(run: str | Path) -> Path:
+        """The store file of a run directory (or the file itself if given)."""
+        p = Path(run)
+        return p / STORE_NAME if p.is_dir() or not p.suffix else p
+
+    @staticmethod
+    def _connect(path: Path) -> sqlite3.Connection:
+        conn = sqlite3.connect(path, timeout=60.0, isolation_level=None)
+        conn.execute("PRAGMA busy_timeout = 60000")
+        return conn
+
+    @classmethod
+    def create(cls, run_dir: str | Path, game_version: str, study: dict[str, Any]) -> Store:
+        """Create a new store in ``run_dir`` (made if needed).
+
+        Raises:
+            StoreError: If the directory already holds a store (nothing is overwritten).
+        """
+        run_dir = Path(run_dir)
+        path = run_dir / STORE_NAME
+        if path.exists():
+            raise StoreError(
+                f"{run_dir} already holds a run ({STORE_NAME}); resume it with "
+                f"`totter experiment resume {run_dir}` or choose another --dir"
+            )
+        try:
+            run_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot create run directory {run_dir}: {exc.strerror}") from None
+        conn = cls._connect(path)
+        conn.execute("PRAGMA journal_mode = WAL")
+        conn.execute("PRAGMA synchronous = NORMAL")
+        with _tx(conn):
+            for stmt in _SCHEMA.split(";"):
+                if stmt.strip():
+                    conn.execute(stmt)
+            meta = {
+                "schema_version": str(SCHEMA_VERSION),
+                "game_version": game_version,
+                "code_version": code_version(),
+                "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                "study": json.dumps(study),
+            }
+            conn.executemany("INSERT INTO meta (key, value) VALUES (?, ?)", meta.items())
+        return cls(path, conn)
+
+    @classmethod
+    def open(cls, run: str | Path, game_version: str | None = None) -> Store:
+        """Open an existing store and check its versions.
+
+        Args:
+            run: A run directory or a store file.
+            game_version: If given, the store must have been made with this game version
+                (resuming on other physics would mix incomparable results).
+
+        Raises:
+            StoreError: For a missing, corrupt or non-Totter database, a schema newer than
+                this Totter, or another game version.
+        """
+        path = cls.locate(run)
+        if not path.is_file():
+            raise StoreError(f"no Totter run at {run} (missing {path.name})")
+        try:
+            conn = cls._connect(path)
+            conn.execute("PRAGMA synchronous = NORMAL")
+            rows = dict(conn.execute("SELECT key, value FROM meta").fetchall())
+            conn.execute("SELECT count(*) FROM trials").fetchone()
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(
+                f"{path} is not a readable Totter store (corrupt or not a database: {exc})"
+            ) from None
+        try:
+            schema = int(rows["schema_version"])
+            stored_game = rows["game_version"]
+        except (KeyError, ValueError):
+            raise StoreError(f"{path} is not a Totter store (no schema version)") from None
+        if schema > SCHEMA_VERSION:
+            raise StoreError(
+                f"{path} was written by a newer Totter (store schema {schema}, this Totter "
+                f"reads up to {SCHEMA_VERSION}); upgrade Totter to read it"
+            )
+        if schema < SCHEMA_VERSION:
+            raise StoreError(
+                f"{path} uses old store schema {schema} (this Totter: {SCHEMA_VERSION})"
+            )
+        if game_version is not None and stored_game != game_version:
+            raise StoreError(
+                f"{path} was made with game version {stored_game}, but this engine is "
+                f"{game_version}; results would not be comparable (use a Totter with "
+                f"{stored_game}, or start a new run)"
+            )
+        return cls(path, conn)
+
+    def close(self) -> None:
+        """Close the connection."""
+        self._conn.close()
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ----------------------------------------------------------------- meta
+
+    def meta(self) -> dict[str, str]:
+        """All meta key/values."""
+        return dict(self._conn.execute("SELECT key, value FROM meta").fetchall())
+
+    @property
+    def game_version(self) -> str:
+        """The game version the run uses."""
+        return self.meta()["game_version"]
+
+    def study(self) -> dict[str, Any]:
+        """The stored study dict (see ``Study.to_dict``)."""
+        return json.loads(self.meta()["study"])
+
+    # ----------------------------------------------------------------- trials
+
+    def add_trials(self, trials: Sequence[tuple[str, int, int, str]], game_version: str) -> None:
+        """Insert pending trials ``(arm, trial_index, seed, config_json)`` in one transaction."""
+        version = code_version()
+        with _tx(self._conn):
+            self._conn.executemany(
+                "INSERT INTO trials (arm, trial_index, seed, config, code_version, "
+                "game_version) VALUES (?, ?, ?, ?, ?, ?)",
+                [(a, i, s, c, version, game_version) for a, i, s, c in trials],
+            )
+
+    def trials(self) -> list[TrialRow]:
+        """Every trial, by id."""
+        rows = self._conn.execute(
+            "SELECT id, arm, trial_index, seed, config, code_version, game_version, status, "
+            "summary, wall_seconds FROM trials ORDER BY id"
+        ).fetchall()
+        return [
+            TrialRow(
+                id=r[0],
+                arm=r[1],
+                trial_index=r[2],
+                seed=r[3],
+                config=json.loads(r[4]),
+                code_version=r[5],
+                game_version=r[6],
+                status=r[7],
+                summary=json.loads(r[8]) if r[8] else None,
+                wall_seconds=r[9],
+            )
+            for r in rows
+        ]
+
+    def trial(self, trial_id: int) -> TrialRow:
+        """One trial by id."""
+        for t in self.trials():
+            if t.id == trial_id:
+                return t
+        raise StoreError(f"no trial {trial_id} in {self.path}")
+
+    def finish_trial(
+        self,
+        trial_id: int,
+        best: Sequence[float],
+        mean: Sequence[float],
+        summary: dict[str, Any],
+        wall_seconds: float,
+    ) -> None:
+        """Store a finished trial's history and summary and mark it done, atomically."""
+        with _tx(self._conn):
+            self._conn.execute("DELETE FROM history WHERE trial_id = ?", (trial_id,))
+            self._conn.executemany(
+                "INSERT INTO history (trial_id, idx, best_fitness, mean_fitness) "
+                "VALUES (?, ?, ?, ?)",
+                [
+                    (trial_id, i, float(b), float(m))
+                    for i, (b, m) in enumerate(zip(best, mean, strict=True))
+                ],
+            )
+            self._conn.execute(
+                "UPDATE trials SET status = 'done', summary = ?, wall_seconds = ? WHERE id = ?",
+                (json.dumps(summary, sort_keys=True), float(wall_seconds), trial_id),
+            )
+
+    # ----------------------------------------------------------------- evaluations
+
+    def add_evaluations(self, trial_id: int, rows: Sequence[EvaluationRow]) -> None:
+        """Insert a batch of evaluations in one transaction."""
+        if not rows:
+            return
+        with _tx(self._conn):
+            self._conn.executemany(
+                "INSERT INTO evaluations (trial_id, phase, idx, genome, status, updates, "
+                "distance, game_seconds, fitness, error) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (
+                        trial_id,
+                        r.phase,
+                        r.idx,
+                        r.genome,
+                        r.status,
+                        int(r.updates),
+                        _real(r.distance),
+                        _real(r.game_seconds),
+                        _real(r.fitness),
+                        r.error,
+                    )
+                    for r in rows
+                ],
+            )
+
+    def evaluations(self, trial_id: int, phase: str | None = None) -> list[EvaluationRow]:
+        """A trial's stored evaluations, ordered by phase then index."""
+        sql = (
+            "SELECT phase, idx, genome, status, updates, distance, game_seconds, fitness, error "
+            "FROM evaluations WHERE trial_id = ?"
+        )
+        args: tuple[Any, ...] = (trial_id,)
+        if phase is not None:
+            sql += " AND phase = ?"
+            args = (trial_id, phase)
+        sql += " ORDER BY phase, idx"
+        return [
+            EvaluationRow(p, i, g, s, u, _unreal(d), _unreal(t), _unreal(f), e)
+            for p, i, g, s, u, d, t, f, e in self._conn.execute(sql, args).fetchall()
+        ]
+
+    def history(self, trial_id: int) -> tuple[list[float], list[float]]:
+        """A finished trial's (best fitness, mean fitness) per budget evaluation."""
+        rows = self._conn.execute(
+            "SELECT best_fitness, mean_fitness FROM history WHERE trial_id = ? ORDER BY idx",
+            (trial_id,),
+        ).fetchall()
+        return [r[0] for r in rows], [r[1] for r in rows]
+
+    def progress(self) -> dict[int, tuple[int, float | None]]:
+        """Per trial id: (evaluations stored in any phase, best budget fitness so far)."""
+        out: dict[int, tuple[int, float | None]] = {}
+        for tid, n, best in self._conn.execute(
+            "SELECT trial_id, count(*), max(CASE WHEN phase = 'budget' THEN fitness END) "
+            "FROM evaluations GROUP BY trial_id"
+        ):
+            out[tid] = (n, best)
+        return out
+
+    def dump(self) -> dict[str, Any]:
+        """Everything a run produced that must not depend on timing (for comparisons).
+
+        Excludes wall-clock fields (``created_utc``, ``wall_seconds``).
+        """
+        meta = {k: v for k, v in self.meta().items() if k != "created_utc"}
+        trials = [
+            (
+                t.arm,
+                t.trial_index,
+                t.seed,
+                t.config,
+                t.code_version,
+                t.game_version,
+                t.status,
+                t.summary,
+            )
+            for t in self.trials()
+        ]
+        evals = self._conn.execute(
+            "SELECT * FROM evaluations ORDER BY trial_id, phase, idx"
+        ).fetchall()
+        hist = self._conn.execute("SELECT * FROM history ORDER BY trial_id, idx").fetchall()
+        return {"meta": meta, "trials": trials, "evaluations": evals, "history": hist}
+
+
+def _real(x: float) -> float | None:
+    """NaN is stored as NULL (SQLite has no NaN)."""
+    x = float(x)
+    return None if math.isnan(x) else x
+
+
+def _unreal(x: float | None) -> float:
+    return math.nan if x is None else float(x)
+
+
+@contextlib.contextmanager
+def _tx(conn: sqlite3.Connection) -> Iterator[None]:
+    """An explicit IMMEDIATE transaction: committed on success, rolled back on any error."""
+    conn.execute("BEGIN IMMEDIATE")
+    try:
+        yield
+    except BaseException:
+        conn.execute("ROLLBACK")
+        raise
+    conn.execute("COMMIT")

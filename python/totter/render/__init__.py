@@ -1,0 +1,28 @@
+"""Pictures and videos of runs, drawn from the engine's state arrays as the game draws them.
+
+``draw_frame(bodies)`` draws one (12, 6) bodies array (parts in ``totter.game.PARTS``
+order) as a Pillow image: the 12 body parts as rotated boxes of their real sizes, the
+track, the hurdle at 50 m, the start and finish lines and the distance text, with the
+camera following the torso. ``render_frames(trace)`` draws a trace; ``save_gif`` writes a
+GIF with Pillow and ``save_mp4`` an MP4 with imageio-ffmpeg (optional, imported lazily).
+"""
+
+from totter.render.draw import (
+    HALF_EXTENTS,
+    draw_frame,
+    frame_indices,
+    render_frames,
+    save_gif,
+    save_mp4,
+    save_video,
+)
+
+__all__ = [
+    "HALF_EXTENTS",
+    "draw_frame",
+    "frame_indices",
+    "render_frames",
+    "save_gif",
+    "save_mp4",
+    "save_video",
+]
