@@ -317,41 +317,33 @@ impl VecGame {
         self.games[i] = spawn_game();
     }
 
-    /// Steps every game `i` with `step[i]` true: `frame_skip` updates holding
-    /// `masks[i]`, stopping early when the game ends. Returns the updates
-    /// each game ran (0 for games not stepped).
-    pub fn step(
-        &mut self,
-        masks: &[u8],
-        step: &[bool],
-        frame_skip: usize,
-        threads: usize,
-    ) -> Vec<u32> {
+    /// Steps every game `i` for up to `counts[i]` updates holding `masks[i]`,
+    /// stopping early when the game ends (0: not stepped). Returns the
+    /// updates each game ran.
+    pub fn step(&mut self, masks: &[u8], counts: &[u32], threads: usize) -> Vec<u32> {
         let n = self.games.len();
         assert_eq!(masks.len(), n, "one mask per game");
-        assert_eq!(step.len(), n, "one step flag per game");
+        assert_eq!(counts.len(), n, "one update count per game");
         let mut ran = vec![0u32; n];
         let threads = threads.max(1).min(n.max(1));
         let chunk = n.div_ceil(threads).max(1);
-        let work = |games: &mut [Game], masks: &[u8], step: &[bool], ran: &mut [u32]| {
-            for (((g, &m), &s), r) in games.iter_mut().zip(masks).zip(step).zip(ran) {
-                if s {
-                    *r = step_game(g, m, frame_skip);
-                }
+        let work = |games: &mut [Game], masks: &[u8], counts: &[u32], ran: &mut [u32]| {
+            for (((g, &m), &c), r) in games.iter_mut().zip(masks).zip(counts).zip(ran) {
+                *r = step_game(g, m, c as usize);
             }
         };
         if threads == 1 {
-            work(&mut self.games, masks, step, &mut ran);
+            work(&mut self.games, masks, counts, &mut ran);
         } else {
             std::thread::scope(|scope| {
-                for (((g, m), s), r) in self
+                for (((g, m), c), r) in self
                     .games
                     .chunks_mut(chunk)
                     .zip(masks.chunks(chunk))
-                    .zip(step.chunks(chunk))
+                    .zip(counts.chunks(chunk))
                     .zip(ran.chunks_mut(chunk))
                 {
-                    scope.spawn(move || work(g, m, s, r));
+                    scope.spawn(move || work(g, m, c, r));
                 }
             });
         }
@@ -451,7 +443,7 @@ mod tests {
         let mut singles: Vec<Game> = (0..4).map(|_| spawn_game()).collect();
         for t in 0..60u8 {
             let masks: Vec<u8> = (0..4).map(|i| (t / 5 + i * 3) % 16).collect();
-            v.step(&masks, &[true; 4], 3, 2);
+            v.step(&masks, &[3; 4], 2);
             for (g, &m) in singles.iter_mut().zip(&masks) {
                 step_game(g, m, 3);
             }

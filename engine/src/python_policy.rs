@@ -150,26 +150,25 @@ impl NativeVecGame {
         Ok(())
     }
 
-    /// Steps the games where `which` is true: `frame_skip` updates holding
-    /// their mask, stopping early at the end of a game. Returns the updates
-    /// each game ran.
-    #[pyo3(signature = (masks, which, frame_skip, threads=None))]
+    /// Steps game `i` for up to `counts[i]` updates holding `masks[i]`,
+    /// stopping early at the end of a game (0: not stepped), in native
+    /// threads with the GIL released. Returns the updates each game ran.
+    #[pyo3(signature = (masks, counts, threads=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         masks: PyReadonlyArray1<'py, u8>,
-        which: PyReadonlyArray1<'py, bool>,
-        frame_skip: usize,
+        counts: PyReadonlyArray1<'py, u32>,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyArray1<u32>>> {
         let n = self.inner.games.len();
         let m = masks.as_slice()?.to_vec();
-        let w = which.as_slice()?.to_vec();
-        if m.len() != n || w.len() != n {
+        let c = counts.as_slice()?.to_vec();
+        if m.len() != n || c.len() != n {
             return Err(PyValueError::new_err(format!(
-                "expected {n} masks and {n} step flags, got {} and {}",
+                "expected {n} masks and {n} update counts, got {} and {}",
                 m.len(),
-                w.len()
+                c.len()
             )));
         }
         if m.iter().any(|&x| x > 15) {
@@ -177,7 +176,7 @@ impl NativeVecGame {
         }
         let threads = threads.unwrap_or_else(default_threads);
         let inner = &mut self.inner;
-        let ran = py.allow_threads(|| inner.step(&m, &w, frame_skip, threads));
+        let ran = py.allow_threads(|| inner.step(&m, &c, threads));
         Ok(ran.into_pyarray(py))
     }
 
