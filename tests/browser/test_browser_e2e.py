@@ -1,0 +1,39 @@
+"""The paper's interface against our own page in headless Chromium."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+
+def last_session(server):
+    state = server.app.state
+    sessions = [*state.closed_sessions, *state.sessions.values()]
+    return max(
+        (s for s in sessions if s.started), key=lambda s: s.events[0].monotonic if s.events else 0
+    )
+
+
+def test_fall_detected_by_colour_within_half_a_second_and_read_by_ocr(player, server):
+    run = player.play([2], max_updates=300)  # holding only O falls at update ~48
+    session = last_session(server)
+    (event,) = session.events
+    assert event.kind == "fallen" and 40 <= event.updates <= 60
+    assert run.status == "fallen", run
+    assert run.detected_at is not None
+    lag = run.detected_at - event.monotonic
+    assert 0.0 <= lag <= 0.5, f"detected {lag:.3f} s after the server's fall"
+    assert abs(run.distance - event.distance) <= 0.1 + 1e-9, (run.ocr_text, event)
+    assert abs(run.game_seconds - event.game_seconds) <= 0.1 + 1e-9
+    assert run.updates == round(run.game_seconds * 30)
+    assert run.key_events == 1 and run.samples >= 4
+
+
+def test_time_out_reads_the_running_distance(player, server):
+    run = player.play([1], max_updates=45)  # P alone does not fall
+    assert run.status == "timeout", run
+    assert run.updates == 45 and run.game_seconds == 1.5
+    assert math.isfinite(run.distance) and -3.5 < run.distance < 3

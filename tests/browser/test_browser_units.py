@@ -1,0 +1,95 @@
+"""The browser interface's parts that need no browser: colours, key timing, OCR parsing."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+from PIL import Image, ImageDraw, ImageFont
+
+from totter.browser.detect import TOTTER_PANEL_RGB, ColourSignature
+from totter.browser.interface import MIN_KEY_GAP, key_plan, unroll
+from totter.browser.ocr import parse_result, read_result
+
+
+def scene(panel: bool) -> Image.Image:
+    img = Image.new("RGB", (640, 400), (159, 211, 240))
+    d = ImageDraw.Draw(img)
+    d.rectangle((0, 343, 640, 400), fill=(180, 83, 61))
+    d.rectangle((250, 100, 320, 340), fill=(232, 180, 142))
+    if panel:
+        d.rectangle((60, 70, 580, 330), fill=TOTTER_PANEL_RGB)
+    return img
+
+
+def test_colour_signature_tells_game_over_from_play():
+    sig = ColourSignature()
+    assert sig.matches(scene(True)) and not sig.matches(scene(False))
+    assert 0.45 < sig.fraction(scene(True)) < 0.6
+    assert sig.fraction(scene(False)) == 0.0
+
+
+def test_signature_learnt_from_a_reference_screenshot():
+    sig = ColourSignature.from_reference(scene(True))
+    assert np.allclose(sig.colour, TOTTER_PANEL_RGB, atol=8)
+    assert sig.matches(scene(True)) and not sig.matches(scene(False))
+
+
+def test_signature_validates():
+    with pytest.raises(ValueError):
+        ColourSignature(colour=(0, 0, 300))
+    with pytest.raises(ValueError):
+        ColourSignature(min_fraction=0)
+
+
+def test_key_plan_follows_the_schedule_in_real_time():
+    masks = unroll([8] * 5 + [2] * 5, 30)
+    plan = key_plan(masks, 30)
+    assert plan == [(0.0, 8), (5 / 30, 2), (10 / 30, 8), (15 / 30, 2), (20 / 30, 8), (25 / 30, 2)]
+
+
+def test_key_presses_are_at_least_50_ms_apart():
+    masks = np.array([8, 4, 2, 1, 0, 8, 8, 8, 8, 8, 4] * 20, dtype=np.uint8)
+    plan = key_plan(masks, len(masks))
+    times = [t for t, _ in plan]
+    assert min(np.diff(times)) >= MIN_KEY_GAP - 1e-12
+    # Every change is still played, only later; the last state is the schedule's.
+    assert len(plan) > 40 and plan[-1][1] in (4, 8)
+    assert all(t >= k / 30 - 1e-12 for (t, _), k in zip(plan, range(len(plan)), strict=False))
+
+
+def test_unroll_plays_the_intro_once():
+    assert unroll([1, 2], 7, intro=[8, 8, 8]).tolist() == [8, 8, 8, 1, 2, 1, 2]
+    with pytest.raises(ValueError):
+        unroll([], 3)
+
+
+@pytest.mark.parametrize(
+    ("text", "distance", "seconds"),
+    [
+        ("YOU FELL\n12.3 metres\n", 12.3, None),
+        ("YOU FELL\n-1.3 metres", -1.3, None),
+        ("YOU FELL\n\u22120.5 metres", -0.5, None),
+        ("FINISHED!\n100.2 metres\nin 38.4 seconds", 100.2, 38.4),
+        ("0.7 metres\ntime 5.1 s\n", 0.7, 5.1),
+        ("4,5 meters", 4.5, None),
+        ("nothing here", None, None),
+    ],
+)
+def test_parse_result(text, distance, seconds):
+    r = parse_result(text)
+    assert r.distance == distance and r.seconds == seconds
+
+
+@pytest.mark.skipif(
+    shutil.which("tesseract") is None, reason="no tesseract (apt-get install tesseract-ocr)"
+)
+@pytest.mark.parametrize("value", ["0.6", "12.3", "-2.1", "57.9"])
+def test_ocr_reads_a_rendered_panel(value):
+    pytest.importorskip("pytesseract")
+    img = Image.new("RGB", (490, 205), TOTTER_PANEL_RGB)
+    d = ImageDraw.Draw(img)
+    d.text((120, 20), "YOU FELL", fill="white", font=ImageFont.load_default(26))
+    d.text((40, 70), f"{value} metres", fill="white", font=ImageFont.load_default(56))
+    assert read_result(img).distance == float(value)
