@@ -12,7 +12,9 @@ from totter.gaits import (
     get_representation,
 )
 
-NAMES = list(REPRESENTATIONS)
+# The paper's letter representations (the real-valued controllers are tested in
+# tests/controllers/).
+NAMES = [n for n, c in REPRESENTATIONS.items() if not getattr(c, "real_valued", False)]
 
 
 def binom_ok(count, n, p, sigmas=5.0):

@@ -5,12 +5,14 @@ from __future__ import annotations
 from totter.gaits.base import Representation
 from totter.gaits.bitmask import Bitmask
 from totter.gaits.bitmask_duration import BitmaskDuration
+from totter.gaits.controller import Controller, MLPController
 from totter.gaits.keystroke import Keystroke
 from totter.gaits.keyup_keydown import KeyupKeydown
 
 #: Registry of gait representations, keyed by their config name.
 REPRESENTATIONS: dict[str, type[Representation]] = {
-    cls.name: cls for cls in (Keystroke, KeyupKeydown, Bitmask, BitmaskDuration)
+    cls.name: cls
+    for cls in (Keystroke, KeyupKeydown, Bitmask, BitmaskDuration, Controller, MLPController)
 }
 
 
