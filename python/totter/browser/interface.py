@@ -95,7 +95,7 @@ class PageProfile:
             game_over=ColourSignature(),
             # Inside the panel's white frame (static/draw.js: 60..580 x 70..330 px).
             result_box=(75 / 640, 85 / 400, 565 / 640, 290 / 400),
-            hud_box=(160 / 640, 0.0, 480 / 640, 68 / 400),
+            hud_box=(0.0, 0.0, 190 / 640, 70 / 400),
             ready="document.body.dataset.drawn !== undefined && "
             "document.body.dataset.session !== undefined",
         )

@@ -7,7 +7,7 @@ const TotterDraw = (() => {
   // game-over screen by sampling this colour, so keep the two in step.
   const PANEL_RGB = [28, 52, 104];
   const PANEL = `rgb(${PANEL_RGB.join(",")})`;
-  const Y_OFFSET = 160; // screen y of world y = 0
+  const Y_OFFSET = 170; // screen y of world y = 0
   const SKIN = "#e8b48e";
   const SKIN_BACK = "#c99270";
   const STYLE = {
@@ -87,7 +87,7 @@ const TotterDraw = (() => {
       const sx = k * step - cam;
       ctx.fillStyle = "#f6efe2";
       ctx.fillRect(sx - 1, top + 3, 2, 25);
-      ctx.fillText(`${k * 10}m`, sx, top + 44);
+      ctx.fillText(`${k * 10}m`, sx + 16, top + 46);
     }
     // Start and finish lines.
     const start = world.start_x * s - cam;
@@ -160,13 +160,16 @@ const TotterDraw = (() => {
     }
   }
 
-  function hud(ctx, st, W) {
-    ctx.textAlign = "center";
+  function hud(ctx, st) {
+    // Top left, on a light backing so it stays legible over the runner.
+    ctx.fillStyle = "rgba(255, 255, 255, 0.7)";
+    ctx.fillRect(6, 6, 176, 58);
+    ctx.textAlign = "left";
     ctx.fillStyle = "#1e1e1e";
-    ctx.font = "bold 30px sans-serif";
-    ctx.fillText(`${st.d.toFixed(1)} metres`, W / 2, 38);
+    ctx.font = "bold 26px sans-serif";
+    ctx.fillText(`${st.d.toFixed(1)} metres`, 14, 34);
     ctx.font = "16px sans-serif";
-    ctx.fillText(`time ${st.t.toFixed(1)} s`, W / 2, 60);
+    ctx.fillText(`time ${st.t.toFixed(1)} s`, 14, 56);
   }
 
   function panel(ctx, st, W, H) {
@@ -221,7 +224,7 @@ const TotterDraw = (() => {
     track(ctx, world, cam, W, H);
     hurdle(ctx, world, cam, st.h);
     runner(ctx, world, cam, st.b);
-    hud(ctx, st, W);
+    hud(ctx, st);
     const ended = st.s === "fallen" || st.s === "finished";
     if (ended && opts.panel !== false) panel(ctx, st, W, H);
     if (!st.started && opts.intro !== false) intro(ctx, W, H);
