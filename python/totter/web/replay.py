@@ -304,7 +304,7 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
         "game_version": gait.game_version,
         "version_ok": gait.game_version in (None, GAME_VERSION),
         "engine_version": GAME_VERSION,
-        "stored": {k: v for k, v in gait.extra.items() if _is_scalar(v)},
+        "stored": {k: _finite_or_none(v) for k, v in gait.extra.items() if _is_scalar(v)},
         "schedule_length": int(gait.schedule.size),
         "intro_length": int(gait.intro.size),
         "max_updates": max_updates,
@@ -326,6 +326,10 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
 def _flat_hurdle(game: Game) -> list[float]:
     (bx, by, ba), (tx, ty, ta) = game.hurdle
     return [bx, by, ba, tx, ty, ta]
+
+
+def _finite_or_none(v: Any) -> Any:
+    return None if isinstance(v, float) and not math.isfinite(v) else v
 
 
 def _is_scalar(v: object) -> bool:

@@ -41,8 +41,15 @@ def _open(run_dir: Path) -> Any:
 
 
 def _best_evaluation(store: Any, trial_id: int) -> Any | None:
+    """The fittest successful budget evaluation of a trial.
+
+    Seeding runs use another limit and fitness, so they count only when a trial has
+    no budget evaluation yet.
+    """
     best = None
-    for row in store.evaluations(trial_id):
+    rows = store.evaluations(trial_id)
+    budget = [r for r in rows if getattr(r, "phase", "budget") == "budget"]
+    for row in budget or rows:
         if row.status == "error" or not math.isfinite(row.fitness):
             continue
         if best is None or row.fitness > best.fitness:
