@@ -21,6 +21,7 @@ import numpy as np
 
 from totter.ga.base import GeneticAlgorithm, as_generator, fitness_of
 from totter.ga.cellular import CellularGA, grid_neighbours
+from totter.ga.cmaes import CMAES
 from totter.ga.config import (
     ALGORITHM_NAMES,
     CELL_REPLACEMENTS,
@@ -58,7 +59,7 @@ from totter.ga.steady_state import SteadyStateGA
 
 #: Registry of GA algorithms, keyed by their config name.
 ALGORITHMS: dict[str, type[GeneticAlgorithm]] = {
-    cls.name: cls for cls in (SteadyStateGA, GenerationalGA, CellularGA)
+    cls.name: cls for cls in (SteadyStateGA, GenerationalGA, CellularGA, CMAES)
 }
 assert tuple(ALGORITHMS) == ALGORITHM_NAMES
 
@@ -80,6 +81,7 @@ __all__ = [
     "ALGORITHMS",
     "CELL_REPLACEMENTS",
     "CELL_UPDATES",
+    "CMAES",
     "CROSSOVERS",
     "DYNAMIC_ALPHA",
     "DYNAMIC_MUTATION",

@@ -14,12 +14,13 @@ from typing import Any
 from totter.ga.initialisation import INITIALISATIONS, SEEDING_MAX_UPDATES
 from totter.ga.operators.crossover import CROSSOVERS, check_probability
 from totter.ga.operators.mutation import CREEP_MODES, MUTATIONS, PAPER_MUTATIONS
+from totter.ga.operators.real import operators_for
 from totter.ga.operators.replacement import REPLACEMENTS
 from totter.ga.operators.selection import SELECTIONS
 from totter.gaits.registry import REPRESENTATIONS
 
 #: Algorithm names (the registry itself is ``totter.ga.ALGORITHMS``).
-ALGORITHM_NAMES = ("steady-state", "generational", "cellular")
+ALGORITHM_NAMES = ("steady-state", "generational", "cellular", "cma-es")
 #: Cellular neighbourhoods: von Neumann (N, S, W, E) and Moore (the 8 around).
 NEIGHBOURHOODS = ("von-neumann", "moore")
 #: How a cell chooses its mate among its neighbours.
@@ -77,7 +78,8 @@ class GAConfig:
     Defaults are the paper's; the original code's choices are options (noted).
 
     Attributes:
-        algorithm: ``"steady-state"``, ``"generational"`` or ``"cellular"``.
+        algorithm: ``"steady-state"``, ``"generational"``, ``"cellular"`` or ``"cma-es"``
+            (CMA-ES: real-valued genomes only).
         representation: Gait representation name (see ``totter.gaits.REPRESENTATIONS``).
         population: Population size N (25).
         init: ``"random"`` or ``"seeded"`` (Seeding(M, N) with M = ``pool``).
@@ -164,6 +166,18 @@ class GAConfig:
         _choice("cell_replacement", self.cell_replacement, CELL_REPLACEMENTS)
         _names("crossovers", self.crossovers, CROSSOVERS)
         _names("mutations", self.mutations, MUTATIONS)
+        try:  # real-valued genomes (controllers) take the real-valued operators
+            ops = operators_for(
+                self.representation,
+                self.crossovers,
+                self.mutations,
+                GAConfig.crossovers,
+                GAConfig.mutations,
+            )
+        except ValueError as exc:
+            raise GAConfigError(str(exc)) from None
+        object.__setattr__(self, "crossovers", ops[0])
+        object.__setattr__(self, "mutations", ops[1])
         if "creep" in self.mutations and self.representation != "bitmask-duration":
             raise GAConfigError(
                 f"mutation 'creep' needs (letter, duration) genes; {self.representation} has none"

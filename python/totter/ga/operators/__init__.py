@@ -20,6 +20,13 @@ from totter.ga.operators.mutation import (
     Swap,
     UniformReplacement,
 )
+from totter.ga.operators.real import (
+    REAL_CROSSOVERS,
+    REAL_MUTATIONS,
+    BlendCrossover,
+    GaussianMutation,
+    operators_for,
+)
 from totter.ga.operators.replacement import (
     REPLACEMENTS,
     DynamicReplacement,
@@ -35,6 +42,10 @@ from totter.ga.operators.selection import (
     paper_tournament_size,
 )
 
+# The real-valued operators (controllers) join the registries.
+CROSSOVERS.update(REAL_CROSSOVERS)
+MUTATIONS.update(REAL_MUTATIONS)
+
 __all__ = [
     "CREEP_MODES",
     "CROSSOVERS",
@@ -42,12 +53,14 @@ __all__ = [
     "PAPER_MUTATIONS",
     "REPLACEMENTS",
     "SELECTIONS",
+    "BlendCrossover",
     "Crossover",
     "CrossoverScheme",
     "CutAndSplice",
     "Deletion",
     "DurationCreep",
     "DynamicReplacement",
+    "GaussianMutation",
     "Insertion",
     "Mutation",
     "MutationScheme",
@@ -61,5 +74,6 @@ __all__ = [
     "UniformReplacement",
     "WorstK",
     "check_probability",
+    "operators_for",
     "paper_tournament_size",
 ]
