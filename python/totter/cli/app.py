@@ -19,6 +19,7 @@ from typing import Annotated, Any
 import typer
 from rich.console import Console
 
+from totter.browser.cli import play_in_browser
 from totter.experiments.config import (
     ALGORITHM_NAMES,
     INIT_NAMES,
@@ -27,6 +28,7 @@ from totter.experiments.config import (
     TrialConfig,
 )
 from totter.experiments.store import StoreError
+from totter.web.cli import serve
 
 err = Console(stderr=True, highlight=False, soft_wrap=True)
 out = Console(highlight=False)
@@ -676,6 +678,12 @@ def run_bench(gaits: int, evaluations: int, seed: int) -> dict[str, Any]:
         "ga_over_engine": round(ratio, 3),
         "lines": lines,
     }
+
+
+# =========================================================================== web, browser
+
+app.command("serve")(serve)
+app.command("play-in-browser")(play_in_browser)
 
 
 def main() -> None:

@@ -8,7 +8,10 @@ from typing import Annotated
 
 import typer
 
-from totter.web.server import DEFAULT_HOST, DEFAULT_PORT
+# Kept here (not imported from totter.web.server) so that the `totter` command loads
+# without the web extra; `serve` imports uvicorn only when it runs.
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 8000
 
 
 def _fail(message: str) -> typer.Exit:
@@ -44,7 +47,12 @@ def serve(
         loopback = host == "localhost"
     if not loopback:
         typer.echo(f"warning: serving on {host}: other machines can reach this server", err=True)
-    from totter.web.server import serve as run
+    try:
+        from totter.web.server import serve as run
+    except ImportError as exc:
+        raise _fail(
+            f"totter serve needs the web extra ({exc.name} is missing): pip install 'totter[web]'"
+        ) from None
 
     typer.echo(f"Totter: http://{host}:{port}/  (Ctrl-C to stop)")
     run(host=host, port=port, store=store, gaits=gaits)
