@@ -81,6 +81,11 @@ class CellularGA(GeneticAlgorithm):
         self._cursor = 0
         self._pending_cells: list[tuple[int, int]] = []
 
+    @property
+    def next_cell(self) -> int:
+        """The cell the next asynchronous step updates (row-major sweep)."""
+        return self._cursor
+
     def choose_mate(self, cell: int) -> int:
         """The mate of ``cell`` among its neighbours, per ``config.mate_choice``."""
         neigh = self.neighbours[cell]
