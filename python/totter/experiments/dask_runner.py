@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from totter.experiments.config import TrialConfig
-from totter.experiments.runner import ReplayMismatch, RunOutcome, run_trial
+from totter.experiments.runner import ReplayMismatchError, RunOutcome, run_trial
 from totter.experiments.store import EvaluationRow, Store
 
 #: Seeding pools at least this large have their evaluations spread over the cluster
@@ -224,7 +224,7 @@ class _Writer:
             old = known.get(key)
             if old is not None:
                 if not _same(old, row):
-                    raise ReplayMismatch(
+                    raise ReplayMismatchError(
                         f"trial {trial_id}: a re-run gave another {row.phase} evaluation "
                         f"{row.idx} than the stored one (non-deterministic workers? check "
                         "that every worker runs the same Totter and game version)"
@@ -268,7 +268,7 @@ def run_trials_on_dask(
 
     Raises:
         DaskRunError: If a trial's task failed (its error is chained).
-        ReplayMismatch: If a re-run disagreed with a stored evaluation.
+        ReplayMismatchError: If a re-run disagreed with a stored evaluation.
     """
     trials = store.trials()
     pending = [t for t in trials if t.status != "done"]

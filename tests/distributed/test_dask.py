@@ -1,0 +1,261 @@
+"""Totter on Dask: a 2-process LocalCluster on 127.0.0.1 must give the local results.
+
+Skipped as a whole when Dask is not installed (the ``distributed`` extra).
+"""
+
+import os
+import signal
+import socket
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from totter.distributed import (
+    DaskNotInstalledError,
+    SchedulerUnreachableError,
+    auto_batch_size,
+    check_address,
+    require_distributed,
+)
+from totter.evaluation import EngineEvaluator, Evaluator
+from totter.fitness import WORST_FITNESS
+from totter.gaits import get_representation
+from totter.gaits.bitmask import Bitmask
+
+
+def test_missing_dask_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(DaskNotInstalledError, match=r"\[distributed\]"):
+        require_distributed()
+
+
+def test_addresses():
+    assert check_address("tcp://127.0.0.1:8786") == "tcp://127.0.0.1:8786"
+    assert check_address("127.0.0.1:8786") == "tcp://127.0.0.1:8786"
+    for bad in ("127.0.0.1", "http://127.0.0.1:8786", "tcp://127.0.0.1:99999", ""):
+        with pytest.raises(ValueError, match="scheduler address"):
+            check_address(bad)
+
+
+def test_auto_batch_size_bounds():
+    assert auto_batch_size(10, 2) == 10
+    assert auto_batch_size(20_000, 2) == 512
+    assert auto_batch_size(1_000, 2) == 125
+    assert auto_batch_size(300, 64) == 64
+
+
+distributed = pytest.importorskip(
+    "distributed", reason="Dask is not installed: pip install -e '.[distributed]'"
+)
+
+from totter.distributed import DaskEvaluator, connect, start_local_cluster  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    cl, client = start_local_cluster(2, threads_per_worker=1)
+    yield cl, client
+    client.close()
+    cl.close()
+
+
+@pytest.fixture(scope="module")
+def client(cluster):
+    return cluster[1]
+
+
+def _genomes(name, n, seed=0):
+    rep = get_representation(name)
+    rng = np.random.default_rng(seed)
+    return [rep.random(rng) for _ in range(n)]
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_cluster_listens_on_loopback_only(cluster):
+    cl, client = cluster
+    assert cl.scheduler_address.startswith("tcp://127.0.0.1:")
+    assert all(a.startswith("tcp://127.0.0.1:") for a in client.nthreads())
+    assert len(client.nthreads()) == 2
+
+
+def test_unreachable_scheduler_is_a_clear_error_within_the_timeout():
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    t0 = time.perf_counter()
+    with pytest.raises(SchedulerUnreachableError, match="cannot reach a Dask scheduler at"):
+        connect(address, timeout=1.5)
+    assert time.perf_counter() - t0 < 10
+    with pytest.raises(SchedulerUnreachableError, match="dask scheduler"):
+        DaskEvaluator("bitmask", scheduler=address, timeout=1.0)
+
+
+@pytest.mark.parametrize(
+    ("name", "batch_size"), [("bitmask", None), ("bitmask", 7), ("bitmask-duration", 16)]
+)
+def test_same_results_as_local(client, name, batch_size):
+    genomes = _genomes(name, 150, seed=3)
+    local = EngineEvaluator(name, max_updates=600, threads=1).evaluate(genomes)
+    ev = DaskEvaluator(name, max_updates=600, client=client, batch_size=batch_size, threads=1)
+    assert isinstance(ev, Evaluator)
+    assert ev.evaluate(genomes) == local
+    assert ev.evaluate(genomes[::-1]) == local[::-1]
+    assert ev.evaluate([]) == []
+    if batch_size:
+        assert ev.tasks == 2 * -(-150 // batch_size)
+    seed_local = EngineEvaluator(name, max_updates=600).variant(fitness="distance", max_updates=90)
+    seed_dask = ev.variant(fitness="distance", max_updates=90)
+    assert seed_dask.client is client and seed_dask.max_updates == 90
+    assert seed_dask.evaluate(genomes[:40]) == seed_local.evaluate(genomes[:40])
+
+
+def test_raising_and_bad_genomes_are_recorded_as_failed(client):
+    class Exploding(Bitmask):
+        """Raises (not a ValueError) for genomes starting with "A"."""
+
+        def decode(self, genome):
+            if genome and genome[0] == "A":
+                raise RuntimeError("boom in decode")
+            return super().decode(genome)
+
+    rep = Exploding()
+    genomes = [["B", *g[1:]] for g in _genomes("bitmask", 40, seed=5)]
+    genomes[3] = ["A", *genomes[3][1:]]
+    genomes[17] = ["Z", "Z"]  # not a bitmask genome: the engine evaluator's own error path
+    out = DaskEvaluator(rep, max_updates=300, client=client, batch_size=10).evaluate(genomes)
+    assert len(out) == 40
+    assert out[3].status == "error" and out[3].fitness == WORST_FITNESS
+    assert "RuntimeError: boom in decode" in out[3].error
+    assert out[17].status == "error" and out[17].fitness == WORST_FITNESS
+    ok = [i for i in range(40) if i not in (3, 17)]
+    ref = EngineEvaluator("bitmask", max_updates=300).evaluate([genomes[i] for i in ok])
+    assert [out[i] for i in ok] == ref
+    assert max(e.fitness for e in out) > WORST_FITNESS
+
+
+def test_sigkilled_worker_batches_are_rerun(client):
+    batches = [_genomes("bitmask", 100, seed=s) for s in range(6)]
+    local = EngineEvaluator("bitmask", threads=1)
+    expected = [local.evaluate(b) for b in batches]
+    pids = client.run(os.getpid)
+    ev = DaskEvaluator("bitmask", client=client, batch_size=20, threads=1)
+    got = [ev.evaluate(batches[0])]
+
+    victim = next(iter(pids.values()))
+    killer = threading.Timer(0.3, os.kill, (victim, signal.SIGKILL))
+    killer.start()
+    try:
+        got += [ev.evaluate(b) for b in batches[1:]]
+    finally:
+        killer.cancel()
+    assert got == expected
+    # The nanny restarted the killed worker process: a new pid.
+    client.wait_for_workers(2, timeout=30)
+    assert victim not in client.run(os.getpid).values()
+
+
+# --------------------------------------------------------------------------- experiments
+
+TINY = {"trials": 1, "evaluations": 150, "pool_scale": 0.1, "experiments": ["1"]}
+TOTAL = 150 + 50  # evaluations per trial, seeding pool included
+
+
+def _tiny_run(path):
+    from totter.experiments.config import load_study
+    from totter.experiments.runner import create_run
+
+    return create_run(load_study("paper").with_overrides(**TINY), path)
+
+
+def _dump(path):
+    from totter.experiments.store import Store
+
+    with Store.open(path) as store:
+        return store.dump()
+
+
+def _stored_rows(path):
+    from totter.experiments.store import Store
+
+    try:
+        with Store.open(path) as store:
+            return sum(n for n, _ in store.progress().values())
+    except Exception:
+        return 0
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The tiny study run locally in this process, undisturbed."""
+    from totter.experiments.runner import execute_run
+
+    path = _tiny_run(tmp_path_factory.mktemp("local") / "run")
+    outcome = execute_run(path, workers=1, progress=False)
+    assert outcome.done == outcome.total == 4
+    return _dump(path)
+
+
+def test_experiment_on_dask_equals_local(client, reference, tmp_path):
+    from totter.experiments.dask_runner import execute_run_dask
+
+    path = _tiny_run(tmp_path / "run")
+    outcome = execute_run_dask(path, client=client, progress=False)
+    assert (outcome.done, outcome.total, outcome.interrupted) == (4, 4, False)
+    assert outcome.evaluations == 4 * TOTAL
+    assert _dump(path) == reference
+
+
+def test_sigkilled_worker_during_experiment(client, reference, tmp_path):
+    from totter.experiments.dask_runner import execute_run_dask
+
+    path = _tiny_run(tmp_path / "run")
+    client.wait_for_workers(2, timeout=30)
+    victim = next(iter(client.run(os.getpid).values()))
+    killed = threading.Event()
+    rows_at_kill = []
+
+    def kill_when_running():
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and _stored_rows(path) < 60:
+            time.sleep(0.05)
+        os.kill(victim, signal.SIGKILL)
+        rows_at_kill.append(_stored_rows(path))
+        killed.set()
+
+    killer = threading.Thread(target=kill_when_running, daemon=True)
+    killer.start()
+    outcome = execute_run_dask(path, client=client, progress=False)
+    killer.join(timeout=60)
+    assert killed.is_set()
+    assert outcome.done == outcome.total == 4
+    assert rows_at_kill[0] < 4 * TOTAL  # killed mid-run, not after it
+    assert _dump(path) == reference
+    client.wait_for_workers(2, timeout=30)
+    assert victim not in client.run(os.getpid).values()
+
+
+def test_lost_client_keeps_its_rows_and_resume_finishes(client, reference, tmp_path):
+    from totter.experiments.dask_runner import execute_run_dask, run_trials_on_dask
+    from totter.experiments.store import Store
+
+    class ClientLostError(Exception):
+        pass
+
+    def die(done, total, written, best):
+        if written >= 100:
+            raise ClientLostError
+
+    path = _tiny_run(tmp_path / "run")
+    with Store.open(path) as store, pytest.raises(ClientLostError):
+        run_trials_on_dask(store, client, on_progress=die, poll=0.05)
+    partial = _stored_rows(path)
+    assert 100 <= partial < 4 * TOTAL
+    outcome = execute_run_dask(path, client=client, progress=False)
+    assert outcome.done == 4 and outcome.evaluations == 4 * TOTAL - partial
+    assert _dump(path) == reference
