@@ -237,6 +237,8 @@ def load_trial(path: Path) -> TrialConfig:
 
 
 def _genome_text(genome: list) -> str:
+    if genome and isinstance(genome[0], float):  # a controller: real-valued weights
+        return f"{len(genome)} real-valued genes (see the gait file)"
     parts = [g if isinstance(g, str) else f"{g[0]}:{g[1]}" for g in genome]
     return " ".join(parts)
 

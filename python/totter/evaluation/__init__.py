@@ -6,6 +6,14 @@ runs a whole batch in one native threaded ``rollout`` call.
 """
 
 from totter.evaluation.base import STATUSES, Evaluation, Evaluator
+from totter.evaluation.controller import ControllerEvaluator, evaluator_for
 from totter.evaluation.engine import EngineEvaluator
 
-__all__ = ["STATUSES", "EngineEvaluator", "Evaluation", "Evaluator"]
+__all__ = [
+    "STATUSES",
+    "ControllerEvaluator",
+    "EngineEvaluator",
+    "Evaluation",
+    "Evaluator",
+    "evaluator_for",
+]

@@ -43,9 +43,16 @@ import numpy as np
 import tomllib
 
 #: Names accepted for ``TrialConfig.representation``.
-REPRESENTATION_NAMES = ("keystroke", "keyup-keydown", "bitmask", "bitmask-duration")
+REPRESENTATION_NAMES = (
+    "keystroke",
+    "keyup-keydown",
+    "bitmask",
+    "bitmask-duration",
+    "controller",
+    "controller-mlp",
+)
 #: Names accepted for ``TrialConfig.algorithm``.
-ALGORITHM_NAMES = ("steady-state", "generational", "cellular")
+ALGORITHM_NAMES = ("steady-state", "generational", "cellular", "cma-es")
 #: Names accepted for ``TrialConfig.init``.
 INIT_NAMES = ("random", "seeded")
 #: Names accepted for ``TrialConfig.fitness``.
@@ -62,8 +69,10 @@ class TrialConfig:
 
     Attributes:
         representation: Gait representation: ``keystroke``, ``keyup-keydown``, ``bitmask``
-            or ``bitmask-duration``.
-        algorithm: ``steady-state``, ``generational`` or ``cellular``.
+            or ``bitmask-duration``; or a feedback controller, ``controller`` (linear) or
+            ``controller-mlp`` (8 tanh units).
+        algorithm: ``steady-state``, ``generational`` or ``cellular``; ``cma-es`` for
+            controllers.
         population: Population size (25 in the paper; the cellular GA needs a grid).
         init: Initialisation: ``random`` or ``seeded`` (Seeding(M, N) with N = population).
         pool: M, the seeding pool size (ignored for random initialisation).

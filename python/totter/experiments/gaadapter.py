@@ -80,13 +80,13 @@ def run_ga(cfg: TrialConfig, wrap: Callable[[Any, str], Any], threads: int | Non
             (``"budget"`` or ``"seed"``).
         threads: Native engine threads per batch.
     """
-    from totter.evaluation import EngineEvaluator
+    from totter.evaluation import evaluator_for
     from totter.ga import make_algorithm
 
     gcfg = ga_config(cfg)
     rng = np.random.default_rng(cfg.seed)
     algo = make_algorithm(gcfg, rng, budget=cfg.evaluations)
-    inner = EngineEvaluator(
+    inner = evaluator_for(
         cfg.representation, fitness=cfg.fitness, max_updates=cfg.max_updates, threads=threads
     )
     budget = wrap(inner, "budget")

@@ -1,0 +1,120 @@
+"""Evaluate feedback-controller genomes in the engine: one batched, threaded native call.
+
+The controller's policy runs inside the engine's update loop (no Python per update); the
+result of a genome is the same as replaying its decoded schedule with ``EngineEvaluator``,
+which would run the engine twice.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+from totter.evaluation.base import Evaluation
+from totter.evaluation.engine import EngineEvaluator
+from totter.fitness import DEFAULT_MAX_UPDATES
+from totter.gaits.base import Genome, Representation
+
+log = logging.getLogger(__name__)
+
+_STATUS = ("fallen", "finished", "timeout")
+
+
+class ControllerEvaluator(EngineEvaluator):
+    """Evaluate controller genomes natively, a whole batch per engine call.
+
+    Args:
+        representation: ``"controller"``, ``"controller-mlp"`` or a
+            :class:`~totter.gaits.controller.Controller` instance.
+        fitness: A fitness name (see ``FITNESS``).
+        max_updates: Time limit per run in updates (1350 = 45 game seconds).
+        threads: Native threads (``None``: all cores); results do not depend on it.
+
+    A genome that fails validation becomes an ``"error"`` evaluation with
+    ``WORST_FITNESS`` (logged), as with :class:`EngineEvaluator`.
+
+    Example:
+        >>> import numpy as np
+        >>> from totter.gaits import get_representation
+        >>> ev = ControllerEvaluator("controller", max_updates=300)
+        >>> g = get_representation("controller").random(np.random.default_rng(0))
+        >>> ev.evaluate([g])[0].status in ("fallen", "timeout")
+        True
+    """
+
+    def __init__(
+        self,
+        representation: str | Representation = "controller",
+        fitness: str = "paper",
+        max_updates: int = DEFAULT_MAX_UPDATES,
+        threads: int | None = None,
+    ) -> None:
+        super().__init__(representation, fitness, max_updates, threads)
+        if not hasattr(self.representation, "run"):
+            raise ValueError(
+                f"ControllerEvaluator needs a controller representation, not "
+                f"{self.representation.name}"
+            )
+
+    def variant(
+        self, *, fitness: str | None = None, max_updates: int | None = None
+    ) -> ControllerEvaluator:
+        """A new evaluator like this one with another fitness and/or time limit."""
+        return ControllerEvaluator(
+            self.representation,
+            fitness=self.fitness if fitness is None else fitness,
+            max_updates=self.max_updates if max_updates is None else max_updates,
+            threads=self.threads,
+        )
+
+    def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
+        """Evaluate every genome; the result list is in the same order."""
+        rep = self.representation
+        results: list[Evaluation | None] = [None] * len(genomes)
+        ok: list[Genome] = []
+        where: list[int] = []
+        for i, genome in enumerate(genomes):
+            try:
+                rep.validate(genome)
+            except (ValueError, TypeError) as exc:
+                log.warning("genome %d is not a valid controller: %s", i, exc)
+                results[i] = Evaluation.failure(f"decode: {exc}")
+                continue
+            ok.append(list(genome))
+            where.append(i)
+        if ok:
+            status, updates, distance, seconds, _ = rep.run(  # type: ignore[attr-defined]
+                ok, self.max_updates, threads=self.threads
+            )
+            for j, i in enumerate(where):
+                results[i] = self._score(
+                    _STATUS[int(status[j])],
+                    float(distance[j]),
+                    float(seconds[j]),
+                    int(updates[j]),
+                )
+        self.count += len(genomes)
+        return results  # type: ignore[return-value]
+
+    def __repr__(self) -> str:
+        return (
+            f"ControllerEvaluator({self.representation.name!r}, fitness={self.fitness!r}, "
+            f"max_updates={self.max_updates}, threads={self.threads})"
+        )
+
+
+def evaluator_for(
+    representation: str | Representation,
+    fitness: str = "paper",
+    max_updates: int = DEFAULT_MAX_UPDATES,
+    threads: int | None = None,
+) -> EngineEvaluator:
+    """The in-process evaluator for a representation.
+
+    :class:`ControllerEvaluator` for controller genomes, otherwise :class:`EngineEvaluator`.
+    """
+    from totter.gaits.registry import get_representation
+
+    rep = get_representation(representation)
+    cls = ControllerEvaluator if getattr(rep, "real_valued", False) else EngineEvaluator
+    return cls(rep, fitness=fitness, max_updates=max_updates, threads=threads)
