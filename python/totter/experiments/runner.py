@@ -229,6 +229,7 @@ def run_trial(
     counter: _Counter | None = None,
     threads: int | None = 1,
     log: list | None = None,
+    evaluator_hook: Callable[[Any, str], Any] | None = None,
 ) -> TrialResult:
     """Run one trial (in this process), storing evaluations if a store is given.
 
@@ -240,6 +241,8 @@ def run_trial(
         counter: Progress counter.
         threads: Native threads per rollout (1 when trials run in parallel processes).
         log: Optional list receiving (phase, index, genome JSON, Evaluation) per evaluation.
+        evaluator_hook: ``hook(evaluator, phase)`` may replace the engine evaluator of a
+            phase before it is wrapped (the Dask runner spreads large seeding pools).
 
     Returns:
         The trial's result.
@@ -254,6 +257,8 @@ def run_trial(
         stored_seed = store.evaluations(trial_id, "seed")
 
     def wrap(inner: Any, phase: str) -> RecordingEvaluator:
+        if evaluator_hook is not None:
+            inner = evaluator_hook(inner, phase)
         return RecordingEvaluator(
             inner,
             phase,
