@@ -21,6 +21,7 @@ import csv
 import io
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -315,7 +316,9 @@ def welch(a: ArmStats, b: ArmStats) -> tuple[float, float]:
         return math.nan, math.nan
     if np.std(a.best) == 0 and np.std(b.best) == 0:
         return math.nan, math.nan
-    res = stats.ttest_ind(a.best, b.best, equal_var=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # near-identical samples
+        res = stats.ttest_ind(a.best, b.best, equal_var=False)
     return float(res.statistic), float(res.pvalue)
 
 

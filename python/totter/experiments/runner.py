@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from totter.experiments.config import Study, TrialConfig
-from totter.experiments.store import EvaluationRow, Store, StoreError
+from totter.experiments.store import EvaluationRow, Store, StoreError, run_lock
 
 
 class TrialInterruptedError(Exception):
@@ -308,16 +308,21 @@ def run_trial(
 # --------------------------------------------------------------------------- workers
 
 _STOP_EVENT: Any = None
+_PARENT_PID: int | None = None
 
 
-def _worker_init(stop_event: Any) -> None:
+def _worker_init(stop_event: Any, parent_pid: int) -> None:
     """Pool initializer: ignore SIGINT (the parent handles Ctrl-C) and keep the stop event."""
-    global _STOP_EVENT
+    global _STOP_EVENT, _PARENT_PID
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _STOP_EVENT = stop_event
+    _PARENT_PID = parent_pid
 
 
 def _stopped() -> bool:
+    """Whether to stop: the parent asked (Ctrl-C), or died (killed, even with SIGKILL)."""
+    if _PARENT_PID is not None and os.getppid() != _PARENT_PID:
+        return True
     return _STOP_EVENT is not None and _STOP_EVENT.is_set()
 
 
@@ -416,8 +421,22 @@ def execute_run(
         A :class:`RunOutcome`; ``interrupted`` is True after Ctrl-C (the run can be resumed).
 
     Raises:
-        StoreError: For a bad store or a game-version mismatch.
+        StoreError: For a bad store, a game-version mismatch, or a run that another
+            process is running.
     """
+    Store.open(run_dir).close()  # a clear error for a missing or bad store first
+    with run_lock(run_dir):
+        return _execute(Path(run_dir), workers=workers, progress=progress, console=console)
+
+
+def _execute(
+    run_dir: Path,
+    *,
+    workers: int | None,
+    progress: bool,
+    console: Any,
+) -> RunOutcome:
+    """The body of :func:`execute_run` (under the run lock)."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -451,8 +470,14 @@ def execute_run(
     t_evals = prog.add_task("evaluations", total=total_evals, completed=done_evals0, info="")
     last_evals = done_evals0
 
-    def refresh(store: Store) -> None:
+    last_refresh = [0.0]
+
+    def refresh(store: Store, force: bool = False) -> None:
         nonlocal last_evals
+        now = time.perf_counter()
+        if not force and now - last_refresh[0] < 0.25:
+            return
+        last_refresh[0] = now
         snap = store.progress()
         n = sum(v[0] for v in snap.values())
         bests = [b for _, b in snap.values() if b is not None]
@@ -492,7 +517,7 @@ def execute_run(
                             time.perf_counter() - t0,
                         )
                     done += 1
-                    refresh(reader)
+                    refresh(reader, force=True)
             except KeyboardInterrupt:
                 interrupted = True
         else:
@@ -502,7 +527,7 @@ def execute_run(
                 max_workers=min(workers, max(1, len(pending))),
                 mp_context=ctx,
                 initializer=_worker_init,
-                initargs=(stop_event,),
+                initargs=(stop_event, os.getpid()),
             )
             futures = {pool.submit(_trial_worker, str(reader.path), t.id, 1) for t in pending}
             error: BaseException | None = None
@@ -524,7 +549,7 @@ def execute_run(
                             f.cancel()
                         cf.wait(futures)
                         break
-                    refresh(reader)
+                    refresh(reader, force=True)
             except KeyboardInterrupt:
                 interrupted = True
                 stop_event.set()
@@ -537,7 +562,7 @@ def execute_run(
                 pool.shutdown(wait=True, cancel_futures=True)
             if error is not None:
                 raise error
-        refresh(reader)
+        refresh(reader, force=True)
     del last_evals
     with Store.open(run_dir) as store:
         now_done = sum(1 for t in store.trials() if t.status == "done")

@@ -455,6 +455,36 @@ def _unreal(x: float | None) -> float:
 
 
 @contextlib.contextmanager
+def run_lock(run: str | Path) -> Iterator[None]:
+    """Hold an exclusive lock on a run while it is being run (one runner at a time).
+
+    The lock is an ``flock`` on ``RUN/results.sqlite.lock``: the OS releases it when the
+    process dies, even by SIGKILL, so a killed run can be resumed at once.
+
+    Raises:
+        StoreError: If another process is running this run.
+    """
+    path = Store.locate(run)
+    lock_path = path.with_name(path.name + ".lock")
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    fh = open(lock_path, "a")  # noqa: SIM115 - held for the duration of the context
+    try:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise StoreError(
+                f"{Path(run)} is being run by another process; wait for it or stop it first"
+            ) from None
+        yield
+    finally:
+        fh.close()
+
+
+@contextlib.contextmanager
 def _tx(conn: sqlite3.Connection) -> Iterator[None]:
     """An explicit IMMEDIATE transaction: committed on success, rolled back on any error."""
     conn.execute("BEGIN IMMEDIATE")

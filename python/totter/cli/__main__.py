@@ -1,0 +1,5 @@
+"""``python -m totter.cli``: the same as the ``totter`` command."""
+
+from totter.cli.app import main
+
+main()

@@ -1,0 +1,145 @@
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+from totter.experiments.config import TrialConfig, parse_study
+from totter.experiments.runner import (
+    ReplayMismatchError,
+    create_run,
+    execute_run,
+    run_trial,
+)
+from totter.experiments.store import STORE_NAME, Store, StoreError
+
+STUDY = """\
+[study]
+name = "resume-check"
+trials = 2
+seed = 11
+
+[defaults]
+population = 9
+pool = 18
+evaluations = {evaluations}
+
+[arms.ss-seeded]
+
+[arms.cell-random]
+algorithm = "cellular"
+init = "random"
+
+[arms.gen-keystroke]
+algorithm = "generational"
+representation = "keystroke"
+
+[experiments.x]
+arms = {{ "SS" = "ss-seeded", "Cell" = "cell-random", "Gen" = "gen-keystroke" }}
+"""
+
+
+def small_study(tmp_path, evaluations=60):
+    path = tmp_path / "study.toml"
+    path.write_text(STUDY.format(evaluations=evaluations))
+    return path, parse_study(path.read_text(), str(path))
+
+
+def test_run_trial_is_deterministic():
+    cfg = TrialConfig(population=9, pool=18, evaluations=40, seed=5)
+    a, b = run_trial(cfg), run_trial(cfg)
+    assert a.best_curve == b.best_curve and a.mean_curve == b.mean_curve
+    assert a.summary() == b.summary()
+    assert len(a.best_curve) == 40 and a.seed_evaluations == 18
+    c = run_trial(cfg.replace(seed=6))
+    assert c.summary() != a.summary()
+
+
+def test_workers_do_not_change_the_store(tmp_path):
+    _, st = small_study(tmp_path, evaluations=30)
+    create_run(st, tmp_path / "w1")
+    create_run(st, tmp_path / "w2")
+    o1 = execute_run(tmp_path / "w1", workers=1, progress=False)
+    o2 = execute_run(tmp_path / "w2", workers=2, progress=False)
+    assert o1.done == o2.done == 6 and not o1.interrupted
+    with Store.open(tmp_path / "w1") as a, Store.open(tmp_path / "w2") as b:
+        da, db = a.dump(), b.dump()
+    assert da == db
+    # Every evaluation is stored: budget (30 per trial) and seeding (18 per seeded trial).
+    assert len(da["evaluations"]) == 6 * 30 + 4 * 18
+    assert len(da["history"]) == 6 * 30
+
+
+def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path):
+    path, st = small_study(tmp_path, evaluations=150)
+    killed = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "totter.cli", "experiment", "run", str(path)]
+    cmd += ["--dir", str(killed), "--workers", "2", "--no-progress"]
+    proc = subprocess.Popen(
+        cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
+    db = killed / STORE_NAME
+    n = 0
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if db.exists():
+                try:
+                    con = sqlite3.connect(db, timeout=1)
+                    n = con.execute("SELECT count(*) FROM evaluations").fetchone()[0]
+                    con.close()
+                except sqlite3.OperationalError:
+                    n = 0
+                if n >= 350:
+                    break
+            time.sleep(0.02)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()
+    time.sleep(0.3)  # let any orphaned worker notice and stop
+    with Store.open(killed) as s:
+        assert any(t.status != "done" for t in s.trials()), "the run finished before the kill"
+        stored = sum(v[0] for v in s.progress().values())
+    assert stored >= 350
+    outcome = execute_run(killed, workers=2, progress=False)
+    assert outcome.done == outcome.total == 6
+    ref = tmp_path / "reference"
+    create_run(st, ref)
+    execute_run(ref, workers=2, progress=False)
+    with Store.open(killed) as a, Store.open(ref) as b:
+        assert a.dump() == b.dump()
+
+
+def test_resume_detects_a_diverging_replay(tmp_path):
+    _, st = small_study(tmp_path, evaluations=20)
+    st = st.with_overrides(trials=1, experiments=["x"])
+    run = create_run(st, tmp_path / "run")
+    with Store.open(run) as s:
+        t = s.trials()[0]
+        cfg = TrialConfig.from_dict(t.config)
+        run_trial(cfg, store=s, trial_id=t.id)  # stores the evaluations, not the end
+        s._conn.execute(
+            "UPDATE evaluations SET genome = '[\"A\"]' WHERE trial_id = ? AND phase = 'budget' "
+            "AND idx = 3",
+            (t.id,),
+        )
+        with pytest.raises(ReplayMismatchError, match="diverged at budget evaluation 3"):
+            run_trial(cfg, store=s, trial_id=t.id)
+
+
+def test_execute_refuses_other_game_version(tmp_path):
+    _, st = small_study(tmp_path, evaluations=20)
+    run = create_run(st, tmp_path / "run")
+    con = sqlite3.connect(run / STORE_NAME)
+    con.execute("UPDATE meta SET value = 'QWOP-v0' WHERE key = 'game_version'")
+    con.commit()
+    con.close()
+    before = (run / STORE_NAME).read_bytes()
+    with pytest.raises(StoreError, match="game version QWOP-v0"):
+        execute_run(run, workers=1, progress=False)
+    assert (run / STORE_NAME).read_bytes() == before

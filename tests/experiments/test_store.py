@@ -1,0 +1,100 @@
+import math
+import sqlite3
+
+import pytest
+
+from totter.experiments.store import (
+    SCHEMA_VERSION,
+    STORE_NAME,
+    EvaluationRow,
+    Store,
+    StoreError,
+    run_lock,
+)
+
+STUDY = {"name": "s", "title": "s", "trials": 1, "seed": 0, "arms": {}, "experiments": []}
+
+
+def _row(i, fitness=1.0, phase="budget"):
+    return EvaluationRow(phase, i, f'["A","{i}"]', "fallen", 10 + i, 0.5, 0.3, fitness, None)
+
+
+def test_create_open_roundtrip(tmp_path):
+    st = Store.create(tmp_path / "run", "QWOP-v1", STUDY)
+    st.add_trials([("arm", 0, 42, '{"x": 1}')], "QWOP-v1")
+    (t,) = st.trials()
+    assert (t.arm, t.trial_index, t.seed, t.config, t.status) == ("arm", 0, 42, {"x": 1}, "pending")
+    st.add_evaluations(t.id, [_row(0), _row(1, math.nan), _row(0, phase="seed")])
+    st.close()
+    with Store.open(tmp_path / "run", game_version="QWOP-v1") as st:
+        meta = st.meta()
+        assert meta["schema_version"] == str(SCHEMA_VERSION)
+        assert meta["game_version"] == "QWOP-v1" and meta["code_version"]
+        rows = st.evaluations(t.id, "budget")
+        assert [r.idx for r in rows] == [0, 1] and math.isnan(rows[1].fitness)
+        assert len(st.evaluations(t.id)) == 3
+        st.finish_trial(t.id, [1.0, 2.0], [0.5, 1.0], {"best_fitness": 2.0}, 1.5)
+        assert st.history(t.id) == ([1.0, 2.0], [0.5, 1.0])
+        assert st.trial(t.id).status == "done"
+        assert st.progress() == {t.id: (3, 1.0)}
+
+
+def test_batches_are_transactional(tmp_path):
+    st = Store.create(tmp_path, "QWOP-v1", STUDY)
+    st.add_trials([("arm", 0, 1, "{}")], "QWOP-v1")
+    st.add_evaluations(1, [_row(0)])
+    with pytest.raises(sqlite3.IntegrityError):
+        st.add_evaluations(1, [_row(1), _row(0)])  # the duplicate fails the whole batch
+    assert [r.idx for r in st.evaluations(1)] == [0]
+
+
+def test_create_refuses_existing_run(tmp_path):
+    Store.create(tmp_path, "QWOP-v1", STUDY).close()
+    before = (tmp_path / STORE_NAME).read_bytes()
+    with pytest.raises(StoreError, match="already holds a run"):
+        Store.create(tmp_path, "QWOP-v1", STUDY)
+    assert (tmp_path / STORE_NAME).read_bytes() == before
+
+
+def test_newer_schema_is_a_clear_error(tmp_path):
+    Store.create(tmp_path, "QWOP-v1", STUDY).close()
+    con = sqlite3.connect(tmp_path / STORE_NAME)
+    con.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (SCHEMA_VERSION + 1,))
+    con.commit()
+    con.close()
+    with pytest.raises(StoreError, match="newer Totter"):
+        Store.open(tmp_path)
+
+
+def test_other_game_version_is_a_clear_error(tmp_path):
+    Store.create(tmp_path, "QWOP-v0", STUDY).close()
+    with pytest.raises(StoreError, match=r"game version QWOP-v0.*QWOP-v1"):
+        Store.open(tmp_path, game_version="QWOP-v1")
+    Store.open(tmp_path).close()  # reading without a version check is allowed
+
+
+def test_corrupt_or_missing_store(tmp_path):
+    with pytest.raises(StoreError, match="no Totter run"):
+        Store.open(tmp_path / "nothing")
+    (tmp_path / STORE_NAME).write_bytes(b"this is not sqlite" * 100)
+    with pytest.raises(StoreError, match="not a readable Totter store"):
+        Store.open(tmp_path)
+    assert (tmp_path / STORE_NAME).read_bytes() == b"this is not sqlite" * 100
+    other = tmp_path / "other"
+    other.mkdir()
+    con = sqlite3.connect(other / STORE_NAME)
+    con.execute("CREATE TABLE t (x)")
+    con.commit()
+    con.close()
+    with pytest.raises(StoreError, match="not a readable Totter store"):
+        Store.open(other)
+
+
+def test_run_lock_is_exclusive(tmp_path):
+    Store.create(tmp_path, "QWOP-v1", STUDY).close()
+    with run_lock(tmp_path):
+        locked = run_lock(tmp_path)
+        with pytest.raises(StoreError, match="another process"):
+            locked.__enter__()
+    with run_lock(tmp_path):
+        pass
