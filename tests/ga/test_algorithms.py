@@ -62,7 +62,8 @@ def cfg(name, **kw):
 
 
 def test_registry():
-    assert list(ALGORITHMS) == ["steady-state", "generational", "cellular"]
+    # the paper's three, in order (other algorithms may be registered after them)
+    assert list(ALGORITHMS)[:3] == ["steady-state", "generational", "cellular"]
     for name, cls in ALGORITHMS.items():
         assert cls.name == name
 

@@ -32,10 +32,11 @@ def within(count, n, p, sigmas=5.0):
 
 
 def test_registries():
-    assert set(SELECTIONS) == {"tournament", "roulette", "random"}
-    assert set(CROSSOVERS) == {"cut-and-splice", "two-point"}
-    assert set(MUTATIONS) == {"replacement", "insertion", "swap", "deletion", "creep"}
-    assert set(REPLACEMENTS) == {"worst-k", "dynamic"}
+    # the paper's operators (registries may hold more, e.g. real-valued ones)
+    assert {"tournament", "roulette", "random"} <= set(SELECTIONS)
+    assert {"cut-and-splice", "two-point"} <= set(CROSSOVERS)
+    assert {"replacement", "insertion", "swap", "deletion", "creep"} <= set(MUTATIONS)
+    assert {"worst-k", "dynamic"} <= set(REPLACEMENTS)
     for reg in (SELECTIONS, CROSSOVERS, MUTATIONS, REPLACEMENTS):
         for name, cls in reg.items():
             assert cls.name == name

@@ -25,7 +25,7 @@ def binom_ok(count, n, p, sigmas=5.0):
 
 
 def test_registry_names():
-    assert NAMES == ["keystroke", "keyup-keydown", "bitmask", "bitmask-duration"]
+    assert NAMES[:4] == ["keystroke", "keyup-keydown", "bitmask", "bitmask-duration"]
     for name, cls in REPRESENTATIONS.items():
         assert cls.name == name
         assert get_representation(name).name == name
