@@ -291,6 +291,8 @@ def _with_progress(fn: Any, counter: Any, total: int) -> Any:
         "totter experiment run paper",
         "totter experiment run paper --trials 2 --evaluations 200 --dir runs/quick",
         "totter experiment run my-study.toml --workers 4 --experiments 1,3",
+        "totter experiment run paper --scheduler tcp://SCHEDULER-HOST:8786",
+        "totter experiment run paper --scheduler local --workers 2",
     ),
 )
 def experiment_run(
@@ -313,6 +315,13 @@ def experiment_run(
     seed: Annotated[int | None, typer.Option(help="Study seed (override).")] = None,
     workers: Annotated[
         int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Run on Dask: tcp://HOST:8786 of a running scheduler, or 'local' for a "
+            "local cluster of --workers processes (needs the 'distributed' extra).",
+        ),
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
     json_out: Annotated[
@@ -353,14 +362,27 @@ def experiment_run(
             f"{len(st.used_arms())} distinct arms x {st.trials} trials = {n_trials} trials "
             f"-> {run_dir}"
         )
-    _execute(run_dir, workers, progress, json_out)
+    _execute(run_dir, workers, progress, json_out, scheduler)
 
 
-def _execute(run_dir: Path, workers: int | None, progress: bool, json_out: bool) -> None:
+def _execute(
+    run_dir: Path, workers: int | None, progress: bool, json_out: bool, scheduler: str | None
+) -> None:
     from totter.experiments.runner import execute_run
 
     with _user_errors():
-        outcome = execute_run(run_dir, workers=workers, progress=progress, console=err)
+        if scheduler is None:
+            outcome = execute_run(run_dir, workers=workers, progress=progress, console=err)
+        else:
+            from totter.distributed import DaskNotInstalledError
+            from totter.experiments.dask_runner import DaskRunError, execute_run_dask
+
+            try:
+                outcome = execute_run_dask(
+                    run_dir, scheduler=scheduler, workers=workers, progress=progress, console=err
+                )
+            except (DaskNotInstalledError, DaskRunError) as exc:
+                raise UserError(str(exc)) from None
     rate = outcome.evaluations / max(outcome.wall_seconds, 1e-9)
     if outcome.interrupted:
         err.print(
@@ -393,12 +415,20 @@ def _execute(run_dir: Path, workers: int | None, progress: bool, json_out: bool)
     epilog=_epilog(
         "totter experiment resume runs/paper-20240101-120000",
         "totter experiment resume runs/quick --workers 1",
+        "totter experiment resume runs/quick --scheduler tcp://SCHEDULER-HOST:8786",
     ),
 )
 def experiment_resume(
     run_dir: Annotated[Path, typer.Argument(help="The run directory to finish.")],
     workers: Annotated[
         int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Run on Dask: tcp://HOST:8786 of a running scheduler, or 'local' for a "
+            "local cluster of --workers processes (needs the 'distributed' extra).",
+        ),
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
     json_out: Annotated[
@@ -420,7 +450,7 @@ def experiment_resume(
         err.print(f"{run_dir}: {len(trials) - left}/{len(trials)} trials done, {left} to finish")
         if workers is not None and workers < 1:
             raise UserError("--workers must be at least 1")
-    _execute(run_dir, workers, progress, json_out)
+    _execute(run_dir, workers, progress, json_out, scheduler)
 
 
 @experiment_app.command(
