@@ -19,6 +19,17 @@ SKIN = np.array([0xE8, 0xB4, 0x8E])
 SHORTS = np.array([0x2F, 0x4F, 0x8A])
 
 
+def snapshot(session) -> tuple[np.ndarray, np.ndarray]:
+    """The masks applied so far and the bodies after them, read consistently while the
+    server's thread keeps stepping the game."""
+    while True:
+        u = session.game.updates
+        bodies = session.game.bodies
+        applied = list(session.applied)
+        if session.game.updates == u and len(applied) >= u:
+            return np.array(applied[:u], np.uint8), bodies
+
+
 def canvas_image(page) -> np.ndarray:
     png = page.locator("#game").screenshot()
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
@@ -70,10 +81,9 @@ def test_keys_move_the_runner_on_the_server(page, server):
     assert [m for m in runs if m] == [8, 1] and runs[-1] == 0
     assert applied.count(8) >= 10 and applied.count(1) >= 10
     # Its state is exactly our engine run with those keys, and the runner moved.
-    r = rollout([np.array(applied, np.uint8)], len(applied), loop=False, trace=True)
-    assert np.array_equal(r.trace[0, -1], session.game.bodies) or session.game.updates > len(
-        applied
-    )
+    masks, bodies = snapshot(session)
+    r = rollout([masks], len(masks), loop=False, trace=True)
+    assert np.array_equal(r.trace[0, -1], bodies)
     assert not np.allclose(session.game.bodies[:, :3], Game().bodies[:, :3], atol=1e-3)
     page.wait_for_function(f"Number(document.body.dataset.drawn) >= {len(applied)}")
     after = canvas_image(page)

@@ -18,6 +18,17 @@ from websockets.exceptions import ConnectionClosed  # noqa: E402
 from websockets.sync.client import connect  # noqa: E402
 
 
+def snapshot(session) -> tuple[np.ndarray, np.ndarray]:
+    """The masks applied so far and the bodies after them, read consistently while the
+    server's thread keeps stepping the game."""
+    while True:
+        u = session.game.updates
+        bodies = session.game.bodies
+        applied = list(session.applied)
+        if session.game.updates == u and len(applied) >= u:
+            return np.array(applied[:u], np.uint8), bodies
+
+
 def ws_url(server) -> str:
     return f"ws://{server.host}:{server.port}/ws/play"
 
@@ -109,8 +120,8 @@ def test_hostile_messages_leave_sessions_working(server, stack):
     good_reader = Reader(good)
     bad_reader = Reader(bad)
     try:
-        good.send(json.dumps({"type": "start"}))
         good.send(json.dumps({"type": "keys", "mask": 8}))
+        good.send(json.dumps({"type": "start"}))
         good_reader.wait_for(lambda f: f["u"] > 3)
 
         for raw in HOSTILE:
@@ -142,10 +153,9 @@ def test_hostile_messages_leave_sessions_working(server, stack):
         s_good = server.app.state.sessions[good_id]
         assert s_good.rejected == 0
         assert set(s_good.applied) == {8}
-        r = rollout(
-            [np.array(s_good.applied, np.uint8)], len(s_good.applied), loop=False, trace=True
-        )
-        assert np.array_equal(r.trace[0, -1], s_good.game.bodies)
+        masks, bodies = snapshot(s_good)
+        r = rollout([masks], len(masks), loop=False, trace=True)
+        assert np.array_equal(r.trace[0, -1], bodies)
         s_bad = server.app.state.sessions[bad_id]
         assert s_bad.rejected > 1000
         check_alive(server)
