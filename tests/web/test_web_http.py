@@ -25,10 +25,10 @@ def get(url: str, data: bytes | None = None) -> tuple[int, bytes, dict]:
         return e.code, e.read(), dict(e.headers)
 
 
-def raw_get(server, target: str) -> tuple[int, bytes]:
+def raw_get(server, target: str, host: str = "127.0.0.1") -> tuple[int, bytes]:
     """A request line sent as is (no client-side path normalisation)."""
     with socket.create_connection((server.host, server.port), timeout=10) as s:
-        s.sendall(f"GET {target} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n".encode())
+        s.sendall(f"GET {target} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n".encode())
         data = b""
         while chunk := s.recv(65536):
             data += chunk
@@ -148,3 +148,9 @@ def test_static_folder_holds_only_page_files():
     static = Path(__file__).parents[2] / "python" / "totter" / "web" / "static"
     assert static.is_dir()
     assert {p.suffix for p in static.iterdir()} <= {".html", ".js", ".css"}
+
+
+def test_other_host_names_are_refused(server):
+    assert raw_get(server, "/api/world")[0] == 200
+    assert raw_get(server, "/api/world", host="localhost:1234")[0] == 200
+    assert raw_get(server, "/api/world", host="evil.example")[0] == 400

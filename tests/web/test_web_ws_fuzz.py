@@ -201,3 +201,17 @@ def test_many_connections_and_abrupt_disconnects(server, stack):
     while server.app.state.sessions and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not server.app.state.sessions
+
+
+def test_cross_origin_pages_cannot_open_sessions(server, stack):
+    from websockets.exceptions import InvalidStatus
+
+    with pytest.raises((InvalidStatus, ConnectionClosed)):
+        ws = stack.enter_context(
+            connect(ws_url(server), origin="http://evil.example", open_timeout=10)
+        )
+        ws.recv(timeout=5)
+    ws = stack.enter_context(
+        connect(ws_url(server), origin=f"http://{server.host}:{server.port}", open_timeout=10)
+    )
+    assert json.loads(ws.recv(timeout=10))["type"] == "hello"

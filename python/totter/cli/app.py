@@ -353,6 +353,10 @@ def experiment_run(
         )
         if workers is not None and workers < 1:
             raise UserError("--workers must be at least 1")
+        if scheduler is not None and scheduler != "local":
+            from totter.distributed import check_address
+
+            scheduler = check_address(scheduler)  # a bad address fails before the run exists
         if run_dir is None:
             run_dir = Path("runs") / f"{st.name}-{time.strftime('%Y%m%d-%H%M%S')}"
         create_run(st, run_dir)

@@ -25,9 +25,12 @@ import json
 import logging
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlsplit
 
 from starlette.applications import Starlette
 from starlette.concurrency import run_in_threadpool
+from starlette.middleware import Middleware
+from starlette.middleware.trustedhost import TrustedHostMiddleware
 from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, Response
 from starlette.routing import Mount, Route, WebSocketRoute
@@ -180,6 +183,11 @@ async def _clock(ws: WebSocket, session: PlaySession, errors: collections.deque)
 async def ws_play(ws: WebSocket) -> None:
     """One play session per connection."""
     state = ws.app.state
+    origin = ws.headers.get("origin")
+    if origin is not None and urlsplit(origin).netloc != ws.headers.get("host"):
+        # Another site's page in the user's browser must not drive sessions here.
+        await ws.close(code=1008, reason="cross-origin connections are refused")
+        return
     if len(state.sessions) >= MAX_SESSIONS:
         await ws.close(code=1013, reason="too many sessions")
         return
@@ -218,12 +226,22 @@ async def ws_play(ws: WebSocket) -> None:
         state.closed_sessions.append(session)
 
 
-def create_app(store: Path | None = None, gaits: Path | None = None) -> Starlette:
+def _allowed_hosts(host: str) -> list[str]:
+    if host in ("0.0.0.0", "::", ""):
+        return ["*"]
+    return sorted({"127.0.0.1", "localhost", "::1", "[::1]", host})
+
+
+def create_app(
+    store: Path | None = None, gaits: Path | None = None, host: str = "127.0.0.1"
+) -> Starlette:
     """Build the app.
 
     Args:
         store: An experiment run directory whose best gaits the index lists.
         gaits: A folder of gait ``*.json`` files to list and replay.
+        host: The interface the server binds; requests must name it (or a loopback
+            name) in their Host header, unless it is all interfaces.
 
     Returns:
         The Starlette app; ``app.state.sessions`` maps session ids to live
@@ -241,7 +259,11 @@ def create_app(store: Path | None = None, gaits: Path | None = None) -> Starlett
         WebSocketRoute("/ws/play", ws_play),
         Mount("/static", StaticFiles(directory=STATIC_DIR), name="static"),
     ]
-    app = Starlette(routes=routes)
+    app = Starlette(
+        routes=routes,
+        # Refuse requests for other host names (DNS rebinding); any name when bound to all.
+        middleware=[Middleware(TrustedHostMiddleware, allowed_hosts=_allowed_hosts(host))],
+    )
     app.state.store_dir = Path(store) if store is not None else None
     app.state.gaits_dir = Path(gaits) if gaits is not None else None
     app.state.sessions = {}

@@ -50,7 +50,7 @@ def serve(
         gaits: Folder of gait JSON files.
         log_level: uvicorn's log level.
     """
-    app = create_app(store=store, gaits=gaits)
+    app = create_app(store=store, gaits=gaits, host=host)
     uvicorn.Server(make_config(app, host, port, log_level)).run()
 
 
@@ -76,7 +76,7 @@ class ServerThread:
         store: Path | None = None,
         gaits: Path | None = None,
     ) -> None:
-        self.app = create_app(store=store, gaits=gaits)
+        self.app = create_app(store=store, gaits=gaits, host=host)
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self._sock.bind((host, port))
