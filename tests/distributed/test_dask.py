@@ -202,10 +202,15 @@ def reference(tmp_path_factory):
 
 
 def test_experiment_on_dask_equals_local(client, reference, tmp_path):
-    from totter.experiments.dask_runner import execute_run_dask
+    from totter.experiments.dask_runner import _supports_hook, execute_run_dask
 
+    assert _supports_hook()
     path = _tiny_run(tmp_path / "run")
-    outcome = execute_run_dask(path, client=client, progress=False)
+    # seed_split=20: every seeding pool (50) is also spread over the cluster as tasks.
+    with distributed.get_task_stream(client) as stream:
+        outcome = execute_run_dask(path, client=client, progress=False, seed_split=20)
+    names = {rec["key"].split("-")[1] for rec in stream.data if isinstance(rec["key"], str)}
+    assert {"trial", "evaluate"} <= names
     assert (outcome.done, outcome.total, outcome.interrupted) == (4, 4, False)
     assert outcome.evaluations == 4 * TOTAL
     assert _dump(path) == reference

@@ -68,8 +68,8 @@ def check_address(address: str) -> str:
     m = _ADDRESS.match(address.strip())
     if m is None:
         raise ValueError(
-            f"bad scheduler address {address!r}: expected tcp://HOST:PORT (e.g. "
-            "tcp://10.0.0.5:8786, the address `dask scheduler` prints)"
+            f"bad scheduler address {address!r}: expected tcp://HOST:PORT (the address "
+            "`dask scheduler` prints, e.g. tcp://127.0.0.1:8786)"
         )
     port = int(m["port"])
     if not 1 <= port <= 65535:

@@ -32,6 +32,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from totter.experiments import store as store_module
 from totter.experiments.config import TrialConfig
 from totter.experiments.runner import ReplayMismatchError, RunOutcome, run_trial
 from totter.experiments.store import EvaluationRow, Store
@@ -387,7 +388,13 @@ def execute_run_dask(
     console = console or Console(stderr=True)
     start = time.perf_counter()
     interrupted = False
-    with Store.open(run_dir, game_version=GAME_VERSION) as store:
+    Store.open(run_dir).close()  # a clear error for a missing or bad store first
+    # One runner per run at a time (the store's lock, when this Totter has one).
+    lock = getattr(store_module, "run_lock", None)
+    with (
+        lock(run_dir) if lock is not None else contextlib.nullcontext(),
+        Store.open(run_dir, game_version=GAME_VERSION) as store,
+    ):
         trials = store.trials()
         total_evals = sum(_expected(t.config) for t in trials)
         done_evals0 = sum(n for n, _ in store.progress().values())
@@ -406,8 +413,10 @@ def execute_run_dask(
             "evaluations", total=total_evals, completed=done_evals0, info="on Dask"
         )
 
+        started = [start]
+
         def show(done: int, total: int, written: int, best: float) -> None:
-            rate = written / max(time.perf_counter() - start, 1e-9)
+            rate = written / max(time.perf_counter() - started[0], 1e-9)
             best_text = f"{best:.2f}" if math.isfinite(best) else "-"
             prog.update(t_trials, completed=done)
             prog.update(
@@ -422,7 +431,8 @@ def execute_run_dask(
             local = scheduler is None or scheduler == "local"
             n = workers or (default_workers() if local else None)
             ctx = dask_client(scheduler, n, timeout=timeout)
-        with prog, ctx as c:
+        with ctx as c, prog:  # connect (or start the cluster) before drawing progress
+            started[0] = time.perf_counter()
             try:
                 run_trials_on_dask(
                     store, c, seed_split=seed_split, threads=threads, on_progress=show
