@@ -1,0 +1,144 @@
+"""Benchmark: the paper's whole study (4 experiments x 5 trials) end to end.
+
+Usage::
+
+    python benchmarks/paper.py [--dir DIR] [--workers N] [--quick] [--sample N] [--json]
+
+Runs ``totter experiment run paper`` (15 distinct arms x 5 trials, 1000 evaluations each,
+plus the seeding pools) into DIR (default: a temporary directory), then prints:
+
+- the wall time and evaluations per second of the study (every stored evaluation, budget
+  and seeding, over the wall time; a trial answers a genome it has already evaluated from
+  memory, so the distinct genomes, i.e. the engine runs needed, are printed too);
+- the engine's own evaluations per second alone: a random sample of the study's own stored
+  genomes re-run in one batched ``rollout`` per representation on all threads, so the
+  workload (gait lengths, how long runs last) is the same;
+- the ratio study / engine, which shows the GA and store overhead (and the memo's gain).
+
+``--quick`` runs a tiny version (1 trial per arm, 30 evaluations, small pools): a smoke
+test whose timings mean little.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def engine_rate(run_dir: Path, sample: int, seed: int = 0) -> tuple[float, int]:
+    """Evaluations/s of the engine alone on a sample of the run's stored evaluations.
+
+    The sample is drawn from both phases in proportion (budget evaluations run with the
+    trial's limit, seeding ones with the seeding limit), so the workload matches the study's.
+    """
+    from totter.evaluation import EngineEvaluator
+    from totter.experiments.store import Store
+    from totter.gaits import get_representation
+
+    groups: dict[tuple[str, int], list[str]] = {}
+    with Store.open(run_dir) as store:
+        for t in store.trials():
+            rep = t.config["representation"]
+            limits = {
+                "budget": round(t.config["time_limit_seconds"] * 30),
+                "seed": round(t.config["seeding_seconds"] * 30),
+            }
+            for r in store.evaluations(t.id):
+                groups.setdefault((rep, limits[r.phase]), []).append(r.genome)
+    total = sum(len(v) for v in groups.values())
+    rng = np.random.default_rng(seed)
+    batches = {}
+    for (rep, limit), genomes in groups.items():
+        k = max(1, round(sample * len(genomes) / total))
+        idx = rng.choice(len(genomes), size=min(k, len(genomes)), replace=False)
+        r = get_representation(rep)
+        batches[(rep, limit)] = [r.from_json(json.loads(genomes[i])) for i in idx]
+    n = 0
+    t0 = time.perf_counter()
+    for (rep, limit), genomes in batches.items():
+        EngineEvaluator(rep, max_updates=limit, threads=None).evaluate(genomes)
+        n += len(genomes)
+    return n / (time.perf_counter() - t0), n
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dir", type=Path, default=None, help="run directory (default: temporary)")
+    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all)")
+    ap.add_argument("--quick", action="store_true", help="tiny smoke-test version")
+    ap.add_argument("--sample", type=int, default=3000, help="genomes re-run for the engine rate")
+    ap.add_argument("--json", action="store_true", help="end with one JSON line")
+    args = ap.parse_args(argv)
+
+    from totter.experiments.config import load_study
+    from totter.experiments.runner import create_run, default_workers, execute_run
+    from totter.experiments.store import Store
+
+    study = load_study("paper")
+    if args.quick:
+        study = study.with_overrides(trials=1, evaluations=30, pool_scale=0.05)
+        args.sample = min(args.sample, 200)
+    tmp = None
+    run_dir = args.dir
+    if run_dir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="totter-paper-")
+        run_dir = Path(tmp.name) / "run"
+    workers = args.workers or default_workers()
+    create_run(study, run_dir)
+    t0 = time.perf_counter()
+    outcome = execute_run(run_dir, workers=workers, progress=sys.stderr.isatty())
+    wall = time.perf_counter() - t0
+    with Store.open(run_dir) as store:
+        trials = store.trials()
+        distinct = sum(
+            (t.summary or {}).get("extra", {}).get("distinct_genomes", 0)
+            + (t.summary or {}).get("extra", {}).get("distinct_seed_genomes", 0)
+            for t in trials
+        )
+    study_rate = outcome.evaluations / wall
+    eng_rate, n_sample = engine_rate(run_dir, args.sample)
+    ratio = study_rate / eng_rate
+    print(
+        f"paper study: {len(study.experiments)} experiments, {len(study.used_arms())} distinct "
+        f"arms x {study.trials} trials = {outcome.total} trials on {workers} workers"
+    )
+    print(f"wall time: {wall:.1f} s ({outcome.done}/{outcome.total} trials done)")
+    print(
+        f"study: {outcome.evaluations} evaluations ({distinct} distinct genomes run on the "
+        f"engine) -> {study_rate:,.0f} evaluations/s"
+    )
+    print(
+        f"engine alone: {eng_rate:,.0f} evaluations/s ({n_sample} of the study's stored "
+        "evaluations re-run, one batched rollout per representation and limit, all threads)"
+    )
+    print(f"ratio study / engine alone: {ratio:.2f}")
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "wall_seconds": round(wall, 2),
+                    "trials": outcome.total,
+                    "done": outcome.done,
+                    "evaluations": outcome.evaluations,
+                    "distinct_genomes": distinct,
+                    "evaluations_per_second": round(study_rate, 1),
+                    "engine_evaluations_per_second": round(eng_rate, 1),
+                    "ratio": round(ratio, 3),
+                    "workers": workers,
+                    "quick": bool(args.quick),
+                }
+            )
+        )
+    if tmp is not None:
+        tmp.cleanup()
+    return 0 if outcome.done == outcome.total else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
