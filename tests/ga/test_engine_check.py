@@ -39,3 +39,14 @@ def first_improvement(seed: int) -> int | None:
 def test_steady_state_bitmask_seeded_ga_improves_best_distance():
     results = [first_improvement(seed) for seed in (0, 1, 2)]
     assert sum(r is not None for r in results) >= 2, results
+
+
+def test_engine_runs_are_bit_for_bit_reproducible():
+    def run(seed):
+        config = GAConfig(representation="bitmask", init="seeded", pool=60, population=16)
+        ga = make_algorithm(config, np.random.default_rng(seed), budget=60)
+        return ga.run(EngineEvaluator("bitmask", max_updates=450)).to_dict()
+
+    a, b, c = run(3), run(3), run(4)
+    assert a == b
+    assert a != c
