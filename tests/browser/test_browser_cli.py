@@ -34,15 +34,17 @@ def test_play_in_browser_command(tmp_path):
     try:
         from totter.gaits import save_gait
 
-        gait = save_gait(tmp_path / "o.json", "keystroke", ["O"])
+        gait = save_gait(tmp_path / "o.json", "bitmask", ["N"])  # N: O held
     except ImportError:
         gait = tmp_path / "o.json"
-        gait.write_text(json.dumps({"schedule": [2, 2, 2, 2, 2, 0]}))
+        gait.write_text(json.dumps({"schedule": [2]}))
     app = typer.Typer()
     app.command()(play_in_browser)
     res = CliRunner().invoke(app, [str(gait), "--max-updates", "200", "--json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.output.strip().splitlines()[-1])
     assert out["status"] == "fallen" and out["simulated"]["status"] == "fallen"
-    assert abs(out["distance"] - out["simulated"]["distance"]) <= 0.3
+    # Real-time keys start a moment after the click: within a few updates of our engine.
+    assert abs(out["updates"] - out["simulated"]["updates"]) <= 4
+    assert abs(out["distance"] - out["simulated"]["distance"]) <= 0.2 + 1e-9
     assert set(out) >= {"status", "distance", "game_seconds", "updates"}
