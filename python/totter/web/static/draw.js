@@ -172,7 +172,7 @@ const TotterDraw = (() => {
     ctx.fillText(`time ${st.t.toFixed(1)} s`, 14, 56);
   }
 
-  function panel(ctx, st, W, H) {
+  function panel(ctx, st, W, H, hint) {
     const x = 60, y = 70, w = W - 120, h = H - 140;
     ctx.fillStyle = PANEL;
     ctx.fillRect(x, y, w, h);
@@ -191,8 +191,10 @@ const TotterDraw = (() => {
     ctx.fillText(`${d.toFixed(1)} metres`, W / 2, y + 130);
     ctx.font = "bold 30px sans-serif";
     if (finished) ctx.fillText(`in ${t.toFixed(1)} seconds`, W / 2, y + 180);
-    ctx.font = "16px sans-serif";
-    ctx.fillText("press R or space to try again", W / 2, y + h - 22);
+    if (hint) {
+      ctx.font = "16px sans-serif";
+      ctx.fillText("press R or space to try again", W / 2, y + h - 22);
+    }
   }
 
   function intro(ctx, W, H) {
@@ -214,7 +216,8 @@ const TotterDraw = (() => {
    *   cam: camera x in px, d: metres, t: game seconds, s: status, started: bool,
    *   end: {d, t} at the game's end or null}
    * @param {object} opts  {panel: draw the game-over panel when ended (default true),
-   *   intro: draw "click to start" before the start (default true)}
+   *   intro: draw "click to start" before the start (default true),
+   *   hint: show how to restart on the panel (default true)}
    */
   function drawScene(ctx, world, st, opts = {}) {
     const W = ctx.canvas.width, H = ctx.canvas.height;
@@ -226,7 +229,7 @@ const TotterDraw = (() => {
     runner(ctx, world, cam, st.b);
     hud(ctx, st);
     const ended = st.s === "fallen" || st.s === "finished";
-    if (ended && opts.panel !== false) panel(ctx, st, W, H);
+    if (ended && opts.panel !== false) panel(ctx, st, W, H, opts.hint !== false);
     if (!st.started && opts.intro !== false) intro(ctx, W, H);
     ctx.restore();
   }

@@ -48,7 +48,7 @@
   function show(i) {
     if (!replay) return;
     index = Math.max(0, Math.min(last(), i));
-    TotterDraw.drawScene(ctx, world, stateAt(index), { intro: false });
+    TotterDraw.drawScene(ctx, world, stateAt(index), { intro: false, hint: false });
     $("scrub").value = String(index);
     text($("pos"), `${index} / ${last()}`);
     const mask = index > 0 ? replay.masks[index - 1] : 0;
@@ -82,7 +82,7 @@
     ot.seconds = String(o.game_seconds);
     const ft = $("fitness");
     ft.replaceChildren();
-    if (data.fitness) for (const [k, v] of Object.entries(data.fitness)) row(ft, k, fmt(v));
+    if (data.fitness) for (const [k, v] of Object.entries(data.fitness)) row(ft, k, v.toFixed(3));
     else row(ft, "fitness", "n/a (totter.fitness not installed)");
     const gt = $("gait");
     gt.replaceChildren();
