@@ -5,6 +5,7 @@ import pytest
 
 from totter.gaits import (
     BITMASK_TABLE,
+    KEY_BITS,
     REPRESENTATIONS,
     BitmaskDuration,
     KeySchedule,
@@ -308,3 +309,46 @@ def test_keyschedule_basics():
 def test_keyschedule_rejects_bad_masks(bad):
     with pytest.raises(ValueError):
         KeySchedule(np.array(bad))
+
+
+# ------------------------------------------------------- the 50 ms press rule
+
+
+def _runs(masks):
+    values, lengths = [], []
+    for m in masks.tolist():
+        if values and values[-1] == m:
+            lengths[-1] += 1
+        else:
+            values.append(m)
+            lengths.append(1)
+    return values, lengths
+
+
+def test_keystroke_presses_are_separated_by_a_release():
+    rep = get_representation("keystroke")
+    rng = np.random.default_rng(12)
+    for _ in range(50):
+        g = rep.random(rng)
+        values, lengths = _runs(rep.decode(g).masks)
+        # press runs of 5 updates, each followed by a 1-update release: never two
+        # presses back to back, so presses are at least 200 ms (6 updates) apart
+        assert values == [v for c in g for v in (KEY_BITS[c], 0)]
+        assert lengths == [5, 1] * len(g)
+
+
+def test_every_short_duration_gene_is_played():
+    # A 50 ms gene spans 1.5 updates, so it always covers at least one update.
+    rep = get_representation("bitmask-duration")
+    rng = np.random.default_rng(13)
+    for _ in range(30):
+        n = int(rng.integers(2, 30))
+        letters = [rep.alphabet[i] for i in rng.integers(0, 16, n)]
+        ms = [int(x) for x in rng.choice([50, 51, 67, 99, 150], size=n)]
+        g = list(zip(letters, ms, strict=True))
+        s = rep.decode(g)
+        k = np.arange(len(s))
+        pos3 = (100 * k) % (3 * sum(ms))
+        idx = np.searchsorted(3 * np.cumsum(ms), pos3, side="right")
+        assert set(idx.tolist()) == set(range(n))
+        assert np.array_equal(s.masks, np.array([BITMASK_TABLE[letters[i]] for i in idx]))
