@@ -11,6 +11,7 @@ described by a :class:`PageProfile` (see docs/browser.md).
 
 from __future__ import annotations
 
+import base64
 import io
 import math
 import os
@@ -234,6 +235,7 @@ class BrowserPlayer:
         self._pw: Any = None
         self._browser: Any = None
         self._page: Any = None
+        self._cdp: Any = None
         self._max_updates = DEFAULT_MAX_UPDATES
 
     # ------------------------------------------------------------ lifecycle
@@ -277,6 +279,7 @@ class BrowserPlayer:
             finally:
                 self._browser = None
                 self._page = None
+                self._cdp = None
         if self._pw is not None:
             self._pw.stop()
             self._pw = None
@@ -325,6 +328,29 @@ class BrowserPlayer:
             caret="initial",
         )
         return Image.open(io.BytesIO(png)).convert("RGB")
+
+    def sample_small(self, box: dict[str, float], scale: float = 0.25) -> Image.Image:
+        """A reduced screenshot of the canvas for colour sampling.
+
+        Uses Chromium's DevTools screenshot with a scale factor (about 3x faster than a
+        full-size one, which keeps the detection close to the 0.25 s sampling); falls
+        back to :meth:`sample` where that is not available.
+        """
+        if self._cdp is None:
+            try:
+                self._cdp = self.page.context.new_cdp_session(self.page)
+            except Exception:  # not Chromium
+                self._cdp = False
+        if self._cdp:
+            clip = {k: box[k] for k in ("x", "y", "width", "height")}
+            try:
+                shot = self._cdp.send(
+                    "Page.captureScreenshot", {"format": "png", "clip": {**clip, "scale": scale}}
+                )
+                return Image.open(io.BytesIO(base64.b64decode(shot["data"]))).convert("RGB")
+            except Exception:
+                self._cdp = False
+        return self.sample(box)
 
     def _set_keys(self, held: int, mask: int) -> None:
         kb = self.page.keyboard
@@ -385,11 +411,11 @@ class BrowserPlayer:
                     i += 1
                     continue
                 if now >= next_sample:
-                    img = self.sample(box)
+                    img = self.sample_small(box)
                     samples += 1
                     if prof.game_over.matches(img):
                         detected_at = time.monotonic()
-                        over = img
+                        over = self.sample(box)  # full size, for OCR
                         break
                     next_sample += self.sample_interval
                     if next_sample < time.monotonic():
