@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import sys
 import tempfile
 import time
@@ -91,9 +92,12 @@ def main(argv: list[str] | None = None) -> int:
         run_dir = Path(tmp.name) / "run"
     workers = args.workers or default_workers()
     create_run(study, run_dir)
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     outcome = execute_run(run_dir, workers=workers, progress=sys.stderr.isatty())
     wall = time.perf_counter() - t0
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     with Store.open(run_dir) as store:
         trials = store.trials()
         distinct = sum(
@@ -110,6 +114,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"wall time: {wall:.1f} s ({outcome.done}/{outcome.total} trials done)")
     print(
+        f"worker CPU time: {cpu:.1f} s (on {workers} otherwise idle cores: about "
+        f"{cpu / workers:.1f} s of wall time)"
+    )
+    print(
         f"study: {outcome.evaluations} evaluations ({distinct} distinct genomes run on the "
         f"engine) -> {study_rate:,.0f} evaluations/s"
     )
@@ -123,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
             json.dumps(
                 {
                     "wall_seconds": round(wall, 2),
+                    "worker_cpu_seconds": round(cpu, 2),
                     "trials": outcome.total,
                     "done": outcome.done,
                     "evaluations": outcome.evaluations,

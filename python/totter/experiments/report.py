@@ -177,6 +177,9 @@ class RunReport:
         total: Trials in the study.
         wall_seconds: Sum of the trials' wall time.
         evaluations: Evaluations stored (both phases).
+        random_gaits: Per representation, outcomes of the random gaits of the seeding
+            pools (20 s limit): count, share fallen, share reaching 1 m and 10 m, median
+            and best distance.
     """
 
     study: dict[str, Any]
@@ -187,6 +190,7 @@ class RunReport:
     total: int
     wall_seconds: float
     evaluations: int
+    random_gaits: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def table_json(self) -> dict[str, Any]:
         """``{"experiments": {KEY: {LABEL: {"MBF", "MAF", "sigma_MBF"}}}}`` (NaN -> null)."""
@@ -234,6 +238,22 @@ def build_report(run: str | Path) -> RunReport:
             if t.status == "done":
                 curves[t.id] = np.asarray(store.history(t.id)[0], dtype=np.float64)
         n_evals = sum(n for n, _ in store.progress().values())
+        rep_of = {t.id: t.config.get("representation", "?") for t in trials}
+        pools: dict[str, list[tuple[str, float]]] = {}
+        for tid, status, dist in store.phase_outcomes("seed"):
+            pools.setdefault(rep_of.get(tid, "?"), []).append((status, dist))
+    random_gaits = {}
+    for rep, rows in pools.items():
+        d = np.array([x[1] for x in rows], dtype=np.float64)
+        d = d[np.isfinite(d)]
+        random_gaits[rep] = {
+            "n": float(len(rows)),
+            "fallen": float(np.mean([x[0] == "fallen" for x in rows])),
+            "reach_1m": float(np.mean(d >= 1.0)) if d.size else math.nan,
+            "reach_10m": float(np.mean(d >= 10.0)) if d.size else math.nan,
+            "median": float(np.median(d)) if d.size else math.nan,
+            "best": float(d.max()) if d.size else math.nan,
+        }
     stats_cache: dict[str, tuple] = {}
     experiments = []
     for exp in study["experiments"]:
@@ -272,6 +292,7 @@ def build_report(run: str | Path) -> RunReport:
         total=len(trials),
         wall_seconds=float(sum(t.wall_seconds or 0.0 for t in trials)),
         evaluations=n_evals,
+        random_gaits=random_gaits,
     )
 
 
@@ -523,7 +544,48 @@ def markdown(report: RunReport, figures: dict[str, str] | None = None) -> str:
     if report.findings:
         out += ["", "## The paper's findings, checked", ""]
         out += [findings_text(report.findings)]
+    if paper:
+        diff = differences_text(report)
+        if diff:
+            out += ["", "## Where our figures differ from the paper's tables", "", diff]
+    if report.random_gaits:
+        out += ["", "## Random gaits in this simulation (the seeding pools, 20 s limit)", ""]
+        out += [
+            "| representation | gaits | fallen | reach 1 m | reach 10 m | median m | best m |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for rep, g in report.random_gaits.items():
+            out.append(
+                f"| {rep} | {int(g['n'])} | {_fmt(100 * g['fallen'], 0)} % | "
+                f"{_fmt(100 * g['reach_1m'], 0)} % | {_fmt(100 * g['reach_10m'], 1)} % | "
+                f"{_fmt(g['median'])} | {_fmt(g['best'])} |"
+            )
     return "\n".join(out).rstrip() + "\n"
+
+
+def differences_text(report: RunReport) -> str:
+    """Markdown lines for the arms whose MBF differs markedly from the paper's table.
+
+    Markedly: by more than 5 fitness points and more than a quarter of the paper's MBF.
+    Each line gives both figures and our initial-population best, which shows how much of
+    the final figure the GA added.
+    """
+    lines = []
+    for exp in report.experiments:
+        ref = PAPER_TABLES.get(exp.key, {})
+        for a in exp.arms:
+            p = ref.get(a.label)
+            if p is None or a.trials == 0:
+                continue
+            gap = a.mbf - p[0]
+            if abs(gap) > max(5.0, 0.25 * p[0]):
+                init = float(np.mean(a.initial_best))
+                lines.append(
+                    f"- Experiment {exp.key}, {a.label}: MBF {_fmt(a.mbf)} here vs "
+                    f"{p[0]:.2f} in the paper ({'higher' if gap > 0 else 'lower'} by "
+                    f"{abs(gap):.2f}); initial-population best {_fmt(init)} here"
+                )
+    return "\n".join(lines) + ("\n" if lines else "")
 
 
 def findings_text(findings: list[Finding]) -> str:

@@ -418,6 +418,15 @@ class Store:
             out[tid] = (n, best)
         return out
 
+    def phase_outcomes(self, phase: str) -> list[tuple[int, str, float]]:
+        """(trial id, status, distance) of every stored evaluation of a phase."""
+        return [
+            (tid, st, _unreal(d))
+            for tid, st, d in self._conn.execute(
+                "SELECT trial_id, status, distance FROM evaluations WHERE phase = ?", (phase,)
+            )
+        ]
+
     def dump(self) -> dict[str, Any]:
         """Everything a run produced that must not depend on timing (for comparisons).
 
