@@ -37,3 +37,36 @@ def test_time_out_reads_the_running_distance(player, server):
     assert run.status == "timeout", run
     assert run.updates == 45 and run.game_seconds == 1.5
     assert math.isfinite(run.distance) and -3.5 < run.distance < 3
+
+
+def test_finish_panel_is_read_as_a_finish(player):
+    """A finish is rare in a short test, so draw one with the page's own renderer."""
+    from totter.game import Game
+
+    box = player.load()
+    bodies = Game().bodies[:, :3].copy()
+    bodies[:, 0] += 1000
+    state = {
+        "b": bodies.tolist(),
+        "h": [[500, 8.775, 0], [500.865, 5.0575, 0]],
+        "cam": (bodies[0, 0] - 14) * 20,
+        "d": 100.2,
+        "t": 61.3,
+        "s": "finished",
+        "started": True,
+        "end": {"d": 100.2, "t": 61.3},
+    }
+    player.page.evaluate(
+        "st => TotterDraw.drawScene(document.getElementById('game').getContext('2d'),"
+        " window.totter.world, st)",
+        state,
+    )
+    img = player.sample(box)
+    assert player.profile.game_over.matches(player.sample_small(box))
+    run = player._result(box, img, 0.0, 1.0, 1.0, 0, 1)
+    assert (run.status, run.distance, run.game_seconds, run.updates) == (
+        "finished",
+        100.2,
+        61.3,
+        1839,
+    )
