@@ -162,8 +162,8 @@ def test_sigkilled_worker_batches_are_rerun(client):
 
 # --------------------------------------------------------------------------- experiments
 
-TINY = {"trials": 1, "evaluations": 150, "pool_scale": 0.1, "experiments": ["1"]}
-TOTAL = 150 + 50  # evaluations per trial, seeding pool included
+TINY = {"trials": 1, "evaluations": 100, "pool_scale": 0.1, "experiments": ["1"]}
+TOTAL = 100 + 50  # evaluations per trial, seeding pool included
 
 
 def _tiny_run(path):
@@ -174,10 +174,14 @@ def _tiny_run(path):
 
 
 def _dump(path):
+    """The store's dump without the code version (others may commit while tests run)."""
     from totter.experiments.store import Store
 
     with Store.open(path) as store:
-        return store.dump()
+        dump = store.dump()
+    dump["meta"].pop("code_version", None)
+    dump["trials"] = [(*t[:4], *t[5:]) for t in dump["trials"]]
+    return dump
 
 
 def _stored_rows(path):
@@ -227,7 +231,7 @@ def test_sigkilled_worker_during_experiment(client, reference, tmp_path):
 
     def kill_when_running():
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and _stored_rows(path) < 60:
+        while time.monotonic() < deadline and _stored_rows(path) < 40:
             time.sleep(0.05)
         os.kill(victim, signal.SIGKILL)
         rows_at_kill.append(_stored_rows(path))
@@ -253,14 +257,49 @@ def test_lost_client_keeps_its_rows_and_resume_finishes(client, reference, tmp_p
         pass
 
     def die(done, total, written, best):
-        if written >= 100:
+        if written >= 60:
             raise ClientLostError
 
     path = _tiny_run(tmp_path / "run")
     with Store.open(path) as store, pytest.raises(ClientLostError):
         run_trials_on_dask(store, client, on_progress=die, poll=0.05)
     partial = _stored_rows(path)
-    assert 100 <= partial < 4 * TOTAL
+    assert 60 <= partial < 4 * TOTAL
     outcome = execute_run_dask(path, client=client, progress=False)
     assert outcome.done == 4 and outcome.evaluations == 4 * TOTAL - partial
     assert _dump(path) == reference
+
+
+def test_cli_runs_and_resumes_on_a_scheduler(cluster, reference, tmp_path):
+    import json
+    import subprocess
+
+    cl, _ = cluster
+    path = tmp_path / "run"
+    cmd = [sys.executable, "-m", "totter.cli", "experiment"]
+    flags = ["--scheduler", cl.scheduler_address, "--no-progress", "--json"]
+    tiny = ["--trials", "1", "--evaluations", "100", "--pool-scale", "0.1", "--experiments", "1"]
+    run = subprocess.run(
+        [*cmd, "run", "paper", *tiny, "--dir", str(path), *flags],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    assert (out["done"], out["total"], out["evaluations"]) == (4, 4, 4 * TOTAL)
+    assert _dump(path) == reference
+    again = subprocess.run(
+        [*cmd, "resume", str(path), *flags], capture_output=True, text=True, timeout=120
+    )
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout.strip().splitlines()[-1])["evaluations"] == 0
+    bad = subprocess.run(
+        [*cmd, "run", "paper", *tiny, "--dir", str(tmp_path / "bad"), "--scheduler", "nonsense"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode == 2
+    assert "error: bad scheduler address 'nonsense'" in bad.stderr
+    assert not (tmp_path / "bad").exists()
