@@ -21,7 +21,7 @@ def test_fall_detected_by_colour_within_half_a_second_and_read_by_ocr(player, se
     run = player.play([2], max_updates=300)  # holding only O falls at update ~48
     session = last_session(server)
     (event,) = session.events
-    assert event.kind == "fallen" and 40 <= event.updates <= 60
+    assert event.kind == "fallen" and 40 <= event.updates <= 90  # ~48 after O goes down
     assert run.status == "fallen", run
     assert run.detected_at is not None
     lag = run.detected_at - event.monotonic

@@ -101,7 +101,13 @@ def test_holding_o_shows_the_game_over_panel(page, server):
     page.wait_for_function("document.body.dataset.status === 'fallen'", timeout=10_000)
     page.keyboard.up("o")
     (event,) = session.events
-    assert event.kind == "fallen" and 40 <= event.updates <= 60  # O alone falls at ~48
+    assert event.kind == "fallen" and 40 <= event.updates <= 90  # O alone falls at ~48
+    # Exactly our engine's fall for the masks the server applied (none, then O).
+    masks = np.array(session.applied[: event.updates], np.uint8)
+    assert set(np.unique(masks)) <= {0, 2} and masks[-1] == 2
+    r = rollout([masks], event.updates, loop=False)
+    assert r.status[0] == "fallen" and r.updates[0] == event.updates
+    assert r.distance[0] == event.distance
     page.wait_for_timeout(100)
     img = canvas_image(page)
     assert share(img, PANEL, tol=20) > 0.3
