@@ -216,6 +216,10 @@ async def ws_play(ws: WebSocket) -> None:
                 if error is not None:
                     errors.append(error)
         finally:
+            if clock.done() and not clock.cancelled():
+                exc = clock.exception()
+                if exc is not None and not isinstance(exc, (OSError, WebSocketDisconnect)):
+                    log.warning("play session %s stopped: %r", session.id, exc)
             clock.cancel()
             with contextlib.suppress(asyncio.CancelledError, Exception):  # client gone
                 await clock
