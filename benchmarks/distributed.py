@@ -1,0 +1,161 @@
+"""Speed benchmark: evaluations per second, local native threads versus a local Dask cluster.
+
+Usage::
+
+    python benchmarks/distributed.py [--quick] [--json] [--gaits N] [--workers W]
+
+Workload: a seeding pool of ``--gaits`` (default 20 000) random Bitmask gaits from the
+gaits package (``Bitmask.random``: 20-40 letters from the 16 key masks, each held 150 ms),
+each run until it ends or 1350 updates (45 game seconds).
+
+- ``local``: one :class:`~totter.evaluation.EngineEvaluator` batch on all native threads
+  of this machine (the default path, no Dask).
+- ``dask``: a :class:`~totter.distributed.DaskEvaluator` on a ``LocalCluster`` of
+  ``--workers`` (default 2) worker processes on 127.0.0.1, one task thread and one native
+  thread each, with the default (automatic) batch size. Cluster start-up is timed
+  separately and not counted.
+
+Both runs must give identical evaluations (checked). ``overhead ratio`` = dask wall time /
+local wall time on the same cores (1.00 = no overhead). To size batches, the same cluster
+also runs a prefix of the pool at a few fixed batch sizes, and measures the round trip of
+an empty task. ``--quick`` is a smoke run on 600 gaits; its timings mean little.
+``--json`` ends stdout with one JSON line of the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+# This script is named distributed.py: keep its folder off the import path, or
+# ``import distributed`` (Dask) would import this file instead.
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+
+import numpy as np  # noqa: E402
+
+from totter.distributed import (  # noqa: E402
+    DaskEvaluator,
+    auto_batch_size,
+    start_local_cluster,
+)
+from totter.evaluation import EngineEvaluator  # noqa: E402
+from totter.gaits import get_representation  # noqa: E402
+
+SEED = 2026
+
+
+def usable_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def _noop() -> None:
+    return None
+
+
+def task_round_trip(client, n: int) -> float:
+    """Mean seconds per empty task, submitted ``n`` at a time and gathered."""
+    t0 = time.perf_counter()
+    futures = [client.submit(_noop, pure=False) for _ in range(n)]
+    client.gather(futures)
+    return (time.perf_counter() - t0) / n
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--gaits", type=int, default=20_000, help="seeding pool size")
+    ap.add_argument("--workers", type=int, default=2, help="local cluster worker processes")
+    ap.add_argument("--quick", action="store_true", help="smoke run (600 gaits)")
+    ap.add_argument("--json", action="store_true", help="end with one JSON line")
+    args = ap.parse_args(argv)
+    n = 600 if args.quick else args.gaits
+    if n < 1 or args.workers < 1:
+        ap.error("--gaits and --workers must be positive")
+
+    rep = get_representation("bitmask")
+    rng = np.random.default_rng(SEED)
+    pool = [rep.random(rng) for _ in range(n)]
+    cpus = usable_cpus()
+    print(f"pool: {n} random Bitmask gaits; {cpus} usable CPUs; cluster: {args.workers} workers")
+
+    engine = EngineEvaluator("bitmask", threads=None)
+    engine.evaluate(pool[:8])  # warm up, as the cluster is warmed up below
+    t0 = time.perf_counter()
+    local = engine.evaluate(pool)
+    t_local = time.perf_counter() - t0
+    updates = sum(e.updates for e in local)
+    print(f"local threads ({cpus}):        {n / t_local:8,.0f} evaluations/s  ({t_local:.1f} s)")
+
+    t0 = time.perf_counter()
+    cluster, client = start_local_cluster(args.workers, threads_per_worker=1)
+    t_start = time.perf_counter() - t0
+    try:
+        ev = DaskEvaluator("bitmask", client=client, threads=1)
+        ev.evaluate(pool[:8])  # warm the workers (imports)
+        slots = sum(client.nthreads().values())
+        t0 = time.perf_counter()
+        remote = ev.evaluate(pool)
+        t_dask = time.perf_counter() - t0
+        batch = auto_batch_size(n, slots)
+        print(
+            f"dask {args.workers}-worker local cluster: {n / t_dask:8,.0f} evaluations/s  "
+            f"({t_dask:.1f} s; batch {batch}, {-(-n // batch)} tasks; start-up {t_start:.1f} s)"
+        )
+        identical = remote == local
+        print(f"identical results: {'yes' if identical else 'NO'}")
+        ratio = t_dask / t_local
+        print(f"overhead ratio (dask / local wall time): {ratio:.2f}")
+
+        rt = task_round_trip(client, 50 if args.quick else 200)
+        per_gait = t_dask * slots / n
+        print(
+            f"empty-task round trip: {rt * 1e3:.1f} ms; one gait ~{per_gait * 1e3:.1f} ms per "
+            f"worker thread, so a {batch}-gait task carries ~{batch * per_gait:.2f} s of work"
+        )
+        sweep: dict[str, float] = {}
+        prefix = pool[: min(n, 300 if args.quick else 2000)]
+        for size in (8, 32, 128, 512):
+            sized = DaskEvaluator("bitmask", client=client, threads=1, batch_size=size)
+            t0 = time.perf_counter()
+            sized.evaluate(prefix)
+            sweep[str(size)] = len(prefix) / (time.perf_counter() - t0)
+        print(
+            f"batch size sweep ({len(prefix)} gaits): "
+            + ", ".join(f"{k}: {v:,.0f}/s" for k, v in sweep.items())
+        )
+    finally:
+        client.close()
+        cluster.close()
+
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "quick": args.quick,
+                    "gaits": n,
+                    "cpus": cpus,
+                    "workers": args.workers,
+                    "updates": updates,
+                    "local_evaluations_per_second": n / t_local,
+                    "dask_evaluations_per_second": n / t_dask,
+                    "overhead_ratio": ratio,
+                    "identical": identical,
+                    "batch_size": batch,
+                    "task_round_trip_ms": rt * 1e3,
+                    "cluster_start_seconds": t_start,
+                    "batch_sweep": sweep,
+                }
+            )
+        )
+    return 0 if identical else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
