@@ -22,14 +22,17 @@ so the rates compare although the counts differ.
 
 Headline figures: ``ratio_vs_baseline`` = native one thread / pybox2d one thread and
 ``thread_scaling`` = native all threads / native one thread, each the *lower* of the two
-workloads' values. ``--json`` ends stdout with one JSON line holding them and the raw
-figures. ``--quick`` runs a tiny version (a smoke test; its timings mean little).
+workloads' values (wall clock). ``ratio_vs_baseline_cpu`` is the same ratio per CPU
+second, which other processes on a shared machine disturb less. ``--json`` ends stdout
+with one JSON line holding them and the raw figures. ``--quick`` runs a tiny version (a
+smoke test; its timings mean little).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import sys
@@ -84,14 +87,15 @@ def reference_schedules() -> tuple[np.ndarray, str]:
     return np.vstack([np.array(hand), rest]), "stand-ins (dev reference set not found)"
 
 
-def best_time(fn: Callable[[], int], repeats: int) -> tuple[float, int]:
-    """Runs ``fn`` (returning updates simulated) ``repeats`` times; (best seconds, updates)."""
-    best, updates = float("inf"), 0
-    for _ in range(max(1, repeats)):
-        t0 = time.perf_counter()
-        updates = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, updates
+def timed(fn: Callable[[], int]) -> tuple[float, float, int]:
+    """Runs ``fn`` (returning updates simulated); (wall seconds, CPU seconds, updates).
+
+    Wall time uses ``time.perf_counter``; CPU time (``time.process_time``, all threads of
+    this process) is less sensitive to other processes sharing the cores.
+    """
+    c0, t0 = time.process_time(), time.perf_counter()
+    updates = fn()
+    return time.perf_counter() - t0, time.process_time() - c0, updates
 
 
 def native_figures(
@@ -111,11 +115,11 @@ def native_figures(
 
     run(threads)()  # warm up (spawn state, thread start-up)
     # Alternate the two so that both see the same load from other processes.
-    s1, sn, u1, un = float("inf"), float("inf"), 0, 0
+    s1, c1, sn, u1, un = math.inf, math.inf, math.inf, 0, 0
     for _ in range(max(1, repeats)):
-        t, u1 = best_time(run(1), 1)
-        s1 = min(s1, t)
-        t, un = best_time(run(threads), 1)
+        t, c, u1 = timed(run(1))
+        s1, c1 = min(s1, t), min(c1, c)
+        t, _, un = timed(run(threads))
         sn = min(sn, t)
     return {
         "schedules": len(schedules) // copies,
@@ -124,6 +128,7 @@ def native_figures(
         "updates": u1,
         "seconds_1_thread": s1,
         "updates_per_s_1_thread": u1 / s1,
+        "updates_per_cpu_s_1_thread": u1 / c1,
         "seconds_all_threads": sn,
         "updates_per_s_all_threads": un / sn,
         "thread_scaling": (un / sn) / (u1 / s1),
@@ -152,13 +157,14 @@ def baseline_figures(schedules: np.ndarray, max_updates: int, processes: int) ->
     """
     import pybox2d_qwop
 
-    s1, u1 = best_time(lambda: pybox2d_qwop.run_many(schedules, max_updates), 1)
+    s1, c1, u1 = timed(lambda: pybox2d_qwop.run_many(schedules, max_updates))
     out = {
         "schedules": len(schedules),
         "max_updates": max_updates,
         "updates": u1,
         "seconds_1_thread": s1,
         "updates_per_s_1_thread": u1 / s1,
+        "updates_per_cpu_s_1_thread": u1 / c1,
     }
     if processes > 1:
         jobs = [(schedules[i :: 4 * processes], max_updates) for i in range(4 * processes)]
@@ -218,6 +224,8 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
             "native": nat,
             "pybox2d": base,
             "ratio_vs_baseline": nat["updates_per_s_1_thread"] / base["updates_per_s_1_thread"],
+            "ratio_vs_baseline_cpu": nat["updates_per_cpu_s_1_thread"]
+            / base["updates_per_cpu_s_1_thread"],
             "thread_scaling": nat["thread_scaling"],
         }
         if "updates_per_s_all_processes" in base:
@@ -227,6 +235,8 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
     w = out["workloads"].values()
     out["ratio_vs_baseline"] = min(x["ratio_vs_baseline"] for x in w)
     out["thread_scaling"] = min(x["thread_scaling"] for x in w)
+    out["ratio_vs_baseline_cpu"] = min(x["ratio_vs_baseline_cpu"] for x in w)
+    out["load_average"] = os.getloadavg() if hasattr(os, "getloadavg") else None
     return out
 
 
@@ -260,7 +270,8 @@ def print_lines(res: dict) -> None:
                 f"{b['updates_per_s_all_processes']:>12,.0f} updates/s"
             )
         print(
-            f"{name:9s} ratio native/pybox2d (1 thread): {w['ratio_vs_baseline']:.1f}x; "
+            f"{name:9s} ratio native/pybox2d (1 thread): {w['ratio_vs_baseline']:.1f}x "
+            f"(per CPU second {w['ratio_vs_baseline_cpu']:.1f}x); "
             f"all threads / 1 thread: {w['thread_scaling']:.2f}x"
             + (
                 f"; native/pybox2d on all cores: {w['ratio_vs_baseline_all_cores']:.1f}x"
@@ -270,8 +281,13 @@ def print_lines(res: dict) -> None:
         )
     print(
         f"ratio_vs_baseline (lower of the two): {res['ratio_vs_baseline']:.1f}x; "
-        f"thread_scaling (lower of the two): {res['thread_scaling']:.2f}x"
+        f"thread_scaling (lower of the two): {res['thread_scaling']:.2f}x; "
+        f"per CPU second: {res['ratio_vs_baseline_cpu']:.1f}x"
     )
+    if res["load_average"] is not None:
+        load = res["load_average"][0]
+        note = " (busy machine: wall-clock figures are noisy)" if load > res["threads_all"] else ""
+        print(f"load average at the end: {load:.2f} on {res['threads_all']} cores{note}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
