@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 import time
 
 import numpy as np
@@ -142,10 +143,30 @@ def test_many_tabs_play_independently(browser, server):
         ctx.close()
 
 
+def totter_replay(path) -> dict | None:
+    """The outcome ``totter replay GAIT --json`` prints (None without the CLI)."""
+    try:
+        from typer.testing import CliRunner
+
+        from totter.cli import app
+    except ImportError:
+        return None
+    res = CliRunner().invoke(app, ["replay", str(path), "--json"])
+    assert res.exit_code == 0, res.output
+    return json.loads(res.output.strip().splitlines()[-1])
+
+
 def test_replay_shows_the_rollout_outcome(page, server, gait_dir):
     for name in ("fall_o.json", "shuffle.json"):
         gait = load_gait_file(gait_dir / name)
         r = rollout([gait.unrolled(1350)], 1350, loop=False)
+        cli = totter_replay(gait_dir / name)
+        if cli is not None:  # the same as `totter replay`
+            assert (cli["status"], cli["updates"], cli["distance"]) == (
+                r.status[0],
+                r.updates[0],
+                r.distance[0],
+            )
         page.goto(f"{server.url}/watch?id=file:{name}")
         page.wait_for_function("document.body.dataset.loaded === 'true'")
         out = page.locator("#outcome")
