@@ -34,7 +34,7 @@ def test_quick_benchmark_json():
     assert any("updates/s" in line for line in lines[:-1]), "no human-readable lines"
     res = json.loads(lines[-1])
     assert res["quick"] is True
-    for key in ("ratio_vs_baseline", "thread_scaling", "threads_all", "workloads"):
+    for key in ("ratio_vs_baseline", "thread_scaling", "ratio_vs_baseline_cpu", "workloads"):
         assert key in res, key
     assert res["ratio_vs_baseline"] > 0 and res["thread_scaling"] > 0
     assert set(res["workloads"]) == {"reference", "random"}
