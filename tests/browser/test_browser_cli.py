@@ -14,9 +14,7 @@ def test_browser_evaluator_implements_the_evaluator_protocol(server):
     from totter.browser.evaluator import BrowserEvaluator
     from totter.evaluation import Evaluation, Evaluator
 
-    with BrowserEvaluator(
-        "keystroke", fitness="distance", max_updates=150, url=server.url + "/play"
-    ) as ev:
+    with BrowserEvaluator("keystroke", fitness="distance", max_updates=150, url=server.url) as ev:
         assert isinstance(ev, Evaluator)
         out = ev.evaluate([["O"], ["O", "nonsense"]])
         assert [type(e) for e in out] == [Evaluation, Evaluation]

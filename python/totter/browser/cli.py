@@ -101,7 +101,7 @@ def play_in_browser(
             server = ServerThread().start()
             profile = PageProfile.totter(server.url)
         elif page == "totter":
-            profile = PageProfile.totter("http://x").with_url(url)
+            profile = PageProfile.totter_at(url)
         else:
             profile = PageProfile(url=url, settle_seconds=3.0)
         changes: dict = {}

@@ -87,7 +87,7 @@ class BrowserEvaluator:
                 self._server = ServerThread().start()
                 profile = PageProfile.totter(self._server.url)
             else:
-                profile = PageProfile.totter("http://x").with_url(self.url)
+                profile = PageProfile.totter_at(self.url)
         elif self.url is not None:
             profile = profile.with_url(self.url)
         player = BrowserPlayer(

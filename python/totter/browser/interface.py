@@ -101,6 +101,15 @@ class PageProfile:
             "document.body.dataset.session !== undefined",
         )
 
+    @classmethod
+    def totter_at(cls, url: str) -> PageProfile:
+        """Our play page's layout at ``url``: a server's base URL gets ``/play`` added."""
+        from urllib.parse import urlsplit
+
+        if urlsplit(url).path in ("", "/"):
+            return cls.totter(url)
+        return cls.totter(url).with_url(url)
+
     def with_url(self, url: str) -> PageProfile:
         """The same profile for another URL."""
         return replace(self, url=url)
