@@ -139,6 +139,18 @@ def test_raising_and_bad_genomes_are_recorded_as_failed(client):
     assert max(e.fitness for e in out) > WORST_FITNESS
 
 
+def test_workers_on_another_game_version_are_refused(client, monkeypatch):
+    import totter.distributed.evaluator as evaluator_mod
+    from totter.distributed import DistributedEvaluationError, WorkerMismatchError
+
+    with pytest.raises(WorkerMismatchError, match="game version"):
+        evaluator_mod.evaluate_chunk("bitmask", "paper", 100, 1, [["A"] * 20], "QWOP-v0")
+    monkeypatch.setattr(evaluator_mod, "GAME_VERSION", "QWOP-v0")  # the client's side only
+    ev = DaskEvaluator("bitmask", max_updates=100, client=client, batch_size=2)
+    with pytest.raises(DistributedEvaluationError, match="same Totter on every machine"):
+        ev.evaluate(_genomes("bitmask", 4))
+
+
 def test_sigkilled_worker_batches_are_rerun(client):
     batches = [_genomes("bitmask", 100, seed=s) for s in range(6)]
     local = EngineEvaluator("bitmask", threads=1)

@@ -24,6 +24,7 @@ from totter.distributed.cluster import (
 from totter.distributed.evaluator import (
     DaskEvaluator,
     DistributedEvaluationError,
+    WorkerMismatchError,
     auto_batch_size,
     evaluate_chunk,
 )
@@ -35,6 +36,7 @@ __all__ = [
     "DaskNotInstalledError",
     "DistributedEvaluationError",
     "SchedulerUnreachableError",
+    "WorkerMismatchError",
     "auto_batch_size",
     "check_address",
     "connect",

@@ -14,8 +14,8 @@ Failures:
   ``allowed-failures``, 3 by default). If the chunk still cannot finish (``KilledWorker``)
   or raises for another reason, its genomes are resubmitted one per task and each one that
   still fails becomes an ``"error"`` evaluation naming the failure. Nothing is dropped.
-- Workers that cannot import Totter raise :class:`DistributedEvaluationError` (that is a
-  set-up problem, not a property of the genomes).
+- Workers that cannot import Totter, or run another game version than the client, raise
+  :class:`DistributedEvaluationError` (a set-up problem, not a property of the genomes).
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from totter.evaluation.engine import EngineEvaluator
 from totter.fitness import DEFAULT_MAX_UPDATES
 from totter.gaits.base import Genome, Representation
 from totter.gaits.registry import REPRESENTATIONS
+from totter.game import GAME_VERSION
 
 log = logging.getLogger(__name__)
 
@@ -52,6 +53,23 @@ CHUNKS_PER_SLOT = 4
 
 class DistributedEvaluationError(RuntimeError):
     """The cluster could not evaluate a batch (a set-up or connection problem)."""
+
+
+class WorkerMismatchError(RuntimeError):
+    """A worker runs another game version than the client (results would differ)."""
+
+
+def check_game_version(expected: str | None) -> None:
+    """Raise :class:`WorkerMismatchError` unless this process's engine is ``expected``.
+
+    Args:
+        expected: The client's game version (``None`` skips the check).
+    """
+    if expected is not None and expected != GAME_VERSION:
+        raise WorkerMismatchError(
+            f"this Dask worker's engine is game version {GAME_VERSION}, the client's is "
+            f"{expected}: install the same Totter on every machine"
+        )
 
 
 def auto_batch_size(n: int, slots: int) -> int:
@@ -91,6 +109,7 @@ def evaluate_chunk(
     max_updates: int,
     threads: int | None,
     genomes: Sequence[Genome],
+    game_version: str | None = None,
 ) -> list[Evaluation]:
     """Evaluate a chunk on this machine (the task each Dask worker runs).
 
@@ -103,10 +122,15 @@ def evaluate_chunk(
         max_updates: Time limit in updates.
         threads: Native threads for ``rollout`` (``None``: all of this machine's cores).
         genomes: The chunk.
+        game_version: If given, this worker's engine must be this game version.
 
     Returns:
         One evaluation per genome, in order.
+
+    Raises:
+        WorkerMismatchError: If this worker runs another game version.
     """
+    check_game_version(game_version)
     ev = EngineEvaluator(representation, fitness=fitness, max_updates=max_updates, threads=threads)
     genomes = list(genomes)
     try:
@@ -291,6 +315,7 @@ class DaskEvaluator:
                 self.max_updates,
                 self.threads,
                 chunk,
+                GAME_VERSION,
                 key=f"totter-evaluate-{token}-{k}",
                 pure=False,
                 retries=self.retries,
@@ -329,6 +354,8 @@ class DaskEvaluator:
 
     @staticmethod
     def _check_setup(exc: BaseException | None) -> None:
+        if isinstance(exc, WorkerMismatchError):
+            raise DistributedEvaluationError(str(exc)) from exc
         if isinstance(exc, ImportError):
             raise DistributedEvaluationError(
                 f"a Dask worker cannot import Totter ({_describe(exc)}); install it on every "

@@ -146,8 +146,12 @@ def _dask_trial(
     topic: str | None,
     seed_split: int,
     threads: int | None,
+    game_version: str | None = None,
 ) -> dict[str, Any]:
     """The task: run one trial on this worker; new rows go to ``topic`` as they come."""
+    from totter.distributed.evaluator import check_game_version
+
+    check_game_version(game_version)
     emit = None
     if topic is not None:
         import distributed
@@ -305,6 +309,7 @@ def run_trials_on_dask(
                 topic,
                 seed_split,
                 threads,
+                store.game_version,
                 key=f"totter-trial-{token}-{t.id}",
                 pure=False,
             )
