@@ -59,6 +59,7 @@ class Controller(Representation):
         horizon: Updates of the decoded schedule (the evaluation limit it is valid for).
         init_sd: Standard deviation of random weights.
         mutation_sd: Standard deviation of the ``"gaussian"`` mutation, per gene.
+        cma_sigma0: Initial step size of the ``cma-es`` algorithm.
 
     Attributes:
         real_valued: True: genomes are fixed-length real vectors (the GA uses the
@@ -82,6 +83,7 @@ class Controller(Representation):
         horizon: int = DEFAULT_HORIZON,
         init_sd: float = 1.0,
         mutation_sd: float = 0.1,
+        cma_sigma0: float = 0.5,
     ) -> None:
         hidden = self.default_hidden if hidden is None else hidden
         for what, v, low in (
@@ -91,7 +93,11 @@ class Controller(Representation):
         ):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
                 raise ValueError(f"controller {what} must be an integer >= {low}, got {v!r}")
-        for what, v in (("init_sd", init_sd), ("mutation_sd", mutation_sd)):
+        for what, v in (
+            ("init_sd", init_sd),
+            ("mutation_sd", mutation_sd),
+            ("cma_sigma0", cma_sigma0),
+        ):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < math.inf:
                 raise ValueError(f"controller {what} must be a positive number, got {v!r}")
         self.hidden = int(hidden)
@@ -99,6 +105,7 @@ class Controller(Representation):
         self.horizon = int(horizon)
         self.init_sd = float(init_sd)
         self.mutation_sd = float(mutation_sd)
+        self.cma_sigma0 = float(cma_sigma0)
         self.length = n_params(self.hidden)
         self.min_length = self.max_length = self.length  # type: ignore[misc]
 

@@ -1,0 +1,189 @@
+"""Evolved feedback controllers against the best open-loop gait, at the same budget.
+
+Usage::
+
+    python benchmarks/controllers.py [--seeds 5] [--evaluations 1000] [--pool 500]
+                                     [--arms open-loop,controller-ss,controller-cma]
+                                     [--threads N] [--json] [--quick]
+
+Every arm runs one GA trial per seed with the same budget: ``--evaluations`` evaluations of
+45 game seconds plus a Seeding(``--pool``, 25) pool scored over 20 game seconds (not
+counted, as in the paper, and the same for every arm), population 25, fitness = distance
+(the criterion compared). Arms:
+
+- ``open-loop``: the paper's best open-loop setting, Bitmask with the steady-state GA and
+  Seeding;
+- ``controller-ss``: the linear feedback controller (``controller``) with the steady-state
+  GA and Seeding (real-valued operators: blend / two-point crossover, Gaussian mutation);
+- ``controller-cma``: the linear controller with CMA-ES (started from the best seeded
+  individual);
+- ``mlp-cma``: the 8-unit tanh controller (``controller-mlp``) with CMA-ES.
+
+For each seed the script prints every arm's best distance in 45 game seconds (and its
+status), then per arm the median, mean and the number of seeds on which it beats
+``open-loop``, and the best 100 m time of any evaluation that finished. ``--json`` ends
+stdout with one JSON line of the figures; ``--quick`` runs a tiny version (a smoke test:
+its figures mean nothing).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: arm name -> (representation, algorithm)
+ARMS: dict[str, tuple[str, str]] = {
+    "open-loop": ("bitmask", "steady-state"),
+    "controller-ss": ("controller", "steady-state"),
+    "controller-cma": ("controller", "cma-es"),
+    "mlp-cma": ("controller-mlp", "cma-es"),
+}
+
+
+@dataclass
+class Trial:
+    """One arm's result on one seed."""
+
+    arm: str
+    seed: int
+    best_distance: float
+    best_status: str
+    best_fitness: float
+    evaluations: int
+    seconds: float
+    finish_times: list[float] = field(default_factory=list)
+
+
+def run_trial(
+    arm: str,
+    seed: int,
+    evaluations: int,
+    pool: int,
+    population: int,
+    threads: int | None,
+    max_updates: int = 1350,
+    seeding_updates: int = 600,
+) -> Trial:
+    """Run one GA trial of ``arm`` with ``seed``; track every evaluation's finish time."""
+    from totter.evaluation import evaluator_for
+    from totter.ga import GAConfig, make_algorithm
+
+    representation, algorithm = ARMS[arm]
+    cfg = GAConfig(
+        algorithm=algorithm,
+        representation=representation,
+        population=population,
+        init="seeded",
+        pool=pool,
+        seeding_max_updates=seeding_updates,
+    )
+    ga = make_algorithm(cfg, np.random.default_rng(seed), budget=evaluations)
+    ev = evaluator_for(representation, fitness="distance", max_updates=max_updates, threads=threads)
+    finishes: list[float] = []
+    best: list[Any] = [None]
+
+    def on_eval(_i: int, _g: Any, e: Any) -> None:
+        if e.status == "finished":
+            finishes.append(float(e.game_seconds))
+        if best[0] is None or e.fitness > best[0].fitness:
+            best[0] = e
+
+    t0 = time.perf_counter()
+    ga.run(ev, on_evaluation=on_eval)
+    wall = time.perf_counter() - t0
+    b = best[0]
+    return Trial(
+        arm=arm,
+        seed=seed,
+        best_distance=float(b.distance),
+        best_status=str(b.status),
+        best_fitness=float(b.fitness),
+        evaluations=evaluations,
+        seconds=wall,
+        finish_times=sorted(finishes),
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, default=5, help="trials per arm (seeds 0..N-1)")
+    p.add_argument("--evaluations", type=int, default=1000, help="budget per trial")
+    p.add_argument("--pool", type=int, default=500, help="seeding pool M (not counted)")
+    p.add_argument("--population", type=int, default=25, help="population N")
+    p.add_argument("--arms", default="open-loop,controller-ss,controller-cma", help="arms")
+    p.add_argument("--threads", type=int, default=None, help="native threads")
+    p.add_argument("--json", action="store_true", help="end with one JSON line")
+    p.add_argument("--quick", action="store_true", help="tiny run (smoke test)")
+    args = p.parse_args(argv)
+    arms = [a.strip() for a in args.arms.split(",") if a.strip()]
+    for a in arms:
+        if a not in ARMS:
+            p.error(f"unknown arm {a!r} (valid: {', '.join(ARMS)})")
+    if "open-loop" not in arms:
+        arms.insert(0, "open-loop")
+    seeds, evals, pool, pop = args.seeds, args.evaluations, args.pool, args.population
+    max_updates, seeding_updates = 1350, 600
+    if args.quick:
+        seeds, evals, pool, pop = 2, 18, 12, 6
+        max_updates, seeding_updates = 150, 60
+    trials: dict[str, list[Trial]] = {a: [] for a in arms}
+    print(
+        f"budget: {evals} evaluations of {max_updates / 30:g} game s + Seeding({pool}, {pop}) "
+        f"over {seeding_updates / 30:g} s (not counted); fitness = distance; {seeds} seeds"
+    )
+    for seed in range(seeds):
+        cells = []
+        for arm in arms:
+            t = run_trial(arm, seed, evals, pool, pop, args.threads, max_updates, seeding_updates)
+            trials[arm].append(t)
+            cells.append(f"{arm} {t.best_distance:6.1f} m ({t.best_status}, {t.seconds:.0f} s)")
+        print(f"seed {seed}: " + " | ".join(cells), flush=True)
+    base = [t.best_distance for t in trials["open-loop"]]
+    summary: dict[str, Any] = {}
+    for arm in arms:
+        d = np.array([t.best_distance for t in trials[arm]])
+        wins = int(np.sum(d > np.array(base)))
+        ties = int(np.sum(d == np.array(base)))
+        times = [x for t in trials[arm] for x in t.finish_times]
+        best_time = min(times) if times else math.nan
+        summary[arm] = {
+            "median_m": float(np.median(d)),
+            "mean_m": float(np.mean(d)),
+            "min_m": float(np.min(d)),
+            "max_m": float(np.max(d)),
+            "beats_open_loop": wins,
+            "ties_open_loop": ties,
+            "seeds": len(d),
+            "best_100m_seconds": None if math.isnan(best_time) else best_time,
+            "distances": [float(x) for x in d],
+        }
+        vs = "" if arm == "open-loop" else f"; beats open-loop on {wins}/{len(d)} seeds"
+        fin = "" if math.isnan(best_time) else f"; best 100 m time {best_time:.2f} game s"
+        print(
+            f"{arm:<15} median {np.median(d):6.1f} m, mean {np.mean(d):6.1f} m, "
+            f"range {np.min(d):.1f}-{np.max(d):.1f} m{vs}{fin}"
+        )
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "quick": args.quick,
+                    "evaluations": evals,
+                    "pool": pool,
+                    "population": pop,
+                    "max_updates": max_updates,
+                    "arms": summary,
+                }
+            )
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
