@@ -532,15 +532,14 @@ def report(
 
     Everything is computed from the run's store, so it works after the run and on a copy.
     """
-    from totter.experiments.report import markdown, write_report
+    from totter.experiments.report import write_report
 
     with _user_errors():
         rep, where = write_report(run_dir, out_dir)
     if json_out:
         _print_json(rep.table_json())
         return
-    text = markdown(rep)
-    sys.stdout.write(text)
+    sys.stdout.write((where / "report.md").read_text(encoding="utf-8"))
     err.print(f"wrote {where}/report.md, tables.csv, report.json and experiment-*.png/.svg/.csv")
 
 

@@ -508,8 +508,12 @@ def _welch_table(exp: ExperimentStats) -> str:
     return "\n".join(lines) + "\n"
 
 
-def markdown(report: RunReport, figures: dict[str, str] | None = None) -> str:
-    """The whole report as Markdown."""
+def markdown(
+    report: RunReport,
+    figures: dict[str, str] | None = None,
+    gaits: dict[str, str] | None = None,
+) -> str:
+    """The whole report as Markdown (with links to figures and best-gait files if given)."""
     paper = report.study.get("name") == "paper"
     out = [f"# Report: {report.study.get('title', report.study.get('name', 'run'))}", ""]
     out.append(
@@ -548,6 +552,9 @@ def markdown(report: RunReport, figures: dict[str, str] | None = None) -> str:
         diff = differences_text(report)
         if diff:
             out += ["", "## Where our figures differ from the paper's tables", "", diff]
+    if gaits:
+        out += ["", "## Best gaits (replay with `totter replay FILE --gif run.gif`)", ""]
+        out += [f"- {arm}: `{name}`" for arm, name in gaits.items()]
     if report.random_gaits:
         out += ["", "## Random gaits in this simulation (the seeding pools, 20 s limit)", ""]
         out += [
@@ -725,12 +732,54 @@ def write_report(run: str | Path, out_dir: str | Path | None = None) -> tuple[Ru
                 w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
                 w.writeheader()
                 w.writerows(rows)
-    (out / "report.md").write_text(markdown(report, figures), encoding="utf-8")
+    gaits = export_best_gaits(run, out)
+    (out / "report.md").write_text(markdown(report, figures, gaits), encoding="utf-8")
     (out / "tables.csv").write_text(csv_text(report), encoding="utf-8")
     full = report.table_json()
     full["findings"] = [f.__dict__ for f in report.findings]
     (out / "report.json").write_text(json.dumps(full, indent=1) + "\n", encoding="utf-8")
     return report, out
+
+
+def export_best_gaits(run: str | Path, out_dir: Path) -> dict[str, str]:
+    """Write each arm's best gait (its best trial's best genome) as a gait file.
+
+    Returns:
+        Arm name -> file name written (arms without a finished trial are left out).
+    """
+    from totter.gaits import get_representation, save_gait
+
+    with Store.open(run) as store:
+        trials = [t for t in store.trials() if t.status == "done" and t.summary]
+    best: dict[str, Any] = {}
+    for t in trials:
+        cur = best.get(t.arm)
+        if cur is None or t.summary["best_fitness"] > cur.summary["best_fitness"]:
+            best[t.arm] = t
+    written = {}
+    for arm, t in best.items():
+        s = t.summary
+        try:
+            rep = get_representation(t.config["representation"])
+            genome = rep.from_json(json.loads(s["best_genome"]))
+        except (ValueError, KeyError, TypeError):
+            continue
+        name = f"best-{_slug(arm)}.json"
+        save_gait(
+            out_dir / name,
+            rep.name,
+            genome,
+            fitness=_num(s["best_fitness"]),
+            distance=_num(s["best_distance"]),
+            game_seconds=_num(s["best_game_seconds"]),
+            status=s["best_status"],
+            arm=arm,
+            trial=t.trial_index,
+            seed=t.seed,
+            max_updates=round(t.config["time_limit_seconds"] * 30),
+        )
+        written[arm] = name
+    return written
 
 
 def _slug(text: str) -> str:

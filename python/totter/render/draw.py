@@ -152,14 +152,15 @@ def draw_frame(
     for frac in (0.35, 0.7):
         y = ground + (height - ground) * frac
         d.line([0, y, width, y], fill=(205, 120, 85), width=max(1, round(2 * scale)))
-    # Metre marks every 10 m, the start and the finish lines.
+    # A tick every metre (10 world units), labelled every 10 m; the start and finish lines.
     left_x = cam_x / WORLD_SCALE
     right_x = (cam_x + width / scale) / WORLD_SCALE
-    first = math.floor(left_x / 100.0) * 100
-    for mark in range(int(first), int(right_x) + 100, 100):
+    for mark in range(math.floor(left_x / 10.0) * 10, int(right_x) + 10, 10):
         sx, _ = to_screen(float(mark), GROUND_Y)
-        d.line([sx, ground, sx, ground + 8 * scale], fill=_LINE, width=1)
-        d.text((sx + 2, ground + 9 * scale), f"{mark // 10}m", fill=_LINE)
+        big = mark % 100 == 0
+        d.line([sx, ground, sx, ground + (8 if big else 4) * scale], fill=_LINE, width=1)
+        if big:
+            d.text((sx + 2, ground + 9 * scale), f"{mark // 10}m", fill=_LINE)
     for line_x in (START_X, FINISH_X):
         sx, _ = to_screen(line_x, GROUND_Y)
         if -10 <= sx <= width + 10:
