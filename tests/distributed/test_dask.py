@@ -261,28 +261,8 @@ def test_sigkilled_worker_during_experiment(client, reference, tmp_path):
     assert victim not in client.run(os.getpid).values()
 
 
-def test_lost_client_keeps_its_rows_and_resume_finishes(client, reference, tmp_path):
-    from totter.experiments.dask_runner import execute_run_dask, run_trials_on_dask
-    from totter.experiments.store import Store
-
-    class ClientLostError(Exception):
-        pass
-
-    def die(done, total, written, best):
-        if written >= 60:
-            raise ClientLostError
-
-    path = _tiny_run(tmp_path / "run")
-    with Store.open(path) as store, pytest.raises(ClientLostError):
-        run_trials_on_dask(store, client, on_progress=die, poll=0.05)
-    partial = _stored_rows(path)
-    assert 60 <= partial < 4 * TOTAL
-    outcome = execute_run_dask(path, client=client, progress=False)
-    assert outcome.done == 4 and outcome.evaluations == 4 * TOTAL - partial
-    assert _dump(path) == reference
-
-
-def test_cli_runs_and_resumes_on_a_scheduler(cluster, reference, tmp_path):
+def test_cli_client_sigkilled_then_resumed_on_a_scheduler(cluster, reference, tmp_path):
+    """A real lost client: `totter experiment run --scheduler` killed with SIGKILL."""
     import json
     import subprocess
 
@@ -291,21 +271,30 @@ def test_cli_runs_and_resumes_on_a_scheduler(cluster, reference, tmp_path):
     cmd = [sys.executable, "-m", "totter.cli", "experiment"]
     flags = ["--scheduler", cl.scheduler_address, "--no-progress", "--json"]
     tiny = ["--trials", "1", "--evaluations", "100", "--pool-scale", "0.1", "--experiments", "1"]
-    run = subprocess.run(
+    run = subprocess.Popen(
         [*cmd, "run", "paper", *tiny, "--dir", str(path), *flags],
-        capture_output=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
-        timeout=120,
     )
-    assert run.returncode == 0, run.stderr
-    out = json.loads(run.stdout.strip().splitlines()[-1])
-    assert (out["done"], out["total"], out["evaluations"]) == (4, 4, 4 * TOTAL)
-    assert _dump(path) == reference
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and run.poll() is None and _stored_rows(path) < 40:
+        time.sleep(0.05)
+    run.kill()
+    _, stderr = run.communicate(timeout=30)
+    assert run.returncode == -signal.SIGKILL, stderr
+    partial = _stored_rows(path)
+    assert 40 <= partial < 4 * TOTAL
+
     again = subprocess.run(
         [*cmd, "resume", str(path), *flags], capture_output=True, text=True, timeout=120
     )
     assert again.returncode == 0, again.stderr
-    assert json.loads(again.stdout.strip().splitlines()[-1])["evaluations"] == 0
+    out = json.loads(again.stdout.strip().splitlines()[-1])
+    assert (out["done"], out["total"]) == (4, 4)
+    assert out["evaluations"] == 4 * TOTAL - partial
+    assert _dump(path) == reference
+
     bad = subprocess.run(
         [*cmd, "run", "paper", *tiny, "--dir", str(tmp_path / "bad"), "--scheduler", "nonsense"],
         capture_output=True,
