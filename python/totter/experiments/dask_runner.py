@@ -44,6 +44,8 @@ DEFAULT_SEED_SPLIT = 2000
 FLUSH_ROWS = 256
 #: ... or this many seconds, whichever comes first.
 FLUSH_SECONDS = 0.5
+#: At most this many rows per message (a large seeding pool arrives in several).
+MESSAGE_ROWS = 2048
 
 
 class DaskRunError(RuntimeError):
@@ -98,8 +100,9 @@ class _WorkerStore:
 
     def flush(self) -> None:
         """Send the buffered rows now."""
-        if self._buffer and self._emit is not None:
-            self._emit(self._buffer)
+        if self._emit is not None:
+            for i in range(0, len(self._buffer), MESSAGE_ROWS):
+                self._emit(self._buffer[i : i + MESSAGE_ROWS])
         self._buffer = []
         self._last = time.monotonic()
 
