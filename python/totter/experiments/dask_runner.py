@@ -168,9 +168,13 @@ def _dask_trial(
     proxy = _WorkerStore(trial_id, [_row_from(r) for r in stored], emit)
     kwargs: dict[str, Any] = {}
     if cfg.init == "seeded" and cfg.pool >= seed_split and _supports_hook():
+        from totter.evaluation import EngineEvaluator
 
         def hook(inner: Any, phase: str) -> Any:
-            return _SpreadEvaluator(inner) if phase == "seed" else inner
+            # Only the plain engine evaluator is spread (controllers etc. run in the task).
+            if phase == "seed" and type(inner) is EngineEvaluator:
+                return _SpreadEvaluator(inner)
+            return inner
 
         kwargs["evaluator_hook"] = hook
     start = time.perf_counter()
