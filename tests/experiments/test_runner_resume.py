@@ -73,16 +73,33 @@ def test_workers_do_not_change_the_store(tmp_path):
     assert len(da["history"]) == 6 * 30
 
 
-def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path):
-    path, st = small_study(tmp_path, evaluations=150)
-    killed = tmp_path / "killed"
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The study (100 evaluations per trial) run without interruption: (path, dump)."""
+    tmp = tmp_path_factory.mktemp("reference")
+    path, st = small_study(tmp, evaluations=100)
+    create_run(st, tmp / "run")
+    execute_run(tmp / "run", workers=2, progress=False)
+    with Store.open(tmp / "run") as s:
+        return path, comparable(s.dump())
+
+
+def comparable(dump):
+    """A store dump without the code version (other commits may land during a test)."""
+    meta = {k: v for k, v in dump["meta"].items() if k != "code_version"}
+    trials = [t[:4] + t[5:] for t in dump["trials"]]
+    return {**dump, "meta": meta, "trials": trials}
+
+
+def _start_and_signal(path, run_dir, sig, after):
+    """Run the study in a subprocess (own process group); send ``sig`` to the group once
+    ``after`` evaluations are stored. Returns (returncode, stderr)."""
     cmd = [sys.executable, "-m", "totter.cli", "experiment", "run", str(path)]
-    cmd += ["--dir", str(killed), "--workers", "2", "--no-progress"]
+    cmd += ["--dir", str(run_dir), "--workers", "2", "--no-progress"]
     proc = subprocess.Popen(
         cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
     )
-    db = killed / STORE_NAME
-    n = 0
+    db = run_dir / STORE_NAME
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline and proc.poll() is None:
@@ -93,26 +110,46 @@ def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path):
                     con.close()
                 except sqlite3.OperationalError:
                     n = 0
-                if n >= 350:
+                if n >= after:
                     break
             time.sleep(0.02)
+        if proc.poll() is None:
+            os.killpg(proc.pid, sig)
+        _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()
+            proc.wait(timeout=30)
+    return proc.returncode, err.decode()
+
+
+def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path, reference):
+    path, ref = reference
+    killed = tmp_path / "killed"
+    code, err = _start_and_signal(path, killed, signal.SIGKILL, after=250)
+    assert code == -signal.SIGKILL, err
     time.sleep(0.3)  # let any orphaned worker notice and stop
     with Store.open(killed) as s:
         assert any(t.status != "done" for t in s.trials()), "the run finished before the kill"
-        stored = sum(v[0] for v in s.progress().values())
-    assert stored >= 350
+        assert sum(v[0] for v in s.progress().values()) >= 250
     outcome = execute_run(killed, workers=2, progress=False)
     assert outcome.done == outcome.total == 6
-    ref = tmp_path / "reference"
-    create_run(st, ref)
-    execute_run(ref, workers=2, progress=False)
-    with Store.open(killed) as a, Store.open(ref) as b:
-        assert a.dump() == b.dump()
+    with Store.open(killed) as s:
+        assert comparable(s.dump()) == ref
+
+
+def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path, reference):
+    path, ref = reference
+    run = tmp_path / "interrupted"
+    code, err = _start_and_signal(path, run, signal.SIGINT, after=150)
+    assert code == 130, err
+    assert "interrupted" in err and "totter experiment resume" in err
+    assert "Traceback" not in err
+    with Store.open(run) as s:
+        assert any(t.status != "done" for t in s.trials())
+    execute_run(run, workers=1, progress=False)
+    with Store.open(run) as s:
+        assert comparable(s.dump()) == ref
 
 
 def test_resume_detects_a_diverging_replay(tmp_path):
