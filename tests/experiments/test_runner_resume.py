@@ -67,7 +67,7 @@ def test_workers_do_not_change_the_store(tmp_path):
     assert o1.done == o2.done == 6 and not o1.interrupted
     with Store.open(tmp_path / "w1") as a, Store.open(tmp_path / "w2") as b:
         da, db = a.dump(), b.dump()
-    assert da == db
+    assert comparable(da) == comparable(db)
     # Every evaluation is stored: budget (30 per trial) and seeding (18 per seeded trial).
     assert len(da["evaluations"]) == 6 * 30 + 4 * 18
     assert len(da["history"]) == 6 * 30
