@@ -45,4 +45,6 @@ def test_play_in_browser_command(tmp_path):
     # Real-time keys start a moment after the click: within a few updates of our engine.
     assert abs(out["updates"] - out["simulated"]["updates"]) <= 4
     assert abs(out["distance"] - out["simulated"]["distance"]) <= 0.2 + 1e-9
-    assert set(out) >= {"status", "distance", "game_seconds", "updates"}
+    assert set(out) >= {"status", "distance", "game_seconds", "updates", "fitness"}
+    if out["fitness"] is not None:
+        assert out["fitness"] == out["distance"]  # the paper's F below 10 m

@@ -73,6 +73,7 @@ def test_unroll_plays_the_intro_once():
         ("YOU FELL\n\u22120.5 metres", -0.5, None),
         ("FINISHED!\n100.2 metres\nin 38.4 seconds", 100.2, 38.4),
         ("0.7 metres\ntime 5.1 s\n", 0.7, 5.1),
+        ("1.1 metres\ntime 2.2 5s\n", 1.1, 2.2),
         ("4,5 meters", 4.5, None),
         ("nothing here", None, None),
     ],

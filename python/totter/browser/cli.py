@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -66,6 +67,7 @@ def play_in_browser(
     settle: Annotated[
         float | None, typer.Option(help="Seconds to wait after loading, before the click.")
     ] = None,
+    fitness: Annotated[str, typer.Option(help="Fitness function to score the run.")] = "paper",
     headed: Annotated[bool, typer.Option(help="Show the browser window.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON line.")] = False,
 ) -> None:
@@ -82,6 +84,14 @@ def play_in_browser(
 
     if page not in ("totter", "other"):
         raise _fail("--page must be 'totter' or 'other'")
+    try:
+        from totter.fitness import get_fitness
+
+        fit_fn = get_fitness(fitness)
+    except ImportError:  # scored only when the fitness module is installed
+        fit_fn = None
+    except ValueError as exc:
+        raise _fail(str(exc)) from None
     try:
         g = load_gait_file(gait)
     except GaitError as exc:
@@ -147,6 +157,12 @@ def play_in_browser(
         "updates": int(sim.updates[0]),
     }
     result = run.to_dict()
+    result["fitness"] = None
+    if fit_fn is not None and result["distance"] is not None:
+        with contextlib.suppress(ValueError):
+            result["fitness"] = float(
+                fit_fn(run.distance, run.game_seconds, finished=run.status == "finished")
+            )
     if json_out:
         typer.echo(json.dumps({"url": profile.url, **result, "simulated": simulated}))
     else:
@@ -156,6 +172,8 @@ def play_in_browser(
         typer.echo(f"distance:      {d}")
         typer.echo(f"game seconds:  {run.game_seconds:.2f}")
         typer.echo(f"updates:       {run.updates}")
+        if result["fitness"] is not None:
+            typer.echo(f"fitness:       {result['fitness']:.2f} ({fitness})")
         typer.echo(
             f"our engine:    {simulated['status']}, {simulated['distance']:.1f} m, "
             f"{simulated['game_seconds']:.2f} s"

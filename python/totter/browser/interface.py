@@ -466,8 +466,10 @@ class BrowserPlayer:
                     over = self.sample(box)
                     read = read_result(_crop(over, prof.result_box))
                 seconds = read.seconds
-                if seconds is None:
+                if seconds is None:  # the running timer, if the page shows one
                     seconds = read_result(_crop(over, prof.hud_box)).seconds
+                    if seconds is not None and abs(seconds - elapsed) > 1.0:
+                        seconds = None  # a misread: the wall clock is within a frame or so
                 done = read.seconds is not None or (read.distance or 0.0) >= 100.0
                 status = "finished" if done else "fallen"
         except Exception as exc:  # a run must never crash its caller

@@ -13,7 +13,14 @@ from PIL import Image, ImageOps
 
 _DASHES = str.maketrans({"\u2212": "-", "\u2013": "-", "\u2014": "-", "~": "-"})
 _DISTANCE = re.compile(r"(-?\s?\d{1,4}(?:[.,]\d{1,2})?)\s*(?:metres|meters|metre|meter|m\b)", re.I)
-_SECONDS = re.compile(r"(\d{1,5}(?:[.,]\d{1,2})?)\s*(?:seconds|second|secs|sec|s\b)", re.I)
+_SECONDS = re.compile(
+    r"(?<![\d.,])(\d{1,5}(?:[.,]\d{1,2})?)\s*(?:seconds|second|secs|sec|s\b)", re.I
+)
+# Letters, digits and the signs a result text uses; no "$" or "§" for an "8" to become.
+_WHITELIST = (
+    "-c tessedit_char_whitelist="
+    "0123456789.,:!-abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ\\ "
+)
 _TIME_LABEL = re.compile(r"time\s*(\d{1,5}(?:[.,]\d{1,2})?)", re.I)
 
 
@@ -41,7 +48,7 @@ def tesseract_available() -> bool:
     return shutil.which("tesseract") is not None
 
 
-def prepare(image: Image.Image, scale: int = 2) -> Image.Image:
+def prepare(image: Image.Image, scale: int = 1) -> Image.Image:
     """Greyscale, dark text on a light background, enlarged and thresholded."""
     grey = ImageOps.grayscale(image)
     hist = grey.histogram()
@@ -69,7 +76,7 @@ def ocr_text(image: Image.Image, psm: int = 6) -> str:
         raise OcrUnavailableError(
             "reading the distance needs Tesseract: apt-get install tesseract-ocr"
         )
-    return pytesseract.image_to_string(prepare(image), config=f"--psm {psm}")
+    return pytesseract.image_to_string(prepare(image), config=f"--psm {psm} {_WHITELIST}")
 
 
 def _number(raw: str) -> float:
@@ -77,10 +84,10 @@ def _number(raw: str) -> float:
 
 
 def parse_result(text: str) -> ReadResult:
-    """Find "<number> metres" and "<number> seconds" (or "time <number>") in OCR text."""
+    """Find "<number> metres" and "time <number>" (or "<number> seconds") in OCR text."""
     clean = text.translate(_DASHES)
     d = _DISTANCE.search(clean)
-    s = _SECONDS.search(clean) or _TIME_LABEL.search(clean)
+    s = _TIME_LABEL.search(clean) or _SECONDS.search(clean)
     return ReadResult(
         text=text,
         distance=_number(d.group(1)) if d else None,

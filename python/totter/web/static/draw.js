@@ -169,7 +169,7 @@ const TotterDraw = (() => {
     ctx.font = "bold 26px sans-serif";
     ctx.fillText(`${st.d.toFixed(1)} metres`, 14, 34);
     ctx.font = "16px sans-serif";
-    ctx.fillText(`time ${st.t.toFixed(1)} s`, 14, 56);
+    ctx.fillText(`time ${st.t.toFixed(1)} seconds`, 14, 56);
   }
 
   function panel(ctx, st, W, H, hint) {
