@@ -70,3 +70,44 @@ def test_finish_panel_is_read_as_a_finish(player):
         61.3,
         1839,
     )
+
+
+def test_ocr_reads_our_page_exactly(player):
+    """Distances and times from -3.4 m to past the finish, drawn by the page, read back."""
+    import random
+
+    from totter.browser.interface import _crop
+    from totter.browser.ocr import read_result
+    from totter.game import Game
+
+    rng = random.Random(7)
+    box = player.load()
+    spawn = Game().bodies[:, :3]
+    for _ in range(10):
+        d = round(rng.uniform(-3.4, 110.4), 1)
+        t = round(rng.uniform(0.5, 150.0), 1)
+        status = rng.choice(["fallen", "finished"])
+        bodies = spawn.copy()
+        bodies[:, 0] += max(d, 0.0) * 10
+        state = {
+            "b": bodies.tolist(),
+            "h": [[500, 8.775, 0], [500.865, 5.0575, 0]],
+            "cam": (bodies[0, 0] - 14) * 20,
+            "d": d,
+            "t": t,
+            "s": status,
+            "started": True,
+            "end": {"d": d, "t": t},
+        }
+        player.page.evaluate(
+            "st => TotterDraw.drawScene(document.getElementById('game').getContext('2d'),"
+            " window.totter.world, st)",
+            state,
+        )
+        img = player.sample(box)
+        panel = read_result(_crop(img, player.profile.result_box))
+        hud = read_result(_crop(img, player.profile.hud_box))
+        assert panel.distance == d and hud.distance == d, (d, panel.text, hud.text)
+        assert hud.seconds == t, (t, hud.text)
+        if status == "finished":
+            assert panel.seconds == t, (t, panel.text)
