@@ -94,3 +94,16 @@ def test_ocr_reads_a_rendered_panel(value):
     d.text((120, 20), "YOU FELL", fill="white", font=ImageFont.load_default(26))
     d.text((40, 70), f"{value} metres", fill="white", font=ImageFont.load_default(56))
     assert read_result(img).distance == float(value)
+
+
+def test_browser_evaluator_without_chromium_gives_error_evaluations():
+    pytest.importorskip("totter.evaluation")
+    pytest.importorskip("starlette")
+    from totter.browser.evaluator import BrowserEvaluator
+
+    with BrowserEvaluator(
+        "keystroke", max_updates=60, executable_path="/nonexistent/chromium"
+    ) as ev:
+        out = ev.evaluate([["O"], ["Q"]])
+    assert [e.status for e in out] == ["error", "error"]
+    assert all("no Chromium" in e.error for e in out) and ev._server is None

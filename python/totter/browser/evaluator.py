@@ -93,7 +93,13 @@ class BrowserEvaluator:
         player = BrowserPlayer(
             profile, headless=self.headless, executable_path=self.executable_path
         )
-        player.open()
+        try:
+            player.open()
+        except Exception:
+            if self._server is not None:  # do not leave a server behind
+                self._server.stop()
+                self._server = None
+            raise
         self._player = player
         return player
 
@@ -150,8 +156,13 @@ class BrowserEvaluator:
                 log.warning("genome %d does not decode: %s", i, exc)
                 out.append(Evaluation.failure(f"decode: {exc}"))
                 continue
-            player = self._ensure_player()
-            run = player.play(schedule.masks, self.max_updates, intro=schedule.intro)
+            try:
+                player = self._ensure_player()
+                run = player.play(schedule.masks, self.max_updates, intro=schedule.intro)
+            except Exception as exc:  # failure is data: no browser, no page, no server
+                log.warning("genome %d could not be played: %s", i, exc)
+                out.append(Evaluation.failure(f"browser: {exc}"))
+                continue
             self.runs.append(run)
             out.append(self._score(Evaluation, run))
         self.count += len(genomes)

@@ -12,6 +12,7 @@ described by a :class:`PageProfile` (see docs/browser.md).
 from __future__ import annotations
 
 import base64
+import contextlib
 import io
 import math
 import os
@@ -434,8 +435,13 @@ class BrowserPlayer:
                     break
                 wake = min(next_sample, deadline, t0 + plan[i][0] if i < len(plan) else deadline)
                 time.sleep(max(0.0, min(wake - time.monotonic(), 0.05)))
+        except Exception as exc:  # the browser or page went away mid-run
+            msg = str(exc).splitlines()[0] if str(exc) else repr(exc)
+            elapsed = time.monotonic() - t0
+            return BrowserRun("error", math.nan, elapsed, 0, t0, None, events, samples, "", msg)
         finally:
-            self._set_keys(held, 0)
+            with contextlib.suppress(Exception):
+                self._set_keys(held, 0)
         elapsed = (detected_at if detected_at is not None else time.monotonic()) - t0
         return self._result(box, over, t0, detected_at, elapsed, events, samples)
 
