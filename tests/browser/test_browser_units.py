@@ -36,6 +36,15 @@ def test_signature_learnt_from_a_reference_screenshot():
     assert sig.matches(scene(True)) and not sig.matches(scene(False))
 
 
+def test_signature_learnt_against_normal_play():
+    # A game-over screen where the sky still dominates: the panel grows the most.
+    over = scene(False)
+    ImageDraw.Draw(over).rectangle((200, 120, 440, 280), fill=(250, 240, 60))
+    sig = ColourSignature.from_reference(over, normal=scene(False))
+    assert np.allclose(sig.colour, (250, 240, 60), atol=8)
+    assert sig.matches(over) and not sig.matches(scene(False))
+
+
 def test_signature_validates():
     with pytest.raises(ValueError):
         ColourSignature(colour=(0, 0, 300))

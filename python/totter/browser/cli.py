@@ -57,6 +57,10 @@ def play_in_browser(
     over_reference: Annotated[
         Path | None, typer.Option(help="A screenshot of the game-over screen to learn its colour.")
     ] = None,
+    normal_reference: Annotated[
+        Path | None,
+        typer.Option(help="A screenshot of normal play, to learn the game-over colour better."),
+    ] = None,
     result_box: Annotated[
         str | None, typer.Option(help="Where the result text is: LEFT,TOP,RIGHT,BOTTOM in 0-1.")
     ] = None,
@@ -131,7 +135,9 @@ def play_in_browser(
         if over_reference is not None:
             if not over_reference.is_file():
                 raise _fail(f"--over-reference {over_reference} is not a file")
-            sig = ColourSignature.from_reference(over_reference)
+            if normal_reference is not None and not normal_reference.is_file():
+                raise _fail(f"--normal-reference {normal_reference} is not a file")
+            sig = ColourSignature.from_reference(over_reference, normal=normal_reference)
         if (rgb := _floats(over_colour, 3, "--over-colour")) is not None:
             sig = replace(sig, colour=tuple(int(c) for c in rgb))
         if over_fraction is not None:

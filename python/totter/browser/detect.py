@@ -74,31 +74,48 @@ class ColourSignature:
         image: Image.Image | str | Path,
         tolerance: int = 40,
         share: float = 0.6,
+        normal: Image.Image | str | Path | None = None,
     ) -> ColourSignature:
         """Learn the signature from a screenshot of the game-over screen.
 
-        The reference colour is the most common colour (in 16-level bins); the
-        threshold is ``share`` of that colour's share in the reference.
+        The reference colour is the most common colour of the game-over screen (in
+        16-level bins) or, given a screenshot of normal play, the colour whose share
+        grows the most from normal play to game over. The threshold is ``share`` of
+        the way from that colour's coverage in normal play (0 if not given) to its
+        coverage on the game-over screen.
 
         Args:
-            image: The screenshot (an image or a PNG path).
+            image: The game-over screenshot (an image or a PNG path).
             tolerance: Per-channel tolerance of the signature.
-            share: Fraction of the reference's coverage that must be seen to match.
+            share: Where between the two coverages the threshold goes.
+            normal: A screenshot of normal play, to tell the two apart better.
 
         Returns:
             The signature.
         """
-        img = Image.open(image) if isinstance(image, (str, Path)) else image
-        arr = _rgb_array(img)
-        bins = (arr // 16).reshape(-1, 3)
+        over = _rgb_array(_open(image))
+        bins = (over // 16).reshape(-1, 3)
         keys, counts = np.unique(bins, axis=0, return_counts=True)
-        top = keys[int(np.argmax(counts))]
+        score = counts / bins.shape[0]
+        base = None
+        if normal is not None:
+            base = _rgb_array(_open(normal))
+            nbins = (base // 16).reshape(-1, 3)
+            nkeys, ncounts = np.unique(nbins, axis=0, return_counts=True)
+            lookup = {tuple(k): c / nbins.shape[0] for k, c in zip(nkeys, ncounts, strict=True)}
+            score = score - np.array([lookup.get(tuple(k), 0.0) for k in keys])
+        top = keys[int(np.argmax(score))]
         inside = np.all(bins == top, axis=1)
-        colour = tuple(int(c) for c in np.round(arr.reshape(-1, 3)[inside].mean(axis=0)))
+        colour = tuple(int(c) for c in np.round(over.reshape(-1, 3)[inside].mean(axis=0)))
         probe = cls(colour=colour, tolerance=tolerance, min_fraction=1.0)  # type: ignore[arg-type]
-        covered = probe.fraction(arr)
+        covered = probe.fraction(over)
+        floor = probe.fraction(base) if base is not None else 0.0
         return cls(
             colour=colour,  # type: ignore[arg-type]
             tolerance=tolerance,
-            min_fraction=max(0.01, min(1.0, covered * share)),
+            min_fraction=max(0.01, min(1.0, floor + (covered - floor) * share)),
         )
+
+
+def _open(image: Image.Image | str | Path) -> Image.Image:
+    return Image.open(image) if isinstance(image, (str, Path)) else image
