@@ -2,8 +2,8 @@
 
 Usage::
 
-    python benchmarks/controllers.py [--seeds 5] [--evaluations 1000] [--pool 500]
-                                     [--arms open-loop,controller-ss,controller-cma]
+    python benchmarks/controllers.py [--seeds 5] [--first-seed 100] [--evaluations 1000]
+                                     [--pool 500] [--arms open-loop,controller-ss,controller-cma]
                                      [--threads N] [--json] [--quick]
 
 Every arm runs one GA trial per seed with the same budget: ``--evaluations`` evaluations of
@@ -19,9 +19,11 @@ counted, as in the paper, and the same for every arm), population 25, fitness = 
   individual);
 - ``mlp-cma``: the 8-unit tanh controller (``controller-mlp``) with CMA-ES.
 
-For each seed the script prints every arm's best distance in 45 game seconds (and its
-status), then per arm the median, mean and the number of seeds on which it beats
-``open-loop``, and the best 100 m time of any evaluation that finished. ``--json`` ends
+Seeds start at 100 by default: the controllers' defaults were chosen on seeds 0-2, so the
+default figures are on seeds that took no part in that choice. For each seed the script
+prints every arm's best distance in 45 game seconds (and its status), then per arm the
+median, mean and the number of seeds on which it beats ``open-loop``, and the best 100 m
+time of any evaluation that finished. ``--json`` ends
 stdout with one JSON line of the figures; ``--quick`` runs a tiny version (a smoke test:
 its figures mean nothing).
 """
@@ -112,7 +114,8 @@ def run_trial(
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--seeds", type=int, default=5, help="trials per arm (seeds 0..N-1)")
+    p.add_argument("--seeds", type=int, default=5, help="trials per arm")
+    p.add_argument("--first-seed", type=int, default=100, help="seeds first-seed, ... (100)")
     p.add_argument("--evaluations", type=int, default=1000, help="budget per trial")
     p.add_argument("--pool", type=int, default=500, help="seeding pool M (not counted)")
     p.add_argument("--population", type=int, default=25, help="population N")
@@ -137,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
         f"budget: {evals} evaluations of {max_updates / 30:g} game s + Seeding({pool}, {pop}) "
         f"over {seeding_updates / 30:g} s (not counted); fitness = distance; {seeds} seeds"
     )
-    for seed in range(seeds):
+    for seed in range(args.first_seed, args.first_seed + seeds):
         cells = []
         for arm in arms:
             t = run_trial(arm, seed, evals, pool, pop, args.threads, max_updates, seeding_updates)

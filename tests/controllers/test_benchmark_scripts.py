@@ -28,7 +28,7 @@ def run(script, *args):
 def test_controllers_benchmark_quick():
     pytest.importorskip("cma", reason="the cma-es arm needs the cma package (gym extra)")
     lines = run("controllers.py", "--quick", "--json", "--arms", "controller-ss,controller-cma")
-    assert any(line.startswith("seed 0:") for line in lines)
+    assert any(line.startswith("seed 100:") for line in lines)
     res = json.loads(lines[-1])
     assert res["quick"] is True
     assert set(res["arms"]) == {"open-loop", "controller-ss", "controller-cma"}

@@ -14,8 +14,11 @@ Genome layout (a plain list of floats; see the engine's ``policy`` module):
 - two-layer (``hidden = h``): ``W1`` (h x 85), ``b1`` (h), ``W2`` (4 x h), ``b2`` (4);
   ``z = b2 + W2 tanh(b1 + W1 x / sqrt(85)) / sqrt(h)``.
 
-Key k is held while ``z_k > 0``. Weights of unit size therefore give logits of unit size,
-so genes are drawn from N(0, 1) (the clock gene from N(0, 0.5)) and mutated on that scale.
+Key k is held while ``z_k > 0``; weights of unit size give logits of unit size. Defaults
+(chosen on seeds 0-2 of ``benchmarks/controllers.py``): a decision every 3 updates (100 ms);
+random genomes start near an open-loop oscillator with weak feedback: weights on the two clock
+inputs from N(0, 6), every other weight and bias from N(0, 0.3), the clock gene from
+N(0, 0.5). Evolution then tunes the rhythm and the feedback.
 
 :meth:`Controller.decode` returns the masks the controller actually produces in a run from
 spawn of ``horizon`` updates (1350 = 45 game seconds by default), cut at the update where the
@@ -60,6 +63,7 @@ class Controller(Representation):
         init_sd: Standard deviation of random weights.
         mutation_sd: Standard deviation of the ``"gaussian"`` mutation, per gene.
         cma_sigma0: Initial step size of the ``cma-es`` algorithm.
+        clock_init_sd: Standard deviation of random weights on the clock inputs.
 
     Attributes:
         real_valued: True: genomes are fixed-length real vectors (the GA uses the
@@ -79,11 +83,12 @@ class Controller(Representation):
     def __init__(
         self,
         hidden: int | None = None,
-        decision_interval: int = 1,
+        decision_interval: int = 3,
         horizon: int = DEFAULT_HORIZON,
-        init_sd: float = 1.0,
+        init_sd: float = 0.3,
         mutation_sd: float = 0.1,
         cma_sigma0: float = 0.5,
+        clock_init_sd: float = 6.0,
     ) -> None:
         hidden = self.default_hidden if hidden is None else hidden
         for what, v, low in (
@@ -106,6 +111,9 @@ class Controller(Representation):
         self.init_sd = float(init_sd)
         self.mutation_sd = float(mutation_sd)
         self.cma_sigma0 = float(cma_sigma0)
+        if isinstance(clock_init_sd, bool) or not 0 <= clock_init_sd < math.inf:
+            raise ValueError(f"controller clock_init_sd must be >= 0, got {clock_init_sd!r}")
+        self.clock_init_sd = float(clock_init_sd)
         self.length = n_params(self.hidden)
         self.min_length = self.max_length = self.length  # type: ignore[misc]
 
@@ -114,10 +122,22 @@ class Controller(Representation):
         """A weight drawn from N(0, init_sd)."""
         return float(rng.normal(0.0, self.init_sd))
 
+    def clock_weights(self) -> np.ndarray:
+        """Gene indices of the first layer's weights on the two clock inputs."""
+        rows = 4 if self.hidden == 0 else self.hidden
+        base = 1 + OBS_DIM * np.arange(rows)
+        return np.concatenate([base + OBS_DIM - 2, base + OBS_DIM - 1])
+
     def random(self, rng: np.random.Generator) -> Genome:
-        """A random controller: clock gene ~ N(0, 0.5), weights ~ N(0, init_sd)."""
+        """A random controller.
+
+        The clock gene is drawn from N(0, 0.5), the weights on the clock inputs from
+        N(0, clock_init_sd) and every other gene from N(0, init_sd).
+        """
         genes = rng.normal(0.0, self.init_sd, size=self.length)
         genes[0] = rng.normal(0.0, 0.5)
+        idx = self.clock_weights()
+        genes[idx] = rng.normal(0.0, self.clock_init_sd, size=idx.size)
         return [float(x) for x in genes]
 
     def letter(self, gene: Any) -> str:
