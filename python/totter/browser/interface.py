@@ -386,9 +386,16 @@ class BrowserPlayer:
             intro: Masks played once before the loop.
 
         Returns:
-            The run's outcome. Problems reading the page come back as
+            The run's outcome. Problems with the browser or the page come back as
             ``status="error"`` with the reason, never as an exception.
+
+        Raises:
+            ValueError: For a bad ``max_updates`` or an empty schedule.
         """
+        if isinstance(max_updates, bool) or not isinstance(max_updates, (int, np.integer)):
+            raise ValueError(f"max_updates must be an integer, got {max_updates!r}")
+        if max_updates < 1:
+            raise ValueError(f"max_updates must be at least 1, got {max_updates}")
         self._max_updates = int(max_updates)
         masks = unroll(loop, max_updates, intro)
         plan = key_plan(masks, max_updates, self.min_key_gap)
