@@ -168,7 +168,9 @@ class PlaySession:
             return self._error(str(exc), now)
         self.accepted += 1
         if msg["type"] == "keys":
-            self.mask = msg["mask"]
+            if msg["mask"] != self.mask:
+                self.mask = msg["mask"]
+                self._dirty = True  # the page shows the keys held
         elif msg["type"] == "start":
             if not self.started:
                 self.started = True

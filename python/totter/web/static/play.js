@@ -6,6 +6,7 @@
   const ctx = canvas.getContext("2d");
   const statusEl = document.getElementById("status");
   const connEl = document.getElementById("conn");
+  const keysEl = document.getElementById("keys");
   const KEYS = { KeyQ: 8, KeyW: 4, KeyO: 2, KeyP: 1 };
   const BY_LETTER = { q: 8, w: 4, o: 2, p: 1 };
   let world = null;
@@ -53,6 +54,9 @@
           statusEl.textContent = `Finished: ${end.d.toFixed(1)} metres in ${end.t.toFixed(1)} seconds`;
         } else statusEl.textContent = "";
       }
+      [8, 4, 2, 1].forEach((bit, k) => {
+        keysEl.children[k].classList.toggle("on", (msg.mask & bit) !== 0);
+      });
       b.updates = String(msg.u);
       b.distance = msg.d.toFixed(1);
       b.started = String(msg.started);
