@@ -54,6 +54,8 @@ def one_line_error(result):
 @pytest.mark.parametrize(
     "command",
     [
+        [],
+        ["experiment"],
         ["evolve"],
         ["experiment", "run"],
         ["experiment", "resume"],

@@ -30,12 +30,23 @@ from totter.experiments.config import (
 from totter.experiments.store import StoreError
 from totter.web.cli import serve
 
+
+def _epilog(*lines: str) -> str:
+    body = "\n\n".join(f"  [bold]$[/bold] {line}" for line in lines)
+    return f"[bold]Examples[/bold]\n\n{body}"
+
+
 err = Console(stderr=True, highlight=False, soft_wrap=True)
 out = Console(highlight=False)
 
 app = typer.Typer(
     name="totter",
     help="Evolve QWOP gaits with genetic algorithms on a native QWOP simulator.",
+    epilog=_epilog(
+        "totter evolve --representation keystroke --evaluations 1000 --out best.json",
+        "totter replay best.json --gif run.gif",
+        "totter experiment run paper --dir runs/paper && totter report runs/paper",
+    ),
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -43,6 +54,11 @@ app = typer.Typer(
 )
 experiment_app = typer.Typer(
     help="Run, resume and list studies (named arms x trials from TOML).",
+    epilog=_epilog(
+        "totter experiment list paper",
+        "totter experiment run paper --trials 5 --dir runs/paper",
+        "totter experiment resume runs/paper",
+    ),
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     rich_markup_mode="rich",
@@ -78,11 +94,6 @@ def _one_line(exc: BaseException) -> str:
     if isinstance(exc, FileNotFoundError) and exc.filename and exc.strerror:
         text = f"{exc.strerror}: {exc.filename}"
     return " ".join(text.split())
-
-
-def _epilog(*lines: str) -> str:
-    body = "\n\n".join(f"  [bold]$[/bold] {line}" for line in lines)
-    return f"[bold]Examples[/bold]\n\n{body}"
 
 
 def _print_json(obj: dict[str, Any]) -> None:
