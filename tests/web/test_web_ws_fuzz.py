@@ -215,3 +215,19 @@ def test_cross_origin_pages_cannot_open_sessions(server, stack):
         connect(ws_url(server), origin=f"http://{server.host}:{server.port}", open_timeout=10)
     )
     assert json.loads(ws.recv(timeout=10))["type"] == "hello"
+
+
+def test_sessions_beyond_the_limit_are_refused(monkeypatch, stack):
+    from websockets.exceptions import InvalidStatus
+
+    import totter.web.app as web_app
+    from totter.web.server import ServerThread
+
+    monkeypatch.setattr(web_app, "MAX_SESSIONS", 3)
+    srv = stack.enter_context(ServerThread())
+    for _ in range(3):
+        open_session(srv, stack)
+    with pytest.raises((InvalidStatus, ConnectionClosed)):
+        extra = stack.enter_context(connect(ws_url(srv), open_timeout=10))
+        extra.recv(timeout=5)
+    check_alive(srv)
