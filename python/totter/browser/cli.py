@@ -149,7 +149,7 @@ def play_in_browser(
             run = player.play(g.schedule, limit, intro=g.intro)
     except typer.Exit:
         raise
-    except RuntimeError as exc:  # no Chromium, no Playwright, page not loading
+    except (RuntimeError, ValueError, OSError) as exc:  # no Chromium, bad option or image
         raise _fail(str(exc)) from None
     finally:
         if server is not None:
