@@ -467,7 +467,7 @@ def _table_rows(exp: ExperimentStats, paper: bool) -> list[dict[str, Any]]:
             "sigma_MBF": _fmt(a.sigma_mbf),
             "MBF 95% CI": f"[{_fmt(lo)}, {_fmt(hi)}]",
             "initial best": _fmt(float(np.mean(a.initial_best)) if a.trials else math.nan),
-            "best distance (m)": _fmt(a.best_distance),
+            "best gait's distance (m)": _fmt(a.best_distance),
             "its game s": _fmt(a.best_game_seconds, 1),
             "standing at limit": _fmt(a.standing * 100, 0) + " %" if a.trials else "n/a",
             "finished": _fmt(a.finished * 100, 0) + " %" if a.trials else "n/a",
@@ -552,6 +552,9 @@ def markdown(
         diff = differences_text(report)
         if diff:
             out += ["", "## Where our figures differ from the paper's tables", "", diff]
+            note = differences_note(report)
+            if note:
+                out += [note]
     if gaits:
         out += ["", "## Best gaits (replay with `totter replay FILE --gif run.gif`)", ""]
         out += [f"- {arm}: `{name}`" for arm, name in gaits.items()]
@@ -593,6 +596,38 @@ def differences_text(report: RunReport) -> str:
                     f"{abs(gap):.2f}); initial-population best {_fmt(init)} here"
                 )
     return "\n".join(lines) + ("\n" if lines else "")
+
+
+def differences_note(report: RunReport) -> str:
+    """A paragraph reading the differences with the run's own figures (paper study only)."""
+    rnd = [
+        a
+        for e in report.experiments
+        for a in e.arms
+        if a.label in ("Random", "SS-R", "Gen-R", "Cell-R") and a.trials
+    ]
+    pools = report.random_gaits
+    n = sum(g["n"] for g in pools.values())
+    if not rnd or n == 0:
+        return ""
+    up = sum(g["n"] * (1 - g["fallen"]) for g in pools.values()) / n
+    one = sum(g["n"] * g["reach_1m"] for g in pools.values()) / n
+    init = float(np.mean([np.mean(a.initial_best) for a in rnd]))
+    final = float(np.mean([a.mbf for a in rnd]))
+    return (
+        "\nReading the differences. In the paper, random and weakly seeded populations "
+        "never got past about 1 m (MBF near 1), and seeding with M = 500 was what made "
+        f"evolution start. Here the randomly initialised arms start from an initial best of "
+        f"{init:.2f} on average and end at {final:.2f}: in this simulation "
+        f"{100 * up:.0f} % of random gaits are still up after 20 s and {100 * one:.0f} % "
+        "reach 1 m, and a gait that shuffles past 10 m within the 45 s limit collects the "
+        "speed bonus (fitness at least 23.3), so selection has a foothold from the first "
+        "generation whatever the initialisation. The paper's evaluations were also real-time "
+        "browser runs, whose outcome for one gait may vary from run to run, while every "
+        "evaluation here is deterministic; that may let weak signals be selected here that "
+        "noise hid there. Five trials per arm are few: read the Welch p-values before the "
+        "orderings.\n"
+    )
 
 
 def findings_text(findings: list[Finding]) -> str:
