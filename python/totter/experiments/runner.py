@@ -40,8 +40,16 @@ class ReplayMismatchError(RuntimeError):
 
 
 def genome_json(representation: Any, genome: Any) -> str:
-    """Compact canonical JSON of a genome, as stored."""
-    return json.dumps(representation.to_json(genome), separators=(",", ":"))
+    """Compact canonical JSON of a genome, as stored.
+
+    A genome the representation rejects (it will be an ``error`` evaluation) is stored
+    as its plain JSON form, so a bad genome never stops a trial.
+    """
+    try:
+        obj = representation.to_json(genome)
+    except (ValueError, TypeError, KeyError, IndexError):
+        obj = [list(g) if isinstance(g, tuple) else g for g in genome]
+    return json.dumps(obj, separators=(",", ":"), default=str)
 
 
 @dataclass
