@@ -35,7 +35,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     if reason is None:
         return
     for item in items:
-        if "browser" in item.keywords and HERE in Path(item.fspath).parents:
+        if item.get_closest_marker("browser") and HERE in Path(item.fspath).parents:
             item.add_marker(pytest.mark.skip(reason=reason))
 
 
