@@ -26,6 +26,11 @@ game ends; a gait file of a controller therefore holds a ``schedule`` any tool c
 (for ``horizon`` updates; past that, a looped replay is open loop and no longer the
 controller).
 
+The options (hidden units, decision interval, horizon) are not stored in a genome or gait
+file: a registry name stands for one set of them, so changing a default changes what stored
+genomes decode to (``load_gait`` then reports a schedule mismatch). Register a new name
+instead.
+
 Genomes are fixed-length real vectors, so the GA operators for them are the real-valued ones
 (``"blend"`` and ``"two-point"`` crossover, ``"gaussian"`` mutation); the length-changing
 operators of the paper do not apply.
