@@ -21,7 +21,9 @@ counted, as in the paper, and the same for every arm), population 25, fitness = 
 
 Seeds start at 100 by default: the controllers' defaults were chosen on seeds 0-2, so the
 default figures are on seeds that took no part in that choice. For each seed the script
-prints every arm's best distance in 45 game seconds (and its status), then per arm the
+prints every arm's best distance in 45 game seconds (and its status; for a controller also
+the distance of the same controller with its feedback cut, "clock only": every weight on a
+body-state input set to 0, leaving the rhythm), then per arm the
 median, mean and the number of seeds on which it beats ``open-loop``, and the best 100 m
 time of any evaluation that finished. ``--json`` ends
 stdout with one JSON line of the figures; ``--quick`` runs a tiny version (a smoke test:
@@ -60,6 +62,7 @@ class Trial:
     evaluations: int
     seconds: float
     finish_times: list[float] = field(default_factory=list)
+    clock_only_distance: float | None = None
 
 
 def run_trial(
@@ -90,16 +93,26 @@ def run_trial(
     finishes: list[float] = []
     best: list[Any] = [None]
 
-    def on_eval(_i: int, _g: Any, e: Any) -> None:
+    best_genome: list[Any] = [None]
+
+    def on_eval(_i: int, g: Any, e: Any) -> None:
         if e.status == "finished":
             finishes.append(float(e.game_seconds))
         if best[0] is None or e.fitness > best[0].fitness:
             best[0] = e
+            best_genome[0] = g
 
     t0 = time.perf_counter()
     ga.run(ev, on_evaluation=on_eval)
     wall = time.perf_counter() - t0
     b = best[0]
+    clock_only = None
+    if getattr(ev.representation, "real_valued", False):
+        # Ablation: the best controller with its feedback cut (only the clock gene, the
+        # weights on the clock inputs, the biases and any later layer kept).
+        clock_only = float(
+            ev.evaluate([clock_only_genome(ev.representation, best_genome[0])])[0].distance
+        )
     return Trial(
         arm=arm,
         seed=seed,
@@ -109,7 +122,18 @@ def run_trial(
         evaluations=evaluations,
         seconds=wall,
         finish_times=sorted(finishes),
+        clock_only_distance=clock_only,
     )
+
+
+def clock_only_genome(rep: Any, genome: list[float]) -> list[float]:
+    """``genome`` with every first-layer weight on a body-state input set to 0."""
+    g = np.asarray(genome, dtype=np.float64).copy()
+    rows = 4 if rep.hidden == 0 else rep.hidden
+    d = 85
+    for r in range(rows):
+        g[1 + r * d : 1 + r * d + d - 2] = 0.0
+    return [float(x) for x in g]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -145,7 +169,14 @@ def main(argv: list[str] | None = None) -> int:
         for arm in arms:
             t = run_trial(arm, seed, evals, pool, pop, args.threads, max_updates, seeding_updates)
             trials[arm].append(t)
-            cells.append(f"{arm} {t.best_distance:6.1f} m ({t.best_status}, {t.seconds:.0f} s)")
+            abl = (
+                ""
+                if t.clock_only_distance is None
+                else f", clock only {t.clock_only_distance:.1f} m"
+            )
+            cells.append(
+                f"{arm} {t.best_distance:6.1f} m ({t.best_status}{abl}, {t.seconds:.0f} s)"
+            )
         print(f"seed {seed}: " + " | ".join(cells), flush=True)
     base = [t.best_distance for t in trials["open-loop"]]
     summary: dict[str, Any] = {}
@@ -165,9 +196,13 @@ def main(argv: list[str] | None = None) -> int:
             "seeds": len(d),
             "best_100m_seconds": None if math.isnan(best_time) else best_time,
             "distances": [float(x) for x in d],
+            "clock_only_distances": [t.clock_only_distance for t in trials[arm]],
         }
         vs = "" if arm == "open-loop" else f"; beats open-loop on {wins}/{len(d)} seeds"
         fin = "" if math.isnan(best_time) else f"; best 100 m time {best_time:.2f} game s"
+        abl = [t.clock_only_distance for t in trials[arm] if t.clock_only_distance is not None]
+        if abl:
+            fin += f"; clock only: median {np.median(abl):.1f} m"
         print(
             f"{arm:<15} median {np.median(d):6.1f} m, mean {np.mean(d):6.1f} m, "
             f"range {np.min(d):.1f}-{np.max(d):.1f} m{vs}{fin}"
