@@ -84,6 +84,10 @@ pub struct Body {
     /// The fixture's tight (swept) bounds and its broad-phase fat bounds.
     pub aabb: Aabb,
     pub fat_aabb: Aabb,
+    /// Tight bounds at the end of the last step, and the transform they
+    /// were computed at (reused as the next step's start bounds).
+    pub end_aabb: Aabb,
+    pub end_aabb_xf: Transform,
 }
 
 impl Body {
@@ -130,6 +134,8 @@ impl Body {
             island: false,
             aabb,
             fat_aabb: aabb,
+            end_aabb: aabb,
+            end_aabb_xf: xf,
         }
     }
 

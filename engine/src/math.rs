@@ -110,6 +110,17 @@ impl Transform {
         }
     }
 
+    /// Whether two transforms are the same to the bit (so anything computed
+    /// from one equals, bit for bit, the same thing computed from the other).
+    #[inline]
+    pub fn same_bits(&self, o: &Transform) -> bool {
+        let a = [
+            self.p.x, self.p.y, self.r.c1x, self.r.c1y, self.r.c2x, self.r.c2y,
+        ];
+        let b = [o.p.x, o.p.y, o.r.c1x, o.r.c1y, o.r.c2x, o.r.c2y];
+        a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
     /// `R^T * (v - p)`.
     #[inline]
     pub fn apply_inv(&self, v: Vec2) -> Vec2 {

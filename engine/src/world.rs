@@ -51,6 +51,8 @@ pub struct World {
     next_seq: u64,
     move_buffer: Vec<usize>,
     tree: DynamicTree,
+    /// The joints of each body, newest first.
+    joint_edges: Vec<Vec<usize>>,
     /// Proxy (tree leaf) of each body.
     proxies: Vec<usize>,
     query_out: Vec<usize>,
@@ -77,6 +79,7 @@ impl World {
             next_seq: 0,
             move_buffer: Vec::new(),
             tree: DynamicTree::new(),
+            joint_edges: Vec::new(),
             proxies: Vec::new(),
             query_out: Vec::new(),
             inv_dt0: 0.0,
@@ -130,8 +133,16 @@ impl World {
     }
 
     pub fn add_joint(&mut self, j: RevoluteJoint) -> usize {
+        let id = self.joints.len();
+        // Each body's joint list runs newest first, as the game's engine links it.
+        for body in [j.a, j.b] {
+            if self.joint_edges.len() <= body {
+                self.joint_edges.resize(body + 1, Vec::new());
+            }
+            self.joint_edges[body].insert(0, id);
+        }
         self.joints.push(j);
-        self.joints.len() - 1
+        id
     }
 
     fn move_proxy(&mut self, id: usize, displacement: Vec2) {
@@ -182,11 +193,11 @@ impl World {
         if !ba.filter.collides(&bb.filter) {
             return;
         }
-        if self
-            .joints
-            .iter()
-            .any(|j| (j.a == a && j.b == b) || (j.a == b && j.b == a))
-        {
+        if self.joint_edges.get(a).is_some_and(|edges| {
+            edges
+                .iter()
+                .any(|&ji| self.joints[ji].a == b || self.joints[ji].b == b)
+        }) {
             return;
         }
         if self.contact_index(a, b).is_some() {
@@ -328,11 +339,10 @@ impl World {
                     self.bodies[other].island = true;
                 }
                 // Joints of this body, newest first.
-                for ji in (0..self.joints.len()).rev() {
+                let n_edges = self.joint_edges.get(bi).map_or(0, Vec::len);
+                for e in 0..n_edges {
+                    let ji = self.joint_edges[bi][e];
                     let j = &self.joints[ji];
-                    if j.a != bi && j.b != bi {
-                        continue;
-                    }
                     if j.island {
                         continue;
                     }
@@ -361,10 +371,20 @@ impl World {
                 continue;
             }
             let xf1 = crate::math::Transform { p: b.c0, r: b.r0 };
-            let a1 = b.shape.aabb(&xf1);
+            // The bounds at the start pose were the end bounds of the last
+            // step (or teleport) unless the body has moved in between.
+            let a1 = if b.end_aabb_xf.same_bits(&xf1) {
+                b.end_aabb
+            } else {
+                b.shape.aabb(&xf1)
+            };
             let a2 = b.shape.aabb(&b.xf);
+            let xf2 = b.xf;
             let displacement = Vec2::new(b.xf.p.x - xf1.p.x, b.xf.p.y - xf1.p.y);
-            self.bodies[id].aabb = a1.union(&a2);
+            let bm = &mut self.bodies[id];
+            bm.aabb = a1.union(&a2);
+            bm.end_aabb = a2;
+            bm.end_aabb_xf = xf2;
             self.move_proxy(id, displacement);
         }
         self.find_new_contacts();
