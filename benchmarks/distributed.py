@@ -15,10 +15,12 @@ each run until it ends or 1350 updates (45 game seconds).
   thread each, with the default (automatic) batch size. Cluster start-up is timed
   separately and not counted.
 
-Both runs must give identical evaluations (checked). ``overhead ratio`` = dask wall time /
-local wall time on the same cores (1.00 = no overhead). To size batches, the same cluster
-also runs a prefix of the pool at a few fixed batch sizes, and measures the round trip of
-an empty task. ``--quick`` is a smoke run on 600 gaits; its timings mean little.
+The pool is split into ``--rounds`` (default 4) parts; each part runs on both sides, the
+side going first alternating, so that load from other processes on a shared machine falls
+on both alike. Both must give identical evaluations (checked). ``overhead ratio`` = dask
+wall time / local wall time on the same cores (1.00 = no overhead). To size batches, the
+same cluster also runs a prefix of the pool at a few fixed batch sizes, and measures the
+round trip of an empty task. ``--quick`` is a smoke run on 600 gaits; its timings mean little.
 ``--json`` ends stdout with one JSON line of the figures.
 """
 
@@ -74,6 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="local cluster worker processes")
     ap.add_argument("--quick", action="store_true", help="smoke run (600 gaits)")
     ap.add_argument("--json", action="store_true", help="end with one JSON line")
+    ap.add_argument("--rounds", type=int, default=4, help="alternating local/dask rounds")
     args = ap.parse_args(argv)
     n = 600 if args.quick else args.gaits
     if n < 1 or args.workers < 1:
@@ -88,25 +91,39 @@ def main(argv: list[str] | None = None) -> int:
     engine = EngineEvaluator("bitmask", threads=None)
     engine.evaluate(pool[:8])  # warm up, as the cluster is warmed up below
     t0 = time.perf_counter()
-    local = engine.evaluate(pool)
-    t_local = time.perf_counter() - t0
-    updates = sum(e.updates for e in local)
-    print(f"local threads ({cpus}):        {n / t_local:8,.0f} evaluations/s  ({t_local:.1f} s)")
-
-    t0 = time.perf_counter()
     cluster, client = start_local_cluster(args.workers, threads_per_worker=1)
     t_start = time.perf_counter() - t0
     try:
         ev = DaskEvaluator("bitmask", client=client, threads=1)
         ev.evaluate(pool[:8])  # warm the workers (imports)
         slots = sum(client.nthreads().values())
-        t0 = time.perf_counter()
-        remote = ev.evaluate(pool)
-        t_dask = time.perf_counter() - t0
-        batch = auto_batch_size(n, slots)
+        # Rounds alternate which side goes first, so that load from other processes on a
+        # shared machine falls on both sides alike.
+        rounds = max(1, min(args.rounds, n))
+        bounds = np.linspace(0, n, rounds + 1).astype(int)
+        local: list = []
+        remote: list = []
+        t_local = t_dask = 0.0
+        for r in range(rounds):
+            part = pool[bounds[r] : bounds[r + 1]]
+            for side in ("local", "dask") if r % 2 == 0 else ("dask", "local"):
+                t0 = time.perf_counter()
+                if side == "local":
+                    local += engine.evaluate(part)
+                    t_local += time.perf_counter() - t0
+                else:
+                    remote += ev.evaluate(part)
+                    t_dask += time.perf_counter() - t0
+        updates = sum(e.updates for e in local)
+        batch = auto_batch_size(int(bounds[1] - bounds[0]), slots)
+        print(
+            f"local threads ({cpus}):             {n / t_local:8,.0f} evaluations/s  "
+            f"({t_local:.1f} s)"
+        )
         print(
             f"dask {args.workers}-worker local cluster: {n / t_dask:8,.0f} evaluations/s  "
-            f"({t_dask:.1f} s; batch {batch}, {-(-n // batch)} tasks; start-up {t_start:.1f} s)"
+            f"({t_dask:.1f} s; {rounds} rounds, batch {batch}, {ev.tasks - 1} tasks; "
+            f"start-up {t_start:.1f} s)"
         )
         identical = remote == local
         print(f"identical results: {'yes' if identical else 'NO'}")
@@ -120,8 +137,8 @@ def main(argv: list[str] | None = None) -> int:
             f"worker thread, so a {batch}-gait task carries ~{batch * per_gait:.2f} s of work"
         )
         sweep: dict[str, float] = {}
-        prefix = pool[: min(n, 300 if args.quick else 2000)]
-        for size in (8, 32, 128, 512):
+        prefix = pool[: min(n, 300 if args.quick else 1500)]
+        for size in (8, 64, 256):
             sized = DaskEvaluator("bitmask", client=client, threads=1, batch_size=size)
             t0 = time.perf_counter()
             sized.evaluate(prefix)
@@ -147,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
                     "dask_evaluations_per_second": n / t_dask,
                     "overhead_ratio": ratio,
                     "identical": identical,
+                    "rounds": rounds,
                     "batch_size": batch,
                     "task_round_trip_ms": rt * 1e3,
                     "cluster_start_seconds": t_start,

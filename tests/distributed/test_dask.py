@@ -17,8 +17,10 @@ from totter.distributed import (
     DaskNotInstalledError,
     SchedulerUnreachableError,
     auto_batch_size,
+    auto_chunks,
     check_address,
     require_distributed,
+    split_evenly,
 )
 from totter.evaluation import EngineEvaluator, Evaluator
 from totter.fitness import WORST_FITNESS
@@ -41,10 +43,20 @@ def test_addresses():
 
 
 def test_auto_batch_size_bounds():
-    assert auto_batch_size(10, 2) == 10
-    assert auto_batch_size(20_000, 2) == 512
-    assert auto_batch_size(1_000, 2) == 125
-    assert auto_batch_size(300, 64) == 64
+    assert auto_batch_size(10, 2) == 10  # one small task
+    assert auto_batch_size(100, 2) == 50  # one task per worker thread
+    assert auto_batch_size(150, 2) == 38  # 4 equal chunks
+    assert auto_batch_size(1_000, 2) == 125  # 4 chunks per thread
+    assert auto_batch_size(20_000, 2) == 250  # at most 256: 80 chunks (a multiple of 2)
+    assert auto_batch_size(300, 64) == 34  # at least 32 per task: 9 tasks, not 64 tiny ones
+    for n in (1, 7, 32, 33, 65, 999, 4_321, 100_000):
+        for slots in (1, 2, 3, 16):
+            parts = split_evenly(list(range(n)), auto_chunks(n, slots))
+            assert [x for part in parts for x in part] == list(range(n))
+            sizes = {len(part) for part in parts}
+            assert max(sizes) - min(sizes) <= 1
+            assert min(n, 32) <= min(sizes) and max(sizes) <= 256
+            assert len(parts) <= slots or len(parts) % slots == 0
 
 
 distributed = pytest.importorskip(

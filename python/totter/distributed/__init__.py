@@ -26,7 +26,9 @@ from totter.distributed.evaluator import (
     DistributedEvaluationError,
     WorkerMismatchError,
     auto_batch_size,
+    auto_chunks,
     evaluate_chunk,
+    split_evenly,
 )
 
 __all__ = [
@@ -38,10 +40,12 @@ __all__ = [
     "SchedulerUnreachableError",
     "WorkerMismatchError",
     "auto_batch_size",
+    "auto_chunks",
     "check_address",
     "connect",
     "dask_client",
     "evaluate_chunk",
     "require_distributed",
+    "split_evenly",
     "start_local_cluster",
 ]

@@ -44,9 +44,9 @@ from totter.game import GAME_VERSION
 log = logging.getLogger(__name__)
 
 #: Smallest chunk the automatic batching makes (genomes per task).
-MIN_BATCH = 64
+MIN_BATCH = 32
 #: Largest chunk the automatic batching makes (genomes per task).
-MAX_BATCH = 512
+MAX_BATCH = 256
 #: Chunks per worker thread the automatic batching aims for (for load balance).
 CHUNKS_PER_SLOT = 4
 
@@ -72,13 +72,16 @@ def check_game_version(expected: str | None) -> None:
         )
 
 
-def auto_batch_size(n: int, slots: int) -> int:
-    """Genomes per task for a batch of ``n`` on ``slots`` worker threads.
+def auto_chunks(n: int, slots: int) -> int:
+    """How many tasks to split a batch of ``n`` genomes into, on ``slots`` worker threads.
 
     About :data:`CHUNKS_PER_SLOT` chunks per worker thread, so that a slow chunk or a
-    lost worker does not leave the others idle, but never fewer than :data:`MIN_BATCH`
-    genomes per chunk (a random gait takes about 3 ms, so a 64-genome task carries
-    ~0.2 s of work against ~2 ms of Dask overhead) nor more than :data:`MAX_BATCH`.
+    lost worker does not leave the others idle; but at least :data:`MIN_BATCH` genomes
+    per chunk (unless the batch is smaller): a random gait takes about 3 ms on one core,
+    so a 32-genome task carries ~0.1 s of work against a few ms of Dask round trip; and
+    at most :data:`MAX_BATCH`. When there are more chunks than worker threads, their
+    number is made a multiple of the threads where the bounds allow (the chunks are split
+    evenly), so that the last wave of tasks keeps every thread busy.
 
     Args:
         n: Genomes in the batch.
@@ -86,8 +89,31 @@ def auto_batch_size(n: int, slots: int) -> int:
     """
     if n <= 0:
         return 1
-    per = math.ceil(n / (CHUNKS_PER_SLOT * max(1, slots)))
-    return max(1, min(n, max(MIN_BATCH, min(MAX_BATCH, per))))
+    slots = max(1, slots)
+    fewest = math.ceil(n / MAX_BATCH)
+    most = max(1, n // MIN_BATCH)
+    chunks = min(most, max(fewest, CHUNKS_PER_SLOT * slots))
+    if chunks > slots and chunks % slots:
+        up = slots * math.ceil(chunks / slots)
+        down = slots * (chunks // slots)
+        chunks = up if up <= most else down if down >= fewest else chunks
+    return chunks
+
+
+def auto_batch_size(n: int, slots: int) -> int:
+    """The largest chunk :func:`auto_chunks` makes (chunks differ by at most one genome)."""
+    return math.ceil(max(n, 1) / auto_chunks(n, slots))
+
+
+def split_evenly(items: Sequence[Any], k: int) -> list[list[Any]]:
+    """``items`` in ``k`` consecutive parts whose sizes differ by at most one."""
+    base, extra = divmod(len(items), k)
+    out, start = [], 0
+    for i in range(k):
+        end = start + base + (1 if i < extra else 0)
+        out.append(list(items[start:end]))
+        start = end
+    return [part for part in out if part]
 
 
 def _representation_spec(rep: Representation) -> str | Representation:
@@ -176,7 +202,8 @@ class DaskEvaluator:
             evaluator then owns the client; close it with :meth:`close`). With neither,
             the current Dask client is used (``distributed.get_client()``, which also
             works inside a Dask task).
-        batch_size: Genomes per task; ``None`` chooses with :func:`auto_batch_size`.
+        batch_size: Genomes per task; ``None`` splits each batch evenly into
+            :func:`auto_chunks` tasks.
         threads: Native threads per ``rollout`` on a worker (``None``: all its cores; use
             1 when each worker process has one task thread per core). Results do not
             depend on it.
@@ -251,8 +278,11 @@ class DaskEvaluator:
         genomes = list(genomes)
         if not genomes:
             return []
-        size = self.batch_size or auto_batch_size(len(genomes), worker_slots(self.client))
-        chunks = [genomes[i : i + size] for i in range(0, len(genomes), size)]
+        if self.batch_size is None:
+            chunks = split_evenly(genomes, auto_chunks(len(genomes), worker_slots(self.client)))
+        else:
+            size = self.batch_size
+            chunks = [genomes[i : i + size] for i in range(0, len(genomes), size)]
         futures = self._submit(chunks)
         out: list[Evaluation] = []
         try:
