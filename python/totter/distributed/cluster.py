@@ -127,18 +127,23 @@ def start_local_cluster(
     for name, value in (("n_workers", n_workers), ("threads_per_worker", threads_per_worker)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    cluster = distributed.LocalCluster(
-        n_workers=n_workers,
-        threads_per_worker=threads_per_worker,
-        processes=True,
-        host=LOCAL_HOST,
-        scheduler_port=0,
-        dashboard_address=f"{LOCAL_HOST}:0",
-        worker_dashboard_address=None,
-        protocol="tcp://",
-        memory_limit=memory_limit,
-        silence_logs=logging.ERROR,
-    )
+    import dask
+
+    # The workers' statistical profiler samples every 10 ms; it costs a few per cent of
+    # a core that a rollout could use (measured), and nobody reads it here.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = distributed.LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=threads_per_worker,
+            processes=True,
+            host=LOCAL_HOST,
+            scheduler_port=0,
+            dashboard_address=f"{LOCAL_HOST}:0",
+            worker_dashboard_address=None,
+            protocol="tcp://",
+            memory_limit=memory_limit,
+            silence_logs=logging.ERROR,
+        )
     try:
         client = distributed.Client(cluster, set_as_default=False)
     except BaseException:
