@@ -32,8 +32,11 @@ from pathlib import Path
 import numpy as np
 
 
-def engine_rate(run_dir: Path, sample: int, seed: int = 0) -> tuple[float, int]:
+def engine_rate(run_dir: Path, sample: int, seed: int = 0) -> tuple[float, float, int]:
     """Evaluations/s of the engine alone on a sample of the run's stored evaluations.
+
+    Returns (evaluations per wall second on all threads, evaluations per CPU second on one
+    thread, sample size); the CPU figure does not depend on what else the machine runs.
 
     The sample is drawn from both phases in proportion (budget evaluations run with the
     trial's limit, seeding ones with the seeding limit), so the workload matches the study's.
@@ -65,7 +68,12 @@ def engine_rate(run_dir: Path, sample: int, seed: int = 0) -> tuple[float, int]:
     for (rep, limit), genomes in batches.items():
         EngineEvaluator(rep, max_updates=limit, threads=None).evaluate(genomes)
         n += len(genomes)
-    return n / (time.perf_counter() - t0), n
+    wall_rate = n / (time.perf_counter() - t0)
+    c0 = time.process_time()
+    for (rep, limit), genomes in batches.items():
+        EngineEvaluator(rep, max_updates=limit, threads=1).evaluate(genomes)
+    cpu_rate = n / (time.process_time() - c0)
+    return wall_rate, cpu_rate, n
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -106,8 +114,10 @@ def main(argv: list[str] | None = None) -> int:
             for t in trials
         )
     study_rate = outcome.evaluations / wall
-    eng_rate, n_sample = engine_rate(run_dir, args.sample)
+    eng_rate, eng_cpu_rate, n_sample = engine_rate(run_dir, args.sample)
     ratio = study_rate / eng_rate
+    study_cpu_rate = outcome.evaluations / cpu if cpu > 0 else float("nan")
+    cpu_ratio = study_cpu_rate / eng_cpu_rate
     print(
         f"paper study: {len(study.experiments)} experiments, {len(study.used_arms())} distinct "
         f"arms x {study.trials} trials = {outcome.total} trials on {workers} workers"
@@ -126,6 +136,10 @@ def main(argv: list[str] | None = None) -> int:
         "evaluations re-run, one batched rollout per representation and limit, all threads)"
     )
     print(f"ratio study / engine alone: {ratio:.2f}")
+    print(
+        f"per CPU second (independent of other load): study {study_cpu_rate:,.0f} "
+        f"evaluations, engine alone {eng_cpu_rate:,.0f}; ratio {cpu_ratio:.2f}"
+    )
     if args.json:
         print(
             json.dumps(
@@ -139,6 +153,9 @@ def main(argv: list[str] | None = None) -> int:
                     "evaluations_per_second": round(study_rate, 1),
                     "engine_evaluations_per_second": round(eng_rate, 1),
                     "ratio": round(ratio, 3),
+                    "study_evaluations_per_cpu_second": round(study_cpu_rate, 1),
+                    "engine_evaluations_per_cpu_second": round(eng_cpu_rate, 1),
+                    "cpu_ratio": round(cpu_ratio, 3),
                     "workers": workers,
                     "quick": bool(args.quick),
                 }
