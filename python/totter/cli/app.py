@@ -524,7 +524,7 @@ def experiment_list(
     epilog=_epilog(
         "totter report runs/paper-20240101-120000",
         "totter report runs/quick --json",
-        "totter report runs/quick --out /tmp/quick-report",
+        "totter report runs/quick --out reports/quick",
     )
 )
 def report(
