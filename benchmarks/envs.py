@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/envs.py [--json] [--quick] [--steps N] [--envs 16,64]
+    python benchmarks/envs.py [--json] [--quick] [--steps N] [--envs 16,64,256]
 
 Workloads, all in the same run, all with random actions drawn up front (a seeded
 ``numpy.random.Generator``; sub-environments reset when their episode ends, so falls and
@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true", help="end with one JSON line")
     p.add_argument("--quick", action="store_true", help="tiny run (smoke test)")
     p.add_argument("--steps", type=int, default=3000, help="steps per workload (single)")
-    p.add_argument("--envs", default="16,64", help="vector sizes, comma-separated")
+    p.add_argument("--envs", default="16,64,256", help="vector sizes, comma-separated")
     args = p.parse_args(argv)
     steps = 200 if args.quick else args.steps
     sizes = [4] if args.quick else [int(s) for s in args.envs.split(",")]

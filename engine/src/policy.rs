@@ -53,6 +53,9 @@ pub const OUTPUT_KEYS: [u8; 4] = [KEY_Q, KEY_W, KEY_O, KEY_P];
 /// Clock period of a clock gene of 0, in updates (one game second).
 pub const BASE_PERIOD_UPDATES: f64 = 30.0;
 
+/// Fewest game updates a vector step hands to one thread.
+const MIN_UPDATES_PER_THREAD: usize = 64;
+
 const POS_SCALE: f64 = 5.0;
 const VEL_SCALE: f64 = 10.0;
 const OMEGA_SCALE: f64 = 5.0;
@@ -325,7 +328,13 @@ impl VecGame {
         assert_eq!(masks.len(), n, "one mask per game");
         assert_eq!(counts.len(), n, "one update count per game");
         let mut ran = vec![0u32; n];
-        let threads = threads.max(1).min(n.max(1));
+        // A thread costs more to start than a few updates: give each one at least
+        // MIN_UPDATES_PER_THREAD updates of work (the results do not depend on it).
+        let work_updates: usize = counts.iter().map(|&c| c as usize).sum();
+        let threads = threads
+            .max(1)
+            .min(n.max(1))
+            .min((work_updates / MIN_UPDATES_PER_THREAD).max(1));
         let chunk = n.div_ceil(threads).max(1);
         let work = |games: &mut [Game], masks: &[u8], counts: &[u32], ran: &mut [u32]| {
             for (((g, &m), &c), r) in games.iter_mut().zip(masks).zip(counts).zip(ran) {
@@ -439,13 +448,14 @@ mod tests {
 
     #[test]
     fn vec_game_matches_single_games() {
-        let mut v = VecGame::new(4);
-        let mut singles: Vec<Game> = (0..4).map(|_| spawn_game()).collect();
-        for t in 0..60u8 {
-            let masks: Vec<u8> = (0..4).map(|i| (t / 5 + i * 3) % 16).collect();
-            v.step(&masks, &[3; 4], 2);
+        // 40 games x 4 updates: enough work for 2 threads.
+        let mut v = VecGame::new(40);
+        let mut singles: Vec<Game> = (0..40).map(|_| spawn_game()).collect();
+        for t in 0..30u8 {
+            let masks: Vec<u8> = (0..40u8).map(|i| (t / 5 + i * 3) % 16).collect();
+            v.step(&masks, &[4; 40], 2);
             for (g, &m) in singles.iter_mut().zip(&masks) {
-                step_game(g, m, 3);
+                step_game(g, m, 4);
             }
         }
         for (a, b) in v.games.iter().zip(&singles) {

@@ -75,9 +75,10 @@ def test_vector_equals_single_envs(kwargs, steps):
 
 
 def test_vector_threads_do_not_matter():
-    actions = action_streams(7, 60, seed=5)
-    a = step_vector({"frame_skip": 2}, actions, threads=1)
-    b = step_vector({"frame_skip": 2}, actions, threads=3)
+    # 70 envs x 4 updates per step: enough work for the native step to use 3 threads.
+    actions = action_streams(70, 30, seed=5)
+    a = step_vector({"frame_skip": 4}, actions, threads=1)
+    b = step_vector({"frame_skip": 4}, actions, threads=3)
     for x, y in zip(a, b, strict=True):
         for u, w in zip(x, y, strict=True):
             if u is not None:
