@@ -18,7 +18,9 @@ each run until it ends or 1350 updates (45 game seconds).
 The pool is split into ``--rounds`` (default 4) parts; each part runs on both sides, the
 side going first alternating, so that load from other processes on a shared machine falls
 on both alike. Both must give identical evaluations (checked). ``overhead ratio`` = dask
-wall time / local wall time on the same cores (1.00 = no overhead). To size batches, the
+wall time / local wall time on the same cores (1.00 = no overhead); the ``CPU overhead
+ratio`` compares the CPU seconds spent (worker processes, scheduler and client against
+the local process), which other jobs' load on a shared machine hardly changes. To size batches, the
 same cluster also runs a prefix of the pool at a few fixed batch sizes, and measures the
 round trip of an empty task. ``--quick`` is a smoke run on 600 gaits; its timings mean little.
 ``--json`` ends stdout with one JSON line of the figures.
@@ -70,6 +72,16 @@ def task_round_trip(client, n: int) -> float:
     return (time.perf_counter() - t0) / n
 
 
+def _cpu_seconds() -> float:
+    return time.process_time()
+
+
+def cluster_cpu(client) -> float:
+    """CPU seconds used so far by every worker process, the scheduler, and this process."""
+    workers = sum(client.run(_cpu_seconds).values())
+    return workers + client.run_on_scheduler(_cpu_seconds) + time.process_time()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gaits", type=int, default=20_000, help="seeding pool size")
@@ -96,6 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         ev = DaskEvaluator("bitmask", client=client, threads=1)
         ev.evaluate(pool[:8])  # warm the workers (imports)
+        c0, t0 = cluster_cpu(client), time.perf_counter()
+        time.sleep(1 if args.quick else 3)
+        idle = (cluster_cpu(client) - c0) / (time.perf_counter() - t0)
         slots = sum(client.nthreads().values())
         # Rounds alternate which side goes first, so that load from other processes on a
         # shared machine falls on both sides alike.
@@ -103,17 +118,20 @@ def main(argv: list[str] | None = None) -> int:
         bounds = np.linspace(0, n, rounds + 1).astype(int)
         local: list = []
         remote: list = []
-        t_local = t_dask = 0.0
+        t_local = t_dask = cpu_local = cpu_dask = 0.0
         for r in range(rounds):
             part = pool[bounds[r] : bounds[r + 1]]
             for side in ("local", "dask") if r % 2 == 0 else ("dask", "local"):
-                t0 = time.perf_counter()
                 if side == "local":
+                    c0, t0 = time.process_time(), time.perf_counter()
                     local += engine.evaluate(part)
                     t_local += time.perf_counter() - t0
+                    cpu_local += time.process_time() - c0
                 else:
+                    c0, t0 = cluster_cpu(client), time.perf_counter()
                     remote += ev.evaluate(part)
                     t_dask += time.perf_counter() - t0
+                    cpu_dask += cluster_cpu(client) - c0
         updates = sum(e.updates for e in local)
         batch = auto_batch_size(int(bounds[1] - bounds[0]), slots)
         print(
@@ -128,7 +146,13 @@ def main(argv: list[str] | None = None) -> int:
         identical = remote == local
         print(f"identical results: {'yes' if identical else 'NO'}")
         ratio = t_dask / t_local
+        cpu_ratio = cpu_dask / cpu_local
         print(f"overhead ratio (dask / local wall time): {ratio:.2f}")
+        print(
+            f"CPU overhead ratio (workers + scheduler + client CPU / local CPU): {cpu_ratio:.2f}"
+            f"  ({cpu_dask:.1f} s / {cpu_local:.1f} s; hardly changed by other jobs' load)"
+        )
+        print(f"idle cluster housekeeping: {idle:.3f} of a core")
 
         rt = task_round_trip(client, 50 if args.quick else 200)
         per_gait = t_dask * slots / n
@@ -163,6 +187,8 @@ def main(argv: list[str] | None = None) -> int:
                     "local_evaluations_per_second": n / t_local,
                     "dask_evaluations_per_second": n / t_dask,
                     "overhead_ratio": ratio,
+                    "cpu_overhead_ratio": cpu_ratio,
+                    "idle_cluster_cores": idle,
                     "identical": identical,
                     "rounds": rounds,
                     "batch_size": batch,

@@ -13,6 +13,7 @@ Importing this package does not import Dask; the functions below do, with a
 from totter.distributed.cluster import (
     INSTALL_HINT,
     LOCAL_HOST,
+    QUIET_CONFIG,
     DaskNotInstalledError,
     SchedulerUnreachableError,
     check_address,
@@ -34,6 +35,7 @@ from totter.distributed.evaluator import (
 __all__ = [
     "INSTALL_HINT",
     "LOCAL_HOST",
+    "QUIET_CONFIG",
     "DaskEvaluator",
     "DaskNotInstalledError",
     "DistributedEvaluationError",

@@ -19,6 +19,16 @@ INSTALL_HINT = (
 )
 #: The only interface a local cluster listens on.
 LOCAL_HOST = "127.0.0.1"
+#: Dask settings for the local clusters Totter starts. Dask's housekeeping (a 20 ms
+#: event-loop tick, the 10 ms stack profiler, system and memory monitors) kept ~0.11 of a
+#: core busy on an idle 2-worker cluster; with these, ~0.03 (measured with
+#: benchmarks/distributed.py's CPU accounting). They only make monitoring coarser.
+QUIET_CONFIG: dict[str, object] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 #: Seconds to wait for a scheduler before giving up.
 DEFAULT_CONNECT_TIMEOUT = 10.0
 
@@ -129,9 +139,7 @@ def start_local_cluster(
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
     import dask
 
-    # The workers' statistical profiler samples every 10 ms; it costs a few per cent of
-    # a core that a rollout could use (measured), and nobody reads it here.
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
+    with dask.config.set(QUIET_CONFIG):
         cluster = distributed.LocalCluster(
             n_workers=n_workers,
             threads_per_worker=threads_per_worker,
