@@ -34,13 +34,13 @@ from __future__ import annotations
 import dataclasses
 import json
 import re
+import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
 
 #: Names accepted for ``TrialConfig.representation``.
 REPRESENTATION_NAMES = (
