@@ -38,9 +38,7 @@
 
 use crate::qwop::Status;
 use crate::qwop::{Game, KEY_O, KEY_P, KEY_Q, KEY_W};
-use crate::rollout::{spawn_game, Outcome, RunResult};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use crate::rollout::{run_parallel, spawn_game, Outcome, RunResult};
 
 /// Length of an observation.
 pub const OBS_DIM: usize = 85;
@@ -247,9 +245,6 @@ pub fn run_policy(
     }
 }
 
-/// One run's output slot: its result and, when recorded, its masks.
-type Slot<'a> = (Option<RunResult>, Option<&'a mut [u8]>);
-
 /// Runs `params.len() / spec.n_params()` policies (one per consecutive
 /// block of parameters), each from spawn. `masks`, when given, holds
 /// `max_updates` entries per policy. Threads take runs one at a time from a
@@ -265,39 +260,9 @@ pub fn run_policies(
     let np = spec.n_params();
     assert_eq!(params.len() % np, 0, "parameter block size");
     let n = params.len() / np;
-    let threads = threads.max(1).min(n.max(1));
-    let slots: Vec<Mutex<Slot>> = match masks {
-        Some(m) => m
-            .chunks_mut(max_updates.max(1))
-            .take(n)
-            .map(|c| Mutex::new((None, Some(c))))
-            .collect(),
-        None => (0..n).map(|_| Mutex::new((None, None))).collect(),
-    };
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                if i >= n {
-                    break;
-                }
-                let mut slot = slots[i].lock().expect("a run's slot is never poisoned");
-                let p = &params[i * np..(i + 1) * np];
-                let r = run_policy(spec, p, max_updates, slot.1.as_deref_mut());
-                slot.0 = Some(r);
-            });
-        }
-    });
-    slots
-        .into_iter()
-        .map(|m| {
-            m.into_inner()
-                .expect("a run's slot is never poisoned")
-                .0
-                .expect("every run completes")
-        })
-        .collect()
+    run_parallel(n, threads, masks, max_updates, |i, out| {
+        run_policy(spec, &params[i * np..(i + 1) * np], max_updates, out)
+    })
 }
 
 /// Many games stepped together. Each game is stepped on its own, so the

@@ -98,26 +98,27 @@ pub fn default_threads() -> usize {
         .unwrap_or(1)
 }
 
-/// One run's output slot: its result and, when traced, its part of the trace.
-type Slot<'a> = (Option<RunResult>, Option<&'a mut [f64]>);
+/// One job's output slot: its result and, when the caller wants one, its
+/// own part of an output buffer.
+type Slot<'a, T> = (Option<RunResult>, Option<&'a mut [T]>);
 
-/// Runs every schedule; `trace`, when given, holds `(max_updates + 1) * 72`
-/// values per schedule. Threads take runs one at a time from a shared
-/// counter; each run writes only its own slot, so the output does not depend
-/// on the schedule of threads.
-pub fn run_many(
-    schedules: &[&[u8]],
-    max_updates: usize,
-    looped: bool,
+/// Runs `n` independent jobs on up to `threads` threads and returns their
+/// results in job order. Job `i` gets the `i`-th chunk of `per` values of
+/// `outputs`, when given. Threads take jobs one at a time from a shared
+/// counter and each job writes only its own slot, so the output is the same
+/// for any thread count.
+pub fn run_parallel<T: Send>(
+    n: usize,
     threads: usize,
-    trace: Option<&mut [f64]>,
+    outputs: Option<&mut [T]>,
+    per: usize,
+    job: impl Fn(usize, Option<&mut [T]>) -> RunResult + Sync,
 ) -> Vec<RunResult> {
-    let n = schedules.len();
-    let per = (max_updates + 1) * 72;
     let threads = threads.max(1).min(n.max(1));
-    let slots: Vec<Mutex<Slot>> = match trace {
-        Some(t) => t
-            .chunks_mut(per)
+    let slots: Vec<Mutex<Slot<T>>> = match outputs {
+        Some(o) => o
+            .chunks_mut(per.max(1))
+            .take(n)
             .map(|c| Mutex::new((None, Some(c))))
             .collect(),
         None => (0..n).map(|_| Mutex::new((None, None))).collect(),
@@ -130,8 +131,8 @@ pub fn run_many(
                 if i >= n {
                     break;
                 }
-                let mut slot = slots[i].lock().expect("a run's slot is never poisoned");
-                let result = run_one(schedules[i], max_updates, looped, slot.1.as_deref_mut());
+                let mut slot = slots[i].lock().expect("a job's slot is never poisoned");
+                let result = job(i, slot.1.as_deref_mut());
                 slot.0 = Some(result);
             });
         }
@@ -140,9 +141,24 @@ pub fn run_many(
         .into_iter()
         .map(|m| {
             m.into_inner()
-                .expect("a run's slot is never poisoned")
+                .expect("a job's slot is never poisoned")
                 .0
-                .expect("every run completes")
+                .expect("every job completes")
         })
         .collect()
+}
+
+/// Runs every schedule; `trace`, when given, holds `(max_updates + 1) * 72`
+/// values per schedule.
+pub fn run_many(
+    schedules: &[&[u8]],
+    max_updates: usize,
+    looped: bool,
+    threads: usize,
+    trace: Option<&mut [f64]>,
+) -> Vec<RunResult> {
+    let per = (max_updates + 1) * 72;
+    run_parallel(schedules.len(), threads, trace, per, |i, out| {
+        run_one(schedules[i], max_updates, looped, out)
+    })
 }
