@@ -1,6 +1,6 @@
 //! The Python bindings (kept thin: validation lives in `totter.game`).
 
-use crate::qwop::{Game, GAME_VERSION, PART_NAMES};
+use crate::qwop::{part_half_extents, Game, GAME_VERSION, PART_NAMES};
 use crate::rollout::{default_threads, run_many, spawn_game};
 use numpy::ndarray::{Array2, Array4};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray4, PyReadonlyArray1};
@@ -282,6 +282,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rollout, m)?)?;
     m.add("GAME_VERSION", GAME_VERSION)?;
     m.add("PART_NAMES", PART_NAMES.to_vec())?;
+    m.add("PART_HALF_EXTENTS", part_half_extents().to_vec())?;
     crate::python_policy::register(m)?;
     Ok(())
 }

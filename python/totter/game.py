@@ -17,6 +17,11 @@ from totter import _engine
 
 #: Part names in the order of every ``bodies`` / ``trace`` array.
 PARTS: tuple[str, ...] = tuple(_engine.PART_NAMES)
+#: Half-extents (world units) of each part's box, from the game's sprite atlas.
+PART_HALF_EXTENTS: dict[str, tuple[float, float]] = {
+    name: (float(hx), float(hy))
+    for name, (hx, hy) in zip(PARTS, _engine.PART_HALF_EXTENTS, strict=True)
+}
 #: Fields of a part's state, in array order.
 FIELDS: tuple[str, ...] = ("x", "y", "angle", "vx", "vy", "omega")
 #: Version of the simulated physics and rules; stored with every result.

@@ -173,6 +173,16 @@ const PARTS: [PartSpec; 12] = [
     },
 ];
 
+/// Half-extents (world units) of each part's box, in the public part order:
+/// the one table the renderers draw from.
+pub fn part_half_extents() -> [(f64, f64); 12] {
+    let mut out = [(0.0, 0.0); 12];
+    for p in PARTS.iter() {
+        out[p.part] = (p.hx, p.hy);
+    }
+    out
+}
+
 /// The runner's joints, in the game's creation order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum JointId {

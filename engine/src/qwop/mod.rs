@@ -4,7 +4,7 @@
 mod layout;
 mod rules;
 
-pub use layout::{JointId, PART_NAMES};
+pub use layout::{part_half_extents, JointId, PART_NAMES};
 pub use rules::{Game, Status, UpdateReport};
 
 /// Physics time of one update (seconds).

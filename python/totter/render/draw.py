@@ -16,25 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from totter.game import PARTS
+from totter.game import PART_HALF_EXTENTS, PARTS
 
 #: Pixels per world unit (the game's worldScale).
 WORLD_SCALE = 20.0
 #: Half-extents (world units) of every body part's box, from the game's sprite atlas.
-HALF_EXTENTS: dict[str, tuple[float, float]] = {
-    "torso": (3.275, 1.425),
-    "head": (1.075, 1.325),
-    "leftForearm": (1.75, 0.55),
-    "leftThigh": (2.525, 1.0),
-    "leftArm": (1.85, 0.625),
-    "leftCalf": (2.5, 0.75),
-    "leftFoot": (1.35, 0.675),
-    "rightForearm": (2.225, 0.675),
-    "rightArm": (1.95, 0.75),
-    "rightCalf": (2.5, 0.75),
-    "rightFoot": (1.35, 0.725),
-    "rightThigh": (2.65, 1.0),
-}
+HALF_EXTENTS: dict[str, tuple[float, float]] = PART_HALF_EXTENTS
 #: Top surface of the track (world y).
 GROUND_Y = 9.14275
 #: Hurdle boxes at rest: (centre x, centre y, half-width, half-height).

@@ -9,23 +9,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from totter.game import GAME_VERSION, PARTS, UPDATES_PER_SECOND
+from totter.game import GAME_VERSION, PART_HALF_EXTENTS, PARTS, UPDATES_PER_SECOND
 
 #: Box half-extents (width / 2, height / 2) in world units, per part (spec §4).
-HALF_EXTENTS: dict[str, tuple[float, float]] = {
-    "torso": (3.275, 1.425),
-    "head": (1.075, 1.325),
-    "leftForearm": (1.75, 0.55),
-    "leftThigh": (2.525, 1.0),
-    "leftArm": (1.85, 0.625),
-    "leftCalf": (2.5, 0.75),
-    "leftFoot": (1.35, 0.675),
-    "rightForearm": (2.225, 0.675),
-    "rightArm": (1.95, 0.75),
-    "rightCalf": (2.5, 0.75),
-    "rightFoot": (1.35, 0.725),
-    "rightThigh": (2.65, 1.0),
-}
+HALF_EXTENTS: dict[str, tuple[float, float]] = PART_HALF_EXTENTS
 
 #: Hurdle base and top half-extents (spec §6).
 HURDLE_HALF_EXTENTS: tuple[tuple[float, float], tuple[float, float]] = (
