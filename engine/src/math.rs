@@ -48,9 +48,10 @@ impl Rot {
         c2y: 1.0,
     };
 
-    /// The rotation by `angle` radians. Uses fdlibm-style sine and cosine
-    /// (the `libm` crate), the same family of routines the game's JavaScript
-    /// engine uses, so that the last bits agree.
+    /// The rotation by `angle` radians. Uses the platform's sine and cosine
+    /// (glibc's, which agree with the real game's `Math.sin`/`Math.cos` to the
+    /// last bit on every reference run; the fdlibm port in the `libm` crate
+    /// does not). See engine/NOTES.md.
     #[inline]
     pub fn from_angle(angle: f64) -> Rot {
         let c = angle.cos();
