@@ -1,7 +1,7 @@
 //! The Python bindings (kept thin: validation lives in `totter.game`).
 
 use crate::qwop::{part_half_extents, Game, GAME_VERSION, PART_NAMES};
-use crate::rollout::{default_threads, run_many, spawn_game};
+use crate::rollout::{default_threads, run_many, spawn_game, RunResult};
 use numpy::ndarray::{Array2, Array4};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray4, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -212,6 +212,29 @@ impl NativeGame {
     }
 }
 
+/// Per-run outcome arrays: codes (0 fallen, 1 finished, 2 timeout), end
+/// updates, distances, game seconds.
+pub(crate) type OutcomeArrays<'py> = (
+    Bound<'py, PyArray1<u8>>,
+    Bound<'py, PyArray1<i32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
+/// The outcome arrays of a batch of runs, in run order.
+pub(crate) fn outcome_arrays<'py>(py: Python<'py>, results: &[RunResult]) -> OutcomeArrays<'py> {
+    let status: Vec<u8> = results.iter().map(|r| r.outcome as u8).collect();
+    let updates: Vec<i32> = results.iter().map(|r| r.updates as i32).collect();
+    let distance: Vec<f64> = results.iter().map(|r| r.distance).collect();
+    let seconds: Vec<f64> = results.iter().map(|r| r.game_seconds).collect();
+    (
+        status.into_pyarray(py),
+        updates.into_pyarray(py),
+        distance.into_pyarray(py),
+        seconds.into_pyarray(py),
+    )
+}
+
 type RolloutOutput<'py> = (
     Bound<'py, PyArray1<u8>>,
     Bound<'py, PyArray1<i32>>,
@@ -255,10 +278,7 @@ fn rollout<'py>(
             trace_buf.as_deref_mut(),
         )
     });
-    let status: Vec<u8> = results.iter().map(|r| r.outcome as u8).collect();
-    let updates: Vec<i32> = results.iter().map(|r| r.updates as i32).collect();
-    let distance: Vec<f64> = results.iter().map(|r| r.distance).collect();
-    let seconds: Vec<f64> = results.iter().map(|r| r.game_seconds).collect();
+    let (status, updates, distance, seconds) = outcome_arrays(py, &results);
     let trace_arr = match trace_buf {
         Some(buf) => {
             let a = Array4::from_shape_vec((n, max_updates + 1, 12, 6), buf)
@@ -267,13 +287,7 @@ fn rollout<'py>(
         }
         None => None,
     };
-    Ok((
-        status.into_pyarray(py),
-        updates.into_pyarray(py),
-        distance.into_pyarray(py),
-        seconds.into_pyarray(py),
-        trace_arr,
-    ))
+    Ok((status, updates, distance, seconds, trace_arr))
 }
 
 #[pymodule]

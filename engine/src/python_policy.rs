@@ -96,10 +96,7 @@ fn run_policy_batch<'py>(
     let mut masks: Option<Vec<u8>> = record_masks.then(|| vec![0u8; n * max_updates]);
     let results =
         py.allow_threads(|| run_policies(spec, &flat, max_updates, threads, masks.as_deref_mut()));
-    let status: Vec<u8> = results.iter().map(|r| r.outcome as u8).collect();
-    let updates: Vec<i32> = results.iter().map(|r| r.updates as i32).collect();
-    let distance: Vec<f64> = results.iter().map(|r| r.distance).collect();
-    let seconds: Vec<f64> = results.iter().map(|r| r.game_seconds).collect();
+    let (status, updates, distance, seconds) = crate::python::outcome_arrays(py, &results);
     let masks = match masks {
         Some(m) => Some(
             Array2::from_shape_vec((n, max_updates), m)
@@ -108,13 +105,7 @@ fn run_policy_batch<'py>(
         ),
         None => None,
     };
-    Ok((
-        status.into_pyarray(py),
-        updates.into_pyarray(py),
-        distance.into_pyarray(py),
-        seconds.into_pyarray(py),
-        masks,
-    ))
+    Ok((status, updates, distance, seconds, masks))
 }
 
 /// Many QWOP games stepped with one call.
