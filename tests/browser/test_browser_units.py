@@ -116,3 +116,11 @@ def test_browser_evaluator_without_chromium_gives_error_evaluations():
         out = ev.evaluate([["O"], ["Q"]])
     assert [e.status for e in out] == ["error", "error"]
     assert all("no Chromium" in e.error for e in out) and ev._server is None
+
+
+def test_missing_requirement_names_a_missing_chromium(monkeypatch, tmp_path):
+    from totter.browser.interface import missing_requirement
+
+    monkeypatch.setenv("TOTTER_CHROMIUM", str(tmp_path / "no-such-chromium"))
+    reason = missing_requirement()
+    assert reason is not None and "no-such-chromium" in reason and "apt-get install" in reason

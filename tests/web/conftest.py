@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from pathlib import Path
 
 import pytest
@@ -13,40 +11,6 @@ pytest.importorskip(
     "starlette", reason="the web tests need the web extra (pip install totter[web])"
 )
 pytest.importorskip("uvicorn", reason="the web tests need the web extra (pip install totter[web])")
-
-HERE = Path(__file__).parent
-CHROMIUM = os.environ.get("TOTTER_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-
-
-def browser_missing() -> str | None:
-    """Why the browser tests cannot run here, or None."""
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        return "playwright is not installed (pip install totter[web])"
-    if not Path(CHROMIUM).exists():
-        return f"no Chromium at {CHROMIUM} (apt-get install chromium)"
-    if shutil.which("tesseract") is None:
-        return "no tesseract (apt-get install tesseract-ocr)"
-    return None
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    reason = browser_missing()
-    if reason is None:
-        return
-    for item in items:
-        if item.get_closest_marker("browser") and HERE in Path(item.fspath).parents:
-            item.add_marker(pytest.mark.skip(reason=reason))
 
 
 def write_gait(path: Path, representation: str, genome: list, **extra: object) -> Path:
@@ -90,13 +54,17 @@ def server(gait_dir: Path):
 @pytest.fixture(scope="module")
 def browser():
     """Chromium for one test module (a thread runs one sync Playwright at a time)."""
-    reason = browser_missing()
+    from totter.browser.interface import CHROMIUM_ARGS, chromium_path, missing_requirement
+
+    reason = missing_requirement()
     if reason is not None:
         pytest.skip(reason)
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        b = p.chromium.launch(
+            executable_path=chromium_path(), headless=True, args=list(CHROMIUM_ARGS)
+        )
         yield b
         b.close()
 

@@ -57,6 +57,26 @@ def chromium_path() -> str:
     return os.environ.get("TOTTER_CHROMIUM", DEFAULT_CHROMIUM)
 
 
+def missing_requirement() -> str | None:
+    """Why a browser run cannot happen on this machine, or None if it can.
+
+    Checks the Python packages (Playwright, pytesseract), Debian's Chromium and
+    the Tesseract program, and names the install step for the first one missing.
+    """
+    try:
+        import playwright.sync_api  # noqa: F401
+        import pytesseract  # noqa: F401
+    except ImportError as exc:
+        return f"{exc.name} is not installed (pip install totter[web])"
+    if not Path(chromium_path()).exists():
+        return f"no Chromium at {chromium_path()} (apt-get install chromium)"
+    from totter.browser.ocr import tesseract_available
+
+    if not tesseract_available():
+        return "no tesseract (apt-get install tesseract-ocr)"
+    return None
+
+
 @dataclass(frozen=True)
 class PageProfile:
     """How to drive and read one QWOP page.
