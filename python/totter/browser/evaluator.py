@@ -13,7 +13,7 @@ from types import TracebackType
 from typing import Any
 
 from totter.browser.interface import BrowserPlayer, PageProfile
-from totter.game import DEFAULT_MAX_UPDATES, MAX_UPDATES_LIMIT
+from totter.game import DEFAULT_MAX_UPDATES
 
 log = logging.getLogger(__name__)
 
@@ -49,19 +49,14 @@ class BrowserEvaluator:
         headless: bool = True,
         executable_path: str | None = None,
     ) -> None:
-        from totter.fitness import FITNESS, get_fitness
+        from totter.evaluation.base import check_settings
+        from totter.fitness import get_fitness
         from totter.gaits import get_representation
 
         self.representation = get_representation(representation)
-        if fitness not in FITNESS:
-            raise ValueError(f"unknown fitness {fitness!r} (valid: {', '.join(FITNESS)})")
+        self.max_updates = check_settings(fitness, max_updates)
         self.fitness = fitness
         self._fitness_fn = get_fitness(fitness)
-        if isinstance(max_updates, bool) or not isinstance(max_updates, int):
-            raise ValueError(f"max_updates must be an integer, got {max_updates!r}")
-        if not 1 <= max_updates <= MAX_UPDATES_LIMIT:
-            raise ValueError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
-        self.max_updates = max_updates
         self.url = url
         self._profile = profile
         self.headless = headless

@@ -7,8 +7,11 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol, runtime_checkable
 
-from totter.fitness import WORST_FITNESS
+import numpy as np
+
+from totter.fitness import FITNESS, WORST_FITNESS
 from totter.gaits.base import Genome, Representation
+from totter.game import MAX_UPDATES_LIMIT
 
 #: Status values an :class:`Evaluation` may carry.
 STATUSES = ("fallen", "finished", "timeout", "error")
@@ -81,3 +84,22 @@ class Evaluator(Protocol):
     def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
         """One :class:`Evaluation` per genome, in the same order."""
         ...
+
+
+def check_settings(fitness: str, max_updates: object) -> int:
+    """Check the settings every evaluator shares; return the time limit as an int.
+
+    Args:
+        fitness: A name in ``totter.fitness.FITNESS``.
+        max_updates: The time limit in updates, 1..``MAX_UPDATES_LIMIT``.
+
+    Raises:
+        ValueError: Naming the bad setting and the valid choices or range.
+    """
+    if not isinstance(fitness, str) or fitness not in FITNESS:
+        raise ValueError(f"unknown fitness {fitness!r} (valid: {', '.join(FITNESS)})")
+    if isinstance(max_updates, bool) or not isinstance(max_updates, (int, np.integer)):
+        raise ValueError(f"max_updates must be an integer, got {max_updates!r}")
+    if not 1 <= max_updates <= MAX_UPDATES_LIMIT:
+        raise ValueError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
+    return int(max_updates)

@@ -8,11 +8,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from totter.evaluation.base import Evaluation
-from totter.fitness import DEFAULT_MAX_UPDATES, FITNESS, get_fitness
+from totter.evaluation.base import Evaluation, check_settings
+from totter.fitness import DEFAULT_MAX_UPDATES, get_fitness
 from totter.gaits.base import Genome, KeySchedule, Representation
 from totter.gaits.registry import get_representation
-from totter.game import MAX_UPDATES_LIMIT, rollout
+from totter.game import rollout
 
 log = logging.getLogger(__name__)
 
@@ -44,15 +44,9 @@ class EngineEvaluator:
         threads: int | None = None,
     ) -> None:
         self.representation = get_representation(representation)
-        if fitness not in FITNESS:
-            raise ValueError(f"unknown fitness {fitness!r} (valid: {', '.join(FITNESS)})")
+        self.max_updates = check_settings(fitness, max_updates)
         self.fitness = fitness
         self._fitness_fn = get_fitness(fitness)
-        if isinstance(max_updates, bool) or not isinstance(max_updates, (int, np.integer)):
-            raise ValueError(f"max_updates must be an integer, got {max_updates!r}")
-        if not 1 <= max_updates <= MAX_UPDATES_LIMIT:
-            raise ValueError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
-        self.max_updates = int(max_updates)
         if threads is not None and (
             isinstance(threads, bool) or not isinstance(threads, int) or threads < 1
         ):
