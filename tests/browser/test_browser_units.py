@@ -124,3 +124,18 @@ def test_missing_requirement_names_a_missing_chromium(monkeypatch, tmp_path):
     monkeypatch.setenv("TOTTER_CHROMIUM", str(tmp_path / "no-such-chromium"))
     reason = missing_requirement()
     assert reason is not None and "no-such-chromium" in reason and "apt-get install" in reason
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"fitness": "speed"}, "unknown fitness 'speed'"),
+        ({"max_updates": 0}, "max_updates must be in 1"),
+        ({"max_updates": 2.5}, "max_updates must be an integer"),
+    ],
+)
+def test_browser_evaluator_rejects_bad_settings(kwargs, message):
+    from totter.browser.evaluator import BrowserEvaluator
+
+    with pytest.raises(ValueError, match=message):
+        BrowserEvaluator("bitmask", **kwargs)
