@@ -296,6 +296,21 @@ def _with_progress(fn: Any, counter: Any, total: int) -> Any:
 # =========================================================================== experiment
 
 
+# Options shared by several commands.
+WorkersOption = Annotated[
+    int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        help="Run on Dask: tcp://HOST:8786 of a running scheduler, or 'local' for a "
+        "local cluster of --workers processes (needs the 'distributed' extra).",
+    ),
+]
+ProgressOption = Annotated[bool, typer.Option(help="Show the progress display.")]
+JsonOption = Annotated[bool, typer.Option("--json", help="End the output with one JSON line.")]
+
+
 @experiment_app.command(
     "run",
     epilog=_epilog(
@@ -324,20 +339,10 @@ def experiment_run(
         str | None, typer.Option(help="Comma-separated experiment keys to run (e.g. 1,3).")
     ] = None,
     seed: Annotated[int | None, typer.Option(help="Study seed (override).")] = None,
-    workers: Annotated[
-        int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            help="Run on Dask: tcp://HOST:8786 of a running scheduler, or 'local' for a "
-            "local cluster of --workers processes (needs the 'distributed' extra).",
-        ),
-    ] = None,
-    progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
-    json_out: Annotated[
-        bool, typer.Option("--json", help="End the output with one JSON line.")
-    ] = False,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
+    progress: ProgressOption = True,
+    json_out: JsonOption = False,
 ) -> None:
     """Run every experiment of a study; arms shared between experiments run once.
 
@@ -435,20 +440,10 @@ def _execute(
 )
 def experiment_resume(
     run_dir: Annotated[Path, typer.Argument(help="The run directory to finish.")],
-    workers: Annotated[
-        int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            help="Run on Dask: tcp://HOST:8786 of a running scheduler, or 'local' for a "
-            "local cluster of --workers processes (needs the 'distributed' extra).",
-        ),
-    ] = None,
-    progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
-    json_out: Annotated[
-        bool, typer.Option("--json", help="End the output with one JSON line.")
-    ] = False,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
+    progress: ProgressOption = True,
+    json_out: JsonOption = False,
 ) -> None:
     """Finish an interrupted run: replay stored evaluations, compute only the missing ones.
 
@@ -667,9 +662,7 @@ def bench(
         int, typer.Option(help="Budget of the GA trial (steady-state, random init).")
     ] = 1000,
     seed: Annotated[int, typer.Option(help="Seed of the random gaits and the trial.")] = 0,
-    json_out: Annotated[
-        bool, typer.Option("--json", help="End the output with one JSON line.")
-    ] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Measure evaluations per second: the engine alone, and a GA trial on top of it.
 
