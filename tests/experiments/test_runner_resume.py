@@ -67,7 +67,9 @@ def test_workers_do_not_change_the_store(tmp_path):
     assert o1.done == o2.done == 6 and not o1.interrupted
     with Store.open(tmp_path / "w1") as a, Store.open(tmp_path / "w2") as b:
         da, db = a.dump(), b.dump()
+        a_progress = a.progress()
     assert comparable(da) == comparable(db)
+    assert da["progress"] and a_progress == grouped_progress(tmp_path / "w1")
     # Every evaluation is stored: budget (30 per trial) and seeding (18 per seeded trial).
     assert len(da["evaluations"]) == 6 * 30 + 4 * 18
     assert len(da["history"]) == 6 * 30
@@ -89,6 +91,21 @@ def comparable(dump):
     meta = {k: v for k, v in dump["meta"].items() if k != "code_version"}
     trials = [t[:4] + t[5:] for t in dump["trials"]]
     return {**dump, "meta": meta, "trials": trials}
+
+
+def grouped_progress(run_dir):
+    """Per trial (evaluations, best budget fitness), computed from every stored evaluation."""
+    con = sqlite3.connect(run_dir / STORE_NAME)
+    try:
+        return {
+            tid: (n, best)
+            for tid, n, best in con.execute(
+                "SELECT trial_id, count(*), max(CASE WHEN phase = 'budget' THEN fitness END) "
+                "FROM evaluations GROUP BY trial_id"
+            )
+        }
+    finally:
+        con.close()
 
 
 def _start_and_signal(path, run_dir, sig, after):
@@ -132,10 +149,13 @@ def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path, reference):
     with Store.open(killed) as s:
         assert any(t.status != "done" for t in s.trials()), "the run finished before the kill"
         assert sum(v[0] for v in s.progress().values()) >= 250
+        # The kill landed between or inside batches: progress still matches evaluations.
+        assert s.progress() == grouped_progress(killed)
     outcome = execute_run(killed, workers=2, progress=False)
     assert outcome.done == outcome.total == 6
     with Store.open(killed) as s:
         assert comparable(s.dump()) == ref
+        assert s.progress() == grouped_progress(killed)
 
 
 def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path, reference):

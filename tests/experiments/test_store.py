@@ -7,6 +7,7 @@ from totter.experiments.store import (
     SCHEMA_VERSION,
     STORE_NAME,
     EvaluationRow,
+    MemoEntry,
     Store,
     StoreError,
     run_lock,
@@ -44,8 +45,87 @@ def test_batches_are_transactional(tmp_path):
     st.add_trials([("arm", 0, 1, "{}")], "QWOP-v1")
     st.add_evaluations(1, [_row(0)])
     with pytest.raises(sqlite3.IntegrityError):
-        st.add_evaluations(1, [_row(1), _row(0)])  # the duplicate fails the whole batch
+        st.add_evaluations(1, [_row(1, 5.0), _row(0)])  # the duplicate fails the whole batch
     assert [r.idx for r in st.evaluations(1)] == [0]
+    assert st.progress() == {1: (1, 1.0)}  # the failed batch left no trace in progress
+
+
+def _grouped(path):
+    """Progress as schema 1 computed it: a GROUP BY over every stored evaluation."""
+    con = sqlite3.connect(Store.locate(path))
+    try:
+        return {
+            tid: (n, best)
+            for tid, n, best in con.execute(
+                "SELECT trial_id, count(*), max(CASE WHEN phase = 'budget' THEN fitness END) "
+                "FROM evaluations GROUP BY trial_id"
+            )
+        }
+    finally:
+        con.close()
+
+
+def _fill(st):
+    """Batches over three trials and both phases, with NaN and non-finite fitness."""
+    st.add_trials([("a", 0, 1, "{}"), ("a", 1, 2, "{}"), ("b", 0, 1, "{}")], "QWOP-v1")
+    st.add_evaluations(1, [_row(i, phase="seed", fitness=9.0 + i) for i in range(3)])
+    assert st.progress() == {1: (3, None)}  # seeding fitness is not budget fitness
+    st.add_evaluations(1, [_row(0, math.nan), _row(1, -2.0)])
+    st.add_evaluations(1, [_row(2, 3.5), _row(3, math.nan), _row(4, 1.0)])
+    st.add_evaluations(2, [_row(0, math.nan)])
+    st.add_evaluations(2, [_row(1, -math.inf), _row(0, 4.0, phase="seed")])
+    st.add_evaluations(3, [_row(0, -1000.0), _row(1, 0.25)])
+    st.add_evaluations(3, [_row(2, 0.125)])
+
+
+def test_progress_table_equals_the_group_by(tmp_path):
+    st = Store.create(tmp_path, "QWOP-v1", STUDY)
+    _fill(st)
+    st.add_trials([("z", 0, 1, "{}")], "QWOP-v1")  # a trial without evaluations
+    expected = {1: (8, 3.5), 2: (3, -math.inf), 3: (3, 0.25)}
+    assert st.progress() == _grouped(tmp_path) == expected
+    st.close()
+    with Store.open(tmp_path) as st:
+        assert st.progress() == _grouped(tmp_path)
+
+
+def test_schema_1_store_is_upgraded_in_place(tmp_path):
+    with Store.create(tmp_path, "QWOP-v1", STUDY) as st:
+        _fill(st)
+        expected = st.progress()
+        dump = st.dump()
+    con = sqlite3.connect(tmp_path / STORE_NAME)
+    con.execute("DROP TABLE progress")
+    con.execute("DROP TABLE memo")
+    con.execute("UPDATE meta SET value = '1' WHERE key = 'schema_version'")
+    con.commit()
+    con.close()
+    with Store.open(tmp_path, game_version="QWOP-v1") as st:
+        assert st.meta()["schema_version"] == str(SCHEMA_VERSION) == "2"
+        assert st.progress() == expected == _grouped(tmp_path)
+        assert st.dump() == dump
+        assert st.memo_lookup([b"k" * 16]) == {}
+        st.add_evaluations(2, [_row(2, 7.0)])  # the upgraded store is written as usual
+        assert st.progress() == _grouped(tmp_path)
+        assert st.progress()[2] == (4, 7.0)
+    with Store.open(tmp_path) as st:  # opening again does not upgrade (or refill) again
+        assert st.progress() == _grouped(tmp_path)
+
+
+def test_memo_entries_round_trip_and_first_one_wins(tmp_path):
+    st = Store.create(tmp_path, "QWOP-v1", STUDY)
+    st.add_trials([("a", 0, 1, "{}")], "QWOP-v1")
+    floats = [0.1 + 0.2, 5e-324, 1e308, math.inf, -math.inf, -1000.0, 2.0**60]
+    entries = [
+        MemoEntry(bytes([i]) * 16, "timeout", 1350 + i, x, x / 3, -x) for i, x in enumerate(floats)
+    ]
+    st.add_evaluations(1, [_row(0)], memo=entries)
+    st.add_evaluations(1, [_row(1)], memo=[MemoEntry(entries[0].key, "fallen", 1, 0.0, 0.0, 0.0)])
+    many = [bytes([9]) * 16] * 3 + [i.to_bytes(16, "big") for i in range(1200)]
+    got = st.memo_lookup([e.key for e in entries] + many)
+    assert got == {e.key: e for e in entries}  # exact floats; missing keys left out
+    assert st.memo_lookup([]) == {}
+    st.close()
 
 
 def test_create_refuses_existing_run(tmp_path):

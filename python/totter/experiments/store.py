@@ -11,17 +11,26 @@ Tables:
         updates, distance, game seconds, fitness and error text.
     ``history``: per budget evaluation of a finished trial, the GA's best and mean
         population fitness (the MBF and MAF curves).
+    ``progress``: per trial, the evaluations stored and the best budget fitness among
+        them, kept by :meth:`Store.add_evaluations` so that progress is read without
+        scanning ``evaluations``.
+    ``memo``: results of evaluations shared across trials and worker processes, keyed by
+        a hash of the evaluator's result identity and the genome (see :func:`memo_key`).
 
 Writes are transactions: a batch of evaluations is committed at once, and a trial's history
 and summary are committed together with its ``done`` status, so a process killed at any
-moment (even with SIGKILL) loses at most the batch in flight. The database runs in WAL
-mode so that several worker processes can write while the parent reads progress.
+moment (even with SIGKILL) loses at most the batch in flight; ``progress`` and ``memo``
+rows are written in the same transaction as the evaluations they come from. The database
+runs in WAL mode so that several worker processes can write while the parent reads
+progress. A schema-1 store (without ``progress`` and ``memo``) is upgraded in place when
+opened.
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
+import hashlib
 import json
 import math
 import sqlite3
@@ -33,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 #: Version of the store's schema; bumped on any incompatible change.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 #: File name of the store inside a run directory.
 STORE_NAME = "results.sqlite"
 
@@ -76,6 +85,33 @@ CREATE TABLE IF NOT EXISTS history (
     PRIMARY KEY (trial_id, idx)
 ) WITHOUT ROWID;
 """
+
+#: Tables added by schema 2 (created by :meth:`Store.create` and by the upgrade).
+_SCHEMA_2 = """
+CREATE TABLE IF NOT EXISTS progress (
+    trial_id INTEGER PRIMARY KEY REFERENCES trials(id),
+    evaluations INTEGER NOT NULL,
+    best_budget_fitness REAL
+);
+CREATE TABLE IF NOT EXISTS memo (
+    key BLOB PRIMARY KEY,
+    status TEXT,
+    updates INTEGER,
+    distance REAL,
+    game_seconds REAL,
+    fitness REAL
+) WITHOUT ROWID;
+"""
+
+# Per trial: evaluations in any phase, best budget fitness. SQL's max() skips NULL (NaN)
+# fitness; this is what ``progress`` holds, and what it is rebuilt from.
+_PROGRESS_FROM_EVALUATIONS = (
+    "SELECT trial_id, count(*), max(CASE WHEN phase = 'budget' THEN fitness END) "
+    "FROM evaluations GROUP BY trial_id"
+)
+
+# Bound parameters per memo lookup query (SQLite's limit is 999 in old builds).
+_MEMO_CHUNK = 500
 
 
 class StoreError(RuntimeError):
@@ -128,6 +164,40 @@ class EvaluationRow:
     game_seconds: float
     fitness: float
     error: str | None = None
+
+
+@dataclass(frozen=True)
+class MemoEntry:
+    """One memoised evaluation result (what an evaluation is, apart from its genome).
+
+    Attributes:
+        key: :func:`memo_key` of the evaluator's result identity and the genome.
+        status: ``fallen``, ``finished`` or ``timeout`` (errors are never memoised).
+        updates: Updates the run lasted.
+        distance: Metres at the end.
+        game_seconds: The game's timer at the end.
+        fitness: The fitness assigned.
+    """
+
+    key: bytes
+    status: str
+    updates: int
+    distance: float
+    game_seconds: float
+    fitness: float
+
+
+def memo_key(identity: str, genome: str) -> bytes:
+    """The memo key of a genome under an evaluator's result identity.
+
+    Args:
+        identity: Everything besides the genome that decides the result (the evaluator's
+            ``memo_key()``, e.g. ``engine|QWOP-v1|bitmask|paper|1350``).
+        genome: The genome's canonical JSON text.
+    """
+    # JSON text never holds a raw NUL, so the separator keeps the two parts apart.
+    data = f"{identity}\0{genome}".encode()
+    return hashlib.blake2b(data, digest_size=16).digest()
 
 
 @dataclass(frozen=True)
@@ -207,9 +277,7 @@ class Store:
         conn.execute("PRAGMA journal_mode = WAL")
         conn.execute("PRAGMA synchronous = NORMAL")
         with _tx(conn):
-            for stmt in _SCHEMA.split(";"):
-                if stmt.strip():
-                    conn.execute(stmt)
+            _execute_script(conn, _SCHEMA + _SCHEMA_2)
             meta = {
                 "schema_version": str(SCHEMA_VERSION),
                 "game_version": game_version,
@@ -256,9 +324,14 @@ class Store:
                 f"reads up to {SCHEMA_VERSION}); upgrade Totter to read it"
             )
         if schema < SCHEMA_VERSION:
-            raise StoreError(
-                f"{path} uses old store schema {schema} (this Totter: {SCHEMA_VERSION})"
-            )
+            try:
+                _upgrade(conn)
+            except (sqlite3.DatabaseError, StoreError) as exc:
+                conn.close()
+                raise StoreError(
+                    f"{path} uses old store schema {schema} and could not be upgraded to "
+                    f"{SCHEMA_VERSION} in place: {exc}"
+                ) from None
         if game_version is not None and stored_game != game_version:
             raise StoreError(
                 f"{path} was made with game version {stored_game}, but this engine is "
@@ -359,10 +432,25 @@ class Store:
 
     # ----------------------------------------------------------------- evaluations
 
-    def add_evaluations(self, trial_id: int, rows: Sequence[EvaluationRow]) -> None:
-        """Insert a batch of evaluations in one transaction."""
+    def add_evaluations(
+        self, trial_id: int, rows: Sequence[EvaluationRow], memo: Sequence[MemoEntry] = ()
+    ) -> None:
+        """Insert a batch of evaluations in one transaction.
+
+        The trial's ``progress`` row and the batch's new ``memo`` entries are written in
+        the same transaction, so they always agree with the stored evaluations.
+
+        Args:
+            trial_id: The trial's row id.
+            rows: The evaluations.
+            memo: Results to share with other trials; a key already present is kept (the
+                same key always holds the same result).
+        """
         if not rows:
             return
+        # The batch's best budget fitness as the GROUP BY computes it: NaN (NULL) skipped.
+        budget = [r.fitness for r in rows if r.phase == "budget" and not math.isnan(r.fitness)]
+        best = max(budget) if budget else None
         with _tx(self._conn):
             self._conn.executemany(
                 "INSERT INTO evaluations (trial_id, phase, idx, genome, status, updates, "
@@ -383,6 +471,47 @@ class Store:
                     for r in rows
                 ],
             )
+            # max() of SQL is NULL if either side is: coalesce keeps the known one.
+            self._conn.execute(
+                "INSERT INTO progress (trial_id, evaluations, best_budget_fitness) "
+                "VALUES (?, ?, ?) ON CONFLICT (trial_id) DO UPDATE SET "
+                "evaluations = evaluations + excluded.evaluations, "
+                "best_budget_fitness = coalesce(max(best_budget_fitness, "
+                "excluded.best_budget_fitness), best_budget_fitness, "
+                "excluded.best_budget_fitness)",
+                (trial_id, len(rows), best),
+            )
+            if memo:
+                self._conn.executemany(
+                    "INSERT OR IGNORE INTO memo (key, status, updates, distance, game_seconds, "
+                    "fitness) VALUES (?, ?, ?, ?, ?, ?)",
+                    [
+                        (
+                            m.key,
+                            m.status,
+                            int(m.updates),
+                            _real(m.distance),
+                            _real(m.game_seconds),
+                            _real(m.fitness),
+                        )
+                        for m in memo
+                    ],
+                )
+
+    def memo_lookup(self, keys: Sequence[bytes]) -> dict[bytes, MemoEntry]:
+        """The memoised results among ``keys`` (missing keys are left out)."""
+        out: dict[bytes, MemoEntry] = {}
+        keys = list(dict.fromkeys(keys))
+        for start in range(0, len(keys), _MEMO_CHUNK):
+            chunk = keys[start : start + _MEMO_CHUNK]
+            marks = ", ".join("?" * len(chunk))
+            for k, st, u, d, t, f in self._conn.execute(
+                "SELECT key, status, updates, distance, game_seconds, fitness FROM memo "
+                f"WHERE key IN ({marks})",
+                chunk,
+            ):
+                out[k] = MemoEntry(k, st, u, _unreal(d), _unreal(t), _unreal(f))
+        return out
 
     def evaluations(self, trial_id: int, phase: str | None = None) -> list[EvaluationRow]:
         """A trial's stored evaluations, ordered by phase then index."""
@@ -410,13 +539,14 @@ class Store:
 
     def progress(self) -> dict[int, tuple[int, float | None]]:
         """Per trial id: (evaluations stored in any phase, best budget fitness so far)."""
-        out: dict[int, tuple[int, float | None]] = {}
-        for tid, n, best in self._conn.execute(
-            "SELECT trial_id, count(*), max(CASE WHEN phase = 'budget' THEN fitness END) "
-            "FROM evaluations GROUP BY trial_id"
-        ):
-            out[tid] = (n, best)
-        return out
+        # Read from the small ``progress`` table: the parent polls this twice a second,
+        # and the GROUP BY over ``evaluations`` it replaces grows with the run.
+        return {
+            tid: (n, best)
+            for tid, n, best in self._conn.execute(
+                "SELECT trial_id, evaluations, best_budget_fitness FROM progress"
+            )
+        }
 
     def phase_outcomes(self, phase: str) -> list[tuple[int, str, float]]:
         """(trial id, status, distance) of every stored evaluation of a phase."""
@@ -450,7 +580,15 @@ class Store:
             "SELECT * FROM evaluations ORDER BY trial_id, phase, idx"
         ).fetchall()
         hist = self._conn.execute("SELECT * FROM history ORDER BY trial_id, idx").fetchall()
-        return {"meta": meta, "trials": trials, "evaluations": evals, "history": hist}
+        # ``memo`` is left out: which trial computes a shared result depends on timing.
+        prog = self._conn.execute("SELECT * FROM progress ORDER BY trial_id").fetchall()
+        return {
+            "meta": meta,
+            "trials": trials,
+            "evaluations": evals,
+            "history": hist,
+            "progress": prog,
+        }
 
 
 def _real(x: float) -> float | None:
@@ -461,6 +599,40 @@ def _real(x: float) -> float | None:
 
 def _unreal(x: float | None) -> float:
     return math.nan if x is None else float(x)
+
+
+def _execute_script(conn: sqlite3.Connection, script: str) -> None:
+    """Run ``;``-separated statements one by one (``executescript`` would commit)."""
+    for stmt in script.split(";"):
+        if stmt.strip():
+            conn.execute(stmt)
+
+
+def _upgrade(conn: sqlite3.Connection) -> None:
+    """Upgrade a store to :data:`SCHEMA_VERSION` in place, in one transaction.
+
+    Schema 1 lacks ``progress`` (rebuilt here from ``evaluations``) and ``memo`` (starts
+    empty). Several processes may open an old store at once: the version is read again
+    under the write lock, so only the first one upgrades.
+
+    Raises:
+        StoreError: For a schema this Totter cannot upgrade.
+    """
+    with _tx(conn):
+        (now,) = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+        if int(now) == SCHEMA_VERSION:
+            return
+        if int(now) != 1:
+            raise StoreError(f"no upgrade from store schema {now}")
+        _execute_script(conn, _SCHEMA_2)
+        conn.execute("DELETE FROM progress")
+        conn.execute(
+            "INSERT INTO progress (trial_id, evaluations, best_budget_fitness) "
+            + _PROGRESS_FROM_EVALUATIONS
+        )
+        conn.execute(
+            "UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),)
+        )
 
 
 @contextlib.contextmanager
