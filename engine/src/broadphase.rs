@@ -16,6 +16,11 @@ struct Node {
     child2: usize,
     /// The body of a leaf; `NULL` for an internal node.
     body: usize,
+    /// The union of the collision categories of the leaves below (a leaf's
+    /// own category). A query skips a subtree none of whose leaves its mask
+    /// accepts: every pair there would be rejected by the filter anyway, so
+    /// the pairs found, and their order, are unchanged.
+    categories: u16,
 }
 
 impl Node {
@@ -57,6 +62,7 @@ impl DynamicTree {
             child1: NULL,
             child2: NULL,
             body: NULL,
+            categories: 0,
         };
         // Freed nodes are reused last-in, first-out.
         if let Some(id) = self.free.pop() {
@@ -68,11 +74,13 @@ impl DynamicTree {
         }
     }
 
-    /// Adds a leaf for `body` with fat bounds `fat`; returns its proxy id.
-    pub fn create_proxy(&mut self, fat: Aabb, body: usize) -> usize {
+    /// Adds a leaf for `body` (collision category `category`) with fat bounds
+    /// `fat`; returns its proxy id.
+    pub fn create_proxy(&mut self, fat: Aabb, body: usize, category: u16) -> usize {
         let id = self.allocate();
         self.nodes[id].aabb = fat;
         self.nodes[id].body = body;
+        self.nodes[id].categories = category;
         self.insert_leaf(id);
         id
     }
@@ -108,6 +116,7 @@ impl DynamicTree {
         let node2 = self.allocate();
         self.nodes[node2].parent = node1;
         self.nodes[node2].aabb = self.nodes[leaf].aabb.union(&self.nodes[sibling].aabb);
+        self.nodes[node2].categories = self.nodes[leaf].categories | self.nodes[sibling].categories;
         self.nodes[node2].child1 = sibling;
         self.nodes[node2].child2 = leaf;
         self.nodes[sibling].parent = node2;
@@ -130,6 +139,23 @@ impl DynamicTree {
             self.nodes[n1].aabb = self.nodes[a].aabb.union(&self.nodes[b].aabb);
             n2 = n1;
             n1 = self.nodes[n1].parent;
+        }
+        // The bounds refit above stops early, as the game's does; the category
+        // unions are brought up to date separately.
+        self.refresh_categories(node1);
+    }
+
+    /// Recomputes the category unions from `node` up to the root, stopping
+    /// where nothing changes (the ancestors above are then unchanged too).
+    fn refresh_categories(&mut self, mut node: usize) {
+        while node != NULL {
+            let (a, b) = (self.nodes[node].child1, self.nodes[node].child2);
+            let union = self.nodes[a].categories | self.nodes[b].categories;
+            if union == self.nodes[node].categories {
+                break;
+            }
+            self.nodes[node].categories = union;
+            node = self.nodes[node].parent;
         }
     }
 
@@ -167,11 +193,14 @@ impl DynamicTree {
             }
             n = self.nodes[n].parent;
         }
+        self.refresh_categories(node1);
     }
 
-    /// Bodies whose fat bounds overlap `aabb`, in the tree's traversal order
-    /// (a stack: the second child is visited first).
-    pub fn query(&mut self, aabb: &Aabb, out: &mut Vec<usize>) {
+    /// Bodies whose fat bounds overlap `aabb` and whose category `mask`
+    /// accepts, in the tree's traversal order (a stack: the second child is
+    /// visited first). Skipping the subtrees the mask rejects leaves the
+    /// order of the other leaves as a full traversal would give it.
+    pub fn query(&mut self, aabb: &Aabb, mask: u16, out: &mut Vec<usize>) {
         out.clear();
         if self.root == NULL {
             return;
@@ -180,7 +209,7 @@ impl DynamicTree {
         self.stack.push(self.root);
         while let Some(id) = self.stack.pop() {
             let node = &self.nodes[id];
-            if node.aabb.overlaps(aabb) {
+            if node.categories & mask != 0 && node.aabb.overlaps(aabb) {
                 if node.is_leaf() {
                     out.push(node.body);
                 } else {
@@ -189,5 +218,68 @@ impl DynamicTree {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn boxed(x: f64, y: f64, h: f64) -> Aabb {
+        Aabb {
+            lo: Vec2::new(x - h, y - h),
+            hi: Vec2::new(x + h, y + h),
+        }
+    }
+
+    /// A tiny deterministic generator (tests must not depend on a crate).
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn masked_query_keeps_the_order_of_a_full_traversal() {
+        let mut state = 7u64;
+        let mut tree = DynamicTree::new();
+        let categories = [0x0001u16, 0x0002, 0x0004];
+        let mut proxies = Vec::new();
+        for body in 0..24 {
+            let fat = boxed(
+                lcg(&mut state) * 20.0,
+                lcg(&mut state) * 5.0,
+                0.5 + lcg(&mut state),
+            );
+            let category = categories[body % 3];
+            proxies.push((tree.create_proxy(fat, body, category), category));
+        }
+        let mut checked = 0;
+        for round in 0..400 {
+            let (proxy, _) = proxies[round % proxies.len()];
+            let fat = boxed(
+                lcg(&mut state) * 20.0,
+                lcg(&mut state) * 5.0,
+                0.5 + lcg(&mut state),
+            );
+            tree.move_proxy(proxy, fat);
+            let probe = boxed(lcg(&mut state) * 20.0, lcg(&mut state) * 5.0, 2.0);
+            let mut all = Vec::new();
+            tree.query(&probe, 0xFFFF, &mut all);
+            for mask in [0xFFFDu16, 0x0001, 0x0006, 0x0000] {
+                let expected: Vec<usize> = all
+                    .iter()
+                    .copied()
+                    .filter(|&b| categories[b % 3] & mask != 0)
+                    .collect();
+                let mut got = Vec::new();
+                tree.query(&probe, mask, &mut got);
+                assert_eq!(got, expected, "round {round}, mask {mask:#06x}");
+                checked += expected.len();
+            }
+        }
+        // The probes must actually find something, or the test proves nothing.
+        assert!(checked > 1000, "only {checked} hits");
     }
 }

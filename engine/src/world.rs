@@ -106,7 +106,7 @@ impl World {
             lo: Vec2::new(b.aabb.lo.x - AABB_EXTENSION, b.aabb.lo.y - AABB_EXTENSION),
             hi: Vec2::new(b.aabb.hi.x + AABB_EXTENSION, b.aabb.hi.y + AABB_EXTENSION),
         };
-        let proxy = self.tree.create_proxy(b.fat_aabb, id);
+        let proxy = self.tree.create_proxy(b.fat_aabb, id, b.filter.category);
         self.bodies.push(b);
         self.proxies.push(proxy);
         self.move_buffer.push(id);
@@ -172,7 +172,8 @@ impl World {
         let mut found = std::mem::take(&mut self.query_out);
         for &q in &moved {
             let fat = self.bodies[q].fat_aabb;
-            self.tree.query(&fat, &mut found);
+            let mask = self.bodies[q].filter.mask;
+            self.tree.query(&fat, mask, &mut found);
             for &other in &found {
                 if other == q {
                     continue;
