@@ -29,6 +29,10 @@ evaluations = {evaluations}
 
 [arms.ss-seeded]
 
+# Shares ss-seeded's seeding pools and initial populations (through the store's memo).
+[arms.ss-seeded-mut]
+mutation_probability = 0.5
+
 [arms.cell-random]
 algorithm = "cellular"
 init = "random"
@@ -37,8 +41,11 @@ init = "random"
 algorithm = "generational"
 representation = "keystroke"
 
-[experiments.x]
-arms = {{ "SS" = "ss-seeded", "Cell" = "cell-random", "Gen" = "gen-keystroke" }}
+[experiments.x.arms]
+SS = "ss-seeded"
+SSm = "ss-seeded-mut"
+Cell = "cell-random"
+Gen = "gen-keystroke"
 """
 
 
@@ -64,15 +71,18 @@ def test_workers_do_not_change_the_store(tmp_path):
     create_run(st, tmp_path / "w2")
     o1 = execute_run(tmp_path / "w1", workers=1, progress=False)
     o2 = execute_run(tmp_path / "w2", workers=2, progress=False)
-    assert o1.done == o2.done == 6 and not o1.interrupted
+    assert o1.done == o2.done == 8 and not o1.interrupted
     with Store.open(tmp_path / "w1") as a, Store.open(tmp_path / "w2") as b:
         da, db = a.dump(), b.dump()
         a_progress = a.progress()
+        memo_a, memo_b = memo_rows(a), memo_rows(b)
     assert comparable(da) == comparable(db)
     assert da["progress"] and a_progress == grouped_progress(tmp_path / "w1")
+    # Whichever trial computed a shared result first, the memo ends the same.
+    assert memo_a and memo_a == memo_b
     # Every evaluation is stored: budget (30 per trial) and seeding (18 per seeded trial).
-    assert len(da["evaluations"]) == 6 * 30 + 4 * 18
-    assert len(da["history"]) == 6 * 30
+    assert len(da["evaluations"]) == 8 * 30 + 6 * 18
+    assert len(da["history"]) == 8 * 30
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +93,7 @@ def reference(tmp_path_factory):
     create_run(st, tmp / "run")
     execute_run(tmp / "run", workers=2, progress=False)
     with Store.open(tmp / "run") as s:
-        return path, comparable(s.dump())
+        return path, {**comparable(s.dump()), "memo": memo_rows(s)}
 
 
 def comparable(dump):
@@ -91,6 +101,11 @@ def comparable(dump):
     meta = {k: v for k, v in dump["meta"].items() if k != "code_version"}
     trials = [t[:4] + t[5:] for t in dump["trials"]]
     return {**dump, "meta": meta, "trials": trials}
+
+
+def memo_rows(store):
+    """Every memo entry, sorted by key."""
+    return store._conn.execute("SELECT * FROM memo ORDER BY key").fetchall()
 
 
 def grouped_progress(run_dir):
@@ -152,9 +167,9 @@ def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path, reference):
         # The kill landed between or inside batches: progress still matches evaluations.
         assert s.progress() == grouped_progress(killed)
     outcome = execute_run(killed, workers=2, progress=False)
-    assert outcome.done == outcome.total == 6
+    assert outcome.done == outcome.total == 8
     with Store.open(killed) as s:
-        assert comparable(s.dump()) == ref
+        assert {**comparable(s.dump()), "memo": memo_rows(s)} == ref
         assert s.progress() == grouped_progress(killed)
 
 
@@ -169,7 +184,7 @@ def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path, reference):
         assert any(t.status != "done" for t in s.trials())
     execute_run(run, workers=1, progress=False)
     with Store.open(run) as s:
-        assert comparable(s.dump()) == ref
+        assert {**comparable(s.dump()), "memo": memo_rows(s)} == ref
 
 
 def test_resume_detects_a_diverging_replay(tmp_path):

@@ -11,8 +11,8 @@ import numpy as np
 from totter.evaluation.base import Evaluation, check_settings
 from totter.fitness import DEFAULT_MAX_UPDATES, get_fitness
 from totter.gaits.base import Genome, KeySchedule, Representation
-from totter.gaits.registry import get_representation
-from totter.game import rollout
+from totter.gaits.registry import REPRESENTATIONS, get_representation
+from totter.game import GAME_VERSION, rollout
 
 log = logging.getLogger(__name__)
 
@@ -65,6 +65,24 @@ class EngineEvaluator:
             max_updates=self.max_updates if max_updates is None else max_updates,
             threads=self.threads,
         )
+
+    def memo_key(self) -> str | None:
+        """What, besides the genome, decides this evaluator's results; ``None``: unknown.
+
+        Two evaluators with the same key give the same :class:`Evaluation` for the same
+        genome (the engine is deterministic), so results may be shared between them (the
+        experiment store's memo). ``None`` means results must not be shared.
+        """
+        # A subclass evaluates in its own way, a customised representation decodes
+        # otherwise than its name says, and a controller's name does not give all of its
+        # settings: none of them is covered.
+        rep = self.representation
+        cls = REPRESENTATIONS.get(rep.name)
+        if type(self) is not EngineEvaluator or cls is None or type(rep) is not cls:
+            return None
+        if getattr(rep, "real_valued", False) or repr(rep) != repr(cls()):
+            return None
+        return f"engine|{GAME_VERSION}|{rep.name}|{self.fitness}|{self.max_updates}"
 
     def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
         """Evaluate every genome; the result list is in the same order."""

@@ -28,14 +28,14 @@ import math
 import queue
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from totter.experiments import store as store_module
 from totter.experiments.config import TrialConfig
 from totter.experiments.runner import ReplayMismatchError, RunOutcome, run_trial
-from totter.experiments.store import EvaluationRow, Store
+from totter.experiments.store import EvaluationRow, MemoEntry, Store
 
 #: Seeding pools at least this large have their evaluations spread over the cluster
 #: (smaller pools run inside the trial's task: ~3 ms per random gait on one core).
@@ -90,8 +90,14 @@ class _WorkerStore:
         rows = [r for r in self._rows if phase is None or r.phase == phase]
         return sorted(rows, key=lambda r: (r.phase, r.idx))
 
-    def add_evaluations(self, trial_id: int, rows: list[EvaluationRow]) -> None:
-        """Keep new rows and send them to the client in batches."""
+    def memo_lookup(self, keys: list[bytes]) -> dict[bytes, MemoEntry]:
+        """Nothing: the memo lives in the client's store, out of a worker's reach."""
+        return {}
+
+    def add_evaluations(
+        self, trial_id: int, rows: list[EvaluationRow], memo: Sequence[MemoEntry] = ()
+    ) -> None:
+        """Keep new rows and send them to the client in batches (``memo`` is dropped)."""
         self._rows.extend(rows)
         self.new.extend(rows)
         self._buffer.extend(_row_tuple(r) for r in rows)

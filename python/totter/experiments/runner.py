@@ -28,7 +28,14 @@ from pathlib import Path
 from typing import Any
 
 from totter.experiments.config import Study, TrialConfig
-from totter.experiments.store import EvaluationRow, Store, StoreError, run_lock
+from totter.experiments.store import (
+    EvaluationRow,
+    MemoEntry,
+    Store,
+    StoreError,
+    memo_key,
+    run_lock,
+)
 
 
 class TrialInterruptedError(Exception):
@@ -60,8 +67,25 @@ class _Counter:
     best: float = -math.inf
 
 
+def _memoisable(ev: Any) -> bool:
+    """Whether an evaluation may be shared through the store's memo.
+
+    Errors may be passing (a lost worker, ...), so they are never shared; nor is a
+    negative zero, which SQLite stores as 0.0 (a memo hit must give the very same floats).
+    """
+    if ev.status == "error" or ev.error is not None:
+        return False
+    values = (ev.distance, ev.game_seconds, ev.fitness)
+    return not any(x == 0.0 and math.copysign(1.0, x) < 0 for x in values)
+
+
 class RecordingEvaluator:
     """Wrap an evaluator: store every evaluation, and answer stored ones on resume.
+
+    Genomes are answered, in this order, from the trial's stored evaluations (resume),
+    from this evaluator's own cache (a genome asked for again), from the store's memo
+    (shared by every trial and worker of the run, for an ``inner`` whose ``memo_key()``
+    says what decides its results) and last from ``inner``.
 
     Args:
         inner: The evaluator that really runs the engine.
@@ -98,10 +122,45 @@ class RecordingEvaluator:
         self.next_index = 0
         self.replayed = 0
         self.engine_runs = 0
+        self.memo_hits = 0
         self.cache: dict[str, Any] = {}
+        identity = getattr(inner, "memo_key", None)
+        #: The inner evaluator's result identity (``None``: the memo is not used).
+        self.memo_identity: str | None = (
+            identity() if callable(identity) and store is not None else None
+        )
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.inner, name)
+
+    def _recall(self, fresh: dict[str, int]) -> dict[str, bytes]:
+        """Answer what the store's memo knows of ``fresh`` (removed from it, cached).
+
+        Args:
+            fresh: Genome text -> batch position, for genomes not answered yet.
+
+        Returns:
+            Genome text -> memo key of the genomes still to evaluate (empty without a memo).
+        """
+        from totter.evaluation import Evaluation
+
+        if self.memo_identity is None or not fresh:
+            return {}
+        keys = {text: memo_key(self.memo_identity, text) for text in fresh}
+        hits = self.store.memo_lookup(list(keys.values()))  # type: ignore[union-attr]
+        for text, key in keys.items():
+            hit = hits.get(key)
+            if hit is not None:
+                self.cache[text] = Evaluation(
+                    fitness=hit.fitness,
+                    distance=hit.distance,
+                    game_seconds=hit.game_seconds,
+                    status=hit.status,
+                    updates=hit.updates,
+                )
+                del fresh[text]
+                self.memo_hits += 1
+        return {text: keys[text] for text in fresh}
 
     def evaluate(self, genomes: Sequence[Any]) -> list[Any]:
         """Evaluate a batch (same order), from the store where possible."""
@@ -142,10 +201,23 @@ class RecordingEvaluator:
             for k in todo:
                 if texts[k] not in self.cache and texts[k] not in fresh:
                     fresh[texts[k]] = k
+            keys = self._recall(fresh)
+            memo: list[MemoEntry] = []
             if fresh:
                 results = self.inner.evaluate([genomes[k] for k in fresh.values()])
                 for text, ev in zip(fresh, results, strict=True):
                     self.cache[text] = ev
+                    if text in keys and _memoisable(ev):
+                        memo.append(
+                            MemoEntry(
+                                keys[text],
+                                ev.status,
+                                int(ev.updates),
+                                float(ev.distance),
+                                float(ev.game_seconds),
+                                float(ev.fitness),
+                            )
+                        )
                 self.engine_runs += len(fresh)
             rows = []
             for k in todo:
@@ -165,7 +237,7 @@ class RecordingEvaluator:
                     )
                 )
             if self.store is not None:
-                self.store.add_evaluations(self.trial_id, rows)
+                self.store.add_evaluations(self.trial_id, rows, memo=memo)
         for text, ev in zip(texts, out, strict=True):
             self.cache.setdefault(text, ev)
         if self.log is not None:
@@ -197,6 +269,11 @@ class TrialResult:
         best_curve: Best fitness after each budget evaluation.
         mean_curve: Population mean fitness after each budget evaluation.
         extra: Other GA statistics (seeding stats, ...).
+        engine_runs: Genomes this run of the trial sent to the engine (both phases).
+        memo_hits: Genomes answered from the store's memo instead (both phases).
+
+    ``engine_runs`` and ``memo_hits`` depend on what other trials stored before and on
+    resumes, so they are not part of the stored summary.
     """
 
     best_fitness: float
@@ -211,6 +288,8 @@ class TrialResult:
     best_curve: list[float] = field(repr=False, default_factory=list)
     mean_curve: list[float] = field(repr=False, default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
+    engine_runs: int = 0
+    memo_hits: int = 0
 
     def summary(self) -> dict[str, Any]:
         """The JSON-ready summary (without the curves)."""
@@ -280,6 +359,7 @@ def run_trial(
 
     out = gaadapter.run_ga(cfg, wrap, threads=threads)
     budget_eval, seed_eval = out.budget_evaluator, out.seed_evaluator
+    evaluators = [e for e in (budget_eval, seed_eval) if e is not None]
     history = out.history
     rep = budget_eval.representation
     best_curve = [float(x) for x in history.best_fitness]
@@ -306,10 +386,13 @@ def run_trial(
         mean_curve=mean_curve,
         extra={
             **out.extra,
-            # Distinct genomes (the engine runs needed); the same however often resumed.
+            # Distinct genomes (the engine runs needed without the store's memo); the same
+            # however often resumed.
             "distinct_genomes": len(budget_eval.cache),
             "distinct_seed_genomes": len(seed_eval.cache) if seed_eval is not None else 0,
         },
+        engine_runs=sum(e.engine_runs for e in evaluators),
+        memo_hits=sum(e.memo_hits for e in evaluators),
     )
 
 
