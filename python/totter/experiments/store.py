@@ -43,6 +43,8 @@ from typing import Any
 
 #: Version of the store's schema; bumped on any incompatible change.
 SCHEMA_VERSION = 2
+#: How long a writer waits for another one before giving up.
+BUSY_TIMEOUT_SECONDS = 60
 #: File name of the store inside a run directory.
 STORE_NAME = "results.sqlite"
 
@@ -252,7 +254,7 @@ class Store:
     @staticmethod
     def _connect(path: Path) -> sqlite3.Connection:
         conn = sqlite3.connect(path, timeout=60.0, isolation_level=None)
-        conn.execute("PRAGMA busy_timeout = 60000")
+        conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_SECONDS * 1000}")
         return conn
 
     @classmethod
@@ -665,10 +667,42 @@ def run_lock(run: str | Path) -> Iterator[None]:
         fh.close()
 
 
+def _begin_immediate(conn: sqlite3.Connection) -> None:
+    """Take the write lock, waiting for another writer with short, growing sleeps.
+
+    SQLite's own busy handler sleeps in whole seconds when the library was built without
+    ``usleep`` (as Debian's is), so two workers committing a batch each at once lost a
+    second per collision: about a fifth of a paper study's wall time. Writers hold the lock
+    for well under a millisecond, so polling from 50 µs, doubling up to 5 ms, wastes
+    nothing. SQLite's handler is off only while taking the lock: other statements keep it.
+    """
+    deadline = time.monotonic() + BUSY_TIMEOUT_SECONDS
+    delay = 5e-5
+    conn.execute("PRAGMA busy_timeout = 0")
+    try:
+        while True:
+            try:
+                conn.execute("BEGIN IMMEDIATE")
+                return
+            except sqlite3.OperationalError as exc:
+                if not _is_busy(exc) or time.monotonic() >= deadline:
+                    raise
+            time.sleep(delay)
+            delay = min(2 * delay, 5e-3)
+    finally:
+        conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_SECONDS * 1000}")
+
+
+def _is_busy(exc: sqlite3.OperationalError) -> bool:
+    """Whether an error means that another connection holds the lock."""
+    text = str(exc).lower()
+    return "locked" in text or "busy" in text
+
+
 @contextlib.contextmanager
 def _tx(conn: sqlite3.Connection) -> Iterator[None]:
     """An explicit IMMEDIATE transaction: committed on success, rolled back on any error."""
-    conn.execute("BEGIN IMMEDIATE")
+    _begin_immediate(conn)
     try:
         yield
     except BaseException:
