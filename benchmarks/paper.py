@@ -66,12 +66,12 @@ def engine_rate(run_dir: Path, sample: int, seed: int = 0) -> tuple[float, float
     n = 0
     t0 = time.perf_counter()
     for (rep, limit), genomes in batches.items():
-        EngineEvaluator(rep, max_updates=limit, threads=None).evaluate(genomes)
+        EngineEvaluator(rep, max_updates=limit, threads=None, prefix_cache=False).evaluate(genomes)
         n += len(genomes)
     wall_rate = n / (time.perf_counter() - t0)
     c0 = time.process_time()
     for (rep, limit), genomes in batches.items():
-        EngineEvaluator(rep, max_updates=limit, threads=1).evaluate(genomes)
+        EngineEvaluator(rep, max_updates=limit, threads=1, prefix_cache=False).evaluate(genomes)
     cpu_rate = n / (time.process_time() - c0)
     return wall_rate, cpu_rate, n
 

@@ -11,6 +11,7 @@ pub mod collide;
 pub mod contact;
 pub mod math;
 pub mod policy;
+pub mod prefix;
 pub mod qwop;
 pub mod revolute;
 pub mod rollout;

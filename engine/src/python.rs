@@ -1,10 +1,12 @@
 //! The Python bindings (kept thin: validation lives in `totter.game`).
 
+use crate::prefix::{PrefixCache, PrefixCacheConfig};
 use crate::qwop::{part_half_extents, Game, GAME_VERSION, PART_NAMES};
 use crate::rollout::{default_threads, run_many, spawn_game, RunResult};
 use numpy::ndarray::{Array2, Array4};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray4, PyReadonlyArray1};
 use pyo3::prelude::*;
+use std::sync::{Arc, Mutex};
 
 /// One QWOP game, stepped update by update.
 #[pyclass(name = "NativeGame", module = "totter._engine")]
@@ -243,11 +245,66 @@ type RolloutOutput<'py> = (
     Option<Bound<'py, PyArray4<f64>>>,
 );
 
+/// Snapshots of games part-way through their schedules (see `prefix.rs`);
+/// `rollout` runs given one start from the longest shared prefix.
+#[pyclass(name = "PrefixCache", module = "totter._engine")]
+struct PyPrefixCache {
+    inner: Arc<Mutex<PrefixCache>>,
+}
+
+#[pymethods]
+impl PyPrefixCache {
+    #[new]
+    #[pyo3(signature = (every, horizon, checkpoints, final_max_updates, finals))]
+    fn new(
+        every: usize,
+        horizon: usize,
+        checkpoints: usize,
+        final_max_updates: usize,
+        finals: usize,
+    ) -> Self {
+        let config = PrefixCacheConfig {
+            every,
+            horizon,
+            checkpoints,
+            final_max_updates,
+            finals,
+        };
+        PyPrefixCache {
+            inner: Arc::new(Mutex::new(PrefixCache::new(config))),
+        }
+    }
+
+    /// (runs that started from a snapshot, updates they skipped, snapshots held).
+    fn stats(&self) -> (u64, u64, usize) {
+        let c = self
+            .inner
+            .lock()
+            .expect("the prefix cache is never poisoned");
+        (c.hits, c.skipped_updates, c.len())
+    }
+
+    /// The defaults: (every, horizon, checkpoints, final_max_updates, finals).
+    #[staticmethod]
+    fn defaults() -> (usize, usize, usize, usize, usize) {
+        let d = PrefixCacheConfig::default();
+        (
+            d.every,
+            d.horizon,
+            d.checkpoints,
+            d.final_max_updates,
+            d.finals,
+        )
+    }
+}
+
 /// Runs schedules from spawn in native threads with the GIL released.
 /// Returns (outcome codes: 0 fallen, 1 finished, 2 timeout; end updates;
-/// distances; game seconds; trace or None).
+/// distances; game seconds; trace or None). With a `cache` (and no trace)
+/// runs start from snapshots of earlier runs with the same effective prefix;
+/// the results are the same.
 #[pyfunction]
-#[pyo3(signature = (schedules, max_updates, looped, trace, threads=None))]
+#[pyo3(signature = (schedules, max_updates, looped, trace, threads=None, cache=None))]
 fn rollout<'py>(
     py: Python<'py>,
     schedules: Vec<PyReadonlyArray1<'py, u8>>,
@@ -255,7 +312,9 @@ fn rollout<'py>(
     looped: bool,
     trace: bool,
     threads: Option<usize>,
+    cache: Option<PyRef<'py, PyPrefixCache>>,
 ) -> PyResult<RolloutOutput<'py>> {
+    let cache: Option<Arc<Mutex<PrefixCache>>> = cache.map(|c| Arc::clone(&c.inner));
     let owned: Vec<Vec<u8>> = schedules
         .iter()
         .map(|s| s.as_slice().map(|x| x.to_vec()))
@@ -276,6 +335,7 @@ fn rollout<'py>(
             looped,
             threads,
             trace_buf.as_deref_mut(),
+            cache.as_deref(),
         )
     });
     let (status, updates, distance, seconds) = outcome_arrays(py, &results);
@@ -293,6 +353,7 @@ fn rollout<'py>(
 #[pymodule]
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeGame>()?;
+    m.add_class::<PyPrefixCache>()?;
     m.add_function(wrap_pyfunction!(rollout, m)?)?;
     m.add("GAME_VERSION", GAME_VERSION)?;
     m.add("PART_NAMES", PART_NAMES.to_vec())?;

@@ -2,6 +2,7 @@
 //! starts from a copy of the same spawn state, so results do not depend on
 //! the number of threads or on which thread ran which schedule.
 
+use crate::prefix::{effective_schedule, PrefixCache};
 use crate::qwop::{Game, Status};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
@@ -59,14 +60,66 @@ pub fn run_one(
     if let Some(t) = trace.as_deref_mut() {
         write_state(&game, &mut t[0..72]);
     }
-    let mut outcome = Outcome::Timeout;
-    let mut updates = max_updates as u32;
-    for u in 0..max_updates {
-        game.update(mask_at(schedule, u, looped));
+    let mut after = |u: usize, game: &Game| {
         if let Some(t) = trace.as_deref_mut() {
             let k = u + 1;
-            write_state(&game, &mut t[k * 72..(k + 1) * 72]);
+            write_state(game, &mut t[k * 72..(k + 1) * 72]);
         }
+    };
+    finish_run(&mut game, 0, schedule, max_updates, looped, &mut after)
+}
+
+/// Like [`run_one`] without a trace, but starting from the longest snapshot
+/// in `cache` whose effective schedule prefix this schedule shares, and
+/// leaving snapshots for later runs. The result is the same bit for bit.
+pub fn run_one_cached(
+    schedule: &[u8],
+    max_updates: usize,
+    looped: bool,
+    cache: &Mutex<PrefixCache>,
+) -> RunResult {
+    run_game_cached(schedule, max_updates, looped, cache).0
+}
+
+/// [`run_one_cached`], also returning the game as the run left it.
+pub fn run_game_cached(
+    schedule: &[u8],
+    max_updates: usize,
+    looped: bool,
+    cache: &Mutex<PrefixCache>,
+) -> (RunResult, Game) {
+    let (effective, hashes) = effective_schedule(schedule, max_updates, looped);
+    let lock = || cache.lock().expect("the prefix cache is never poisoned");
+    let found = lock().longest(&effective, &hashes);
+    let (mut game, start) = found.unwrap_or_else(|| (spawn_game(), 0));
+    let config = lock().config();
+    let mut after = |u: usize, game: &Game| {
+        let k = u + 1;
+        if let Some(is_final) = config.snapshot_at(k, max_updates) {
+            if !game.ended {
+                lock().insert(&effective, &hashes, k, game, is_final);
+            }
+        }
+    };
+    let result = finish_run(&mut game, start, schedule, max_updates, looped, &mut after);
+    (result, game)
+}
+
+/// Plays updates `start..max_updates` (stopping when the game ends), calling
+/// `after(u, game)` after each update `u`.
+fn finish_run(
+    game: &mut Game,
+    start: usize,
+    schedule: &[u8],
+    max_updates: usize,
+    looped: bool,
+    after: &mut impl FnMut(usize, &Game),
+) -> RunResult {
+    let mut outcome = Outcome::Timeout;
+    let mut updates = max_updates as u32;
+    for u in start..max_updates {
+        game.update(mask_at(schedule, u, looped));
+        after(u, game);
         if game.ended {
             outcome = match game.status() {
                 Status::Finished => Outcome::Finished,
@@ -149,16 +202,25 @@ pub fn run_parallel<T: Send>(
 }
 
 /// Runs every schedule; `trace`, when given, holds `(max_updates + 1) * 72`
-/// values per schedule.
+/// values per schedule. A `cache` (used only without a trace) lets runs
+/// start from snapshots of earlier ones; results are the same.
 pub fn run_many(
     schedules: &[&[u8]],
     max_updates: usize,
     looped: bool,
     threads: usize,
     trace: Option<&mut [f64]>,
+    cache: Option<&Mutex<PrefixCache>>,
 ) -> Vec<RunResult> {
     let per = (max_updates + 1) * 72;
-    run_parallel(schedules.len(), threads, trace, per, |i, out| {
-        run_one(schedules[i], max_updates, looped, out)
-    })
+    match (cache, trace.is_none()) {
+        (Some(cache), true) => {
+            run_parallel(schedules.len(), threads, None::<&mut [f64]>, 0, |i, _| {
+                run_one_cached(schedules[i], max_updates, looped, cache)
+            })
+        }
+        _ => run_parallel(schedules.len(), threads, trace, per, |i, out| {
+            run_one(schedules[i], max_updates, looped, out)
+        }),
+    }
 }

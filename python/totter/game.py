@@ -199,6 +199,76 @@ def _as_schedules(schedules: object) -> list[np.ndarray]:
     return out
 
 
+class PrefixCache:
+    """Snapshots of games part-way through their schedules, for :func:`rollout` to reuse.
+
+    A run given a cache starts from the snapshot after the longest start it shares with an
+    earlier run (compared by the keys' *effects*: Q+W acts as Q and O+P as O), and leaves
+    snapshots for later runs. The game is deterministic and a snapshot is a complete copy
+    of it, so results are the same bits with or without a cache; only the time changes.
+    A GA's children share their start with a parent up to the first gene that differs,
+    and a seeded population's budget runs continue the seeding runs of the same genomes.
+
+    Args:
+        every: Take a snapshot every this many updates...
+        horizon: ...up to this update count.
+        checkpoints: Keep at most this many of those (first in, first out).
+        final_max_updates: A run of at most this many updates that reaches its limit
+            standing leaves a snapshot of its last state...
+        finals: ...and this many of those are kept.
+
+    A snapshot takes about 17 kB, so the defaults hold at most some 60 MB.
+
+    Example:
+        >>> cache = PrefixCache()
+        >>> a = rollout([np.array([9, 9, 6, 6], np.uint8)], 300, cache=cache)
+        >>> b = rollout([np.array([13, 9, 6, 6], np.uint8)], 300, cache=cache)  # 13 = Q+W+P
+        >>> plain = rollout([np.array([9, 9, 6, 6], np.uint8)], 300)
+        >>> cache.hits, bool(b.distance[0] == plain.distance[0])
+        (1, True)
+    """
+
+    def __init__(
+        self,
+        every: int | None = None,
+        horizon: int | None = None,
+        checkpoints: int | None = None,
+        final_max_updates: int | None = None,
+        finals: int | None = None,
+    ) -> None:
+        names = ("every", "horizon", "checkpoints", "final_max_updates", "finals")
+        given = (every, horizon, checkpoints, final_max_updates, finals)
+        values = []
+        for name, value, default in zip(names, given, _engine.PrefixCache.defaults(), strict=True):
+            if value is None:
+                value = default
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+                raise ValueError(
+                    f"PrefixCache {name} must be a non-negative integer, got {value!r}"
+                )
+            values.append(int(value))
+        if values[0] < 1:
+            raise ValueError("PrefixCache every must be at least 1")
+        self.config = dict(zip(names, values, strict=True))
+        self._native = _engine.PrefixCache(*values)
+
+    @property
+    def hits(self) -> int:
+        """Runs that started from a snapshot."""
+        return self._native.stats()[0]
+
+    @property
+    def skipped_updates(self) -> int:
+        """Updates those runs did not have to play."""
+        return self._native.stats()[1]
+
+    def __len__(self) -> int:
+        return self._native.stats()[2]
+
+    def __repr__(self) -> str:
+        return f"PrefixCache({len(self)} snapshots, {self.hits} hits)"
+
+
 def rollout(
     schedules: object,
     max_updates: int = DEFAULT_MAX_UPDATES,
@@ -206,6 +276,7 @@ def rollout(
     loop: bool = True,
     trace: bool = False,
     threads: int | None = None,
+    cache: PrefixCache | None = None,
 ) -> RolloutResult:
     """Run many key schedules from spawn in native threads (GIL released).
 
@@ -218,6 +289,8 @@ def rollout(
         trace: Also return every part's state after every update.
         threads: Native threads to use (default: all cores). Results are the
             same bits for any value.
+        cache: A :class:`PrefixCache` to start runs from snapshots of earlier ones
+            (not used with ``trace``). Results are the same bits with or without it.
 
     Returns:
         A :class:`RolloutResult`.
@@ -246,8 +319,11 @@ def rollout(
                 f"{need / 1024**3:.1f} GiB, over the {MAX_TRACE_BYTES / 1024**3:.0f} GiB limit; "
                 "trace fewer runs at a time"
             )
+    if cache is not None and not isinstance(cache, PrefixCache):
+        raise TypeError(f"cache must be a PrefixCache or None, got {type(cache).__name__}")
+    native_cache = cache._native if cache is not None and not trace else None
     codes, updates, distance, seconds, tr = _engine.rollout(
-        rows, int(max_updates), bool(loop), bool(trace), threads
+        rows, int(max_updates), bool(loop), bool(trace), threads, native_cache
     )
     return RolloutResult(
         status=_STATUS_NAMES[codes],

@@ -12,9 +12,24 @@ from totter.evaluation.base import Evaluation, check_settings
 from totter.fitness import DEFAULT_MAX_UPDATES, get_fitness
 from totter.gaits.base import Genome, KeySchedule, Representation
 from totter.gaits.registry import REPRESENTATIONS, get_representation
-from totter.game import GAME_VERSION, rollout
+from totter.game import GAME_VERSION, PrefixCache, rollout
 
 log = logging.getLogger(__name__)
+
+_SHARED_PREFIX_CACHE: PrefixCache | None = None
+
+
+def shared_prefix_cache() -> PrefixCache:
+    """The process's prefix cache, shared by its engine evaluators (made on first use).
+
+    Snapshots depend only on the keys played, not on the representation, fitness or time
+    limit, so one cache serves a trial's seeding and budget evaluators, and the trials a
+    worker process runs one after another.
+    """
+    global _SHARED_PREFIX_CACHE
+    if _SHARED_PREFIX_CACHE is None:
+        _SHARED_PREFIX_CACHE = PrefixCache()
+    return _SHARED_PREFIX_CACHE
 
 
 class EngineEvaluator:
@@ -26,6 +41,10 @@ class EngineEvaluator:
         max_updates: Time limit per run in updates (1350 = 45 game seconds).
         threads: Native threads for ``rollout`` (``None``: all cores). Results do not
             depend on it.
+        prefix_cache: Start runs from snapshots of earlier runs that begin the same way
+            (see :class:`totter.game.PrefixCache`): ``True`` (default) shares one cache
+            with every evaluator of this process, ``False`` uses none, or pass a cache.
+            Results do not depend on it.
 
     A genome that fails to decode, or a run whose distance or timer comes back NaN,
     becomes an ``"error"`` evaluation with ``WORST_FITNESS`` and is logged.
@@ -42,6 +61,7 @@ class EngineEvaluator:
         fitness: str = "paper",
         max_updates: int = DEFAULT_MAX_UPDATES,
         threads: int | None = None,
+        prefix_cache: bool | PrefixCache = True,
     ) -> None:
         self.representation = get_representation(representation)
         self.max_updates = check_settings(fitness, max_updates)
@@ -52,6 +72,15 @@ class EngineEvaluator:
         ):
             raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
         self.threads = threads
+        if prefix_cache is True:
+            prefix_cache = shared_prefix_cache()
+        elif prefix_cache is False:
+            prefix_cache = None
+        elif not isinstance(prefix_cache, PrefixCache):
+            raise TypeError(
+                f"prefix_cache must be True, False or a PrefixCache, got {prefix_cache!r}"
+            )
+        self.prefix_cache: PrefixCache | None = prefix_cache
         #: Genomes evaluated so far by this evaluator.
         self.count = 0
 
@@ -64,6 +93,7 @@ class EngineEvaluator:
             fitness=self.fitness if fitness is None else fitness,
             max_updates=self.max_updates if max_updates is None else max_updates,
             threads=self.threads,
+            prefix_cache=self.prefix_cache if self.prefix_cache is not None else False,
         )
 
     def memo_key(self) -> str | None:
@@ -99,7 +129,9 @@ class EngineEvaluator:
             rows.append(schedule.for_rollout(self.max_updates))
             where.append(i)
         if rows:
-            out = rollout(rows, self.max_updates, loop=True, threads=self.threads)
+            out = rollout(
+                rows, self.max_updates, loop=True, threads=self.threads, cache=self.prefix_cache
+            )
             for j, i in enumerate(where):
                 results[i] = self._score(
                     str(out.status[j]),

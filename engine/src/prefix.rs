@@ -1,0 +1,247 @@
+//! Snapshots of games part-way through their schedules, so that a later run
+//! whose schedule begins the same way starts from the snapshot instead of
+//! from spawn.
+//!
+//! The game is deterministic and a snapshot is a complete copy of it, so a
+//! run resumed from a snapshot ends exactly as the same run from spawn would
+//! (bit for bit): the cache changes how long a batch takes, never its results.
+//! Two schedules are compared by their *effective* masks: the game gives Q
+//! priority over W and O over P (spec §8), so `Q+W` acts as `Q` and `O+P` as
+//! `O`, and only the four key bits are read.
+//!
+//! GA children share a prefix with a parent up to the first gene that differs,
+//! and a seeded population's budget runs share their first seconds with the
+//! seeding runs of the same genomes; for the paper's study that is about 7%
+//! of all updates.
+
+use crate::qwop::Game;
+use std::collections::{BTreeSet, HashMap, VecDeque};
+
+const KEY_Q: u8 = 8;
+const KEY_W: u8 = 4;
+const KEY_O: u8 = 2;
+const KEY_P: u8 = 1;
+
+/// The mask with the same effect as `mask` and no overridden key.
+#[inline]
+pub fn effective_mask(mask: u8) -> u8 {
+    let mut m = mask & (KEY_Q | KEY_W | KEY_O | KEY_P);
+    if m & KEY_Q != 0 {
+        m &= !KEY_W;
+    }
+    if m & KEY_O != 0 {
+        m &= !KEY_P;
+    }
+    m
+}
+
+/// One step of the prefix hash (collisions are harmless: a hit is confirmed
+/// by comparing the stored prefix itself).
+#[inline]
+fn hash_step(h: u64, mask: u8) -> u64 {
+    (h ^ u64::from(mask)).wrapping_mul(0x0100_0000_01b3)
+}
+
+struct Snapshot {
+    /// The effective masks of updates `0..prefix.len()`.
+    prefix: Vec<u8>,
+    game: Game,
+}
+
+/// How a [`PrefixCache`] takes and keeps snapshots.
+#[derive(Clone, Copy, Debug)]
+pub struct PrefixCacheConfig {
+    /// A snapshot every this many updates...
+    pub every: usize,
+    /// ...up to this update count (children and parents rarely share more).
+    pub horizon: usize,
+    /// Checkpoint snapshots kept (first in, first out).
+    pub checkpoints: usize,
+    /// Runs of at most this many updates that reach their limit without
+    /// ending leave a snapshot of their last state (seeding runs, which the
+    /// budget runs of the same genomes continue)...
+    pub final_max_updates: usize,
+    /// ...and this many of those are kept.
+    pub finals: usize,
+}
+
+impl PrefixCacheConfig {
+    /// Whether a run should snapshot its game after `k` updates (of at most
+    /// `limit`), and if so whether as a final snapshot.
+    #[inline]
+    pub fn snapshot_at(&self, k: usize, limit: usize) -> Option<bool> {
+        if k > 0 && k <= self.horizon && k % self.every == 0 {
+            Some(false)
+        } else if k == limit && limit <= self.final_max_updates {
+            Some(true)
+        } else {
+            None
+        }
+    }
+}
+
+impl Default for PrefixCacheConfig {
+    /// About 17 kB per snapshot: some 60 MB in all at most.
+    fn default() -> Self {
+        PrefixCacheConfig {
+            every: 10,
+            horizon: 450,
+            checkpoints: 3000,
+            final_max_updates: 900,
+            finals: 600,
+        }
+    }
+}
+
+/// A bounded cache of game snapshots keyed by effective schedule prefix.
+pub struct PrefixCache {
+    config: PrefixCacheConfig,
+    slots: HashMap<u64, Vec<Snapshot>>,
+    checkpoints: VecDeque<u64>,
+    finals: VecDeque<u64>,
+    /// Lengths of the final snapshots taken so far (few: one per time limit).
+    final_lengths: BTreeSet<usize>,
+    /// Runs that started from a snapshot, and the updates they skipped.
+    pub hits: u64,
+    pub skipped_updates: u64,
+}
+
+impl PrefixCache {
+    pub fn new(config: PrefixCacheConfig) -> PrefixCache {
+        PrefixCache {
+            config: PrefixCacheConfig {
+                every: config.every.max(1),
+                ..config
+            },
+            slots: HashMap::new(),
+            checkpoints: VecDeque::new(),
+            finals: VecDeque::new(),
+            final_lengths: BTreeSet::new(),
+            hits: 0,
+            skipped_updates: 0,
+        }
+    }
+
+    pub fn config(&self) -> PrefixCacheConfig {
+        self.config
+    }
+
+    /// Snapshots held.
+    pub fn len(&self) -> usize {
+        self.checkpoints.len() + self.finals.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// A copy of the game after the longest cached prefix of `effective`
+    /// (`hashes[k]` hashes `effective[..k]`), and that prefix's length.
+    pub fn longest(&mut self, effective: &[u8], hashes: &[u64]) -> Option<(Game, usize)> {
+        let top = effective.len();
+        let c = self.config;
+        let mut candidates: Vec<usize> = self
+            .final_lengths
+            .iter()
+            .copied()
+            .filter(|&k| k <= top)
+            .collect();
+        let last = top.min(c.horizon) / c.every * c.every;
+        candidates.extend((1..=last / c.every).map(|i| i * c.every));
+        candidates.sort_unstable_by(|a, b| b.cmp(a));
+        candidates.dedup();
+        for k in candidates {
+            if let Some(list) = self.slots.get(&hashes[k]) {
+                if let Some(s) = list.iter().find(|s| s.prefix[..] == effective[..k]) {
+                    self.hits += 1;
+                    self.skipped_updates += k as u64;
+                    return Some((s.game.clone(), k));
+                }
+            }
+        }
+        None
+    }
+
+    /// Keeps a snapshot of `game` after the updates `effective[..k]`.
+    pub fn insert(
+        &mut self,
+        effective: &[u8],
+        hashes: &[u64],
+        k: usize,
+        game: &Game,
+        is_final: bool,
+    ) {
+        let (hash, prefix) = (hashes[k], &effective[..k]);
+        if self
+            .slots
+            .get(&hash)
+            .is_some_and(|list| list.iter().any(|s| s.prefix[..] == *prefix))
+        {
+            return;
+        }
+        let (queue, capacity) = if is_final {
+            (&mut self.finals, self.config.finals)
+        } else {
+            (&mut self.checkpoints, self.config.checkpoints)
+        };
+        if capacity == 0 {
+            return;
+        }
+        let evicted = if queue.len() >= capacity {
+            queue.pop_front()
+        } else {
+            None
+        };
+        queue.push_back(hash);
+        if let Some(old) = evicted {
+            // Snapshots under one hash are queued in the order they were
+            // pushed, so the oldest is the one leaving the queue.
+            if let Some(list) = self.slots.get_mut(&old) {
+                list.remove(0);
+                if list.is_empty() {
+                    self.slots.remove(&old);
+                }
+            }
+        }
+        if is_final {
+            self.final_lengths.insert(k);
+        }
+        self.slots.entry(hash).or_default().push(Snapshot {
+            prefix: prefix.to_vec(),
+            game: game.clone(),
+        });
+    }
+}
+
+/// The effective masks of updates `0..n` of a schedule, and the prefix
+/// hashes: `hashes[k]` covers updates `0..k`.
+pub fn effective_schedule(schedule: &[u8], n: usize, looped: bool) -> (Vec<u8>, Vec<u64>) {
+    let mut effective = Vec::with_capacity(n);
+    let mut hashes = Vec::with_capacity(n + 1);
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    hashes.push(h);
+    for u in 0..n {
+        let m = effective_mask(crate::rollout::mask_at(schedule, u, looped));
+        effective.push(m);
+        h = hash_step(h, m);
+        hashes.push(h);
+    }
+    (effective, hashes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn effective_masks_follow_the_key_priorities() {
+        assert_eq!(effective_mask(8 | 4), 8);
+        assert_eq!(effective_mask(2 | 1), 2);
+        assert_eq!(effective_mask(15), 10);
+        assert_eq!(effective_mask(4 | 1), 5);
+        assert_eq!(effective_mask(0x30 | 4), 4);
+        for m in 0..16u8 {
+            assert_eq!(effective_mask(effective_mask(m)), effective_mask(m));
+        }
+    }
+}

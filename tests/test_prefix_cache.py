@@ -1,0 +1,103 @@
+"""The prefix cache (totter.game.PrefixCache) changes how long runs take, never results."""
+
+import numpy as np
+import pytest
+
+from totter.evaluation import EngineEvaluator
+from totter.evaluation.engine import shared_prefix_cache
+from totter.gaits import get_representation
+from totter.game import PrefixCache, rollout
+
+
+def _family(rng: np.random.Generator, n_parents: int, n_children: int) -> list[np.ndarray]:
+    """Parents, and children equal to a parent up to a cut and different after it."""
+    parents = [
+        rng.integers(0, 16, size=int(rng.integers(60, 200)), dtype=np.uint8)
+        for _ in range(n_parents)
+    ]
+    out = list(parents)
+    for c in range(n_children):
+        child = parents[c % n_parents].copy()
+        cut = int(rng.integers(0, child.size))
+        if c % 2:
+            child[cut:] = rng.integers(0, 16, size=child.size - cut, dtype=np.uint8)
+        else:
+            # Same effect: W added where Q is held, P where O is.
+            child[cut:] |= np.where(child[cut:] & 8, 4, 0).astype(np.uint8)
+            child[cut:] |= np.where(child[cut:] & 2, 1, 0).astype(np.uint8)
+        out.append(child)
+    return out
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_rollout_with_a_cache_gives_the_same_bits(threads):
+    rows = _family(np.random.default_rng(3), 5, 40)
+    cache = PrefixCache()
+    for limit in (600, 1350):
+        plain = rollout(rows, limit)
+        cached = rollout(rows, limit, threads=threads, cache=cache)
+        assert list(cached.status) == list(plain.status)
+        assert np.array_equal(cached.updates, plain.updates)
+        assert cached.distance.tobytes() == plain.distance.tobytes()
+        assert cached.game_seconds.tobytes() == plain.game_seconds.tobytes()
+    # The children really resumed, or the comparison proves nothing.
+    assert cache.hits >= 40 and cache.skipped_updates > 40 * 50
+    assert 0 < len(cache) <= cache.config["checkpoints"] + cache.config["finals"]
+
+
+def test_a_trace_ignores_the_cache():
+    rows = _family(np.random.default_rng(4), 2, 4)
+    cache = PrefixCache()
+    rollout(rows, 200, cache=cache)
+    hits = cache.hits
+    traced = rollout(rows, 200, trace=True, cache=cache)
+    assert cache.hits == hits
+    assert np.array_equal(traced.trace, rollout(rows, 200, trace=True).trace, equal_nan=True)
+
+
+def test_engine_evaluator_results_do_not_depend_on_the_cache():
+    rep = get_representation("bitmask")
+    rng = np.random.default_rng(8)
+    genomes = [rep.random(rng) for _ in range(6)]
+    # Children: a parent's genes up to a cut, then another parent's.
+    for k in range(18):
+        a, b = genomes[k % 6], genomes[(k + 1) % 6]
+        cut = int(rng.integers(1, min(len(a), len(b))))
+        genomes.append(list(a[:cut]) + list(b[cut:]))
+    cache = PrefixCache()
+    with_cache = EngineEvaluator("bitmask", threads=1, prefix_cache=cache).evaluate(genomes)
+    without = EngineEvaluator("bitmask", threads=1, prefix_cache=False).evaluate(genomes)
+    assert with_cache == without
+    assert cache.hits > 0
+    # Seeding then budget: the 45 s runs continue the 20 s runs that stood.
+    seed_ev = EngineEvaluator("bitmask", fitness="distance", max_updates=600, prefix_cache=cache)
+    seed_ev.evaluate(genomes)
+    skipped = cache.skipped_updates
+    again = EngineEvaluator("bitmask", threads=1, prefix_cache=cache).evaluate(genomes)
+    assert again == without
+    assert cache.skipped_updates > skipped
+
+
+def test_default_evaluators_share_the_process_cache():
+    a = EngineEvaluator("bitmask")
+    b = EngineEvaluator("keystroke", fitness="distance", max_updates=600)
+    assert a.prefix_cache is b.prefix_cache is shared_prefix_cache()
+    assert a.variant(max_updates=300).prefix_cache is a.prefix_cache
+    assert EngineEvaluator("bitmask", prefix_cache=False).prefix_cache is None
+    assert EngineEvaluator("bitmask", prefix_cache=False).variant().prefix_cache is None
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"every": 0}, {"horizon": -1}, {"checkpoints": 1.5}, {"finals": True}, {"every": "10"}],
+)
+def test_bad_cache_settings_are_clear_errors(kwargs):
+    with pytest.raises(ValueError, match="PrefixCache"):
+        PrefixCache(**kwargs)
+
+
+def test_bad_cache_arguments_are_clear_errors():
+    with pytest.raises(TypeError, match="cache must be a PrefixCache"):
+        rollout([np.zeros(5, np.uint8)], 10, cache="yes")
+    with pytest.raises(TypeError, match="prefix_cache must be"):
+        EngineEvaluator("bitmask", prefix_cache="yes")
