@@ -70,7 +70,7 @@ impl PrefixCacheConfig {
     /// `limit`), and if so whether as a final snapshot.
     #[inline]
     pub fn snapshot_at(&self, k: usize, limit: usize) -> Option<bool> {
-        if k > 0 && k <= self.horizon && k % self.every == 0 {
+        if k > 0 && k <= self.horizon && k.is_multiple_of(self.every) {
             Some(false)
         } else if k == limit && limit <= self.final_max_updates {
             Some(true)
