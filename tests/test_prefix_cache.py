@@ -40,8 +40,9 @@ def test_rollout_with_a_cache_gives_the_same_bits(threads):
         assert np.array_equal(cached.updates, plain.updates)
         assert cached.distance.tobytes() == plain.distance.tobytes()
         assert cached.game_seconds.tobytes() == plain.game_seconds.tobytes()
-    # The children really resumed, or the comparison proves nothing.
-    assert cache.hits >= 40 and cache.skipped_updates > 40 * 50
+    # The children really resumed or were answered, or the comparison proves nothing.
+    assert cache.hits + cache.known >= 40 and cache.hits > 10 and cache.known > 10
+    assert cache.skipped_updates > 10 * 50
     assert 0 < len(cache) <= cache.config["checkpoints"] + cache.config["finals"]
 
 
@@ -58,7 +59,8 @@ def test_a_trace_ignores_the_cache():
 def test_engine_evaluator_results_do_not_depend_on_the_cache():
     rep = get_representation("bitmask")
     rng = np.random.default_rng(8)
-    genomes = [rep.random(rng) for _ in range(6)]
+    # Random genomes, and two that stand for 20 s (and 45 s) without falling.
+    genomes = [rep.random(rng) for _ in range(4)] + [["D"] * 20, ["H", "I"] * 10]
     # Children: a parent's genes up to a cut, then another parent's.
     for k in range(18):
         a, b = genomes[k % 6], genomes[(k + 1) % 6]
@@ -69,13 +71,19 @@ def test_engine_evaluator_results_do_not_depend_on_the_cache():
     without = EngineEvaluator("bitmask", threads=1, prefix_cache=False).evaluate(genomes)
     assert with_cache == without
     assert cache.hits > 0
-    # Seeding then budget: the 45 s runs continue the 20 s runs that stood.
-    seed_ev = EngineEvaluator("bitmask", fitness="distance", max_updates=600, prefix_cache=cache)
-    seed_ev.evaluate(genomes)
-    skipped = cache.skipped_updates
+    # A batch seen before is answered from kept outcomes.
     again = EngineEvaluator("bitmask", threads=1, prefix_cache=cache).evaluate(genomes)
     assert again == without
-    assert cache.skipped_updates > skipped
+    assert cache.known >= len(genomes)
+    # Seeding then budget: the 45 s runs continue the 20 s runs that stood.
+    fresh = PrefixCache(horizon=100)
+    seed = EngineEvaluator("bitmask", fitness="distance", max_updates=600, prefix_cache=fresh)
+    stood = [e.status == "timeout" for e in seed.evaluate(genomes)]
+    assert any(stood)
+    skipped = fresh.skipped_updates
+    budget = EngineEvaluator("bitmask", threads=1, prefix_cache=fresh).evaluate(genomes)
+    assert budget == without
+    assert fresh.skipped_updates - skipped >= 600 * sum(stood)
 
 
 def test_default_evaluators_share_the_process_cache():

@@ -15,7 +15,8 @@
 //! of all updates.
 
 use crate::qwop::Game;
-use std::collections::{BTreeSet, HashMap, VecDeque};
+use crate::rollout::{Outcome, RunResult};
+use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 
 const KEY_Q: u8 = 8;
 const KEY_W: u8 = 4;
@@ -63,6 +64,9 @@ pub struct PrefixCacheConfig {
     pub final_max_updates: usize,
     /// ...and this many of those are kept.
     pub finals: usize,
+    /// How runs ended, kept for this many runs: a run whose effective keys
+    /// equal an ended run's up to its end ends the same way, unplayed.
+    pub outcomes: usize,
 }
 
 impl PrefixCacheConfig {
@@ -81,7 +85,8 @@ impl PrefixCacheConfig {
 }
 
 impl Default for PrefixCacheConfig {
-    /// About 17 kB per snapshot: some 60 MB in all at most.
+    /// About 17 kB per snapshot and at most 1.4 kB per outcome: some 90 MB in
+    /// all at most.
     fn default() -> Self {
         PrefixCacheConfig {
             every: 10,
@@ -89,6 +94,7 @@ impl Default for PrefixCacheConfig {
             checkpoints: 3000,
             final_max_updates: 900,
             finals: 600,
+            outcomes: 20000,
         }
     }
 }
@@ -101,9 +107,16 @@ pub struct PrefixCache {
     finals: VecDeque<u64>,
     /// Lengths of the final snapshots taken so far (few: one per time limit).
     final_lengths: BTreeSet<usize>,
+    /// Ended runs by the hash of their effective keys up to the end.
+    outcomes: HashMap<u64, Vec<(Box<[u8]>, RunResult)>>,
+    outcome_queue: VecDeque<u64>,
+    /// How many kept outcomes end after each number of updates.
+    outcome_lengths: BTreeMap<usize, usize>,
     /// Runs that started from a snapshot, and the updates they skipped.
     pub hits: u64,
     pub skipped_updates: u64,
+    /// Runs answered from a kept outcome without playing.
+    pub known: u64,
 }
 
 impl PrefixCache {
@@ -117,8 +130,12 @@ impl PrefixCache {
             checkpoints: VecDeque::new(),
             finals: VecDeque::new(),
             final_lengths: BTreeSet::new(),
+            outcomes: HashMap::new(),
+            outcome_queue: VecDeque::new(),
+            outcome_lengths: BTreeMap::new(),
             hits: 0,
             skipped_updates: 0,
+            known: 0,
         }
     }
 
@@ -133,6 +150,68 @@ impl PrefixCache {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Outcomes kept.
+    pub fn outcome_count(&self) -> usize {
+        self.outcome_queue.len()
+    }
+
+    /// How a run of `effective` (its keys up to its limit) ends, if a kept
+    /// outcome says: a fall or finish after `e` updates whose keys this run
+    /// shares up to `e`, or a time-out at this very limit with the same keys.
+    pub fn known_outcome(&mut self, effective: &[u8], hashes: &[u64]) -> Option<RunResult> {
+        let limit = effective.len();
+        for (&e, _) in self.outcome_lengths.range(..=limit) {
+            let Some(list) = self.outcomes.get(&hashes[e]) else {
+                continue;
+            };
+            let found = list.iter().find(|(prefix, r)| {
+                prefix[..] == effective[..e] && (r.outcome != Outcome::Timeout || e == limit)
+            });
+            if let Some((_, r)) = found {
+                self.known += 1;
+                return Some(*r);
+            }
+        }
+        None
+    }
+
+    /// Keeps how a run of `effective` ended.
+    pub fn insert_outcome(&mut self, effective: &[u8], hashes: &[u64], result: RunResult) {
+        let e = result.updates as usize;
+        if self.config.outcomes == 0 || e > effective.len() {
+            return;
+        }
+        let list = self.outcomes.entry(hashes[e]).or_default();
+        if list.iter().any(|(prefix, _)| prefix[..] == effective[..e]) {
+            return;
+        }
+        list.push((effective[..e].into(), result));
+        *self.outcome_lengths.entry(e).or_default() += 1;
+        self.outcome_queue.push_back(hashes[e]);
+        if self.outcome_queue.len() > self.config.outcomes {
+            let old = self
+                .outcome_queue
+                .pop_front()
+                .expect("the queue is not empty");
+            let list = self
+                .outcomes
+                .get_mut(&old)
+                .expect("a queued outcome is kept");
+            let (prefix, _) = list.remove(0);
+            if list.is_empty() {
+                self.outcomes.remove(&old);
+            }
+            let n = self
+                .outcome_lengths
+                .get_mut(&prefix.len())
+                .expect("a kept outcome's length is counted");
+            *n -= 1;
+            if *n == 0 {
+                self.outcome_lengths.remove(&prefix.len());
+            }
+        }
     }
 
     /// A copy of the game after the longest cached prefix of `effective`

@@ -255,13 +255,14 @@ struct PyPrefixCache {
 #[pymethods]
 impl PyPrefixCache {
     #[new]
-    #[pyo3(signature = (every, horizon, checkpoints, final_max_updates, finals))]
+    #[pyo3(signature = (every, horizon, checkpoints, final_max_updates, finals, outcomes))]
     fn new(
         every: usize,
         horizon: usize,
         checkpoints: usize,
         final_max_updates: usize,
         finals: usize,
+        outcomes: usize,
     ) -> Self {
         let config = PrefixCacheConfig {
             every,
@@ -269,24 +270,27 @@ impl PyPrefixCache {
             checkpoints,
             final_max_updates,
             finals,
+            outcomes,
         };
         PyPrefixCache {
             inner: Arc::new(Mutex::new(PrefixCache::new(config))),
         }
     }
 
-    /// (runs that started from a snapshot, updates they skipped, snapshots held).
-    fn stats(&self) -> (u64, u64, usize) {
+    /// (runs that started from a snapshot, updates they skipped, snapshots
+    /// held, runs answered from a kept outcome).
+    fn stats(&self) -> (u64, u64, usize, u64) {
         let c = self
             .inner
             .lock()
             .expect("the prefix cache is never poisoned");
-        (c.hits, c.skipped_updates, c.len())
+        (c.hits, c.skipped_updates, c.len(), c.known)
     }
 
-    /// The defaults: (every, horizon, checkpoints, final_max_updates, finals).
+    /// The defaults: (every, horizon, checkpoints, final_max_updates, finals,
+    /// outcomes).
     #[staticmethod]
-    fn defaults() -> (usize, usize, usize, usize, usize) {
+    fn defaults() -> (usize, usize, usize, usize, usize, usize) {
         let d = PrefixCacheConfig::default();
         (
             d.every,
@@ -294,6 +298,7 @@ impl PyPrefixCache {
             d.checkpoints,
             d.final_max_updates,
             d.finals,
+            d.outcomes,
         )
     }
 }

@@ -78,10 +78,19 @@ pub fn run_one_cached(
     looped: bool,
     cache: &Mutex<PrefixCache>,
 ) -> RunResult {
-    run_game_cached(schedule, max_updates, looped, cache).0
+    let (effective, hashes) = effective_schedule(schedule, max_updates, looped);
+    let known = cache
+        .lock()
+        .expect("the prefix cache is never poisoned")
+        .known_outcome(&effective, &hashes);
+    match known {
+        Some(result) => result,
+        None => run_game_cached(schedule, max_updates, looped, cache).0,
+    }
 }
 
-/// [`run_one_cached`], also returning the game as the run left it.
+/// [`run_one_cached`] played out (kept outcomes are not consulted, but this
+/// run's is kept), also returning the game as the run left it.
 pub fn run_game_cached(
     schedule: &[u8],
     max_updates: usize,
@@ -102,6 +111,7 @@ pub fn run_game_cached(
         }
     };
     let result = finish_run(&mut game, start, schedule, max_updates, looped, &mut after);
+    lock().insert_outcome(&effective, &hashes, result);
     (result, game)
 }
 

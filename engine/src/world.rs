@@ -10,6 +10,7 @@ use crate::collide::{collide_boxes, Manifold};
 use crate::contact::{world_manifold, ContactConstraint, CONTACT_BAUMGARTE};
 use crate::math::{Aabb, Vec2};
 use crate::revolute::{RevoluteJoint, StepInfo, ANGULAR_SLOP, LINEAR_SLOP};
+use std::sync::Arc;
 
 pub const AABB_EXTENSION: f64 = 0.1;
 pub const AABB_MULTIPLIER: f64 = 2.0;
@@ -41,7 +42,7 @@ pub struct BeginContact {
     pub max_x: f64,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct World {
     pub gravity: Vec2,
     pub bodies: Vec<Body>,
@@ -51,8 +52,9 @@ pub struct World {
     next_seq: u64,
     move_buffer: Vec<usize>,
     tree: DynamicTree,
-    /// The joints of each body, newest first.
-    joint_edges: Vec<Vec<usize>>,
+    /// The joints of each body, newest first. Fixed once the world is built,
+    /// so copies of a world share it.
+    joint_edges: Arc<Vec<Vec<usize>>>,
     /// Proxy (tree leaf) of each body.
     proxies: Vec<usize>,
     query_out: Vec<usize>,
@@ -69,6 +71,36 @@ pub struct World {
     pub constraints: Vec<ContactConstraint>,
 }
 
+/// A copy of the world's state. The scratch space of the step (whose contents
+/// every step rebuilds before reading) starts empty, so copying a world for a
+/// snapshot allocates little.
+impl Clone for World {
+    fn clone(&self) -> World {
+        World {
+            gravity: self.gravity,
+            bodies: self.bodies.clone(),
+            joints: self.joints.clone(),
+            contacts: self.contacts.clone(),
+            next_seq: self.next_seq,
+            move_buffer: self.move_buffer.clone(),
+            tree: self.tree.clone(),
+            joint_edges: Arc::clone(&self.joint_edges),
+            proxies: self.proxies.clone(),
+            query_out: Vec::new(),
+            inv_dt0: self.inv_dt0,
+            velocity_iterations: self.velocity_iterations,
+            position_iterations: self.position_iterations,
+            allow_sleep: self.allow_sleep,
+            events: self.events.clone(),
+            island_bodies: Vec::new(),
+            island_contacts: Vec::new(),
+            island_joints: Vec::new(),
+            stack: Vec::new(),
+            constraints: Vec::new(),
+        }
+    }
+}
+
 impl World {
     pub fn new(gravity: Vec2) -> World {
         World {
@@ -79,7 +111,7 @@ impl World {
             next_seq: 0,
             move_buffer: Vec::new(),
             tree: DynamicTree::new(),
-            joint_edges: Vec::new(),
+            joint_edges: Arc::new(Vec::new()),
             proxies: Vec::new(),
             query_out: Vec::new(),
             inv_dt0: 0.0,
@@ -136,10 +168,11 @@ impl World {
         let id = self.joints.len();
         // Each body's joint list runs newest first, as the game's engine links it.
         for body in [j.a, j.b] {
-            if self.joint_edges.len() <= body {
-                self.joint_edges.resize(body + 1, Vec::new());
+            let edges = Arc::make_mut(&mut self.joint_edges);
+            if edges.len() <= body {
+                edges.resize(body + 1, Vec::new());
             }
-            self.joint_edges[body].insert(0, id);
+            edges[body].insert(0, id);
         }
         self.joints.push(j);
         id

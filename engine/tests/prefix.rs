@@ -128,3 +128,58 @@ fn a_schedule_shorter_than_the_run_plays_no_keys_after_it() {
     }
     assert_eq!(cache.lock().unwrap().hits, 1);
 }
+
+#[test]
+fn kept_outcomes_answer_repeats_and_respect_the_limit() {
+    use totter_engine::rollout::run_one_cached;
+    // Holding O falls at update 48: its outcome is kept...
+    let cache = Mutex::new(PrefixCache::new(PrefixCacheConfig::default()));
+    let o = [2u8];
+    let fall = run_one_cached(&o, 1350, true, &cache);
+    assert_eq!(fall.updates, 48);
+    // ...and answers a run with the same effective keys (O+P) up to the fall,
+    // different after it, and a longer limit.
+    let mut other = vec![3u8; 48];
+    other.extend([8u8; 100]);
+    let again = run_one_cached(&other, 2000, true, &cache);
+    assert!(same(&again, &run_one(&other, 2000, true, None)));
+    assert_eq!(cache.lock().unwrap().known, 1);
+    // A run stopped before the fall times out instead: not answered by it.
+    let short = run_one_cached(&o, 40, true, &cache);
+    assert!(same(&short, &run_one(&o, 40, true, None)));
+    assert_eq!(cache.lock().unwrap().known, 1);
+    // A time-out answers only a run of the same limit.
+    let q = [8u8];
+    let t = run_one_cached(&q, 300, true, &cache);
+    let t2 = run_one_cached(&[12u8], 300, true, &cache);
+    assert!(same(&t, &t2) && same(&t, &run_one(&q, 300, true, None)));
+    assert_eq!(cache.lock().unwrap().known, 2);
+    let longer = run_one_cached(&q, 310, true, &cache);
+    assert!(same(&longer, &run_one(&q, 310, true, None)));
+    assert_eq!(cache.lock().unwrap().known, 2);
+}
+
+#[test]
+fn repeated_batches_are_answered_from_kept_outcomes() {
+    let schedules = family(21, 5, 30);
+    let refs: Vec<&[u8]> = schedules.iter().map(|s| s.as_slice()).collect();
+    let plain = run_many(&refs, 900, true, 1, None, None);
+    let config = PrefixCacheConfig {
+        outcomes: 20,
+        ..PrefixCacheConfig::default()
+    };
+    let cache = Mutex::new(PrefixCache::new(config));
+    for _ in 0..3 {
+        let cached = run_many(&refs, 900, true, 2, None, Some(&cache));
+        for (a, b) in plain.iter().zip(&cached) {
+            assert!(same(a, b), "{a:?} vs {b:?}");
+        }
+    }
+    let c = cache.lock().unwrap();
+    assert!(c.known > 35, "{} runs answered", c.known);
+    assert!(
+        c.outcome_count() <= 20,
+        "{} outcomes kept",
+        c.outcome_count()
+    );
+}

@@ -216,8 +216,12 @@ class PrefixCache:
         final_max_updates: A run of at most this many updates that reaches its limit
             standing leaves a snapshot of its last state...
         finals: ...and this many of those are kept.
+        outcomes: How many runs' endings are kept: a run whose effective keys equal an
+            ended run's up to its end (a fall after as many updates, or a time-out at the
+            same limit) is answered without playing.
 
-    A snapshot takes about 17 kB, so the defaults hold at most some 60 MB.
+    A snapshot takes about 17 kB and an outcome at most 1.4 kB, so the defaults hold at
+    most some 90 MB.
 
     Example:
         >>> cache = PrefixCache()
@@ -235,9 +239,10 @@ class PrefixCache:
         checkpoints: int | None = None,
         final_max_updates: int | None = None,
         finals: int | None = None,
+        outcomes: int | None = None,
     ) -> None:
-        names = ("every", "horizon", "checkpoints", "final_max_updates", "finals")
-        given = (every, horizon, checkpoints, final_max_updates, finals)
+        names = ("every", "horizon", "checkpoints", "final_max_updates", "finals", "outcomes")
+        given = (every, horizon, checkpoints, final_max_updates, finals, outcomes)
         values = []
         for name, value, default in zip(names, given, _engine.PrefixCache.defaults(), strict=True):
             if value is None:
@@ -262,11 +267,17 @@ class PrefixCache:
         """Updates those runs did not have to play."""
         return self._native.stats()[1]
 
+    @property
+    def known(self) -> int:
+        """Runs answered from a kept outcome without playing."""
+        return self._native.stats()[3]
+
     def __len__(self) -> int:
+        """Snapshots held."""
         return self._native.stats()[2]
 
     def __repr__(self) -> str:
-        return f"PrefixCache({len(self)} snapshots, {self.hits} hits)"
+        return f"PrefixCache({len(self)} snapshots, {self.hits} hits, {self.known} known)"
 
 
 def rollout(
