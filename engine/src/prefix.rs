@@ -43,6 +43,9 @@ fn hash_step(h: u64, mask: u8) -> u64 {
     (h ^ u64::from(mask)).wrapping_mul(0x0100_0000_01b3)
 }
 
+/// An ended run: its effective keys up to its end, and how it ended.
+type KeptOutcome = (Box<[u8]>, RunResult);
+
 struct Snapshot {
     /// The effective masks of updates `0..prefix.len()`.
     prefix: Vec<u8>,
@@ -108,7 +111,7 @@ pub struct PrefixCache {
     /// Lengths of the final snapshots taken so far (few: one per time limit).
     final_lengths: BTreeSet<usize>,
     /// Ended runs by the hash of their effective keys up to the end.
-    outcomes: HashMap<u64, Vec<(Box<[u8]>, RunResult)>>,
+    outcomes: HashMap<u64, Vec<KeptOutcome>>,
     outcome_queue: VecDeque<u64>,
     /// How many kept outcomes end after each number of updates.
     outcome_lengths: BTreeMap<usize, usize>,
