@@ -32,6 +32,31 @@ from pathlib import Path
 import numpy as np
 
 
+def machine_times() -> dict[str, int] | None:
+    """The machine's CPU time counters (Linux ``/proc/stat``, in ticks), or None elsewhere."""
+    try:
+        with open("/proc/stat") as fh:
+            fields = fh.readline().split()
+    except OSError:
+        return None
+    if not fields or fields[0] != "cpu" or len(fields) < 9:
+        return None
+    names = ("user", "nice", "system", "idle", "iowait", "irq", "softirq", "steal")
+    return dict(zip(names, (int(x) for x in fields[1:9]), strict=True))
+
+
+def stolen_share(before: dict[str, int] | None, after: dict[str, int] | None) -> float | None:
+    """Share of the machine's CPU time the hypervisor gave to other guests in between.
+
+    On a shared virtual machine this time is neither ours nor idle: the wall time of a
+    CPU-bound study grows with it, so the benchmark prints it beside the wall time.
+    """
+    if before is None or after is None:
+        return None
+    total = sum(after.values()) - sum(before.values())
+    return (after["steal"] - before["steal"]) / total if total > 0 else None
+
+
 def engine_rate(run_dir: Path, sample: int, seed: int = 0) -> tuple[float, float, int]:
     """Evaluations/s of the engine alone on a sample of the run's stored evaluations.
 
@@ -101,9 +126,11 @@ def main(argv: list[str] | None = None) -> int:
     workers = args.workers or default_workers()
     create_run(study, run_dir)
     cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    machine0 = machine_times()
     t0 = time.perf_counter()
     outcome = execute_run(run_dir, workers=workers, progress=sys.stderr.isatty())
     wall = time.perf_counter() - t0
+    stolen = stolen_share(machine0, machine_times())
     cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     with Store.open(run_dir) as store:
@@ -123,6 +150,11 @@ def main(argv: list[str] | None = None) -> int:
         f"arms x {study.trials} trials = {outcome.total} trials on {workers} workers"
     )
     print(f"wall time: {wall:.1f} s ({outcome.done}/{outcome.total} trials done)")
+    if stolen is not None:
+        print(
+            f"CPU time stolen by the hypervisor meanwhile: {100 * stolen:.0f}% of the machine's "
+            "(time the cores ran other guests; 0% on a dedicated machine)"
+        )
     print(
         f"worker CPU time: {cpu:.1f} s (on {workers} otherwise idle cores: about "
         f"{cpu / workers:.1f} s of wall time)"
@@ -145,6 +177,7 @@ def main(argv: list[str] | None = None) -> int:
             json.dumps(
                 {
                     "wall_seconds": round(wall, 2),
+                    "stolen_share": None if stolen is None else round(stolen, 4),
                     "worker_cpu_seconds": round(cpu, 2),
                     "trials": outcome.total,
                     "done": outcome.done,

@@ -52,6 +52,7 @@ pub struct StepInfo {
     pub dt_ratio: f64,
 }
 
+#[inline(always)]
 fn two_mut(bodies: &mut [Body], i: usize, j: usize) -> (&mut Body, &mut Body) {
     assert!(i != j);
     if i < j {
@@ -63,6 +64,7 @@ fn two_mut(bodies: &mut [Body], i: usize, j: usize) -> (&mut Body, &mut Body) {
     }
 }
 
+#[inline(always)]
 pub(crate) fn pair_mut(bodies: &mut [Body], i: usize, j: usize) -> (&mut Body, &mut Body) {
     two_mut(bodies, i, j)
 }
@@ -99,6 +101,7 @@ impl RevoluteJoint {
         bodies[self.b].a - bodies[self.a].a - self.reference_angle
     }
 
+    #[inline]
     pub fn init_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
         let (b1, b2) = two_mut(bodies, self.a, self.b);
         let r1 = b1.xf.r.mul(self.local_anchor_a);
@@ -143,6 +146,7 @@ impl RevoluteJoint {
         self.limit_position_impulse = 0.0;
     }
 
+    #[inline]
     pub fn solve_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
         let (b1, b2) = two_mut(bodies, self.a, self.b);
         let (r1, r2) = (self.arm_a, self.arm_b);
@@ -201,6 +205,7 @@ impl RevoluteJoint {
     }
 
     /// Returns whether the joint is within tolerance.
+    #[inline]
     pub fn solve_position(&mut self, bodies: &mut [Body]) -> bool {
         let (b1, b2) = two_mut(bodies, self.a, self.b);
         let r1 = b1.xf.r.mul(self.local_anchor_a);
