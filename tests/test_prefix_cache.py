@@ -43,6 +43,8 @@ def test_rollout_with_a_cache_gives_the_same_bits(threads):
     # The children really resumed or were answered, or the comparison proves nothing.
     assert cache.hits + cache.known >= 40 and cache.hits > 10 and cache.known > 10
     assert cache.skipped_updates > 10 * 50
+    # What was played plus what was skipped is what the runs lasted (known ones aside).
+    assert 0 < cache.played_updates < int(plain.updates.sum()) * 2
     assert 0 < len(cache) <= cache.config["checkpoints"] + cache.config["finals"]
 
 

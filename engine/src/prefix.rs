@@ -120,6 +120,8 @@ pub struct PrefixCache {
     pub skipped_updates: u64,
     /// Runs answered from a kept outcome without playing.
     pub known: u64,
+    /// Updates played by runs that went through this cache.
+    pub played_updates: u64,
 }
 
 impl PrefixCache {
@@ -139,6 +141,7 @@ impl PrefixCache {
             hits: 0,
             skipped_updates: 0,
             known: 0,
+            played_updates: 0,
         }
     }
 

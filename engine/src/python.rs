@@ -278,13 +278,19 @@ impl PyPrefixCache {
     }
 
     /// (runs that started from a snapshot, updates they skipped, snapshots
-    /// held, runs answered from a kept outcome).
-    fn stats(&self) -> (u64, u64, usize, u64) {
+    /// held, runs answered from a kept outcome, updates played).
+    fn stats(&self) -> (u64, u64, usize, u64, u64) {
         let c = self
             .inner
             .lock()
             .expect("the prefix cache is never poisoned");
-        (c.hits, c.skipped_updates, c.len(), c.known)
+        (
+            c.hits,
+            c.skipped_updates,
+            c.len(),
+            c.known,
+            c.played_updates,
+        )
     }
 
     /// The defaults: (every, horizon, checkpoints, final_max_updates, finals,

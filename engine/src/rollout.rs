@@ -111,7 +111,10 @@ pub fn run_game_cached(
         }
     };
     let result = finish_run(&mut game, start, schedule, max_updates, looped, &mut after);
-    lock().insert_outcome(&effective, &hashes, result);
+    let mut c = lock();
+    c.played_updates += u64::from(result.updates) - start as u64;
+    c.insert_outcome(&effective, &hashes, result);
+    drop(c);
     (result, game)
 }
 
@@ -186,6 +189,17 @@ pub fn run_parallel<T: Send>(
             .collect(),
         None => (0..n).map(|_| Mutex::new((None, None))).collect(),
     };
+    if threads == 1 {
+        // One thread: run here, without spawning one.
+        return slots
+            .into_iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let mut slot = m.into_inner().expect("a job's slot is never poisoned");
+                job(i, slot.1.as_deref_mut())
+            })
+            .collect();
+    }
     let next = AtomicUsize::new(0);
     std::thread::scope(|scope| {
         for _ in 0..threads {

@@ -272,6 +272,11 @@ class PrefixCache:
         """Runs answered from a kept outcome without playing."""
         return self._native.stats()[3]
 
+    @property
+    def played_updates(self) -> int:
+        """Updates the runs given this cache actually played."""
+        return self._native.stats()[4]
+
     def __len__(self) -> int:
         """Snapshots held."""
         return self._native.stats()[2]
