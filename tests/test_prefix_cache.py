@@ -43,9 +43,21 @@ def test_rollout_with_a_cache_gives_the_same_bits(threads):
     # The children really resumed or were answered, or the comparison proves nothing.
     assert cache.hits + cache.known >= 40 and cache.hits > 10 and cache.known > 10
     assert cache.skipped_updates > 10 * 50
-    # What was played plus what was skipped is what the runs lasted (known ones aside).
-    assert 0 < cache.played_updates < int(plain.updates.sum()) * 2
     assert 0 < len(cache) <= cache.config["checkpoints"] + cache.config["finals"]
+
+
+def test_the_cache_counts_what_it_played_skipped_and_knew():
+    rng = np.random.default_rng(12)
+    rows = [rng.integers(0, 16, size=97 + i, dtype=np.uint8) for i in range(8)]
+    cache = PrefixCache()
+    first = rollout(rows, 500, cache=cache)
+    # Unrelated schedules: everything is played, nothing skipped or known.
+    assert cache.played_updates == int(first.updates.sum())
+    assert cache.hits == 0 and cache.known == 0
+    # The same batch again: every run is known, nothing more is played.
+    again = rollout(rows, 500, cache=cache)
+    assert np.array_equal(again.updates, first.updates)
+    assert cache.known == len(rows) and cache.played_updates == int(first.updates.sum())
 
 
 def test_a_trace_ignores_the_cache():
