@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from totter.evaluation import EngineEvaluator
-from totter.evaluation.engine import shared_prefix_cache
+from totter.evaluation.engine import reset_shared_prefix_cache, shared_prefix_cache
 from totter.gaits import get_representation
 from totter.game import PrefixCache, rollout
 
@@ -106,6 +106,10 @@ def test_default_evaluators_share_the_process_cache():
     assert a.prefix_cache is b.prefix_cache is shared_prefix_cache()
     assert a.variant(max_updates=300).prefix_cache is a.prefix_cache
     assert EngineEvaluator("bitmask", prefix_cache=False).prefix_cache is None
+    old = shared_prefix_cache()
+    reset_shared_prefix_cache()
+    assert shared_prefix_cache() is not old and len(shared_prefix_cache()) == 0
+    assert a.prefix_cache is old and EngineEvaluator("bitmask").prefix_cache is not old
     assert EngineEvaluator("bitmask", prefix_cache=False).variant().prefix_cache is None
 
 

@@ -245,10 +245,14 @@ def test_experiment_on_dask_equals_local(client, reference, tmp_path):
 
 
 def test_sigkilled_worker_during_experiment(client, reference, tmp_path):
+    from totter.evaluation.engine import reset_shared_prefix_cache
     from totter.experiments.dask_runner import execute_run_dask
 
     path = _tiny_run(tmp_path / "run")
     client.wait_for_workers(2, timeout=30)
+    # Earlier tests ran the same genomes on these workers: without this their caches
+    # could answer the whole run before the kill.
+    client.run(reset_shared_prefix_cache)
     victim = next(iter(client.run(os.getpid).values()))
     killed = threading.Event()
     rows_at_kill = []
@@ -278,7 +282,10 @@ def test_cli_client_sigkilled_then_resumed_on_a_scheduler(cluster, reference, tm
     import json
     import subprocess
 
-    cl, _ = cluster
+    from totter.evaluation.engine import reset_shared_prefix_cache
+
+    cl, cluster_client = cluster
+    cluster_client.run(reset_shared_prefix_cache)  # so the run lasts long enough to kill
     path = tmp_path / "run"
     cmd = [sys.executable, "-m", "totter.cli", "experiment"]
     flags = ["--scheduler", cl.scheduler_address, "--no-progress", "--json"]

@@ -32,6 +32,17 @@ def shared_prefix_cache() -> PrefixCache:
     return _SHARED_PREFIX_CACHE
 
 
+def reset_shared_prefix_cache() -> None:
+    """Drop the process's prefix cache (its memory, and what it knows).
+
+    Evaluators made afterwards share a new, empty cache; existing ones keep theirs.
+    Results never depend on it; timings do (a test that kills a run part-way wants the
+    run to take its full time).
+    """
+    global _SHARED_PREFIX_CACHE
+    _SHARED_PREFIX_CACHE = None
+
+
 class EngineEvaluator:
     """Evaluate genomes on the native engine, a whole batch per ``rollout`` call.
 
