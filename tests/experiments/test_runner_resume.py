@@ -65,7 +65,7 @@ def test_run_trial_is_deterministic():
     assert c.summary() != a.summary()
 
 
-def test_workers_do_not_change_the_store(tmp_path):
+def test_workers_do_not_change_the_store(tmp_path, grouped_progress):
     _, st = small_study(tmp_path, evaluations=30)
     create_run(st, tmp_path / "w1")
     create_run(st, tmp_path / "w2")
@@ -108,21 +108,6 @@ def memo_rows(store):
     return store._conn.execute("SELECT * FROM memo ORDER BY key").fetchall()
 
 
-def grouped_progress(run_dir):
-    """Per trial (evaluations, best budget fitness), computed from every stored evaluation."""
-    con = sqlite3.connect(run_dir / STORE_NAME)
-    try:
-        return {
-            tid: (n, best)
-            for tid, n, best in con.execute(
-                "SELECT trial_id, count(*), max(CASE WHEN phase = 'budget' THEN fitness END) "
-                "FROM evaluations GROUP BY trial_id"
-            )
-        }
-    finally:
-        con.close()
-
-
 def _start_and_signal(path, run_dir, sig, after):
     """Run the study in a subprocess (own process group); send ``sig`` to the group once
     ``after`` evaluations are stored. Returns (returncode, stderr)."""
@@ -155,7 +140,7 @@ def _start_and_signal(path, run_dir, sig, after):
     return proc.returncode, err.decode()
 
 
-def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path, reference):
+def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path, reference, grouped_progress):
     path, ref = reference
     killed = tmp_path / "killed"
     code, err = _start_and_signal(path, killed, signal.SIGKILL, after=250)

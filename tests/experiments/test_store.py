@@ -50,21 +50,6 @@ def test_batches_are_transactional(tmp_path):
     assert st.progress() == {1: (1, 1.0)}  # the failed batch left no trace in progress
 
 
-def _grouped(path):
-    """Progress as schema 1 computed it: a GROUP BY over every stored evaluation."""
-    con = sqlite3.connect(Store.locate(path))
-    try:
-        return {
-            tid: (n, best)
-            for tid, n, best in con.execute(
-                "SELECT trial_id, count(*), max(CASE WHEN phase = 'budget' THEN fitness END) "
-                "FROM evaluations GROUP BY trial_id"
-            )
-        }
-    finally:
-        con.close()
-
-
 def _fill(st):
     """Batches over three trials and both phases, with NaN and non-finite fitness."""
     st.add_trials([("a", 0, 1, "{}"), ("a", 1, 2, "{}"), ("b", 0, 1, "{}")], "QWOP-v1")
@@ -78,18 +63,18 @@ def _fill(st):
     st.add_evaluations(3, [_row(2, 0.125)])
 
 
-def test_progress_table_equals_the_group_by(tmp_path):
+def test_progress_table_equals_the_group_by(tmp_path, grouped_progress):
     st = Store.create(tmp_path, "QWOP-v1", STUDY)
     _fill(st)
     st.add_trials([("z", 0, 1, "{}")], "QWOP-v1")  # a trial without evaluations
     expected = {1: (8, 3.5), 2: (3, -math.inf), 3: (3, 0.25)}
-    assert st.progress() == _grouped(tmp_path) == expected
+    assert st.progress() == grouped_progress(tmp_path) == expected
     st.close()
     with Store.open(tmp_path) as st:
-        assert st.progress() == _grouped(tmp_path)
+        assert st.progress() == grouped_progress(tmp_path)
 
 
-def test_schema_1_store_is_upgraded_in_place(tmp_path):
+def test_schema_1_store_is_upgraded_in_place(tmp_path, grouped_progress):
     with Store.create(tmp_path, "QWOP-v1", STUDY) as st:
         _fill(st)
         expected = st.progress()
@@ -102,14 +87,14 @@ def test_schema_1_store_is_upgraded_in_place(tmp_path):
     con.close()
     with Store.open(tmp_path, game_version="QWOP-v1") as st:
         assert st.meta()["schema_version"] == str(SCHEMA_VERSION) == "2"
-        assert st.progress() == expected == _grouped(tmp_path)
+        assert st.progress() == expected == grouped_progress(tmp_path)
         assert st.dump() == dump
         assert st.memo_lookup([b"k" * 16]) == {}
         st.add_evaluations(2, [_row(2, 7.0)])  # the upgraded store is written as usual
-        assert st.progress() == _grouped(tmp_path)
+        assert st.progress() == grouped_progress(tmp_path)
         assert st.progress()[2] == (4, 7.0)
     with Store.open(tmp_path) as st:  # opening again does not upgrade (or refill) again
-        assert st.progress() == _grouped(tmp_path)
+        assert st.progress() == grouped_progress(tmp_path)
 
 
 def test_memo_entries_round_trip_and_first_one_wins(tmp_path):
