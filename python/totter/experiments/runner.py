@@ -398,6 +398,30 @@ def run_trial(
 
 # --------------------------------------------------------------------------- workers
 
+#: Thread-count variables of the numerical libraries numpy may load.
+_LIBRARY_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def single_threaded_libraries() -> Any:
+    """Let processes started meanwhile load numpy's BLAS with one thread (unless set).
+
+    Each worker already keeps one core busy; a BLAS thread pool per worker only spins on
+    the cores the other workers need. Variables the user set are left alone, and the
+    environment is restored afterwards (worker processes start when trials are submitted).
+    """
+    saved = {k: os.environ.get(k) for k in _LIBRARY_THREAD_VARIABLES}
+    for k, v in saved.items():
+        if v is None:
+            os.environ[k] = "1"
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+
+
 _STOP_EVENT: Any = None
 _PARENT_PID: int | None = None
 
@@ -620,7 +644,8 @@ def _execute(
                 initializer=_worker_init,
                 initargs=(stop_event, os.getpid()),
             )
-            futures = {pool.submit(_trial_worker, str(reader.path), t.id, 1) for t in pending}
+            with single_threaded_libraries():
+                futures = {pool.submit(_trial_worker, str(reader.path), t.id, 1) for t in pending}
             error: BaseException | None = None
             try:
                 while futures:
