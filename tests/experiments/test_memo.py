@@ -82,7 +82,7 @@ def test_trials_share_results_and_store_what_they_would_alone(tmp_path):
     # The second trial runs the engine less: its whole pool comes from the memo.
     assert n_second["seed"] == 0 and second.memo_hits >= 18
     assert sum(n_second.values()) == second.engine_runs < sum(n_alone.values())
-    assert second.engine_runs + second.memo_hits == alone.engine_runs
+    assert second.engine_runs + second.memo_hits == alone.engine_runs + alone.memo_hits
     # ... and stores and reports exactly what it does without sharing.
     assert _rows(tmp_path / "shared", 2) == _rows(tmp_path / "alone", 1)
     assert second.summary() == alone.summary()
@@ -177,3 +177,41 @@ def test_memo_keys_of_evaluators():
     assert ControllerEvaluator("controller").memo_key() is None
     rec = RecordingEvaluator(_NegativeZero(), "budget")
     assert rec.memo_identity is None  # no store, no memo
+
+
+def _letter_of(rep, mask):
+    """The bitmask letter that holds ``mask``."""
+    return next(c for c in rep.alphabet if int(rep.decode([c]).masks[0]) == mask)
+
+
+def test_genomes_that_play_the_same_effect_share_a_memo_entry(tmp_path):
+    rep = get_representation("bitmask")
+    q, qw, o, op = (_letter_of(rep, m) for m in (8, 12, 2, 3))
+    genome = [q, o, q, q] * 5
+    same_effect = [qw, op, q, qw] * 5  # Q+W acts as Q, O+P as O
+    other_effect = [q, o, q, qw] * 4 + [o, o, o, o]
+    with _store(tmp_path, [BASE, BASE]) as st:
+        first = RecordingEvaluator(EngineEvaluator("bitmask"), "budget", trial_id=1, store=st)
+        [want] = first.evaluate([genome])
+        inner = Counting(EngineEvaluator("bitmask", prefix_cache=False))
+        second = RecordingEvaluator(inner, "budget", trial_id=2, store=st)
+        assert second.evaluate([same_effect]) == [want]
+        assert inner.genomes == 0 and second.memo_hits == 1
+        second.evaluate([other_effect])
+        assert inner.genomes == 1
+    # And the engine agrees that they play alike.
+    plain = EngineEvaluator("bitmask", prefix_cache=False)
+    assert plain.evaluate([same_effect]) == [want]
+    assert plain.memo_text(same_effect) == plain.memo_text(genome) != plain.memo_text(other_effect)
+
+
+def test_the_effect_table_matches_the_game():
+    from totter.evaluation.engine import _EFFECT
+    from totter.game import rollout
+
+    rows = [np.array([m, m, 9, m, 6], np.uint8) for m in range(16)]
+    effects = [np.array([_EFFECT[m], _EFFECT[m], 9, _EFFECT[m], 6], np.uint8) for m in range(16)]
+    a, b = rollout(rows, 300), rollout(effects, 300)
+    assert a.distance.tobytes() == b.distance.tobytes() and np.array_equal(a.updates, b.updates)
+    # Nine distinct effects, as the spec says of the sixteen key combinations.
+    assert len(set(_EFFECT.tolist())) == 9

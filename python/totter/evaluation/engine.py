@@ -18,6 +18,11 @@ log = logging.getLogger(__name__)
 
 _SHARED_PREFIX_CACHE: PrefixCache | None = None
 
+#: The mask with the same effect as each mask (spec §8: Q beats W, O beats P).
+_EFFECT = np.array(
+    [m & ~(4 if m & 8 else 0) & ~(1 if m & 2 else 0) for m in range(16)], dtype=np.uint8
+)
+
 
 def shared_prefix_cache() -> PrefixCache:
     """The process's prefix cache, shared by its engine evaluators (made on first use).
@@ -124,6 +129,21 @@ class EngineEvaluator:
         if getattr(rep, "real_valued", False) or repr(rep) != repr(cls()):
             return None
         return f"engine|{GAME_VERSION}|{rep.name}|{self.fitness}|{self.max_updates}"
+
+    def memo_text(self, genome: Genome) -> str | None:
+        """What the genome plays, as text: the effect of its keys over the time limit.
+
+        The game reads only what the keys do (Q+W acts as Q, O+P as O), so two genomes
+        whose texts are equal here get the same evaluation from this evaluator; the
+        experiment store's memo keys results by it. ``None`` for a genome that does not
+        decode.
+        """
+        try:
+            schedule = self.representation.decode(genome)
+        except (ValueError, TypeError, KeyError, IndexError):
+            return None
+        played = np.resize(schedule.for_rollout(self.max_updates), self.max_updates)
+        return "played:" + _EFFECT[played].tobytes().hex()
 
     def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
         """Evaluate every genome; the result list is in the same order."""

@@ -133,11 +133,22 @@ class RecordingEvaluator:
     def __getattr__(self, name: str) -> Any:
         return getattr(self.inner, name)
 
-    def _recall(self, fresh: dict[str, int]) -> dict[str, bytes]:
+    def _memo_text(self, genome: Any, text: str) -> str:
+        """What the memo key hashes besides the evaluator's identity.
+
+        The inner evaluator's ``memo_text(genome)`` (what the genome plays, when it can
+        say), else the genome's own text.
+        """
+        played = getattr(self.inner, "memo_text", None)
+        got = played(genome) if callable(played) else None
+        return got if got is not None else text
+
+    def _recall(self, fresh: dict[str, int], genomes: Sequence[Any]) -> dict[str, bytes]:
         """Answer what the store's memo knows of ``fresh`` (removed from it, cached).
 
         Args:
             fresh: Genome text -> batch position, for genomes not answered yet.
+            genomes: The batch.
 
         Returns:
             Genome text -> memo key of the genomes still to evaluate (empty without a memo).
@@ -146,7 +157,10 @@ class RecordingEvaluator:
 
         if self.memo_identity is None or not fresh:
             return {}
-        keys = {text: memo_key(self.memo_identity, text) for text in fresh}
+        keys = {
+            text: memo_key(self.memo_identity, self._memo_text(genomes[k], text))
+            for text, k in fresh.items()
+        }
         hits = self.store.memo_lookup(list(keys.values()))  # type: ignore[union-attr]
         for text, key in keys.items():
             hit = hits.get(key)
@@ -201,7 +215,7 @@ class RecordingEvaluator:
             for k in todo:
                 if texts[k] not in self.cache and texts[k] not in fresh:
                     fresh[texts[k]] = k
-            keys = self._recall(fresh)
+            keys = self._recall(fresh, genomes)
             memo: list[MemoEntry] = []
             if fresh:
                 results = self.inner.evaluate([genomes[k] for k in fresh.values()])
