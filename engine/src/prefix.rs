@@ -14,14 +14,9 @@
 //! seeding runs of the same genomes; for the paper's study that is about 7%
 //! of all updates.
 
-use crate::qwop::Game;
+use crate::qwop::{Game, KEY_O, KEY_P, KEY_Q, KEY_W};
 use crate::rollout::{Outcome, RunResult};
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
-
-const KEY_Q: u8 = 8;
-const KEY_W: u8 = 4;
-const KEY_O: u8 = 2;
-const KEY_P: u8 = 1;
 
 /// The mask with the same effect as `mask` and no overridden key.
 #[inline]

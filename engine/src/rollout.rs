@@ -85,7 +85,7 @@ pub fn run_one_cached(
         .known_outcome(&effective, &hashes);
     match known {
         Some(result) => result,
-        None => run_game_cached(schedule, max_updates, looped, cache).0,
+        None => play_cached(schedule, looped, cache, &effective, &hashes).0,
     }
 }
 
@@ -98,22 +98,38 @@ pub fn run_game_cached(
     cache: &Mutex<PrefixCache>,
 ) -> (RunResult, Game) {
     let (effective, hashes) = effective_schedule(schedule, max_updates, looped);
+    play_cached(schedule, looped, cache, &effective, &hashes)
+}
+
+/// Plays a schedule whose effective keys up to its limit are `effective`
+/// (`hashes` their prefix hashes), from the longest cached start, leaving
+/// snapshots and the run's outcome in `cache`.
+fn play_cached(
+    schedule: &[u8],
+    looped: bool,
+    cache: &Mutex<PrefixCache>,
+    effective: &[u8],
+    hashes: &[u64],
+) -> (RunResult, Game) {
+    let max_updates = effective.len();
     let lock = || cache.lock().expect("the prefix cache is never poisoned");
-    let found = lock().longest(&effective, &hashes);
+    let (found, config) = {
+        let mut c = lock();
+        (c.longest(effective, hashes), c.config())
+    };
     let (mut game, start) = found.unwrap_or_else(|| (spawn_game(), 0));
-    let config = lock().config();
     let mut after = |u: usize, game: &Game| {
         let k = u + 1;
         if let Some(is_final) = config.snapshot_at(k, max_updates) {
             if !game.ended {
-                lock().insert(&effective, &hashes, k, game, is_final);
+                lock().insert(effective, hashes, k, game, is_final);
             }
         }
     };
     let result = finish_run(&mut game, start, schedule, max_updates, looped, &mut after);
     let mut c = lock();
     c.played_updates += u64::from(result.updates) - start as u64;
-    c.insert_outcome(&effective, &hashes, result);
+    c.insert_outcome(effective, hashes, result);
     drop(c);
     (result, game)
 }
