@@ -369,6 +369,8 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GAME_VERSION", GAME_VERSION)?;
     m.add("PART_NAMES", PART_NAMES.to_vec())?;
     m.add("PART_HALF_EXTENTS", part_half_extents().to_vec())?;
+    let effective: Vec<u8> = (0..16u8).map(crate::prefix::effective_mask).collect();
+    m.add("EFFECTIVE_MASKS", effective)?;
     crate::python_policy::register(m)?;
     Ok(())
 }

@@ -26,6 +26,10 @@ PART_HALF_EXTENTS: dict[str, tuple[float, float]] = {
 FIELDS: tuple[str, ...] = ("x", "y", "angle", "vx", "vy", "omega")
 #: Version of the simulated physics and rules; stored with every result.
 GAME_VERSION: str = _engine.GAME_VERSION
+#: The mask with the same effect as each of the 16 masks (Q beats W, O beats P: Q+W acts
+#: as Q, O+P as O), from the engine; ``EFFECTIVE_MASKS[schedule]`` maps a whole schedule.
+EFFECTIVE_MASKS: np.ndarray = np.array(list(_engine.EFFECTIVE_MASKS), dtype=np.uint8)
+EFFECTIVE_MASKS.flags.writeable = False
 #: Game updates per game second.
 UPDATES_PER_SECOND = 30
 #: The paper's evaluation limit: 45 game seconds.

@@ -206,12 +206,14 @@ def test_genomes_that_play_the_same_effect_share_a_memo_entry(tmp_path):
 
 
 def test_the_effect_table_matches_the_game():
-    from totter.evaluation.engine import _EFFECT
-    from totter.game import rollout
+    from totter.game import EFFECTIVE_MASKS, rollout
 
     rows = [np.array([m, m, 9, m, 6], np.uint8) for m in range(16)]
-    effects = [np.array([_EFFECT[m], _EFFECT[m], 9, _EFFECT[m], 6], np.uint8) for m in range(16)]
+    effects = [
+        np.array([EFFECTIVE_MASKS[m], EFFECTIVE_MASKS[m], 9, EFFECTIVE_MASKS[m], 6], np.uint8)
+        for m in range(16)
+    ]
     a, b = rollout(rows, 300), rollout(effects, 300)
     assert a.distance.tobytes() == b.distance.tobytes() and np.array_equal(a.updates, b.updates)
     # Nine distinct effects, as the spec says of the sixteen key combinations.
-    assert len(set(_EFFECT.tolist())) == 9
+    assert len(set(EFFECTIVE_MASKS.tolist())) == 9

@@ -12,16 +12,11 @@ from totter.evaluation.base import Evaluation, check_settings
 from totter.fitness import DEFAULT_MAX_UPDATES, get_fitness
 from totter.gaits.base import Genome, KeySchedule, Representation
 from totter.gaits.registry import REPRESENTATIONS, get_representation
-from totter.game import GAME_VERSION, PrefixCache, rollout
+from totter.game import EFFECTIVE_MASKS, GAME_VERSION, PrefixCache, rollout
 
 log = logging.getLogger(__name__)
 
 _SHARED_PREFIX_CACHE: PrefixCache | None = None
-
-#: The mask with the same effect as each mask (spec §8: Q beats W, O beats P).
-_EFFECT = np.array(
-    [m & ~(4 if m & 8 else 0) & ~(1 if m & 2 else 0) for m in range(16)], dtype=np.uint8
-)
 
 
 def shared_prefix_cache() -> PrefixCache:
@@ -143,7 +138,7 @@ class EngineEvaluator:
         except (ValueError, TypeError, KeyError, IndexError):
             return None
         played = np.resize(schedule.for_rollout(self.max_updates), self.max_updates)
-        return "played:" + _EFFECT[played].tobytes().hex()
+        return "played:" + EFFECTIVE_MASKS[played].tobytes().hex()
 
     def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
         """Evaluate every genome; the result list is in the same order."""
