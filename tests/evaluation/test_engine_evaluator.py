@@ -112,3 +112,25 @@ def test_evaluation_dict_round_trip_and_status_check():
     assert back.error == "boom" and math.isnan(back.distance) and not back.ok
     with pytest.raises(ValueError, match="unknown status"):
         Evaluation(1.0, 1.0, 1.0, "crashed", 1)
+
+
+def test_rows_decoded_for_the_memo_are_reused_only_for_the_same_genome():
+    rep = get_representation("bitmask")
+    rng = np.random.default_rng(3)
+    genomes = [rep.random(rng) for _ in range(6)]
+    plain = EngineEvaluator("bitmask", max_updates=300, threads=1, prefix_cache=False)
+    expected = plain.evaluate(genomes)
+
+    ev = EngineEvaluator("bitmask", max_updates=300, threads=1, prefix_cache=False)
+    for g in genomes:
+        assert ev.memo_text(g) is not None
+    # A genome changed in place after memo_text is evaluated as it now is.
+    changed = genomes[0]
+    original = list(changed)
+    changed[:] = ["P"] * len(changed)
+    out = ev.evaluate(genomes)
+    assert out[1:] == expected[1:]
+    assert out[0] == plain.evaluate([changed])[0]
+    assert ev._decoded == {}  # nothing is kept past the batch
+    changed[:] = original
+    assert ev.evaluate([changed]) == expected[:1]

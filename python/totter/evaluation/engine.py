@@ -10,11 +10,14 @@ import numpy as np
 
 from totter.evaluation.base import Evaluation, check_settings
 from totter.fitness import DEFAULT_MAX_UPDATES, get_fitness
-from totter.gaits.base import Genome, KeySchedule, Representation
+from totter.gaits.base import Genome, Representation
 from totter.gaits.registry import REPRESENTATIONS, get_representation
 from totter.game import EFFECTIVE_MASKS, GAME_VERSION, PrefixCache, rollout
 
 log = logging.getLogger(__name__)
+
+#: Most rows memo_text keeps for evaluate (a batch's worth; the store is cleared then).
+_MAX_DECODED = 1024
 
 _SHARED_PREFIX_CACHE: PrefixCache | None = None
 
@@ -94,6 +97,10 @@ class EngineEvaluator:
         self.prefix_cache: PrefixCache | None = prefix_cache
         #: Genomes evaluated so far by this evaluator.
         self.count = 0
+        # Rows decoded by memo_text, for evaluate to reuse: id(genome) -> (a copy of
+        # the genome, its rollout row). The experiment runner asks memo_text and then
+        # evaluates the same genomes, and decoding is the larger part of both.
+        self._decoded: dict[int, tuple[list, np.ndarray]] = {}
 
     def variant(
         self, *, fitness: str | None = None, max_updates: int | None = None
@@ -137,8 +144,20 @@ class EngineEvaluator:
             schedule = self.representation.decode(genome)
         except (ValueError, TypeError, KeyError, IndexError):
             return None
-        played = np.resize(schedule.for_rollout(self.max_updates), self.max_updates)
+        row = schedule.for_rollout(self.max_updates)
+        if type(genome) is list:
+            if len(self._decoded) >= _MAX_DECODED:
+                self._decoded.clear()
+            self._decoded[id(genome)] = (list(genome), row)
+        played = row if row.size == self.max_updates else np.resize(row, self.max_updates)
         return "played:" + EFFECTIVE_MASKS[played].tobytes().hex()
+
+    def _rollout_row(self, genome: Genome) -> np.ndarray:
+        """The genome's rollout row: the one memo_text decoded if it is unchanged."""
+        known = self._decoded.get(id(genome)) if type(genome) is list else None
+        if known is not None and known[0] == genome:
+            return known[1]
+        return self.representation.decode(genome).for_rollout(self.max_updates)
 
     def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
         """Evaluate every genome; the result list is in the same order."""
@@ -147,13 +166,13 @@ class EngineEvaluator:
         where: list[int] = []
         for i, genome in enumerate(genomes):
             try:
-                schedule: KeySchedule = self.representation.decode(genome)
+                rows.append(self._rollout_row(genome))
             except (ValueError, TypeError, KeyError, IndexError) as exc:
                 log.warning("genome %d does not decode: %s", i, exc)
                 results[i] = Evaluation.failure(f"decode: {exc}")
                 continue
-            rows.append(schedule.for_rollout(self.max_updates))
             where.append(i)
+        self._decoded.clear()
         if rows:
             out = rollout(
                 rows, self.max_updates, loop=True, threads=self.threads, cache=self.prefix_cache

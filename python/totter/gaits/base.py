@@ -19,6 +19,7 @@ reproduces the continuous-time loop exactly at every update.
 from __future__ import annotations
 
 import abc
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -52,6 +53,10 @@ def _frozen_masks(values: object, what: str) -> np.ndarray:
     return arr
 
 
+_EMPTY_MASKS = np.zeros(0, np.uint8)
+_EMPTY_MASKS.setflags(write=False)
+
+
 @dataclass(frozen=True, eq=False)
 class KeySchedule:
     """Per-update key masks of a gait: an optional intro, then a loop.
@@ -78,6 +83,26 @@ class KeySchedule:
             raise ValueError(f"passes must be a positive integer, got {self.passes!r}")
         if self.passes < 1:
             raise ValueError(f"passes must be a positive integer, got {self.passes}")
+
+    @classmethod
+    def _of_valid(
+        cls, masks: np.ndarray, passes: int, intro: np.ndarray | None = None
+    ) -> KeySchedule:
+        """A schedule of fresh uint8 arrays the caller owns and knows to be valid.
+
+        Skips the copies and checks of the public constructor, which cost more than the
+        rest of decoding a genome; :func:`schedule_from_segments` builds its arrays by
+        indexing validated masks, so they need neither.
+        """
+        schedule = object.__new__(cls)
+        masks.setflags(write=False)
+        if intro is None:
+            intro = _EMPTY_MASKS
+        intro.setflags(write=False)
+        object.__setattr__(schedule, "masks", masks)
+        object.__setattr__(schedule, "intro", intro)
+        object.__setattr__(schedule, "passes", int(passes))
+        return schedule
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, KeySchedule):
@@ -156,7 +181,10 @@ def loop_period(total_ms: int) -> tuple[int, int]:
 
 
 def sample_segments(
-    masks: Sequence[int], durations_ms: Sequence[int], start: int, stop: int
+    masks: Sequence[int],
+    durations_ms: Sequence[int],
+    start: int,
+    stop: int,
 ) -> np.ndarray:
     """Sample a looped sequence of held key states at updates ``start .. stop - 1``.
 
@@ -170,12 +198,24 @@ def sample_segments(
         uint8 masks, one per update: update ``k`` gets the segment whose window
         ``[t0, t0 + d)`` (in the looped timeline) contains ``k * 100 / 3`` ms.
     """
+    idx = _segment_index(tuple(int(d) for d in durations_ms), int(start), int(stop))
+    return np.asarray(masks, dtype=np.uint8)[idx]
+
+
+@functools.lru_cache(maxsize=4096)
+def _segment_index(durations_ms: tuple[int, ...], start: int, stop: int) -> np.ndarray:
+    """Which segment each update ``start .. stop - 1`` falls in (read-only).
+
+    Cached: a GA decodes many genomes with the same durations (every Bitmask genome
+    of a length shares one), and this is most of the cost of decoding.
+    """
     ends3 = 3 * np.cumsum(np.asarray(durations_ms, dtype=np.int64))
     total3 = int(ends3[-1])
     k = np.arange(start, stop, dtype=np.int64)
     pos3 = (100 * k) % total3
     idx = np.searchsorted(ends3, pos3, side="right")
-    return np.asarray(masks, dtype=np.uint8)[idx]
+    idx.setflags(write=False)
+    return idx
 
 
 def schedule_from_segments(
@@ -191,15 +231,24 @@ def schedule_from_segments(
         durations_ms: Duration of each segment in whole milliseconds.
         first_pass_masks: The masks of the first pass, if it differs from later ones.
     """
-    total = int(np.sum(np.asarray(durations_ms, dtype=np.int64)))
+    for group in (masks, first_pass_masks or ()):
+        if group and (min(group) < 0 or max(group) > 15):
+            raise ValueError("segment masks must lie in 0-15 (Q=8, W=4, O=2, P=1)")
+    total = sum(int(d) for d in durations_ms)
     period, passes = loop_period(total)
     if first_pass_masks is None or list(first_pass_masks) == list(masks):
-        return KeySchedule(sample_segments(masks, durations_ms, 0, period), passes=passes)
+        return KeySchedule._of_valid(sample_segments(masks, durations_ms, 0, period), passes)
     # Updates whose time lies in the first pass: 100 k < 3 total.
     n_intro = -(-3 * total // 100)
     intro = sample_segments(first_pass_masks, durations_ms, 0, n_intro)
     loop = sample_segments(masks, durations_ms, n_intro, n_intro + period)
-    return KeySchedule(loop, intro=intro, passes=passes)
+    return KeySchedule._of_valid(loop, passes, intro)
+
+
+@functools.lru_cache(maxsize=64)
+def _letter_set(alphabet: tuple[str, ...]) -> frozenset[str]:
+    """The alphabet as a set, for quick membership tests."""
+    return frozenset(alphabet)
 
 
 def letters_to_mask(keys: str) -> int:
@@ -257,12 +306,24 @@ class Representation(abc.ABC):
     # ------------------------------------------------------------ validation
     def validate(self, genome: object) -> None:
         """Raise ValueError naming the problem if ``genome`` is not a valid genome."""
+        # Every evaluation validates its genome more than once: a valid genome of
+        # plain genes takes the quick check, anything else the one that names the fault.
+        if type(genome) is list and genome and self._plainly_valid(genome):
+            return
         if not isinstance(genome, list):
             raise ValueError(f"a {self.name} genome must be a list, got {type(genome).__name__}")
         if not genome:
             raise ValueError(f"a {self.name} genome must not be empty")
         for i, gene in enumerate(genome):
             self._validate_gene(i, gene)
+
+    def _plainly_valid(self, genome: list) -> bool:
+        """Whether every gene is a plain ``str`` of the alphabet (a quick, sufficient test)."""
+        return all(type(g) is str for g in genome) and self._letters().issuperset(genome)
+
+    def _letters(self) -> frozenset[str]:
+        """The alphabet as a set (cached per alphabet)."""
+        return _letter_set(self.alphabet)
 
     def _validate_gene(self, i: int, gene: object) -> None:
         if not isinstance(gene, str) or gene not in self.alphabet:

@@ -74,6 +74,20 @@ class BitmaskDuration(Representation):
         """A uniform letter with a N(150, 25) ms duration."""
         return (self.random_letter(rng), self.random_duration(rng))
 
+    def _plainly_valid(self, genome: list) -> bool:
+        """Whether every gene is a plain ``(str, int)`` pair in range (quick, sufficient)."""
+        letters = self._letters()
+        lo, hi = MIN_DURATION_MS, MAX_DURATION_MS
+        return all(
+            type(g) is tuple
+            and len(g) == 2
+            and type(g[0]) is str
+            and g[0] in letters
+            and type(g[1]) is int
+            and lo <= g[1] <= hi
+            for g in genome
+        )
+
     def _validate_gene(self, i: int, gene: object) -> None:
         if not isinstance(gene, tuple) or len(gene) != 2:
             raise ValueError(
