@@ -9,7 +9,8 @@ plus the seeding pools) into DIR (default: a temporary directory), then prints:
 
 - the wall time and evaluations per second of the study (every stored evaluation, budget
   and seeding, over the wall time; a trial answers a genome it has already evaluated from
-  memory, so the distinct genomes, i.e. the engine runs needed, are printed too);
+  memory and trials share results through the store's memo, so the genomes distinct
+  within their trials and the distinct runs in the memo are printed too);
 - the engine's own evaluations per second alone: a random sample of the study's own stored
   genomes re-run in one batched ``rollout`` per representation on all threads, so the
   workload (gait lengths, how long runs last) is the same;
@@ -140,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
             + (t.summary or {}).get("extra", {}).get("distinct_seed_genomes", 0)
             for t in trials
         )
+        shared = store.memo_size()
     study_rate = outcome.evaluations / wall
     eng_rate, eng_cpu_rate, n_sample = engine_rate(run_dir, args.sample)
     ratio = study_rate / eng_rate
@@ -160,8 +162,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{cpu / workers:.1f} s of wall time)"
     )
     print(
-        f"study: {outcome.evaluations} evaluations ({distinct} distinct genomes run on the "
-        f"engine) -> {study_rate:,.0f} evaluations/s"
+        f"study: {outcome.evaluations} evaluations ({distinct} genomes distinct within their "
+        f"trials; {shared} distinct runs shared through the store's memo) -> "
+        f"{study_rate:,.0f} evaluations/s"
     )
     print(
         f"engine alone: {eng_rate:,.0f} evaluations/s ({n_sample} of the study's stored "
@@ -183,6 +186,7 @@ def main(argv: list[str] | None = None) -> int:
                     "done": outcome.done,
                     "evaluations": outcome.evaluations,
                     "distinct_genomes": distinct,
+                    "memo_entries": shared,
                     "evaluations_per_second": round(study_rate, 1),
                     "engine_evaluations_per_second": round(eng_rate, 1),
                     "ratio": round(ratio, 3),

@@ -133,7 +133,7 @@ def test_error_evaluations_are_not_memoised(tmp_path):
         first = RecordingEvaluator(EngineEvaluator("bitmask"), "budget", trial_id=1, store=st)
         out = first.evaluate([bad, good])
         assert out[0].status == "error" and out[1].ok
-        assert _memo_rows(st) == 1
+        assert _memo_rows(st) == 1 == st.memo_size()
         inner = Counting(EngineEvaluator("bitmask"))
         second = RecordingEvaluator(inner, "budget", trial_id=2, store=st)
         again = second.evaluate([bad, good])

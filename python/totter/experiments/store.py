@@ -515,6 +515,10 @@ class Store:
                 out[k] = MemoEntry(k, st, u, _unreal(d), _unreal(t), _unreal(f))
         return out
 
+    def memo_size(self) -> int:
+        """How many results the memo holds: the distinct runs the trials shared."""
+        return int(self._conn.execute("SELECT COUNT(*) FROM memo").fetchone()[0])
+
     def evaluations(self, trial_id: int, phase: str | None = None) -> list[EvaluationRow]:
         """A trial's stored evaluations, ordered by phase then index."""
         sql = (
