@@ -66,6 +66,15 @@ def test_decoded_schedules_equal_public_construction_and_are_read_only():
                     schedule.intro[0] = 1
 
 
+def test_schedule_from_segments_takes_numpy_masks():
+    masks, first = np.array([9, 6], np.int64), np.array([8, 6], np.int64)
+    listed = schedule_from_segments([9, 6], [150, 150], first_pass_masks=[8, 6])
+    assert schedule_from_segments(masks, [150, 150], first_pass_masks=first) == listed
+    assert schedule_from_segments(masks, np.array([150, 150])) == schedule_from_segments(
+        [9, 6], [150, 150]
+    )
+
+
 @pytest.mark.parametrize("bad", [[16], [-1], [3, 99]])
 def test_schedule_from_segments_rejects_masks_out_of_range(bad):
     with pytest.raises(ValueError, match="0-15"):

@@ -16,7 +16,7 @@ from totter.game import EFFECTIVE_MASKS, GAME_VERSION, PrefixCache, rollout
 
 log = logging.getLogger(__name__)
 
-#: Most rows memo_text keeps for evaluate (a batch's worth; the store is cleared then).
+#: Most rows memo_text keeps for evaluate before it starts afresh (evaluate empties it).
 _MAX_DECODED = 1024
 
 _SHARED_PREFIX_CACHE: PrefixCache | None = None

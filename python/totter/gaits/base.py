@@ -181,10 +181,7 @@ def loop_period(total_ms: int) -> tuple[int, int]:
 
 
 def sample_segments(
-    masks: Sequence[int],
-    durations_ms: Sequence[int],
-    start: int,
-    stop: int,
+    masks: Sequence[int], durations_ms: Sequence[int], start: int, stop: int
 ) -> np.ndarray:
     """Sample a looped sequence of held key states at updates ``start .. stop - 1``.
 
@@ -231,8 +228,8 @@ def schedule_from_segments(
         durations_ms: Duration of each segment in whole milliseconds.
         first_pass_masks: The masks of the first pass, if it differs from later ones.
     """
-    for group in (masks, first_pass_masks or ()):
-        if group and (min(group) < 0 or max(group) > 15):
+    for group in (masks, first_pass_masks):
+        if group is not None and len(group) and (min(group) < 0 or max(group) > 15):
             raise ValueError("segment masks must lie in 0-15 (Q=8, W=4, O=2, P=1)")
     total = sum(int(d) for d in durations_ms)
     period, passes = loop_period(total)
