@@ -353,3 +353,104 @@ def test_dev_floor_outcome_agreement(dev_report):
 def test_dev_floor_spearman(dev_report):
     rho = dev_report.summary.spearman_final_distance
     assert rho is not None and rho >= 0.9, f"Spearman of final distances {rho}, floor 0.9"
+
+
+# --- whole runs: no looping, any length, exact-run counts ---------------------------------
+
+
+def _engine_reference(tmp_path: Path, masks: np.ndarray, lengths: list[int], **extra) -> Path:
+    """A whole-run reference recorded from the engine itself (so every run is exact)."""
+    r, n = masks.shape
+    states = np.full((r, n + 1, 12, 6), np.nan)
+    outcome, end, score, n_rec = [], [], [], []
+    for i, length in enumerate(lengths):
+        res = rollout(masks[i : i + 1, :length], length, loop=False, trace=True)
+        u = int(res.updates[0])
+        states[i, : u + 1] = res.trace[0, : u + 1]
+        outcome.append(str(res.status[0]))
+        end.append(u)
+        score.append(float(res.distance[0]))
+        n_rec.append(u)
+    arrays = dict(
+        masks=masks,
+        states=states,
+        n_rec=np.array(n_rec, np.int32),
+        outcome=np.array(outcome),
+        end_update=np.array(end, np.int32),
+        final_score=np.array(score),
+        names=np.array([f"w{i}" for i in range(r)]),
+        **extra,
+    )
+    path = tmp_path / "whole.npz"
+    np.savez(path, **arrays)
+    return path
+
+
+def test_whole_runs_play_once_each_for_their_own_length(tmp_path: Path):
+    rng = np.random.default_rng(5)
+    masks = rng.integers(0, 16, size=(3, 1600), dtype=np.uint8)
+    masks[2] = 0  # stands: it times out at its own length, with no keys looped
+    lengths = [1600, 40, 1500]
+    path = _engine_reference(tmp_path, masks, lengths, run_length=np.array(lengths))
+    report = fid.run_fidelity(path, threads=1)
+    assert report.whole_runs and report.summary.exact_runs == 3
+    assert [r.exact for r in report.runs] == [True, True, True]
+    assert report.runs[2].sim_end_update == 1500 and report.runs[2].sim_outcome == "timeout"
+
+
+def test_one_flipped_bit_makes_a_run_inexact(tmp_path: Path):
+    masks = np.zeros((2, 1400), np.uint8)
+    path = _engine_reference(tmp_path, masks, [1400, 1400], run_length=np.array([1400, 1400]))
+    with np.load(path) as d:
+        arrays = dict(d)
+    bits = arrays["states"].view(np.uint64)
+    bits[1, 1400, 0, 5] ^= 1  # the last bit of the torso's omega at the last update
+    np.savez(path, **arrays)
+    report = fid.run_fidelity(path, threads=1)
+    assert [r.exact for r in report.runs] == [True, False]
+    # 1 ulp is far under every distance threshold: only the exact count sees it.
+    assert report.runs[1].first(0.01).censored
+
+
+def test_states_past_45_s_without_run_length_are_whole_runs(tmp_path: Path):
+    masks = np.zeros((1, 1500), np.uint8)
+    path = _engine_reference(tmp_path, masks, [1500])
+    report = fid.run_fidelity(path, threads=1)
+    assert report.whole_runs and report.max_updates == 1500 and report.summary.exact_runs == 1
+
+
+def test_bad_run_lengths_are_clear_errors(tmp_path: Path):
+    masks = np.zeros((1, 50), np.uint8)
+    path = _engine_reference(tmp_path, masks, [50], run_length=np.array([51]))
+    with pytest.raises(fid.FidelityError, match=r"run_length must be in 1\.\.50"):
+        fid.load_reference(path)
+    path = _engine_reference(tmp_path, masks, [50], run_length=np.array([10]))
+    with pytest.raises(fid.FidelityError, match="past its run_length"):
+        fid.load_reference(path)
+
+
+def test_the_exact_count_is_printed_first(tmp_path: Path, capsys):
+    masks = np.zeros((1, 60), np.uint8)
+    path = _engine_reference(tmp_path, masks, [60], run_length=np.array([60]))
+    assert fid.main([str(path)]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.startswith("exact runs: 1/1") and "whole runs" in first
+    assert fid.main([str(path), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["exact_runs"] == 1
+
+
+FAR = REFERENCE_DIR / "far" / "far.npz"
+
+
+@pytest.mark.skipif(not FAR.is_file(), reason=f"far reference set not found at {FAR}")
+def test_far_runs_are_exact_to_their_end():
+    """The 3 real-game runs past the hurdle: every state of every update, to the fall."""
+    report = fid.run_fidelity(FAR)
+    assert report.whole_runs
+    assert report.summary.exact_runs == len(report.runs) == 3
+    assert [r.sim_end_update for r in report.runs] == [2246, 2463, 2047]
+
+
+@needs_dev
+def test_dev_runs_are_all_exact(dev_report):
+    assert dev_report.summary.exact_runs == 40

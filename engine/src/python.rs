@@ -99,25 +99,78 @@ impl NativeGame {
             .filter(|&p| self.game.part(p).awake)
             .fold(0, |m, p| m | (1 << p))
     }
-    /// (x, y, angle) of the hurdle's base and top.
+    /// (2, 6) float64: x, y, angle, vx, vy, omega of the hurdle's base, then
+    /// its top.
     #[getter]
-    fn hurdle(&self) -> Vec<(f64, f64, f64)> {
-        [self.game.layout.hurdle_base, self.game.layout.hurdle_top]
+    fn hurdle<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let ids = [self.game.layout.hurdle_base, self.game.layout.hurdle_top];
+        let a = Array2::from_shape_fn((2, 6), |(i, j)| {
+            let b = &self.game.world.bodies[ids[i]];
+            [b.c.x, b.c.y, b.a, b.v.x, b.v.y, b.w][j]
+        });
+        a.into_pyarray(py)
+    }
+
+    /// Every world body's state: `[x, y, angle, vx, vy, omega, awake,
+    /// sleep time]`, in world order (track segments, back wall, hurdle base,
+    /// hurdle top, then the parts in creation order).
+    fn world_bodies(&self) -> Vec<[f64; 8]> {
+        self.game
+            .world
+            .bodies
             .iter()
-            .map(|&i| {
-                let b = &self.game.world.bodies[i];
-                (b.c.x, b.c.y, b.a)
+            .map(|b| {
+                [
+                    b.c.x,
+                    b.c.y,
+                    b.a,
+                    b.v.x,
+                    b.v.y,
+                    b.w,
+                    f64::from(u8::from(b.awake)),
+                    b.sleep_time,
+                ]
             })
             .collect()
     }
 
-    /// Solver internals of the runner's joints (creation order), for debugging
-    /// against the real game's recorded internals.
+    /// The last island the step solved: world body indices in the order they
+    /// were added, contact indices into the touching-contact list in solver
+    /// order, and world joint indices in solver order.
+    fn island_internals(&self) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+        let w = &self.game.world;
+        let (bodies, _, joints) = w.last_island();
+        // A contact is known by its body pair (the world holds at most one
+        // per pair); indices into the list would be stale, as the step's
+        // last broad-phase pass inserts new contacts at its front.
+        let touching: Vec<(usize, usize)> = w
+            .contacts
+            .iter()
+            .filter(|c| c.touching)
+            .map(|c| (c.a, c.b))
+            .collect();
+        let contacts = w
+            .constraints
+            .iter()
+            .map(|cc| {
+                touching
+                    .iter()
+                    .position(|&pair| pair == (cc.a, cc.b))
+                    .unwrap_or(usize::MAX)
+            })
+            .collect();
+        (bodies.to_vec(), contacts, joints.to_vec())
+    }
+
+    /// Solver internals of the runner's joints (creation order), then the
+    /// hurdle's joint, for debugging against the real game's recorded
+    /// internals.
     fn joint_internals(&self) -> Vec<std::collections::HashMap<&'static str, Vec<f64>>> {
         self.game
             .layout
             .joints
             .iter()
+            .chain(std::iter::once(&self.game.layout.hurdle_joint))
             .map(|&ji| {
                 let j = &self.game.world.joints[ji];
                 let mut m = std::collections::HashMap::new();

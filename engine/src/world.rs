@@ -323,6 +323,16 @@ impl World {
         }
     }
 
+    /// The bodies, contacts (world contact indices) and joints of the last
+    /// island solved, in solver order (empty after a copy until the next step).
+    pub fn last_island(&self) -> (&[usize], &[usize], &[usize]) {
+        (
+            &self.island_bodies,
+            &self.island_contacts,
+            &self.island_joints,
+        )
+    }
+
     fn solve(&mut self, step: &StepInfo) {
         for b in self.bodies.iter_mut() {
             b.island = false;

@@ -15,6 +15,13 @@ Usage::
 
     python -m totter.fidelity PATH.npz [--json] [--threads N]
 
+A set of *whole runs* (a ``run_length`` key, as in ``far/far.npz``, or states recorded
+past the looped sets' 45 s) is played without looping, each run for its own length; a
+looped set (``dev``, ``devlong``) repeats each schedule up to 1350 updates. Either way
+the first figure is the count of *exact* runs: every float64 of every part's state equal
+to the real game's, bit for bit, at every recorded update, with the same outcome and end
+update.
+
 An engine state missing where the reference has one (the engine's game ended earlier)
 counts as diverged: the engine no longer tracks the real game there. In the summary a
 censored run counts as never leaving the reference (it matched the whole recorded game),
@@ -68,6 +75,8 @@ FLOORS: dict[str, float] = {
 }
 #: Runs traced per native call, to bound memory for large files.
 CHUNK_RUNS = 256
+#: Trace memory per native call for long runs.
+TRACE_BUDGET_BYTES = 256 * 1024**2
 
 
 class FidelityError(ValueError):
@@ -87,6 +96,8 @@ class Reference:
         outcome: str (R,) ``fallen`` / ``finished`` / ``timeout``.
         end_update: int (R,) the update at which the real game ended (N on timeout).
         final_score: float64 (R,) the real game's score at the end, in metres.
+        run_length: int (R,) updates in each whole-run schedule (played once, no
+            looping), or None for a looped set.
     """
 
     path: str
@@ -97,9 +108,15 @@ class Reference:
     outcome: np.ndarray
     end_update: np.ndarray
     final_score: np.ndarray
+    run_length: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.names)
+
+    @property
+    def whole_runs(self) -> bool:
+        """True when the schedules are whole runs, played once each for their length."""
+        return self.run_length is not None
 
 
 @dataclass(frozen=True)
@@ -133,6 +150,7 @@ class RunComparison:
     ref_distance: float
     sim_distance: float
     distance_diff: float
+    exact: bool = False
 
     def first(self, threshold: float) -> FirstOver:
         """The :class:`FirstOver` entry for ``threshold``."""
@@ -151,6 +169,7 @@ class Summary:
     """
 
     n_runs: int
+    exact_runs: int
     median_first_over: dict[str, float]
     median_first_over_never: dict[str, bool]
     median_first_over_lower_bound: dict[str, float]
@@ -173,6 +192,7 @@ class FidelityReport:
     thresholds: tuple[float, ...]
     runs: list[RunComparison]
     summary: Summary
+    whole_runs: bool = False
 
     def to_dict(self) -> dict:
         """A JSON-ready dict (NaN becomes ``None``)."""
@@ -182,8 +202,11 @@ class FidelityReport:
             d["first_over"] = {_tkey(f.threshold): asdict(f) for f in r.first_over}
             runs.append(d)
         out = {
+            "exact_runs": self.summary.exact_runs,
+            "n_runs": self.summary.n_runs,
             "path": self.path,
             "max_updates": self.max_updates,
+            "whole_runs": self.whole_runs,
             "thresholds": list(self.thresholds),
             "summary": asdict(self.summary),
             "runs": runs,
@@ -238,7 +261,11 @@ def load_reference(path: str | Path) -> Reference:
         if missing:
             raise FidelityError(f"{p} lacks the key(s) {', '.join(missing)} of a reference file")
         try:
-            arrays = {k: data[k] for k in (*REQUIRED_KEYS, "names", "parts") if k in data.files}
+            arrays = {
+                k: data[k]
+                for k in (*REQUIRED_KEYS, "names", "parts", "run_length")
+                if k in data.files
+            }
         except ValueError as e:
             raise FidelityError(f"cannot read the arrays of {p}: {e}") from None
     return _check_reference(str(p), arrays)
@@ -272,6 +299,7 @@ def _check_reference(path: str, a: dict[str, np.ndarray]) -> Reference:
     names = [str(n) for n in a["names"]] if "names" in a else [f"run_{i}" for i in range(r)]
     if len(names) != r:
         raise FidelityError(f"{path}: names must have {r} entries, got {len(names)}")
+    run_length = _run_lengths(path, a, masks.shape[1], states.shape[1], n_rec)
     return Reference(
         path=path,
         names=names,
@@ -281,7 +309,45 @@ def _check_reference(path: str, a: dict[str, np.ndarray]) -> Reference:
         outcome=outcome,
         end_update=a["end_update"].astype(np.int64),
         final_score=a["final_score"].astype(np.float64),
+        run_length=run_length,
     )
+
+
+def _run_lengths(
+    path: str, a: dict[str, np.ndarray], n_masks: int, n_states: int, n_rec: np.ndarray
+) -> np.ndarray | None:
+    """Each run's length for a whole-run set, or None for a looped set.
+
+    A set is whole-run when it says so (``run_length``) or when its states reach past
+    the looped sets' 1350 updates (then every run is its full mask row).
+    """
+    r = len(n_rec)
+    if "run_length" in a:
+        lengths = a["run_length"]
+        if lengths.shape != (r,) or not np.issubdtype(lengths.dtype, np.integer):
+            raise FidelityError(f"{path}: run_length must be ({r},) integers")
+        lengths = lengths.astype(np.int64)
+        if lengths.min() < 1 or lengths.max() > n_masks:
+            raise FidelityError(f"{path}: run_length must be in 1..{n_masks} (the mask columns)")
+        if np.any(n_rec > lengths):
+            raise FidelityError(f"{path}: a run's recorded states reach past its run_length")
+        return lengths
+    if n_states - 1 > DEFAULT_MAX_UPDATES:
+        if np.any(n_rec > n_masks):
+            raise FidelityError(
+                f"{path}: recorded states reach past the schedules' {n_masks} masks"
+            )
+        return np.full(r, n_masks, dtype=np.int64)
+    return None
+
+
+def states_equal(sim: np.ndarray, ref: np.ndarray) -> bool:
+    """True when two state arrays hold the same float64 bits (``-0.0`` is not ``0.0``)."""
+    if sim.shape != ref.shape:
+        return False
+    a = np.ascontiguousarray(sim, dtype=np.float64).view(np.uint64)
+    b = np.ascontiguousarray(ref, dtype=np.float64).view(np.uint64)
+    return bool(np.array_equal(a, b))
 
 
 def centre_errors(sim: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -357,6 +423,11 @@ def compare_run(
     if len(sim_states) < k or len(ref_states) < k:
         raise ValueError(f"{name}: need {k} states, got {len(sim_states)} and {len(ref_states)}")
     errors = centre_errors(sim_states[:k], ref_states[:k])
+    exact = (
+        states_equal(sim_states[:k], ref_states[:k])
+        and str(sim_outcome) == str(ref_outcome)
+        and int(sim_end) == int(ref_end)
+    )
     return RunComparison(
         name=name,
         n_rec=int(n_rec),
@@ -370,6 +441,7 @@ def compare_run(
         ref_distance=float(ref_distance),
         sim_distance=float(sim_distance),
         distance_diff=float(sim_distance) - float(ref_distance),
+        exact=exact,
     )
 
 
@@ -444,6 +516,7 @@ def summarize(runs: Sequence[RunComparison], thresholds: Sequence[float] = THRES
     }
     return Summary(
         n_runs=len(runs),
+        exact_runs=sum(r.exact for r in runs),
         median_first_over=med,
         median_first_over_never={k: math.isinf(v) for k, v in med.items()},
         median_first_over_lower_bound=low,
@@ -470,26 +543,27 @@ def evaluate(
     Args:
         ref: A loaded reference.
         threads: Native threads for :func:`totter.game.rollout` (default: all cores).
-        max_updates: Updates per run (the outcome class is defined at 1350).
+        max_updates: Updates per run of a looped set (the outcome class is defined at
+            1350); a whole-run set plays each run for its own ``run_length`` instead.
         thresholds: Distances for the first-over figures.
 
     Returns:
         The :class:`FidelityReport`.
     """
-    if ref.n_rec.max() > max_updates:
+    if ref.run_length is None and ref.n_rec.max() > max_updates:
         raise FidelityError(
             f"{ref.path}: recorded states reach update {int(ref.n_rec.max())}, "
             f"beyond max_updates {max_updates}"
         )
-    runs: list[RunComparison] = []
-    for lo in range(0, len(ref), CHUNK_RUNS):
-        hi = min(lo + CHUNK_RUNS, len(ref))
-        res = rollout(ref.masks[lo:hi], max_updates, trace=True, threads=threads)
-        assert res.trace is not None
-        for j in range(hi - lo):
-            i = lo + j
-            runs.append(
-                compare_run(
+    runs: list[RunComparison | None] = [None] * len(ref)
+    for indices, limit, loop in _batches(ref, max_updates):
+        for lo in range(0, len(indices), _chunk_runs(limit)):
+            chunk = indices[lo : lo + _chunk_runs(limit)]
+            masks = ref.masks[chunk, : limit if not loop else ref.masks.shape[1]]
+            res = rollout(masks, limit, loop=loop, trace=True, threads=threads)
+            assert res.trace is not None
+            for j, i in enumerate(chunk):
+                runs[i] = compare_run(
                     ref.names[i],
                     res.trace[j],
                     ref.states[i],
@@ -502,15 +576,32 @@ def evaluate(
                     float(ref.final_score[i]),
                     thresholds,
                 )
-            )
-        del res
+            del res
+    done = [r for r in runs if r is not None]
     return FidelityReport(
         path=ref.path,
-        max_updates=int(max_updates),
+        max_updates=int(max_updates if ref.run_length is None else ref.run_length.max()),
         thresholds=tuple(float(t) for t in thresholds),
-        runs=runs,
-        summary=summarize(runs, thresholds),
+        runs=done,
+        summary=summarize(done, thresholds),
+        whole_runs=ref.whole_runs,
     )
+
+
+def _batches(ref: Reference, max_updates: int) -> list[tuple[list[int], int, bool]]:
+    """Groups of runs played with one limit: (run indices, update limit, loop)."""
+    if ref.run_length is None:
+        return [(list(range(len(ref))), int(max_updates), True)]
+    groups: dict[int, list[int]] = {}
+    for i, n in enumerate(ref.run_length):
+        groups.setdefault(int(n), []).append(i)
+    return [(idx, n, False) for n, idx in sorted(groups.items())]
+
+
+def _chunk_runs(limit: int) -> int:
+    """Runs traced per native call: at most CHUNK_RUNS, and about 256 MiB of trace."""
+    per_run = (limit + 1) * len(PARTS) * 6 * 8
+    return max(1, min(CHUNK_RUNS, TRACE_BUDGET_BYTES // per_run))
 
 
 def run_fidelity(path: str | Path, *, threads: int | None = None) -> FidelityReport:
@@ -542,19 +633,30 @@ def print_report(report: FidelityReport, console: Console | None = None) -> None
         console: A ``rich.console.Console`` (default: a new one on stdout).
     """
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     # Wide enough for every column when stdout is a pipe or a file.
     con = console if console is not None else Console(width=None if sys.stdout.isatty() else 150)
-    table = Table(title=f"Fidelity: {report.path}", show_lines=False)
+    s = report.summary
+    kind = "whole runs, each played once for its length" if report.whole_runs else "looped"
+    con.print(
+        f"exact runs: {s.exact_runs}/{s.n_runs} (every float64 of every part at every "
+        f"recorded update, same outcome and end update; {kind})",
+        markup=False,
+        highlight=False,
+    )
+    table = Table(title=f"Fidelity: {escape(report.path)}", show_lines=False)
     table.add_column("run")
+    table.add_column("exact", justify="center")
     for t in report.thresholds:
         table.add_column(f"first >{t:g}", justify="right")
     for col in ("real", "engine", "agree", "Δend", "real m", "engine m", "Δm"):
         table.add_column(col, justify="right")
     for r in report.runs:
         table.add_row(
-            r.name,
+            escape(r.name),
+            "yes" if r.exact else "[red]no[/red]",
             *(_fmt_first(f) for f in r.first_over),
             r.ref_outcome,
             r.sim_outcome,
@@ -565,7 +667,6 @@ def print_report(report: FidelityReport, console: Console | None = None) -> None
             f"{r.distance_diff:+.1f}",
         )
     con.print(table)
-    s = report.summary
     n = s.n_runs
     st = Table(
         title="Summary",

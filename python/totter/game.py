@@ -24,6 +24,8 @@ PART_HALF_EXTENTS: dict[str, tuple[float, float]] = {
 }
 #: Fields of a part's state, in array order.
 FIELDS: tuple[str, ...] = ("x", "y", "angle", "vx", "vy", "omega")
+#: The hurdle's bodies, in the row order of :attr:`Game.hurdle`.
+HURDLE_PARTS: tuple[str, ...] = ("hurdleBase", "hurdleTop")
 #: Version of the simulated physics and rules; stored with every result.
 GAME_VERSION: str = _engine.GAME_VERSION
 #: The mask with the same effect as each of the 16 masks (Q beats W, O beats P: Q+W acts
@@ -133,8 +135,11 @@ class Game:
         return self._native.track_x
 
     @property
-    def hurdle(self) -> list[tuple[float, float, float]]:
-        """(x, y, angle) of the hurdle's base and top."""
+    def hurdle(self) -> np.ndarray:
+        """The hurdle's state: (2, 6) float64, like :attr:`bodies`.
+
+        Rows are the base and the top (``HURDLE_PARTS``); columns are ``FIELDS``.
+        """
         return self._native.hurdle
 
     @property

@@ -33,6 +33,9 @@ pub const RIGHT_FOREARM: usize = 8;
 /// Parts whose touching the track is a fall.
 pub const FALL_PARTS: [usize; 5] = [HEAD, LEFT_ARM, RIGHT_ARM, LEFT_FOREARM, RIGHT_FOREARM];
 
+/// The game's drawing scale: world units are pixels / 20.
+pub const PIXELS_PER_UNIT: f64 = 20.0;
+
 pub const TRACK_Y: f64 = 10.74275;
 pub const TRACK_SEGMENT_WIDTH: f64 = 32.0;
 pub const TRACK_SEGMENTS: usize = 3;
@@ -342,6 +345,8 @@ pub struct Layout {
     pub block: usize,
     pub hurdle_base: usize,
     pub hurdle_top: usize,
+    /// Joint index of the hurdle's own joint (top to base).
+    pub hurdle_joint: usize,
     /// Body index of each part, in the public part order.
     pub parts: [usize; 12],
     /// Joint index of each runner joint, in creation order.
@@ -435,7 +440,16 @@ pub fn build_world() -> (World, Layout) {
         tag: Tag::Hurdle,
     };
     let hurdle_base = world.create_body(&hurdle(500.0, 8.775, 1.675, 0.3, 0xFFF9));
-    let hurdle_top = world.create_body(&hurdle(500.865, 5.0575, 0.5375, 3.65, 0xFFFB));
+    // The game places the hurdle in pixels and divides by the 20 px/unit
+    // scale at run time: 10017.3 / 20 is 500.86499999999995, one ulp below
+    // the literal 500.865 (the first hurdle contact showed the difference).
+    let hurdle_top = world.create_body(&hurdle(
+        10017.3 / PIXELS_PER_UNIT,
+        101.15 / PIXELS_PER_UNIT,
+        0.5375,
+        3.65,
+        0xFFFB,
+    ));
     let mut hj = joint(
         &world,
         hurdle_top,
@@ -444,9 +458,11 @@ pub fn build_world() -> (World, Layout) {
         Vec2::new(501.045, 8.7875),
         0.0,
     );
-    hj.local_anchor_a = Vec2::new(0.18, 3.73);
+    // The top's anchor is stored as the difference of the world y values
+    // (8.7875 - 5.0575 = 3.7299999999999995, not the literal 3.73).
+    hj.local_anchor_a = Vec2::new(0.18, 8.7875 - 5.0575);
     hj.local_anchor_b = Vec2::new(1.045, 0.0125);
-    world.add_joint(hj);
+    let hurdle_joint = world.add_joint(hj);
 
     let mut parts = [0; 12];
     for p in PARTS.iter() {
@@ -489,6 +505,7 @@ pub fn build_world() -> (World, Layout) {
             block,
             hurdle_base,
             hurdle_top,
+            hurdle_joint,
             parts,
             joints,
         },

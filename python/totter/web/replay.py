@@ -324,8 +324,7 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
 
 
 def _flat_hurdle(game: Game) -> list[float]:
-    (bx, by, ba), (tx, ty, ta) = game.hurdle
-    return [bx, by, ba, tx, ty, ta]
+    return [float(v) for v in game.hurdle[:, :3].ravel()]
 
 
 def _finite_or_none(v: Any) -> Any:

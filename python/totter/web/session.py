@@ -232,7 +232,7 @@ class PlaySession:
         self._dirty = False
         g = self.game
         b = np.round(g.bodies[:, :3], 4).tolist()
-        (bx, by, ba), (tx, ty, ta) = g.hurdle
+        (bx, by, ba), (tx, ty, ta) = g.hurdle[:, :3].tolist()
         return {
             "type": "frame",
             "u": g.updates,
