@@ -1,16 +1,18 @@
 //! Rigid bodies: one box fixture each, as every body in the QWOP world has.
 
+use serde::{Deserialize, Serialize};
+
 use crate::collide::BoxShape;
 use crate::math::{Aabb, Rot, Transform, Vec2};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BodyType {
     Static,
     Dynamic,
 }
 
 /// Collision filter bits.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct Filter {
     pub category: u16,
     pub mask: u16,
@@ -23,7 +25,7 @@ impl Filter {
 }
 
 /// What a body is to the game (its `userData`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Tag {
     Track,
     Block,
@@ -49,7 +51,7 @@ pub struct BodyDef {
 }
 
 /// A body with its single box fixture and the bookkeeping the step needs.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Body {
     pub kind: BodyType,
     pub tag: Tag,

@@ -4,11 +4,13 @@
 //! created in the same step is older, and so the order in which the solver
 //! visits a body's contacts.
 
+use serde::{Deserialize, Serialize};
+
 use crate::math::{Aabb, Vec2};
 
 const NULL: usize = usize::MAX;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Node {
     aabb: Aabb,
     parent: usize,
@@ -34,11 +36,12 @@ fn center(a: &Aabb) -> Vec2 {
 }
 
 /// A dynamic tree of fat AABBs, one leaf per body.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct DynamicTree {
     nodes: Vec<Node>,
     free: Vec<usize>,
     root: usize,
+    #[serde(skip)]
     stack: Vec<usize>,
 }
 
@@ -83,6 +86,48 @@ impl DynamicTree {
         self.nodes[id].categories = category;
         self.insert_leaf(id);
         id
+    }
+
+    /// Whether the tree's links are in range and form a tree whose leaves are
+    /// bodies below `n_bodies` (used to vet a decoded snapshot).
+    pub fn check_consistent(&self, n_bodies: usize) -> Result<(), &'static str> {
+        let n = self.nodes.len();
+        let ok = |i: usize| i == NULL || i < n;
+        if !ok(self.root) || self.free.iter().any(|&i| i >= n) {
+            return Err("broad-phase root or free list out of range");
+        }
+        let mut seen = vec![false; n];
+        let mut stack = Vec::new();
+        if self.root != NULL {
+            stack.push(self.root);
+        }
+        while let Some(i) = stack.pop() {
+            if seen[i] {
+                return Err("broad-phase tree has a cycle");
+            }
+            seen[i] = true;
+            let node = &self.nodes[i];
+            if !ok(node.parent) || !ok(node.child1) || !ok(node.child2) {
+                return Err("broad-phase node link out of range");
+            }
+            if node.is_leaf() {
+                if node.body >= n_bodies {
+                    return Err("broad-phase leaf names no body");
+                }
+            } else {
+                if node.child2 == NULL {
+                    return Err("broad-phase node has one child");
+                }
+                stack.push(node.child1);
+                stack.push(node.child2);
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `proxy` is a leaf of this tree.
+    pub fn is_leaf_proxy(&self, proxy: usize) -> bool {
+        proxy < self.nodes.len() && self.nodes[proxy].is_leaf()
     }
 
     pub fn fat_aabb(&self, proxy: usize) -> &Aabb {

@@ -1,13 +1,15 @@
 //! Box polygons and the box-box contact manifold (reference face, incident
 //! edge, clipping), with feature ids for warm starting.
 
+use serde::{Deserialize, Serialize};
+
 use crate::math::{Aabb, Transform, Vec2};
 
 /// Skin radius of every polygon (the game's `linearSlop`).
 pub const POLYGON_RADIUS: f64 = 0.005;
 
 /// A box polygon centred on its body origin.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct BoxShape {
     pub hx: f64,
     pub hy: f64,
@@ -79,7 +81,7 @@ impl BoxShape {
 }
 
 /// Which body owns the reference face of a manifold.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ManifoldKind {
     FaceA,
     FaceB,
@@ -87,7 +89,7 @@ pub enum ManifoldKind {
 
 /// One manifold point: the clip point in the incident body's frame, its
 /// feature key and the impulses accumulated for it.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct ManifoldPoint {
     pub local_point: Vec2,
     pub normal_impulse: f64,
@@ -97,7 +99,7 @@ pub struct ManifoldPoint {
 }
 
 /// A contact manifold of at most two points.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct Manifold {
     pub kind: ManifoldKind,
     pub local_normal: Vec2,

@@ -9,12 +9,14 @@ pub mod body;
 pub mod broadphase;
 pub mod collide;
 pub mod contact;
+pub mod continuation;
 pub mod math;
 pub mod policy;
 pub mod prefix;
 pub mod qwop;
 pub mod revolute;
 pub mod rollout;
+pub mod snapshot;
 pub mod world;
 
 #[cfg(feature = "python")]

@@ -4,8 +4,10 @@
 //! engine evaluates it, because bit-for-bit agreement with the game depends on
 //! the association of every sum of three or more terms.
 
+use serde::{Deserialize, Serialize};
+
 /// A 2-D vector (world units, +y down).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Vec2 {
     pub x: f64,
     pub y: f64,
@@ -32,7 +34,7 @@ impl Vec2 {
 
 /// A rotation stored as the 2x2 matrix with columns `col1 = (c, s)` and
 /// `col2 = (-s, c)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Rot {
     pub c1x: f64,
     pub c1y: f64,
@@ -84,7 +86,7 @@ impl Rot {
 }
 
 /// A rigid transform: position of the body origin and its rotation.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Transform {
     pub p: Vec2,
     pub r: Rot,
@@ -133,7 +135,7 @@ impl Transform {
 }
 
 /// A 2x2 matrix by columns, for the joint and block solvers.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Mat22 {
     pub c1x: f64,
     pub c1y: f64,
@@ -173,7 +175,7 @@ impl Mat22 {
 }
 
 /// An axis-aligned box.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Aabb {
     pub lo: Vec2,
     pub hi: Vec2,

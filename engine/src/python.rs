@@ -1,11 +1,17 @@
 //! The Python bindings (kept thin: validation lives in `totter.game`).
 
+use crate::continuation::{continue_many, Row, FEATURES_PER_ROW};
 use crate::prefix::{PrefixCache, PrefixCacheConfig};
 use crate::qwop::{part_half_extents, Game, GAME_VERSION, PART_NAMES};
 use crate::rollout::{default_threads, run_many, spawn_game, RunResult};
-use numpy::ndarray::{Array2, Array4};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray4, PyReadonlyArray1};
+use crate::snapshot;
+use numpy::ndarray::{Array2, Array3, Array4};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray1, PyReadonlyArray2,
+};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyBytes;
 use std::sync::{Arc, Mutex};
 
 /// One QWOP game, stepped update by update.
@@ -265,6 +271,106 @@ impl NativeGame {
             game: self.game.clone(),
         }
     }
+
+    /// The whole game as bytes (see `snapshot.rs`): `from_bytes` gives back
+    /// the same game, bit for bit.
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &snapshot::to_bytes(&self.game))
+    }
+
+    /// The game that `to_bytes` wrote; ValueError naming what is wrong with
+    /// bytes that are not one.
+    #[staticmethod]
+    fn from_bytes(data: &[u8]) -> PyResult<NativeGame> {
+        snapshot::from_bytes(data)
+            .map(|game| NativeGame { game })
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+}
+
+/// Continuation results: (status codes 0 running, 1 fallen, 2 finished;
+/// update counts; scores; timers; final games or None; features or None).
+type ContinueOutput<'py> = (
+    Bound<'py, PyArray1<u8>>,
+    Bound<'py, PyArray1<u32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Option<Vec<NativeGame>>,
+    Option<Bound<'py, PyArray3<f64>>>,
+);
+
+/// Continues games in native threads with the GIL released: row i copies
+/// `starts[start[i]]` and presses `keys[i, :lengths[i]]`, stopping early
+/// when the game ends. Validation lives in `totter.game.continue_games`.
+#[pyfunction]
+#[pyo3(signature = (starts, start, keys, lengths, threads=None, keep=false, features=false))]
+#[allow(clippy::too_many_arguments)]
+fn continue_games<'py>(
+    py: Python<'py>,
+    starts: Vec<PyRef<'py, NativeGame>>,
+    start: PyReadonlyArray1<'py, i64>,
+    keys: PyReadonlyArray2<'py, u8>,
+    lengths: PyReadonlyArray1<'py, i64>,
+    threads: Option<usize>,
+    keep: bool,
+    features: bool,
+) -> PyResult<ContinueOutput<'py>> {
+    let games: Vec<Game> = starts.iter().map(|g| g.game.clone()).collect();
+    let keys = keys.as_array();
+    let (n, width) = keys.dim();
+    let (start, lengths) = (start.as_slice()?, lengths.as_slice()?);
+    if start.len() != n || lengths.len() != n {
+        return Err(PyValueError::new_err(
+            "start, keys and lengths need one row each",
+        ));
+    }
+    let mut flat: Vec<u8> = Vec::with_capacity(n * width);
+    flat.extend(keys.iter());
+    let mut rows = Vec::with_capacity(n);
+    for i in 0..n {
+        let (s, len) = (start[i], lengths[i]);
+        if s < 0 || s as usize >= games.len() || len < 0 || len as usize > width {
+            return Err(PyValueError::new_err(format!(
+                "row {i}: start {s} or length {len} out of range"
+            )));
+        }
+        rows.push(Row {
+            start: s as usize,
+            keys: &flat[i * width..i * width + len as usize],
+        });
+    }
+    let threads = threads.unwrap_or_else(default_threads);
+    let mut feature_buf = features.then(|| vec![0.0; n * FEATURES_PER_ROW]);
+    let results = py
+        .allow_threads(|| continue_many(&games, &rows, threads, keep, feature_buf.as_deref_mut()));
+    let status: Vec<u8> = results.iter().map(|(c, _)| c.status as u8).collect();
+    let updates: Vec<u32> = results.iter().map(|(c, _)| c.updates).collect();
+    let score: Vec<f64> = results.iter().map(|(c, _)| c.score).collect();
+    let timer: Vec<f64> = results.iter().map(|(c, _)| c.score_time).collect();
+    let kept = keep.then(|| {
+        results
+            .into_iter()
+            .map(|(_, g)| NativeGame {
+                game: g.expect("kept games are returned"),
+            })
+            .collect()
+    });
+    let feats = match feature_buf {
+        Some(buf) => Some(
+            Array3::from_shape_vec((n, 12, 6), buf)
+                .map_err(|e| PyValueError::new_err(e.to_string()))?
+                .into_pyarray(py),
+        ),
+        None => None,
+    };
+    Ok((
+        status.into_pyarray(py),
+        updates.into_pyarray(py),
+        score.into_pyarray(py),
+        timer.into_pyarray(py),
+        kept,
+        feats,
+    ))
 }
 
 /// Per-run outcome arrays: codes (0 fallen, 1 finished, 2 timeout), end
@@ -419,6 +525,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeGame>()?;
     m.add_class::<PyPrefixCache>()?;
     m.add_function(wrap_pyfunction!(rollout, m)?)?;
+    m.add_function(wrap_pyfunction!(continue_games, m)?)?;
     m.add("GAME_VERSION", GAME_VERSION)?;
     m.add("PART_NAMES", PART_NAMES.to_vec())?;
     m.add("PART_HALF_EXTENTS", part_half_extents().to_vec())?;

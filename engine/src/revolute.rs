@@ -3,6 +3,8 @@
 //! effective mass `1/(1/I_A + 1/I_B)`. It stores *forces* (impulse / dt) for
 //! warm starting. The point error is corrected fully in the position step.
 
+use serde::{Deserialize, Serialize};
+
 use crate::body::Body;
 use crate::math::{clamp, Mat22, Vec2};
 
@@ -10,7 +12,7 @@ pub const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
 pub const MAX_ANGULAR_CORRECTION: f64 = 8.0 / 180.0 * std::f64::consts::PI;
 pub const LINEAR_SLOP: f64 = 0.005;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum LimitState {
     Inactive,
     AtLower,
@@ -18,7 +20,7 @@ pub enum LimitState {
     Equal,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RevoluteJoint {
     pub a: usize,
     pub b: usize,

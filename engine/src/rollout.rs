@@ -182,22 +182,22 @@ pub fn default_threads() -> usize {
 
 /// One job's output slot: its result and, when the caller wants one, its
 /// own part of an output buffer.
-type Slot<'a, T> = (Option<RunResult>, Option<&'a mut [T]>);
+type Slot<'a, R, T> = (Option<R>, Option<&'a mut [T]>);
 
 /// Runs `n` independent jobs on up to `threads` threads and returns their
 /// results in job order. Job `i` gets the `i`-th chunk of `per` values of
 /// `outputs`, when given. Threads take jobs one at a time from a shared
 /// counter and each job writes only its own slot, so the output is the same
 /// for any thread count.
-pub fn run_parallel<T: Send>(
+pub fn run_parallel<T: Send, R: Send>(
     n: usize,
     threads: usize,
     outputs: Option<&mut [T]>,
     per: usize,
-    job: impl Fn(usize, Option<&mut [T]>) -> RunResult + Sync,
-) -> Vec<RunResult> {
+    job: impl Fn(usize, Option<&mut [T]>) -> R + Sync,
+) -> Vec<R> {
     let threads = threads.max(1).min(n.max(1));
-    let slots: Vec<Mutex<Slot<T>>> = match outputs {
+    let slots: Vec<Mutex<Slot<R, T>>> = match outputs {
         Some(o) => o
             .chunks_mut(per.max(1))
             .take(n)

@@ -4,6 +4,8 @@
 //! integrate positions, position iterations (contacts, then joints), sleep →
 //! synchronise fixtures → find new contacts.
 
+use serde::{Deserialize, Serialize};
+
 use crate::body::{Body, BodyDef};
 use crate::broadphase::DynamicTree;
 use crate::collide::{collide_boxes, Manifold};
@@ -21,7 +23,7 @@ pub const LINEAR_SLEEP_TOLERANCE: f64 = 0.01;
 pub const ANGULAR_SLEEP_TOLERANCE: f64 = 2.0 / 180.0 * std::f64::consts::PI;
 
 /// A contact between two bodies whose fat bounds overlap.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Contact {
     /// The lower proxy (earlier-created body) is A.
     pub a: usize,
@@ -35,14 +37,14 @@ pub struct Contact {
 
 /// A begin-contact event, with the largest x of its world points (an unused
 /// second point counts as x = 0, as in the game).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct BeginContact {
     pub a: usize,
     pub b: usize,
     pub max_x: f64,
 }
 
-#[derive(Debug)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct World {
     pub gravity: Vec2,
     pub bodies: Vec<Body>,
@@ -57,6 +59,7 @@ pub struct World {
     joint_edges: Arc<Vec<Vec<usize>>>,
     /// Proxy (tree leaf) of each body.
     proxies: Vec<usize>,
+    #[serde(skip)]
     query_out: Vec<usize>,
     pub inv_dt0: f64,
     pub velocity_iterations: usize,
@@ -64,10 +67,15 @@ pub struct World {
     pub allow_sleep: bool,
     pub events: Vec<BeginContact>,
     // Scratch space reused by every step.
+    #[serde(skip)]
     island_bodies: Vec<usize>,
+    #[serde(skip)]
     island_contacts: Vec<usize>,
+    #[serde(skip)]
     island_joints: Vec<usize>,
+    #[serde(skip)]
     stack: Vec<usize>,
+    #[serde(skip)]
     pub constraints: Vec<ContactConstraint>,
 }
 
@@ -321,6 +329,46 @@ impl World {
             self.solve(&step);
             self.inv_dt0 = step.inv_dt;
         }
+    }
+
+    /// Whether every index the world holds is in range (used to vet a decoded
+    /// snapshot, so that a bad one is refused instead of panicking later).
+    pub fn check_consistent(&self) -> Result<(), &'static str> {
+        let n = self.bodies.len();
+        if n == 0 || self.proxies.len() != n {
+            return Err("bodies and broad-phase proxies disagree");
+        }
+        if self
+            .joints
+            .iter()
+            .any(|j| j.a >= n || j.b >= n || j.a == j.b)
+        {
+            return Err("a joint names a missing body");
+        }
+        if self
+            .contacts
+            .iter()
+            .any(|c| c.a >= n || c.b >= n || c.a == c.b || c.manifold.count > 2)
+        {
+            return Err("a contact names a missing body");
+        }
+        if self.move_buffer.iter().any(|&b| b >= n)
+            || self.events.iter().any(|e| e.a >= n || e.b >= n)
+        {
+            return Err("a pending body index is out of range");
+        }
+        if self.joint_edges.len() > n
+            || self
+                .joint_edges
+                .iter()
+                .any(|edges| edges.iter().any(|&j| j >= self.joints.len()))
+        {
+            return Err("a body's joint list names a missing joint");
+        }
+        if self.proxies.iter().any(|&p| !self.tree.is_leaf_proxy(p)) {
+            return Err("a body's proxy is not a broad-phase leaf");
+        }
+        self.tree.check_consistent(n)
     }
 
     /// The bodies, contacts (world contact indices) and joints of the last

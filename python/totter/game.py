@@ -80,9 +80,37 @@ class Game:
 
     def copy(self) -> Game:
         """An independent copy of this game, state and all."""
-        g = Game.__new__(Game)
-        g._native = self._native.copy()
+        return Game._wrap(self._native.copy())
+
+    @classmethod
+    def _wrap(cls, native: _engine.NativeGame) -> Game:
+        g = cls.__new__(cls)
+        g._native = native
         return g
+
+    def to_bytes(self) -> bytes:
+        """The whole game state as bytes (tagged with the game version and checksummed).
+
+        :meth:`from_bytes` gives back the same game bit for bit, so stepping it goes on
+        exactly as stepping this one would. Games also pickle this way (for Dask workers).
+        """
+        return self._native.to_bytes()
+
+    @classmethod
+    def from_bytes(cls, data: bytes | bytearray | memoryview) -> Game:
+        """The game :meth:`to_bytes` wrote.
+
+        Raises:
+            TypeError: If ``data`` is not bytes-like.
+            ValueError: Naming the problem, for bytes that are not a game state of this
+                engine (another game version, truncated, corrupt).
+        """
+        if not isinstance(data, (bytes, bytearray, memoryview)):
+            raise TypeError(f"a game state must be bytes, got {type(data).__name__}")
+        return cls._wrap(_engine.NativeGame.from_bytes(bytes(data)))
+
+    def __reduce__(self) -> tuple:
+        return (Game.from_bytes, (self.to_bytes(),))
 
     @property
     def bodies(self) -> np.ndarray:
@@ -151,6 +179,129 @@ class Game:
 
 
 @dataclass(frozen=True)
+class ContinueResult:
+    """Where each continued game stands, one entry per row of keys.
+
+    Attributes:
+        status: ``"running"``, ``"fallen"`` or ``"finished"`` per row.
+        updates: The game's update count from spawn where it stopped (at the end of the
+            row's keys, or earlier when the game ended).
+        distance: The game's score there, in metres.
+        game_seconds: The game's timer there.
+        games: The games themselves, if requested (``states=True``).
+        features: Float64 (n, 12, 6): every part's state there (as :attr:`Game.bodies`),
+            if requested (``features=True``).
+    """
+
+    status: np.ndarray
+    updates: np.ndarray
+    distance: np.ndarray
+    game_seconds: np.ndarray
+    games: list[Game] | None = None
+    features: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+
+_CONTINUE_STATUS = np.array(["running", "fallen", "finished"])
+
+
+def continue_games(
+    games: Sequence[Game],
+    keys: np.ndarray,
+    *,
+    starts: Sequence[int] | np.ndarray | None = None,
+    lengths: Sequence[int] | np.ndarray | None = None,
+    threads: int | None = None,
+    states: bool = False,
+    features: bool = False,
+) -> ContinueResult:
+    """Continue many games from given states with given keys, in native threads.
+
+    Row ``i`` copies ``games[starts[i]]`` and plays ``keys[i, :lengths[i]]``, stopping
+    early when its game ends; the given games are not changed. Each result is the same,
+    bit for bit, as stepping from spawn through the same keys, for any ``threads``.
+
+    Args:
+        games: The start states.
+        keys: uint8 (n, L) key masks (0-15), one row per continuation.
+        starts: Index into ``games`` per row (default: row i starts from ``games[i]``
+            when there are n games, or all from ``games[0]`` when there is one).
+        lengths: Keys to play per row, 0..L (default: all L).
+        threads: Native threads (default: all cores).
+        states: Also return each row's final :class:`Game`.
+        features: Also return each row's final part states, (n, 12, 6).
+
+    Returns:
+        A :class:`ContinueResult`.
+
+    Raises:
+        TypeError: For arguments of the wrong type.
+        ValueError: For bad shapes, masks, indices or lengths.
+    """
+    if isinstance(games, Game):
+        games = [games]
+    games = list(games)
+    if not games or not all(isinstance(g, Game) for g in games):
+        raise TypeError("games must be a non-empty sequence of Game")
+    k = np.asarray(keys)
+    if k.ndim != 2:
+        raise ValueError(f"keys must be 2-D (one row per continuation), got shape {k.shape}")
+    if not np.issubdtype(k.dtype, np.integer):
+        raise TypeError(f"keys must hold integer key masks, got dtype {k.dtype}")
+    if k.size and (k.min() < 0 or k.max() > 15):
+        raise ValueError("keys must be masks in 0-15 (Q=8, W=4, O=2, P=1)")
+    n, width = k.shape
+    if starts is None:
+        if len(games) not in (1, n):
+            raise ValueError(
+                f"{len(games)} games for {n} rows: give starts, or one game or one per row"
+            )
+        start = np.zeros(n, np.int64) if len(games) == 1 else np.arange(n, dtype=np.int64)
+    else:
+        start = _index_array(starts, "starts", n)
+        if n and (start.min() < 0 or start.max() >= len(games)):
+            raise ValueError(f"starts must index the {len(games)} games")
+    if lengths is None:
+        length = np.full(n, width, np.int64)
+    else:
+        length = _index_array(lengths, "lengths", n)
+        if n and (length.min() < 0 or length.max() > width):
+            raise ValueError(f"lengths must be in 0..{width} (the keys' columns)")
+    if threads is not None and (
+        isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1
+    ):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    codes, updates, score, timer, kept, feats = _engine.continue_games(
+        [g._native for g in games],
+        start,
+        np.ascontiguousarray(k, dtype=np.uint8),
+        length,
+        None if threads is None else int(threads),
+        bool(states),
+        bool(features),
+    )
+    return ContinueResult(
+        status=_CONTINUE_STATUS[codes],
+        updates=updates,
+        distance=score,
+        game_seconds=timer,
+        games=None if kept is None else [Game._wrap(g) for g in kept],
+        features=feats,
+    )
+
+
+def _index_array(values: object, name: str, n: int) -> np.ndarray:
+    a = np.asarray(values)
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have one entry per row ({n}), got shape {a.shape}")
+    if n and not np.issubdtype(a.dtype, np.integer):
+        raise TypeError(f"{name} must be integers, got dtype {a.dtype}")
+    return np.ascontiguousarray(a, dtype=np.int64)
+
+
+@dataclass(frozen=True)
 class RolloutResult:
     """Outcomes of a batch of runs, one entry per schedule.
 
@@ -202,7 +353,10 @@ def _as_schedules(schedules: object) -> list[np.ndarray]:
             arr = arr.astype(np.uint8)
         elif arr.max() > 15:
             raise ValueError(f"schedule {i} has masks outside 0-15 (max {int(arr.max())})")
-        out.append(np.ascontiguousarray(arr))
+        # Each row gets its own buffer: the native side borrows every row, and
+        # numpy's borrow tracking checks a new borrow against all earlier ones of
+        # the same base array, which made a batch of views cost O(n^2).
+        out.append(arr.copy() if arr.base is not None else np.ascontiguousarray(arr))
     if not out:
         raise ValueError("no schedules given")
     return out

@@ -1,6 +1,8 @@
 //! The QWOP world as the game builds it: track, back wall, hurdle, the 12
 //! runner parts and 11 joints, with every number from the spec's tables.
 
+use serde::{Deserialize, Serialize};
+
 use crate::body::{BodyDef, BodyType, Filter, Tag};
 use crate::math::Vec2;
 use crate::revolute::{LimitState, RevoluteJoint};
@@ -339,7 +341,7 @@ const JOINTS: [JointSpec; 11] = [
 ];
 
 /// Where everything sits in a built world.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Layout {
     pub track: [usize; TRACK_SEGMENTS],
     pub block: usize,

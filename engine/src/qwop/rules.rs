@@ -1,6 +1,8 @@
 //! One game update in the game's order (spec §9), the keys (§8) and the
 //! fall and finish rules (§9.1, §9.2).
 
+use serde::{Deserialize, Serialize};
+
 use super::layout::{
     build_world, JointId, Layout, FALL_PARTS, HEAD, LEFT_FOOT, TORSO, TRACK_SEGMENT_WIDTH, TRACK_Y,
 };
@@ -24,7 +26,7 @@ pub struct UpdateReport {
 }
 
 /// The game: world plus the game's own state.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Game {
     pub world: World,
     pub layout: Layout,
@@ -73,6 +75,26 @@ impl Game {
         };
         g.score = js_round(g.part(TORSO).c.x) / 10.0;
         g
+    }
+
+    /// Whether the world and the layout's indices agree (see
+    /// [`World::check_consistent`]).
+    pub fn check_consistent(&self) -> Result<(), &'static str> {
+        self.world.check_consistent()?;
+        let (nb, nj) = (self.world.bodies.len(), self.world.joints.len());
+        let l = &self.layout;
+        let bodies =
+            l.track
+                .iter()
+                .chain(&l.parts)
+                .chain([&l.block, &l.hurdle_base, &l.hurdle_top]);
+        if bodies.into_iter().any(|&b| b >= nb) {
+            return Err("the layout names a missing body");
+        }
+        if l.joints.iter().chain([&l.hurdle_joint]).any(|&j| j >= nj) {
+            return Err("the layout names a missing joint");
+        }
+        Ok(())
     }
 
     #[inline]

@@ -1,0 +1,103 @@
+//! Continuing many games from given states with given keys, across threads:
+//! the primitive under every search. A continued game is the game that
+//! stepping from spawn would have reached, bit for bit, because a copy of a
+//! game is the whole game (the step's scratch space is rebuilt every step).
+
+use crate::qwop::{Game, Status};
+use crate::rollout::run_parallel;
+
+/// Where one continued game stands after its keys (or at its end).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Continued {
+    pub status: Status,
+    /// The game's update count (from spawn) where it stopped.
+    pub updates: u32,
+    /// The game's score (metres) and timer (seconds) there.
+    pub score: f64,
+    pub score_time: f64,
+}
+
+/// One row of work: start from `starts[start]`, then press `keys[..length]`
+/// (stopping early when the game ends).
+pub struct Row<'a> {
+    pub start: usize,
+    pub keys: &'a [u8],
+}
+
+/// Values written per row when the caller asks for features: every part's
+/// (x, y, angle, vx, vy, omega) as in [`Game::state`].
+pub const FEATURES_PER_ROW: usize = 72;
+
+/// Continues every row on up to `threads` threads. With `keep`, also returns
+/// each row's final game; with `features`, fills `FEATURES_PER_ROW` values
+/// per row. The results do not depend on the number of threads.
+pub fn continue_many(
+    starts: &[Game],
+    rows: &[Row<'_>],
+    threads: usize,
+    keep: bool,
+    features: Option<&mut [f64]>,
+) -> Vec<(Continued, Option<Game>)> {
+    run_parallel(rows.len(), threads, features, FEATURES_PER_ROW, |i, out| {
+        let row = &rows[i];
+        let mut game = starts[row.start].clone();
+        for &mask in row.keys {
+            if game.ended {
+                break;
+            }
+            game.update(mask);
+        }
+        if let Some(out) = out {
+            for (p, state) in game.state().iter().enumerate() {
+                out[p * 6..p * 6 + 6].copy_from_slice(state);
+            }
+        }
+        let continued = Continued {
+            status: game.status(),
+            updates: game.updates,
+            score: game.score,
+            score_time: game.score_time,
+        };
+        (continued, keep.then_some(game))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rollout::spawn_game;
+
+    fn keys(n: usize, seed: u8) -> Vec<u8> {
+        (0..n)
+            .map(|u| [9u8, 6, 12, 3, 0][(u / 6 + seed as usize) % 5])
+            .collect()
+    }
+
+    #[test]
+    fn continuing_equals_stepping_from_spawn_on_any_thread_count() {
+        let first = keys(40, 0);
+        let mut mid = spawn_game();
+        for &m in &first {
+            mid.update(m);
+        }
+        let tails: Vec<Vec<u8>> = (0..6).map(|s| keys(90, s)).collect();
+        let rows: Vec<Row> = tails.iter().map(|k| Row { start: 0, keys: k }).collect();
+        let one = continue_many(std::slice::from_ref(&mid), &rows, 1, true, None);
+        let two = continue_many(std::slice::from_ref(&mid), &rows, 2, true, None);
+        for (i, tail) in tails.iter().enumerate() {
+            let mut g = spawn_game();
+            for &m in first.iter().chain(tail) {
+                if g.ended {
+                    break;
+                }
+                g.update(m);
+            }
+            for (c, kept) in [&one[i], &two[i]] {
+                let kept = kept.as_ref().unwrap();
+                assert_eq!(kept.state(), g.state());
+                assert_eq!(c.updates, g.updates);
+                assert_eq!(c.score.to_bits(), g.score.to_bits());
+            }
+        }
+    }
+}

@@ -1,0 +1,59 @@
+"""Search over the exact, deterministic game: runs from spawn to the finish line.
+
+Where :mod:`totter.ga` evolves looping gaits, a search holds game *states* (exact
+snapshots) and extends them with key segments, so its product is a *run*: a whole,
+non-looping key schedule from spawn to the finish. Three methods share one objective
+(:mod:`totter.search.objective`), one budget and checkpoint loop (:mod:`.runner`) and one
+engine interface (:mod:`.engine`, native threads or Dask):
+
+- ``beam``: beam search over key segments with a survival look-ahead;
+- ``archive``: Go-Explore-style cells, each keeping the fastest way found to it;
+- ``horizon``: receding-horizon cross-entropy planning of the next keys.
+
+Example:
+    >>> from totter.search import SearchConfig, run_search
+    >>> result = run_search(SearchConfig(seed=1, minutes=10), "runs/sprint1")  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from totter.search.archive import ArchiveSearch
+from totter.search.base import Node, Run, Search
+from totter.search.beam import BeamSearch
+from totter.search.config import (
+    DEFAULT_METHOD,
+    METHOD_CONFIGS,
+    ArchiveConfig,
+    BeamConfig,
+    HorizonConfig,
+    SearchConfig,
+    SearchConfigError,
+)
+from totter.search.engine import DaskEngine, LocalEngine, SearchEngine
+from totter.search.horizon import HorizonSearch
+from totter.search.registry import METHODS
+from totter.search.runner import CheckpointError, SearchResult, make_search, run_search
+
+__all__ = [
+    "DEFAULT_METHOD",
+    "METHODS",
+    "METHOD_CONFIGS",
+    "ArchiveConfig",
+    "ArchiveSearch",
+    "BeamConfig",
+    "BeamSearch",
+    "CheckpointError",
+    "DaskEngine",
+    "HorizonConfig",
+    "HorizonSearch",
+    "LocalEngine",
+    "Node",
+    "Run",
+    "Search",
+    "SearchConfig",
+    "SearchConfigError",
+    "SearchEngine",
+    "SearchResult",
+    "make_search",
+    "run_search",
+]

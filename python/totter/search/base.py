@@ -1,0 +1,222 @@
+"""What every search method shares: nodes, runs, best-so-far and checkpoint packing.
+
+A node is a game and the keys that led to it; a run is a whole schedule from spawn.
+
+A method subclasses :class:`Search` and implements :meth:`Search._step` (one iteration
+through a :class:`~totter.search.engine.SearchEngine`) and the packing of its own state.
+The public surface is :meth:`Search.step`, :attr:`Search.done`, :attr:`Search.best` and
+:meth:`Search.progress`; the runner drives it and never looks inside.
+"""
+
+from __future__ import annotations
+
+import json
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from totter.game import Game, rollout
+from totter.search.config import SearchConfig
+from totter.search.engine import SearchEngine
+
+
+@dataclass(frozen=True)
+class Node:
+    """A game part-way through a run and every key pressed since spawn."""
+
+    game: Game
+    keys: np.ndarray
+
+    @property
+    def updates(self) -> int:
+        """Updates played since spawn."""
+        return int(self.game.updates)
+
+
+@dataclass(frozen=True)
+class Run:
+    """A whole, non-looping key schedule from spawn, and how it ends on the engine.
+
+    Attributes:
+        keys: uint8, one mask per update, from spawn to the finish (or as far as the
+            search got).
+        status: ``"finished"``, ``"fallen"`` or ``"running"`` (not ended) after the keys.
+        updates: Updates the run lasts (the finish update when finished).
+        distance: The game's score there (metres).
+    """
+
+    keys: np.ndarray
+    status: str
+    updates: int
+    distance: float
+
+    @property
+    def finished(self) -> bool:
+        """Whether the run finishes 100 m."""
+        return self.status == "finished"
+
+    @property
+    def finish_seconds(self) -> float | None:
+        """Game seconds at the finish (updates / 30), or None."""
+        return self.updates / 30 if self.finished else None
+
+    def better_than(self, other: Run | None) -> bool:
+        """Finished beats unfinished; then fewer updates (finished) or more metres."""
+        if other is None:
+            return True
+        if self.finished != other.finished:
+            return self.finished
+        if self.finished:
+            return self.updates < other.updates
+        return self.distance > other.distance
+
+    def verify(self) -> Run:
+        """The run replayed from spawn on the engine (a check that it is what it says)."""
+        r = rollout(self.keys[None, :], max(1, len(self.keys)), loop=False)
+        status = str(r.status[0])
+        return Run(
+            keys=self.keys[: int(r.updates[0])],
+            status="running" if status == "timeout" else status,
+            updates=int(r.updates[0]),
+            distance=float(r.distance[0]),
+        )
+
+    @staticmethod
+    def of(node: Node) -> Run:
+        """The run that led to ``node``."""
+        g = node.game
+        return Run(node.keys[: g.updates].copy(), g.status, g.updates, float(g.distance))
+
+
+class Search(ABC):
+    """One search in progress.
+
+    Args:
+        config: The search's settings.
+        rng: Its random generator (the only source of randomness).
+    """
+
+    #: The method's registry name.
+    name: str = ""
+
+    def __init__(self, config: SearchConfig, rng: np.random.Generator) -> None:
+        self.config = config
+        self.params = config.params
+        self.rng = rng
+        self.steps = 0
+        self.best: Run | None = None
+        self.done = False
+
+    def step(self, engine: SearchEngine) -> None:
+        """One iteration; sets :attr:`done` when the search has nothing left to do."""
+        if self.done:
+            return
+        self._step(engine)
+        self.steps += 1
+
+    @abstractmethod
+    def _step(self, engine: SearchEngine) -> None: ...
+
+    @abstractmethod
+    def progress(self) -> tuple[float, float]:
+        """(metres reached, game seconds there) of the search's lead game."""
+
+    def _offer(self, run: Run) -> None:
+        if run.better_than(self.best):
+            self.best = run
+
+    # --- checkpoints -----------------------------------------------------------------
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        """Everything needed to go on exactly from here, as named arrays."""
+        meta = {
+            "steps": self.steps,
+            "done": self.done,
+            "rng": self.rng.bit_generator.state,
+        }
+        arrays = {"meta": _text(json.dumps(meta, default=_json_int))}
+        if self.best is not None:
+            arrays["best_keys"] = self.best.keys
+            arrays["best_info"] = _text(
+                json.dumps(
+                    {
+                        "status": self.best.status,
+                        "updates": self.best.updates,
+                        "distance": self.best.distance,
+                    }
+                )
+            )
+        arrays.update(self._state_arrays())
+        return arrays
+
+    def load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        """Restores what :meth:`state_arrays` gave (raises ValueError on a bad one)."""
+        try:
+            meta = json.loads(_untext(arrays["meta"]))
+            self.steps = int(meta["steps"])
+            self.done = bool(meta["done"])
+            self.rng.bit_generator.state = meta["rng"]
+            if "best_info" in arrays:
+                info = json.loads(_untext(arrays["best_info"]))
+                self.best = Run(
+                    np.asarray(arrays["best_keys"], np.uint8),
+                    str(info["status"]),
+                    int(info["updates"]),
+                    float(info["distance"]),
+                )
+            self._load_state_arrays(arrays)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"the checkpoint's search state is unreadable ({exc})") from None
+
+    @abstractmethod
+    def _state_arrays(self) -> dict[str, np.ndarray]: ...
+
+    @abstractmethod
+    def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None: ...
+
+
+def pack_nodes(prefix: str, nodes: list[Node]) -> dict[str, np.ndarray]:
+    """Nodes as four arrays: game bytes and keys, each concatenated, with offsets."""
+    blobs = [n.game.to_bytes() for n in nodes]
+    return {
+        f"{prefix}_games": np.frombuffer(b"".join(blobs), np.uint8).copy(),
+        f"{prefix}_game_ends": np.cumsum([len(b) for b in blobs], dtype=np.int64),
+        f"{prefix}_keys": np.concatenate([n.keys for n in nodes]).astype(np.uint8)
+        if nodes
+        else np.zeros(0, np.uint8),
+        f"{prefix}_key_ends": np.cumsum([len(n.keys) for n in nodes], dtype=np.int64),
+    }
+
+
+def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray]) -> list[Node]:
+    """The nodes :func:`pack_nodes` packed (ValueError for damaged state)."""
+    games, game_ends = arrays[f"{prefix}_games"], arrays[f"{prefix}_game_ends"]
+    keys, key_ends = arrays[f"{prefix}_keys"], arrays[f"{prefix}_key_ends"]
+    if len(game_ends) != len(key_ends):
+        raise ValueError(f"{prefix}: game and key counts differ")
+    nodes, g0, k0 = [], 0, 0
+    raw = np.asarray(games, np.uint8).tobytes()
+    for g1, k1 in zip(game_ends.tolist(), key_ends.tolist(), strict=True):
+        game = Game.from_bytes(raw[g0:g1])
+        node_keys = np.asarray(keys[k0:k1], np.uint8).copy()
+        if game.updates != len(node_keys):
+            raise ValueError(f"{prefix}: a game's update count disagrees with its keys")
+        nodes.append(Node(game, node_keys))
+        g0, k0 = g1, k1
+    return nodes
+
+
+def _text(s: str) -> np.ndarray:
+    return np.frombuffer(s.encode("utf-8"), np.uint8).copy()
+
+
+def _untext(a: np.ndarray) -> str:
+    return np.asarray(a, np.uint8).tobytes().decode("utf-8")
+
+
+def _json_int(x: Any) -> Any:
+    if isinstance(x, np.integer):
+        return int(x)
+    raise TypeError(f"cannot store {type(x).__name__} in a checkpoint")

@@ -1,0 +1,224 @@
+"""Search settings as documented dataclasses (the ``totter sprint`` options come from them).
+
+:class:`SearchConfig` holds what every method shares; each method adds its own
+dataclass. Budgets and thread counts decide how long and where a search runs, not what it
+finds, so they are left out of :meth:`SearchConfig.identity`, the part a checkpoint must
+match to be resumed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+from totter.game import UPDATES_PER_SECOND
+
+
+class SearchConfigError(ValueError):
+    """A search setting out of range, with a message naming it."""
+
+
+def _positive_int(name: str, value: object, upper: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= upper:
+        raise SearchConfigError(f"{name} must be a whole number in 1..{upper}, got {value!r}")
+
+
+def _finite_in(name: str, value: object, lo: float, hi: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SearchConfigError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value) or not lo < value <= hi:
+        raise SearchConfigError(f"{name} must be in ({lo:g}, {hi:g}], got {value!r}")
+
+
+@dataclass(frozen=True)
+class BeamConfig:
+    """Beam search over key segments with a survival look-ahead.
+
+    All games in the beam stand at the same update; each is extended by every key effect
+    held one segment, and the children are ranked by the best of their look-aheads (the
+    child's own last keys repeated at several periods, then random segments). The first
+    step in which a child finishes gives the search's finish.
+
+    Attributes:
+        width: Games kept per step.
+        lookaheads: Look-ahead runs per child.
+        lookahead_updates: Updates each look-ahead plays.
+        periods: Periods (updates) whose last keys a look-ahead repeats; the look-aheads
+            past these are random.
+    """
+
+    width: int = 32
+    lookaheads: int = 6
+    lookahead_updates: int = 60
+    periods: tuple[int, ...] = (20, 25, 30, 35, 40, 50)
+
+    def validate(self) -> None:
+        """Raises :class:`SearchConfigError` naming a bad value."""
+        _positive_int("width", self.width, 100_000)
+        _positive_int("lookaheads", self.lookaheads, 1000)
+        _positive_int("lookahead_updates", self.lookahead_updates, 3000)
+        for p in self.periods:
+            _positive_int("periods", p, 3000)
+
+
+@dataclass(frozen=True)
+class ArchiveConfig:
+    """Archive search in the spirit of Go-Explore.
+
+    Every state reached is filed in a cell (the torso's distance, height and angle, each
+    binned); a cell keeps the fastest way found to it. Each step returns exactly to some
+    cells (their saved game states), chosen the more often the further and the less
+    visited they are, and explores from each with random key segments.
+
+    Attributes:
+        batch: Cells explored from per step.
+        explore_segments: Segments played from each chosen cell.
+        cell_metres: Width of a distance bin, in metres.
+        height_bins: Bin size of the torso's height (world units).
+        angle_bins: Bin size of the torso's angle (radians).
+        temperature: How sharply selection prefers the cells furthest along (metres).
+    """
+
+    batch: int = 64
+    explore_segments: int = 6
+    cell_metres: float = 0.5
+    height_bins: float = 1.0
+    angle_bins: float = 0.5
+    temperature: float = 1.0
+
+    def validate(self) -> None:
+        """Raises :class:`SearchConfigError` naming a bad value."""
+        _positive_int("batch", self.batch, 100_000)
+        _positive_int("explore_segments", self.explore_segments, 1000)
+        _finite_in("cell_metres", self.cell_metres, 0.0, 100.0)
+        _finite_in("height_bins", self.height_bins, 0.0, 100.0)
+        _finite_in("angle_bins", self.angle_bins, 0.0, 10.0)
+        _finite_in("temperature", self.temperature, 0.0, 1000.0)
+
+
+@dataclass(frozen=True)
+class HorizonConfig:
+    """Receding-horizon optimisation (the cross-entropy method) of the next keys.
+
+    From the best state so far, plans of ``horizon_segments`` segments are drawn from a
+    per-segment distribution over the key effects, scored by where they leave the runner
+    after a look-ahead that repeats the plan's own last keys, and the distribution moves
+    toward the elite plans; then the best plan's first segments are played for good and
+    the distribution shifts on.
+
+    Attributes:
+        horizon_segments: Segments in a plan.
+        population: Plans per iteration.
+        elite: Plans the distribution moves toward.
+        iterations: Iterations per committed step.
+        commit_segments: Segments of the best plan played for good per step.
+        lookahead_updates: Updates played after a plan, repeating its last keys.
+        smoothing: Weight of the old distribution in each update (0 = elites only).
+    """
+
+    horizon_segments: int = 12
+    population: int = 96
+    elite: int = 12
+    iterations: int = 3
+    commit_segments: int = 2
+    lookahead_updates: int = 45
+    smoothing: float = 0.3
+
+    def validate(self) -> None:
+        """Raises :class:`SearchConfigError` naming a bad value."""
+        _positive_int("horizon_segments", self.horizon_segments, 1000)
+        _positive_int("population", self.population, 100_000)
+        _positive_int("elite", self.elite, self.population)
+        _positive_int("iterations", self.iterations, 1000)
+        _positive_int("commit_segments", self.commit_segments, self.horizon_segments)
+        _positive_int("lookahead_updates", self.lookahead_updates, 3000)
+        if not isinstance(self.smoothing, (int, float)) or not 0.0 <= self.smoothing < 1.0:
+            raise SearchConfigError(f"smoothing must be in [0, 1), got {self.smoothing!r}")
+
+
+#: Method name -> its settings class.
+METHOD_CONFIGS: dict[str, type] = {
+    "beam": BeamConfig,
+    "archive": ArchiveConfig,
+    "horizon": HorizonConfig,
+}
+#: The default method: the one that finishes fastest in ``benchmarks/sprint.py``.
+DEFAULT_METHOD = "beam"
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """One search: the method, its settings, the seed and the budgets.
+
+    Attributes:
+        method: ``beam``, ``archive`` or ``horizon``.
+        seed: Seed of the search's random generator.
+        segment: Updates a key effect is held for (at least 2, so that a run is also a
+            Bitmask-Duration genome, whose genes last at least 50 ms).
+        max_game_seconds: Give up on a run that has not finished by then (game seconds).
+        minutes: Wall-clock budget, in minutes (summed over resumes).
+        max_engine_updates: Engine-update budget (``None``: no limit). Unlike the wall
+            clock, it stops a search at the same point on any machine.
+        threads: Native threads (default: all cores); results do not depend on it.
+        params: The method's settings (its dataclass; default: its defaults).
+    """
+
+    method: str = DEFAULT_METHOD
+    seed: int = 1
+    segment: int = 5
+    max_game_seconds: float = 100.0
+    minutes: float = 10.0
+    max_engine_updates: int | None = None
+    threads: int | None = None
+    params: Any = field(default=None)
+
+    def __post_init__(self) -> None:
+        if self.method not in METHOD_CONFIGS:
+            raise SearchConfigError(
+                f"unknown search method {self.method!r}; choose one of {sorted(METHOD_CONFIGS)}"
+            )
+        cls = METHOD_CONFIGS[self.method]
+        if self.params is None:
+            object.__setattr__(self, "params", cls())
+        elif not isinstance(self.params, cls):
+            raise SearchConfigError(
+                f"params of method {self.method!r} must be a {cls.__name__}, "
+                f"got {type(self.params).__name__}"
+            )
+        self.validate()
+
+    @property
+    def max_updates(self) -> int:
+        """The run-length limit in updates."""
+        return round(self.max_game_seconds * UPDATES_PER_SECOND)
+
+    def validate(self) -> None:
+        """Raises :class:`SearchConfigError` naming a bad value."""
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise SearchConfigError(f"seed must be a whole number >= 0, got {self.seed!r}")
+        if isinstance(self.segment, bool) or not isinstance(self.segment, int):
+            raise SearchConfigError(f"segment must be a whole number, got {self.segment!r}")
+        if not 2 <= self.segment <= 300:
+            raise SearchConfigError(f"segment must be in 2..300 updates, got {self.segment}")
+        _finite_in("max_game_seconds", self.max_game_seconds, 0.0, 10_000.0)
+        _finite_in("minutes", self.minutes, 0.0, 1e6)
+        if self.max_engine_updates is not None:
+            _positive_int("max_engine_updates", self.max_engine_updates, 10**15)
+        if self.threads is not None:
+            _positive_int("threads", self.threads, 1024)
+        self.params.validate()
+
+    def identity(self) -> dict[str, Any]:
+        """What decides the search's result: every setting but the budgets and threads."""
+        params = asdict(self.params)
+        for f in fields(self.params):
+            if isinstance(params[f.name], tuple):
+                params[f.name] = list(params[f.name])
+        return {
+            "method": self.method,
+            "seed": self.seed,
+            "segment": self.segment,
+            "max_game_seconds": self.max_game_seconds,
+            "params": params,
+        }

@@ -1,0 +1,134 @@
+"""Where a search's continuations run: native threads here, or Dask workers.
+
+Both give the same results for the same rows (each row is independent and exact), so a
+search's run does not depend on where its work went, nor on how many threads or workers
+did it. Both count the engine updates they were asked to play.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+import numpy as np
+
+from totter.game import ContinueResult, Game, continue_games
+
+
+class SearchEngine(Protocol):
+    """Continues games; see :func:`totter.game.continue_games`."""
+
+    played: int
+
+    def run(
+        self,
+        games: Sequence[Game],
+        keys: np.ndarray,
+        starts: np.ndarray,
+        *,
+        states: bool = False,
+        features: bool = False,
+    ) -> ContinueResult:
+        """Continue ``games[starts[i]]`` with ``keys[i]`` for every row i."""
+        ...
+
+
+class LocalEngine:
+    """Native threads of this process.
+
+    Args:
+        threads: Native threads (default: all cores).
+    """
+
+    def __init__(self, threads: int | None = None) -> None:
+        self.threads = threads
+        self.played = 0
+
+    def run(
+        self,
+        games: Sequence[Game],
+        keys: np.ndarray,
+        starts: np.ndarray,
+        *,
+        states: bool = False,
+        features: bool = False,
+    ) -> ContinueResult:
+        """Continue ``games[starts[i]]`` with ``keys[i]`` for every row i."""
+        result = continue_games(
+            games, keys, starts=starts, threads=self.threads, states=states, features=features
+        )
+        self.played += updates_played(games, starts, result)
+        return result
+
+
+def updates_played(games: Sequence[Game], starts: np.ndarray, result: ContinueResult) -> int:
+    """Engine updates a continuation call played (rows stop early when a game ends)."""
+    begin = np.array([g.updates for g in games], np.int64)[starts]
+    return int((result.updates.astype(np.int64) - begin).sum())
+
+
+def _continue_chunk(
+    game_bytes: list[bytes], keys: np.ndarray, starts: np.ndarray, states: bool, features: bool
+) -> tuple:
+    games = [Game.from_bytes(b) for b in game_bytes]
+    r = continue_games(games, keys, starts=starts, threads=1, states=states, features=features)
+    kept = None if r.games is None else [g.to_bytes() for g in r.games]
+    return r.status, r.updates, r.distance, r.game_seconds, kept, r.features
+
+
+class DaskEngine:
+    """Rows split into chunks over the task slots of a Dask cluster.
+
+    Args:
+        client: A ``distributed.Client``.
+        rows_per_task: Rows sent to one task at least (smaller batches run here).
+    """
+
+    def __init__(self, client: Any, rows_per_task: int = 64) -> None:
+        self.client = client
+        self.rows_per_task = rows_per_task
+        self.played = 0
+        self._local = LocalEngine()
+
+    def run(
+        self,
+        games: Sequence[Game],
+        keys: np.ndarray,
+        starts: np.ndarray,
+        *,
+        states: bool = False,
+        features: bool = False,
+    ) -> ContinueResult:
+        """Continue ``games[starts[i]]`` with ``keys[i]`` for every row i, on the workers."""
+        from totter.distributed.cluster import worker_slots
+
+        n = len(keys)
+        tasks = min(worker_slots(self.client), max(1, n // self.rows_per_task))
+        if tasks <= 1:
+            result = self._local.run(games, keys, starts, states=states, features=features)
+            self.played += updates_played(games, starts, result)
+            return result
+        futures = []
+        for rows in np.array_split(np.arange(n), tasks):
+            used = np.unique(starts[rows])
+            local = np.searchsorted(used, starts[rows])
+            payload = [games[i].to_bytes() for i in used]
+            futures.append(
+                self.client.submit(
+                    _continue_chunk, payload, keys[rows], local, states, features, pure=False
+                )
+            )
+        parts = self.client.gather(futures)
+        kept = None
+        if states:
+            kept = [Game.from_bytes(b) for p in parts for b in p[4]]
+        result = ContinueResult(
+            status=np.concatenate([p[0] for p in parts]),
+            updates=np.concatenate([p[1] for p in parts]),
+            distance=np.concatenate([p[2] for p in parts]),
+            game_seconds=np.concatenate([p[3] for p in parts]),
+            games=kept,
+            features=np.concatenate([p[5] for p in parts]) if features else None,
+        )
+        self.played += updates_played(games, starts, result)
+        return result
