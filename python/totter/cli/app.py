@@ -20,6 +20,7 @@ import typer
 from rich.console import Console
 
 from totter.browser.cli import play_in_browser
+from totter.cli.sprint import sprint
 from totter.experiments.config import (
     ALGORITHM_NAMES,
     INIT_NAMES,
@@ -565,15 +566,24 @@ def replay(
     mp4: Annotated[
         Path | None, typer.Option(help="Write the run as an MP4 (needs imageio-ffmpeg).")
     ] = None,
-    seconds: Annotated[float, typer.Option(help="Time limit in game seconds.")] = 45.0,
+    seconds: Annotated[
+        float | None,
+        typer.Option(help="Time limit in game seconds (default: 45, or a run file's length)."),
+    ] = None,
     stride: Annotated[int, typer.Option(help="Draw every STRIDE-th update.")] = 2,
     width: Annotated[int, typer.Option(help="Video width in pixels (height = 5/8).")] = 640,
     fitness: Annotated[str, typer.Option(help="Fitness function to score the run.")] = "paper",
     json_out: Annotated[
         bool, typer.Option("--json", help="End the output with one JSON line of the outcome.")
     ] = False,
+    threads: Annotated[
+        int | None, typer.Option(help="Native threads (the outcome is the same for any).")
+    ] = None,
 ) -> None:
-    """Replay a gait on the engine: print the outcome, optionally render a GIF or MP4.
+    """Replay a gait or a run on the engine: print the outcome, optionally render a video.
+
+    A run file (``"loop": false``, as `totter sprint` writes) is played once from spawn,
+    by default for its whole length; a gait loops, by default for 45 game seconds.
 
     The runner is drawn from the engine's trace as the game draws it: its 12 boxes, the
     track, the hurdle at 50 m, the start and finish lines, and the distance.
@@ -583,8 +593,10 @@ def replay(
         from totter.gaits import load_gait
         from totter.game import GAME_VERSION, UPDATES_PER_SECOND, rollout
 
-        if seconds <= 0:
-            raise UserError("--seconds must be positive")
+        if seconds is not None and not (math.isfinite(seconds) and 0 < seconds <= 10_000):
+            raise UserError(f"--seconds must be in (0, 10000] game seconds, got {seconds}")
+        if threads is not None and not 1 <= threads <= 1024:
+            raise UserError(f"--threads must be in 1..1024, got {threads}")
         if stride < 1:
             raise UserError("--stride must be at least 1")
         if width < 64:
@@ -606,10 +618,17 @@ def replay(
                 f"[yellow]warning:[/yellow] {gait} was written for {gf.game_version}; "
                 f"this engine is {GAME_VERSION}"
             )
-        max_updates = round(seconds * UPDATES_PER_SECOND)
+        if seconds is None:
+            max_updates = len(gf.schedule) if not gf.loop else 45 * UPDATES_PER_SECOND
+        else:
+            max_updates = round(seconds * UPDATES_PER_SECOND)
         want_video = gif is not None or mp4 is not None
         res = rollout(
-            [gf.schedule.for_rollout(max_updates)], max_updates, loop=True, trace=want_video
+            [gf.masks_for(max_updates)],
+            max_updates,
+            loop=gf.loop,
+            trace=want_video,
+            threads=threads,
         )
         status = str(res.status[0])
         updates = int(res.updates[0])
@@ -625,7 +644,7 @@ def replay(
                 stride=stride,
                 width=width,
                 height=width * 5 // 8,
-                caption=f"{gf.representation} gait",
+                caption=f"{gf.representation} gait" if gf.loop else "run",
             )
             fps = UPDATES_PER_SECOND / stride
             if gif is not None:
@@ -723,6 +742,15 @@ def run_bench(gaits: int, evaluations: int, seed: int) -> dict[str, Any]:
 
 app.command("serve")(serve)
 app.command("play-in-browser")(play_in_browser)
+app.command(
+    "sprint",
+    epilog=_epilog(
+        "totter sprint --seed 1 --minutes 10 --dir runs/sprint1",
+        "totter sprint --method archive --seed 2 --updates 5000000 --dir runs/a2 --json",
+        "totter sprint --dir runs/sprint1 --param width=64 --param lookaheads=8",
+        "totter replay runs/sprint1/run.json --gif sprint.gif",
+    ),
+)(sprint)
 
 
 def main() -> None:

@@ -44,8 +44,12 @@ class ArchiveSearch(Search):
 
     def progress(self) -> tuple[float, float]:
         """(metres, game seconds) of the furthest cell."""
-        far = max(self.cells.values(), key=lambda n: (n.game.distance, -n.updates))
+        far = self._lead()
         return float(far.game.distance), far.updates / 30
+
+    def _lead(self) -> Node:
+        """The cell furthest along (ties: the one that has stood longest)."""
+        return max(self.cells.values(), key=lambda n: (n.game.distance, n.updates))
 
     def _choose(self) -> list[tuple[int, int, int]]:
         """Cells to explore from: the further and the less visited, the likelier."""
@@ -82,8 +86,7 @@ class ArchiveSearch(Search):
             if not going:
                 break
             nodes = going
-        lead = max(self.cells.values(), key=lambda n: (n.game.distance, -n.updates))
-        self._offer(Run.of(lead))
+        self._offer(Run.of(self._lead()))
 
     def _file(self, node: Node) -> None:
         cell = self._cell(node.game.bodies)

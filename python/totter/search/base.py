@@ -63,14 +63,18 @@ class Run:
         return self.updates / 30 if self.finished else None
 
     def better_than(self, other: Run | None) -> bool:
-        """Finished beats unfinished; then fewer updates (finished) or more metres."""
+        """Whether this run ranks above ``other``.
+
+        Finished beats unfinished; then fewer updates (finished), or more metres and
+        then more updates (unfinished).
+        """
         if other is None:
             return True
         if self.finished != other.finished:
             return self.finished
         if self.finished:
             return self.updates < other.updates
-        return self.distance > other.distance
+        return (self.distance, self.updates) > (other.distance, other.updates)
 
     def verify(self) -> Run:
         """The run replayed from spawn on the engine (a check that it is what it says)."""

@@ -45,7 +45,8 @@ class SearchResult:
 
     Attributes:
         run: The best run found (finished, or the furthest partial one).
-        out: The gait file written for it.
+        out: The run file written for it (None while the run is empty: nothing got past
+            spawn).
         steps: Search steps taken (over all resumes).
         engine_updates: Engine updates the search played (over all resumes).
         wall_seconds: Wall time spent (over all resumes).
@@ -55,7 +56,7 @@ class SearchResult:
     """
 
     run: Run
-    out: Path
+    out: Path | None
     steps: int
     engine_updates: int
     wall_seconds: float
@@ -74,7 +75,7 @@ class SearchResult:
             "steps": self.steps,
             "complete": self.complete,
             "resumed": self.resumed,
-            "out": str(self.out),
+            "out": None if self.out is None else str(self.out),
         }
 
 
@@ -177,6 +178,7 @@ def run_search(
     *,
     engine: SearchEngine | None = None,
     on_step: ProgressCallback | None = None,
+    checkpoint_seconds: float = CHECKPOINT_SECONDS,
 ) -> SearchResult:
     """Runs (or resumes) a search in ``run_dir`` until it ends or a budget runs out.
 
@@ -186,6 +188,7 @@ def run_search(
         run_dir: The run directory (created if missing).
         engine: Where continuations run (default: native threads of this process).
         on_step: Called after each step with (search, engine updates, wall seconds).
+        checkpoint_seconds: Wall seconds between checkpoints (they never change the run).
 
     Returns:
         The :class:`SearchResult`; the run is also written to ``run_dir/run.json``.
@@ -231,7 +234,7 @@ def run_search(
                 account()
                 if on_step is not None:
                     on_step(search, counters.engine_updates, counters.wall_seconds)
-                if time.monotonic() - last_save >= CHECKPOINT_SECONDS or search.done:
+                if time.monotonic() - last_save >= checkpoint_seconds or search.done:
                     _save(root, config, search, counters)
                     last_save = time.monotonic()
             complete = search.done
@@ -243,19 +246,21 @@ def run_search(
     _save(root, config, search, counters)
     best = search.best
     if best is None:  # no step was taken: the spawn state is the run so far
-        best = Run(np.zeros(0, np.uint8), "running", 0, 0.3)
-    out = save_run(
-        root / RUN_FILE,
-        best.keys,
-        method=config.method,
-        seed=config.seed,
-        settings=config.identity(),
-        finished=best.finished,
-        finish_seconds=best.finish_seconds,
-        distance=best.distance,
-        search_steps=search.steps,
-        engine_updates=counters.engine_updates,
-    )
+        best = Run(np.zeros(0, np.uint8), "running", 0, 0.0)
+    out = None
+    if best.updates > 0:
+        out = save_run(
+            root / RUN_FILE,
+            best.keys,
+            method=config.method,
+            seed=config.seed,
+            settings=config.identity(),
+            finished=best.finished,
+            finish_seconds=best.finish_seconds,
+            distance=best.distance,
+            search_steps=search.steps,
+            engine_updates=counters.engine_updates,
+        )
     return SearchResult(
         run=best,
         out=out,

@@ -1,0 +1,221 @@
+"""``totter sprint``: search the exact game for a run that finishes 100 m fast.
+
+The options are :class:`totter.search.SearchConfig`'s fields; the method's own settings
+(:class:`~totter.search.BeamConfig` and the others) are given as ``--param NAME=VALUE``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+
+from totter.search.config import DEFAULT_METHOD, METHOD_CONFIGS, SearchConfig, SearchConfigError
+
+err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def _fail(message: str) -> typer.Exit:
+    err.print(f"[red]error:[/red] {escape(' '.join(message.split()))}")
+    return typer.Exit(2)
+
+
+def parse_params(method: str, items: list[str]) -> Any:
+    """The method's settings dataclass from ``NAME=VALUE`` items (JSON values).
+
+    Raises:
+        SearchConfigError: For an unknown name, a bad value or a malformed item.
+    """
+    if method not in METHOD_CONFIGS:
+        raise SearchConfigError(
+            f"unknown search method {method!r}; choose one of {sorted(METHOD_CONFIGS)}"
+        )
+    cls = METHOD_CONFIGS[method]
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    values: dict[str, Any] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep:
+            raise SearchConfigError(f"--param takes NAME=VALUE, got {item!r}")
+        if name not in known:
+            raise SearchConfigError(
+                f"unknown {method} setting {name!r} (valid: {', '.join(sorted(known))})"
+            )
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            raise SearchConfigError(f"--param {name}: {text!r} is not a number or list") from None
+        if isinstance(value, list):
+            value = tuple(value)
+        values[name] = value
+    try:
+        return cls(**values)
+    except TypeError as exc:
+        raise SearchConfigError(str(exc)) from None
+
+
+def _progress_line(search: Any, engine_updates: int, wall: float) -> str:
+    metres, seconds = search.progress()
+    best = search.best
+    finish = f"{best.finish_seconds:.2f} s" if best is not None and best.finished else "none yet"
+    rate = engine_updates / max(wall, 1e-9)
+    return (
+        f"{metres:6.1f} m at {seconds:5.1f} game s   best finish {finish}   "
+        f"{rate / 1000:,.0f}k updates/s"
+    )
+
+
+def sprint(
+    run_dir: Annotated[
+        Path, typer.Option("--dir", help="Run directory: checkpoints and the run file go here.")
+    ],
+    method: Annotated[
+        str,
+        typer.Option(help=f"Search method: {', '.join(METHOD_CONFIGS)} (default: the fastest)."),
+    ] = DEFAULT_METHOD,
+    seed: Annotated[int, typer.Option(help="Seed of the search's random generator.")] = 1,
+    minutes: Annotated[
+        float, typer.Option(help="Wall-clock budget in minutes (summed over resumes).")
+    ] = 10.0,
+    updates: Annotated[
+        int | None,
+        typer.Option(help="Engine-update budget: stops at the same point on any machine."),
+    ] = None,
+    segment: Annotated[int, typer.Option(help="Updates each key choice is held.")] = 5,
+    max_seconds: Annotated[
+        float, typer.Option(help="Give up on runs not finished by this game time.")
+    ] = 100.0,
+    param: Annotated[
+        list[str] | None,
+        typer.Option(help="A method setting, NAME=VALUE (repeatable); see docs/search.md."),
+    ] = None,
+    threads: Annotated[
+        int | None, typer.Option(help="Native threads (default: all cores).")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Spread the work over Dask: tcp://HOST:8786, or 'local' for a local "
+            "cluster of --workers processes. Same run as without."
+        ),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Worker processes of a local Dask cluster.")
+    ] = None,
+    checkpoint_seconds: Annotated[
+        float, typer.Option(help="Wall seconds between checkpoints (they never change the run).")
+    ] = 5.0,
+    progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="End the output with one JSON line.")
+    ] = False,
+) -> None:
+    """Search the exact game for the fastest run to the finish line.
+
+    Resumes when DIR holds a checkpoint of the same settings (after Ctrl-C, SIGTERM or
+    kill -9) and ends with the same run as an uninterrupted search. Writes the best run
+    to DIR/run.json (replay it with `totter replay DIR/run.json`).
+    """
+    try:
+        config = SearchConfig(
+            method=method,
+            seed=seed,
+            segment=segment,
+            max_game_seconds=max_seconds,
+            minutes=minutes,
+            max_engine_updates=updates,
+            threads=threads,
+            params=parse_params(method, param or []),
+        )
+        if not (math.isfinite(checkpoint_seconds) and 0 <= checkpoint_seconds <= 86_400):
+            raise SearchConfigError(
+                f"--checkpoint-seconds must be in 0..86400, got {checkpoint_seconds}"
+            )
+        if workers is not None and (workers < 1 or workers > 1024):
+            raise SearchConfigError(f"workers must be in 1..1024, got {workers}")
+        if run_dir.exists() and not run_dir.is_dir():
+            raise SearchConfigError(f"--dir {run_dir} exists and is not a directory")
+        result = _run(config, run_dir, scheduler, workers, progress, checkpoint_seconds)
+    except KeyboardInterrupt:
+        err.print("[yellow]interrupted[/yellow]: checkpoint saved; the same command resumes it")
+        raise typer.Exit(130) from None
+    except (ValueError, OSError, ImportError, ConnectionError) as exc:
+        raise _fail(str(exc)) from None
+    run = result.run
+    if run.finished:
+        head = f"finished 100 m in {run.finish_seconds:.2f} game s ({run.updates} updates)"
+    else:
+        head = f"not finished: {run.distance:.1f} m after {run.updates / 30:.1f} game s"
+    why = "search complete" if result.complete else "budget spent"
+    err.print(
+        escape(
+            f"{head}; {why} after {result.steps} steps, {result.engine_updates:,} engine "
+            f"updates, {result.wall_seconds:.0f} s; "
+            + (f"wrote {result.out}" if result.out is not None else "no run to write yet")
+        )
+    )
+    if json_out:
+        sys.stderr.flush()
+        sys.stdout.write(json.dumps(result.to_dict(), allow_nan=False) + "\n")
+        sys.stdout.flush()
+
+
+def _run(
+    config: SearchConfig,
+    run_dir: Path,
+    scheduler: str | None,
+    workers: int | None,
+    progress: bool,
+    checkpoint_seconds: float,
+) -> Any:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from totter.search.runner import run_search
+
+    prog = Progress(
+        TextColumn("sprint"),
+        BarColumn(),
+        TimeElapsedColumn(),
+        TextColumn("{task.fields[info]}"),
+        console=err,
+        transient=True,
+        disable=not progress,
+    )
+    budget = config.minutes * 60.0
+    task = prog.add_task("sprint", total=budget if math.isfinite(budget) else None, info="")
+    last = [0.0]
+
+    def on_step(search: Any, engine_updates: int, wall: float) -> None:
+        now = time.monotonic()
+        if now - last[0] >= 0.25 or search.done:
+            last[0] = now
+            prog.update(
+                task, completed=min(wall, budget), info=_progress_line(search, engine_updates, wall)
+            )
+
+    with prog:
+        if scheduler is None:
+            return run_search(
+                config, run_dir, on_step=on_step, checkpoint_seconds=checkpoint_seconds
+            )
+        from totter.distributed.cluster import check_address, dask_client
+        from totter.search.engine import DaskEngine
+
+        if scheduler != "local":
+            scheduler = check_address(scheduler)
+        with dask_client(scheduler, workers) as client:
+            return run_search(
+                config,
+                run_dir,
+                engine=DaskEngine(client),
+                on_step=on_step,
+                checkpoint_seconds=checkpoint_seconds,
+            )

@@ -1,0 +1,92 @@
+"""Each search method on a tiny budget: runs that replay, determinism across threads and
+checkpoint/resume, and the objective."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import TINY
+
+from totter.game import Game, rollout
+from totter.search import (
+    METHODS,
+    LocalEngine,
+    Run,
+    SearchConfig,
+    make_search,
+    run_search,
+)
+from totter.search.objective import FINISH_VALUE, state_values
+
+
+def _config(method: str, updates: int = 15_000, **kw) -> SearchConfig:
+    return SearchConfig(
+        method=method, seed=3, max_engine_updates=updates, params=TINY[method], **kw
+    )
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_each_method_makes_progress_and_its_run_replays(method, tmp_path):
+    result = run_search(_config(method), tmp_path / method)
+    run = result.run
+    assert run.updates > 0 and len(run.keys) == run.updates
+    again = run.verify()
+    assert (again.status, again.updates, again.distance) == (run.status, run.updates, run.distance)
+    assert result.engine_updates >= 15_000 or result.complete
+    assert (tmp_path / method / "run.json").is_file()
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_the_same_seed_gives_the_same_run_whatever_the_threads(method):
+    runs = []
+    for threads in (1, 2):
+        search = make_search(_config(method))
+        engine = LocalEngine(threads)
+        for _ in range(6):
+            search.step(engine)
+        runs.append((search.best.keys.tobytes(), engine.played))
+    assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_stopping_and_resuming_ends_with_the_same_run(method, tmp_path):
+    whole = run_search(_config(method, 12_000), tmp_path / "whole")
+    part = run_search(_config(method, 5_000), tmp_path / "split")
+    assert not part.resumed
+    rest = run_search(_config(method, 12_000), tmp_path / "split")
+    assert rest.resumed
+    assert rest.run.keys.tobytes() == whole.run.keys.tobytes()
+    assert rest.engine_updates == whole.engine_updates and rest.steps == whole.steps
+
+
+def test_a_beam_that_passes_a_finish_stops_at_the_first_finish():
+    values = state_values(
+        np.array(["finished", "running", "fallen"]),
+        np.array([2000, 100, 50]),
+        np.zeros((3, 12, 6)) + np.array([0.0, 50.0, 20.0])[:, None, None],
+    )
+    assert values[0] == FINISH_VALUE - 2000
+    assert values[1] == 50.0 and values[2] < 0
+
+
+def test_runs_rank_finish_first_then_time_then_distance():
+    keys = np.zeros(3, np.uint8)
+    fast, slow = Run(keys, "finished", 1500, 100.2), Run(keys, "finished", 1600, 100.5)
+    far, near = Run(keys, "running", 900, 60.0), Run(keys, "fallen", 900, 30.0)
+    assert fast.better_than(slow) and not slow.better_than(fast)
+    assert slow.better_than(far) and far.better_than(near) and near.better_than(None)
+    assert fast.finish_seconds == 50.0 and far.finish_seconds is None
+
+
+def test_runs_from_a_search_are_what_stepping_from_spawn_gives():
+    search = make_search(_config("beam"))
+    engine = LocalEngine()
+    for _ in range(5):
+        search.step(engine)
+    lead = search.beam[0]
+    g = Game()
+    for m in lead.keys:
+        g.step(int(m))
+    assert g.bodies.tobytes() == lead.game.bodies.tobytes()
+    r = rollout(lead.keys[None, :], len(lead.keys), loop=False, trace=True)
+    assert r.trace[0, -1].tobytes() == lead.game.bodies.tobytes()
