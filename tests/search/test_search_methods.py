@@ -90,3 +90,16 @@ def test_runs_from_a_search_are_what_stepping_from_spawn_gives():
     assert g.bodies.tobytes() == lead.game.bodies.tobytes()
     r = rollout(lead.keys[None, :], len(lead.keys), loop=False, trace=True)
     assert r.trace[0, -1].tobytes() == lead.game.bodies.tobytes()
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_a_search_can_start_from_given_keys(method, tmp_path):
+    start = tuple([8] * 20 + [0] * 25)
+    result = run_search(_config(method, 8_000, start_keys=start), tmp_path / "s")
+    assert result.run.updates >= len(start)
+    assert tuple(int(m) for m in result.run.keys[: len(start)]) == start
+
+
+def test_start_keys_that_end_the_game_are_refused():
+    with pytest.raises(ValueError, match="end the game"):
+        make_search(SearchConfig(start_keys=(2,) * 60, params=TINY["beam"]))

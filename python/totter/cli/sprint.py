@@ -97,6 +97,13 @@ def sprint(
         list[str] | None,
         typer.Option(help="A method setting, NAME=VALUE (repeatable); see docs/search.md."),
     ] = None,
+    start_from: Annotated[
+        Path | None,
+        typer.Option(help="Start from this gait or run file's first --start-seconds."),
+    ] = None,
+    start_seconds: Annotated[
+        float, typer.Option(help="Game seconds of --start-from played before the search.")
+    ] = 5.0,
     threads: Annotated[
         int | None, typer.Option(help="Native threads (default: all cores).")
     ] = None,
@@ -125,6 +132,7 @@ def sprint(
     to DIR/run.json (replay it with `totter replay DIR/run.json`).
     """
     try:
+        start_keys = _start_keys(start_from, start_seconds) if start_from is not None else ()
         config = SearchConfig(
             method=method,
             seed=seed,
@@ -134,6 +142,7 @@ def sprint(
             max_engine_updates=updates,
             threads=threads,
             params=parse_params(method, param or []),
+            start_keys=start_keys,
         )
         if not (math.isfinite(checkpoint_seconds) and 0 <= checkpoint_seconds <= 86_400):
             raise SearchConfigError(
@@ -166,6 +175,26 @@ def sprint(
         sys.stderr.flush()
         sys.stdout.write(json.dumps(result.to_dict(), allow_nan=False) + "\n")
         sys.stdout.flush()
+
+
+def _start_keys(path: Path, seconds: float) -> tuple[int, ...]:
+    """The first ``seconds`` of a gait (looped) or a run file, as masks."""
+    from totter.gaits import load_gait
+    from totter.game import UPDATES_PER_SECOND
+
+    if not (math.isfinite(seconds) and 0 < seconds <= 3600):
+        raise SearchConfigError(f"--start-seconds must be in (0, 3600], got {seconds}")
+    gf = load_gait(path)
+    n = round(seconds * UPDATES_PER_SECOND)
+    if gf.loop:
+        masks = gf.schedule.unrolled(n)
+    else:
+        if n > len(gf.schedule):
+            raise SearchConfigError(
+                f"{path} is a run of {len(gf.schedule)} updates, shorter than --start-seconds"
+            )
+        masks = gf.schedule.masks[:n]
+    return tuple(int(m) for m in masks)
 
 
 def _run(

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from totter.game import Game
 from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
 from totter.search.config import ArchiveConfig
 from totter.search.engine import SearchEngine
@@ -29,7 +28,7 @@ class ArchiveSearch(Search):
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
         self.params: ArchiveConfig = config.params
-        start = Node(Game(), np.zeros(0, np.uint8))
+        start = self.start_node()
         self.cells: dict[tuple[int, int, int], Node] = {self._cell(start.game.bodies): start}
         self.visits: dict[tuple[int, int, int], int] = {}
 

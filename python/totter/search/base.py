@@ -113,6 +113,22 @@ class Search(ABC):
         self.best: Run | None = None
         self.done = False
 
+    def start_node(self) -> Node:
+        """Where the search begins: spawn, played through ``config.start_keys``.
+
+        Raises:
+            ValueError: If the game ends during the start keys.
+        """
+        game = Game()
+        keys = np.asarray(self.config.start_keys, np.uint8)
+        for m in keys:
+            game.step(int(m))
+            if game.ended:
+                raise ValueError(
+                    f"the start keys end the game at update {game.updates} ({game.status})"
+                )
+        return Node(game, keys)
+
     def step(self, engine: SearchEngine) -> None:
         """One iteration; sets :attr:`done` when the search has nothing left to do."""
         if self.done:

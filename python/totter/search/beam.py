@@ -24,7 +24,7 @@ class BeamSearch(Search):
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
         self.params: BeamConfig = config.params
-        self.beam: list[Node] = [Node(Game(), np.zeros(0, np.uint8))]
+        self.beam: list[Node] = [self.start_node()]
 
     def progress(self) -> tuple[float, float]:
         """(metres, game seconds) of the beam's lead game."""

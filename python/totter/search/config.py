@@ -8,6 +8,7 @@ match to be resumed.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
@@ -162,6 +163,8 @@ class SearchConfig:
             clock, it stops a search at the same point on any machine.
         threads: Native threads (default: all cores); results do not depend on it.
         params: The method's settings (its dataclass; default: its defaults).
+        start_keys: Keys played from spawn before the search starts (for example an
+            evolved gait's first seconds); the run found begins with them.
     """
 
     method: str = DEFAULT_METHOD
@@ -172,8 +175,10 @@ class SearchConfig:
     max_engine_updates: int | None = None
     threads: int | None = None
     params: Any = field(default=None)
+    start_keys: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "start_keys", tuple(int(m) for m in self.start_keys))
         if self.method not in METHOD_CONFIGS:
             raise SearchConfigError(
                 f"unknown search method {self.method!r}; choose one of {sorted(METHOD_CONFIGS)}"
@@ -207,6 +212,13 @@ class SearchConfig:
             _positive_int("max_engine_updates", self.max_engine_updates, 10**15)
         if self.threads is not None:
             _positive_int("threads", self.threads, 1024)
+        if any(not 0 <= m <= 15 for m in self.start_keys):
+            raise SearchConfigError("start_keys must be key masks in 0-15")
+        if len(self.start_keys) >= self.max_updates:
+            raise SearchConfigError(
+                f"start_keys ({len(self.start_keys)} updates) must end before "
+                f"max_game_seconds ({self.max_updates} updates)"
+            )
         self.params.validate()
 
     def identity(self) -> dict[str, Any]:
@@ -221,4 +233,7 @@ class SearchConfig:
             "segment": self.segment,
             "max_game_seconds": self.max_game_seconds,
             "params": params,
+            "start_keys": hashlib.sha256(bytes(self.start_keys)).hexdigest()[:16]
+            if self.start_keys
+            else None,
         }

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from totter.game import Game
 from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
 from totter.search.config import HorizonConfig
 from totter.search.engine import SearchEngine
@@ -20,7 +19,7 @@ class HorizonSearch(Search):
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
         self.params: HorizonConfig = config.params
-        self.node = Node(Game(), np.zeros(0, np.uint8))
+        self.node = self.start_node()
         self.probs = self._uniform(self.params.horizon_segments)
 
     @staticmethod

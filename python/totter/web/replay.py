@@ -34,6 +34,7 @@ _OWN_KEYS = frozenset(
         "schedule",
         "schedule_intro",
         "schedule_passes",
+        "loop",
     )
 )
 #: Digits kept in the frames sent to the page.
@@ -60,6 +61,8 @@ class GaitData:
         game_version: The game version the gait was evolved on, if recorded.
         extra: Other stored fields (fitness, distance, seed, ...).
         intro: Masks played once before the loop (Keyup-Keydown's first pass).
+        loop: False for a run (``totter sprint``'s files): ``schedule`` is then played
+            once from spawn, with no keys held after it.
     """
 
     name: str
@@ -69,9 +72,17 @@ class GaitData:
     game_version: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     intro: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
+    loop: bool = True
 
     def unrolled(self, n: int) -> np.ndarray:
-        """The masks of the first ``n`` updates: the intro, then the loop repeated."""
+        """The masks of the first ``n`` updates.
+
+        A gait: the intro, then the loop repeated. A run: itself, then no keys.
+        """
+        if not self.loop:
+            out = np.zeros(n, np.uint8)
+            out[: min(n, self.schedule.size)] = self.schedule[:n]
+            return out
         head = self.intro[:n]
         rest = n - head.size
         reps = -(-rest // self.schedule.size) if rest > 0 else 0
@@ -110,8 +121,12 @@ def gait_from_json(obj: object, name: str) -> GaitData:
     intro = _check_schedule(obj.get("schedule_intro", []), "schedule_intro", empty_ok=True)
     rep = obj.get("representation")
     version = obj.get("game_version")
+    loop = obj.get("loop", True)
+    if not isinstance(loop, bool):
+        raise GaitError("'loop' must be true or false")
     extra = {k: v for k, v in obj.items() if k not in _OWN_KEYS}
     return GaitData(
+        loop=loop,
         name=name,
         schedule=schedule,
         representation=rep if isinstance(rep, str) else None,
@@ -163,6 +178,7 @@ def load_gait_file(path: Path) -> GaitData:
             game_version=g.game_version,
             extra=dict(g.extra or {}),
             intro=np.asarray(getattr(schedule, "intro", []), dtype=np.uint8),
+            loop=g.loop,
         )
     try:
         obj = json.loads(path.read_text(encoding="utf-8"))
@@ -257,8 +273,8 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
 
     Args:
         gait: The gait.
-        max_updates: The limit (default: the gait's ``max_updates`` if stored, else
-            1350 = 45 game seconds).
+        max_updates: The limit (default: the gait's ``max_updates`` if stored, a run's
+            length, else 1350 = 45 game seconds).
 
     Returns:
         JSON-ready dict: ``outcome`` (status, updates, distance, game_seconds),
@@ -271,7 +287,12 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
     if max_updates is None:
         stored = gait.extra.get("max_updates")
         ok = isinstance(stored, int) and not isinstance(stored, bool)
-        max_updates = stored if ok else DEFAULT_MAX_UPDATES
+        if ok:
+            max_updates = stored
+        elif not gait.loop:
+            max_updates = min(int(gait.schedule.size), MAX_REPLAY_UPDATES)
+        else:
+            max_updates = DEFAULT_MAX_UPDATES
     if isinstance(max_updates, bool) or not isinstance(max_updates, int):
         raise GaitError("max_updates must be an integer")
     if not 1 <= max_updates <= MAX_REPLAY_UPDATES:
@@ -306,6 +327,7 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
         "engine_version": GAME_VERSION,
         "stored": {k: _finite_or_none(v) for k, v in gait.extra.items() if _is_scalar(v)},
         "schedule_length": int(gait.schedule.size),
+        "loop": gait.loop,
         "intro_length": int(gait.intro.size),
         "max_updates": max_updates,
         "outcome": {
