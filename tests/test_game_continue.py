@@ -11,9 +11,7 @@ from totter.game import Game, continue_games, rollout
 
 
 def _keys(rng: np.random.Generator, rows: int, n: int) -> np.ndarray:
-    return np.repeat(rng.integers(0, 16, size=(rows, -(-n // 5)), dtype=np.uint8), 5, axis=1)[
-        :, :n
-    ]
+    return np.repeat(rng.integers(0, 16, size=(rows, -(-n // 5)), dtype=np.uint8), 5, axis=1)[:, :n]
 
 
 @pytest.mark.parametrize("threads", [1, 2, 3])
@@ -65,7 +63,7 @@ def test_bad_arguments_are_clear_errors():
         continue_games([g], np.full((1, 5), 16))
     with pytest.raises(ValueError, match="starts must index"):
         continue_games([g, g], np.zeros((2, 5), np.uint8), starts=[0, 2])
-    with pytest.raises(ValueError, match="lengths must be in 0..5"):
+    with pytest.raises(ValueError, match=r"lengths must be in 0\.\.5"):
         continue_games([g], np.zeros((1, 5), np.uint8), lengths=[6])
     with pytest.raises(ValueError, match="give starts"):
         continue_games([g, g, g], np.zeros((2, 5), np.uint8))

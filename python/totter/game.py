@@ -123,6 +123,11 @@ class Game:
         return self._native.fallen
 
     @property
+    def jumped(self) -> bool:
+        """Whether the jump rule has fired (the left foot touched the track past 98.9 m)."""
+        return self._native.jumped
+
+    @property
     def finished(self) -> bool:
         """Whether the runner has finished (left foot landed beyond 100 m)."""
         return self._native.finished

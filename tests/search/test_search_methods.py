@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import TINY
 
 from totter.game import Game, rollout
 from totter.search import (
     METHODS,
+    ArchiveConfig,
+    BeamConfig,
+    HorizonConfig,
     LocalEngine,
     Run,
     SearchConfig,
@@ -17,6 +19,16 @@ from totter.search import (
     run_search,
 )
 from totter.search.objective import FINISH_VALUE, state_values
+
+#: Method -> settings small enough that a search step costs a few thousand updates.
+TINY = {
+    "beam": BeamConfig(width=4, lookaheads=2, lookahead_updates=15, periods=(10,)),
+    "archive": ArchiveConfig(batch=6, explore_segments=2),
+    "horizon": HorizonConfig(
+        horizon_segments=4, population=12, elite=3, iterations=1, commit_segments=1,
+        lookahead_updates=10,
+    ),
+}  # fmt: skip
 
 
 def _config(method: str, updates: int = 15_000, **kw) -> SearchConfig:

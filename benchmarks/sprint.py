@@ -1,0 +1,176 @@
+"""The sprint: how fast each search method finishes 100 m, beside the GA and the controllers.
+
+Usage::
+
+    python benchmarks/sprint.py [--seeds 1,2,3] [--methods beam,archive,horizon]
+                                [--minutes 10] [--ga-evaluations 2000] [--no-ga] [--json]
+                                [--quick]
+
+For every seed and search method, one ``totter.search`` run with the wall-clock budget
+``--minutes`` (the default method's floor is a finish under 60 game seconds within 10
+minutes on a 2-core machine): its finish time in game seconds (or its distance when it did
+not finish), the wall time and the engine updates it played. Beside them, with the same
+seeds: the paper's GA (Bitmask, steady-state, Seeding) with the ``finish-time`` fitness and
+a 100 game-second limit, and the linear feedback controller with CMA-ES, each with
+``--ga-evaluations`` evaluations. Every finish time is also given as a ratio to the human
+world record (45.53 s, HTML5 QWOP): below 1.0 beats it. ``--json`` ends stdout with one JSON
+line of every row; ``--quick`` is a smoke test (tiny budgets: its figures mean nothing).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+#: The human world record for 100 m in HTML5 QWOP (kurodo1916), in seconds.
+HUMAN_RECORD_SECONDS = 45.53
+#: The GA arms: name -> (representation, algorithm).
+GA_ARMS: dict[str, tuple[str, str]] = {
+    "paper GA (finish-time)": ("bitmask", "steady-state"),
+    "controller CMA-ES (finish-time)": ("controller", "cma-es"),
+}
+
+
+@dataclass
+class Row:
+    """One method on one seed."""
+
+    method: str
+    seed: int
+    finished: bool
+    finish_seconds: float | None
+    distance: float
+    wall_seconds: float
+    engine_updates: int | None
+
+    @property
+    def record_ratio(self) -> float | None:
+        """Finish time over the human record (below 1 beats it)."""
+        if self.finish_seconds is None:
+            return None
+        return self.finish_seconds / HUMAN_RECORD_SECONDS
+
+
+def search_row(method: str, seed: int, minutes: float, quick: bool) -> Row:
+    """One search run in a fresh directory."""
+    from totter.search import SearchConfig, run_search
+
+    config = SearchConfig(
+        method=method,
+        seed=seed,
+        minutes=minutes,
+        max_engine_updates=20_000 if quick else None,
+    )
+    with tempfile.TemporaryDirectory() as d:
+        start = time.perf_counter()
+        result = run_search(config, Path(d) / "run")
+        wall = time.perf_counter() - start
+    run = result.run
+    return Row(
+        method,
+        seed,
+        run.finished,
+        run.finish_seconds,
+        run.distance,
+        wall,
+        result.engine_updates,
+    )
+
+
+def ga_row(name: str, seed: int, evaluations: int, quick: bool) -> Row:
+    """One GA trial with the finish-time fitness and a 100 game-second limit."""
+    from totter.experiments.config import TrialConfig
+    from totter.experiments.runner import run_trial
+
+    representation, algorithm = GA_ARMS[name]
+    cfg = TrialConfig(
+        representation=representation,
+        algorithm=algorithm,
+        fitness="finish-time",
+        time_limit_seconds=100.0,
+        evaluations=evaluations,
+        pool=30 if quick else 500,
+        seed=seed,
+    )
+    start = time.perf_counter()
+    result = run_trial(cfg)
+    wall = time.perf_counter() - start
+    finished = result.best_status == "finished"
+    return Row(
+        name,
+        seed,
+        finished,
+        result.best_game_seconds if finished else None,
+        result.best_distance,
+        wall,
+        None,
+    )
+
+
+def print_table(rows: list[Row]) -> None:
+    """The rows as a table, then the best finish of each method."""
+    head = f"{'method':34} {'seed':>4} {'finish (game s)':>16} {'x record':>9} "
+    head += f"{'distance m':>10} {'wall s':>8} {'engine updates':>15}"
+    print(head)
+    for r in rows:
+        finish = f"{r.finish_seconds:.2f}" if r.finish_seconds is not None else "not finished"
+        ratio = f"{r.record_ratio:.3f}" if r.record_ratio is not None else "-"
+        updates = f"{r.engine_updates:,}" if r.engine_updates is not None else "-"
+        print(
+            f"{r.method:34} {r.seed:>4} {finish:>16} {ratio:>9} {r.distance:>10.1f} "
+            f"{r.wall_seconds:>8.1f} {updates:>15}"
+        )
+    print(f"human world record: {HUMAN_RECORD_SECONDS} s (ratio 1.000)")
+    for method in dict.fromkeys(r.method for r in rows):
+        done = [r.finish_seconds for r in rows if r.method == method and r.finished]
+        seeds = len([r for r in rows if r.method == method])
+        best = f"best {min(done):.2f} s" if done else "no finish"
+        print(f"{method}: finished on {len(done)}/{seeds} seeds; {best}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the comparison and prints it."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", default="1,2,3", help="comma-separated seeds")
+    ap.add_argument("--methods", default="beam,archive,horizon", help="search methods")
+    ap.add_argument("--minutes", type=float, default=10.0, help="wall budget per search")
+    ap.add_argument("--ga-evaluations", type=int, default=2000, help="budget of a GA trial")
+    ap.add_argument("--no-ga", action="store_true", help="skip the GA and controller arms")
+    ap.add_argument("--json", action="store_true", help="end with one JSON line")
+    ap.add_argument("--quick", action="store_true", help="tiny budgets (a smoke test)")
+    args = ap.parse_args(argv)
+    try:
+        seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
+    except ValueError:
+        ap.error(f"--seeds must be comma-separated integers, got {args.seeds!r}")
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    from totter.search import METHODS
+
+    unknown = sorted(set(methods) - set(METHODS))
+    if unknown or not methods or not seeds:
+        ap.error(f"--methods must name some of {sorted(METHODS)}; --seeds must not be empty")
+    if not 0 < args.minutes <= 24 * 60:
+        ap.error("--minutes must be in (0, 1440]")
+    rows: list[Row] = []
+    for seed in seeds:
+        for method in methods:
+            rows.append(search_row(method, seed, args.minutes, args.quick))
+            print(f"  done: {method} seed {seed}", flush=True)
+        if not args.no_ga:
+            evaluations = 60 if args.quick else args.ga_evaluations
+            for name in GA_ARMS:
+                rows.append(ga_row(name, seed, evaluations, args.quick))
+                print(f"  done: {name} seed {seed}", flush=True)
+    print_table(rows)
+    if args.json:
+        out = [dict(asdict(r), record_ratio=r.record_ratio) for r in rows]
+        print(json.dumps({"human_record_seconds": HUMAN_RECORD_SECONDS, "rows": out}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
