@@ -84,6 +84,9 @@ class GeneticAlgorithm:
             ``config.seeding_counts``.
         representation: A representation instance to use instead of
             ``config.representation`` (e.g. one with non-default options).
+        initial_genomes: Genomes that take the last places of the initial population
+            (at most the population size), for example a search's run as a
+            Bitmask-Duration genome (``load_gait(run_file).genome``).
 
     Attributes:
         history: The :class:`~totter.ga.history.History` being recorded.
@@ -98,6 +101,7 @@ class GeneticAlgorithm:
         rng: np.random.Generator | int,
         budget: int | None = None,
         representation: Representation | None = None,
+        initial_genomes: Sequence[Genome] | None = None,
     ) -> None:
         if not isinstance(config, GAConfig):
             raise TypeError(f"config must be a GAConfig, got {type(config).__name__}")
@@ -108,6 +112,7 @@ class GeneticAlgorithm:
         self.config = config
         self.rng = as_generator(rng)
         self.rep = representation or get_representation(config.representation)
+        self.initial_genomes = self._check_initial(initial_genomes)
         sel_cls = SELECTIONS[config.selection]
         self.selection: Selection = (
             TournamentSelection(config.tournament_size)
@@ -139,6 +144,21 @@ class GeneticAlgorithm:
         self._setup()
         if budget is not None:
             self.set_budget(budget)
+
+    def _check_initial(self, genomes: Sequence[Genome] | None) -> list[Genome]:
+        if genomes is None:
+            return []
+        genomes = list(genomes)
+        if len(genomes) > self.config.population:
+            raise GAConfigError(
+                f"{len(genomes)} initial genomes for a population of {self.config.population}"
+            )
+        for i, g in enumerate(genomes):
+            try:
+                self.rep.validate(g)
+            except ValueError as exc:
+                raise GAConfigError(f"initial genome {i}: {exc}") from None
+        return genomes
 
     # ------------------------------------------------------------ budget
     def set_budget(self, budget: int) -> None:
@@ -212,6 +232,11 @@ class GeneticAlgorithm:
                 self.population = self.initialisation.pool(
                     self.rep, self.config.population, self.rng
                 )
+                # Given genomes (e.g. a search's run as Bitmask-Duration) take the last
+                # places, after the initialisation has drawn from the generator as usual.
+                given = self.initial_genomes
+                if given:
+                    self.population[len(self.population) - len(given) :] = given
             batch = list(self.population)
         else:
             if self.done:
