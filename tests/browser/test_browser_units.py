@@ -139,3 +139,56 @@ def test_browser_evaluator_rejects_bad_settings(kwargs, message):
 
     with pytest.raises(ValueError, match=message):
         BrowserEvaluator("bitmask", **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("text", "distance", "seconds"),
+    [
+        ("-L1 metres", -1.1, None),  # "1." merged into an "L" in small text
+        ("23.f metres in 1O.3 seconds", 23.7, 10.3),
+        ("FELL 0.5 metres", 0.5, None),
+        ("Oh metres", None, None),  # no digit: not a number
+    ],
+)
+def test_parse_result_reads_digit_lookalikes(text, distance, seconds):
+    r = parse_result(text)
+    assert r.distance == distance and r.seconds == seconds
+
+
+#: A free font like the real QWOP page's panel font (Debian's fonts-liberation).
+LIBERATION_BOLD = "/usr/share/fonts/truetype/liberation/LiberationSans-Bold.ttf"
+
+
+@pytest.mark.skipif(
+    shutil.which("tesseract") is None, reason="no tesseract (apt-get install tesseract-ocr)"
+)
+@pytest.mark.parametrize("size", [24, 18])
+def test_ocr_reads_the_qwop_panel_and_distance_in_their_boxes(size):
+    """One line of bold sans text in the real page's result box (218 x 35 px) or distance box."""
+    pytest.importorskip("pytesseract")
+    import random
+    from pathlib import Path
+
+    from totter.browser.detect import QWOP_PANEL_RGB
+
+    if not Path(LIBERATION_BOLD).is_file():
+        pytest.skip("no Liberation Sans (apt-get install fonts-liberation)")
+    rng = random.Random(size)
+    for _ in range(3):
+        d, t = round(rng.uniform(-3.4, 110.4), 1), round(rng.uniform(0.5, 150.0), 1)
+        for text, box in (
+            (f"{d:.1f} metres", (218, 35)),  # the panel on a fall, and the running distance
+            (f"{d:.1f} metres", (173, 32)),
+            (f"{d:.1f} metres in {t:.1f} seconds", (218, 35)),  # a finish, shrunk to fit
+        ):
+            img = Image.new("RGB", box, QWOP_PANEL_RGB)
+            draw = ImageDraw.Draw(img)
+            px = size
+            font = ImageFont.truetype(LIBERATION_BOLD, px)
+            while draw.textlength(text, font=font) > box[0] - 6 and px > 15:
+                px -= 1
+                font = ImageFont.truetype(LIBERATION_BOLD, px)
+            draw.text((box[0] / 2, box[1] / 2), text, fill=(17, 17, 17), font=font, anchor="mm")
+            read = read_result(img)
+            assert read.distance == d, (text, px, read.text)
+            assert read.seconds == (t if "seconds" in text else None), (text, px, read.text)

@@ -12,6 +12,9 @@ import typer
 
 from totter.browser.detect import ColourSignature
 
+#: Page layouts ``--page`` accepts.
+PAGE_NAMES = ("totter", "qwop", "other")
+
 
 def _fail(message: str) -> typer.Exit:
     typer.echo(f"error: {message}", err=True)
@@ -43,7 +46,8 @@ def play_in_browser(
     page: Annotated[
         str,
         typer.Option(
-            help="Page layout: 'totter' (our play page) or 'other' (set the options below)."
+            help="Page layout: 'totter' (our play page), 'qwop' (the real HTML5 QWOP page: "
+            "give its --url, no other option needed) or 'other' (set the options below)."
         ),
     ] = "totter",
     canvas: Annotated[str | None, typer.Option(help="CSS selector of the game canvas.")] = None,
@@ -86,8 +90,8 @@ def play_in_browser(
     from totter.game import DEFAULT_MAX_UPDATES, rollout
     from totter.web.replay import GaitError, load_gait_file
 
-    if page not in ("totter", "other"):
-        raise _fail("--page must be 'totter' or 'other'")
+    if page not in PAGE_NAMES:
+        raise _fail(f"--page must be one of {', '.join(PAGE_NAMES)}, got {page!r}")
     try:
         from totter.fitness import get_fitness
 
@@ -109,13 +113,15 @@ def play_in_browser(
     try:
         if url is None:
             if page != "totter":
-                raise _fail("--page other needs --url")
+                raise _fail(f"--page {page} needs --url (the page with the game)")
             from totter.web.server import ServerThread
 
             server = ServerThread().start()
             profile = PageProfile.totter(server.url)
         elif page == "totter":
             profile = PageProfile.totter_at(url)
+        elif page == "qwop":
+            profile = PageProfile.qwop(url)
         else:
             profile = PageProfile(url=url, settle_seconds=3.0)
         changes: dict = {}

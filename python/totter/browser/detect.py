@@ -17,6 +17,8 @@ from PIL import Image
 
 #: The game-over panel colour of the ``totter serve`` play page (static/draw.js).
 TOTTER_PANEL_RGB: tuple[int, int, int] = (28, 52, 104)
+#: The most common colour of the real QWOP page's game-over panel (a light grey).
+QWOP_PANEL_RGB: tuple[int, int, int] = (237, 237, 237)
 #: Sampled images are reduced to at most this many pixels across.
 _SAMPLE_WIDTH = 80
 

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from PIL import Image
 
-from totter.browser.detect import ColourSignature
+from totter.browser.detect import QWOP_PANEL_RGB, ColourSignature
 from totter.browser.ocr import read_result
 from totter.game import DEFAULT_MAX_UPDATES, UPDATES_PER_SECOND
 
@@ -46,6 +46,8 @@ CHROMIUM_ARGS: tuple[str, ...] = (
 SAMPLE_INTERVAL = 0.25
 #: The paper's shortest gap between key presses, in seconds.
 MIN_KEY_GAP = 0.05
+#: Wait after loading the real QWOP page before the click (its assets load in 2-3 s).
+QWOP_SETTLE_SECONDS = 4.0
 #: Playwright key names of the mask bits.
 KEY_NAMES: dict[int, str] = {8: "q", 4: "w", 2: "o", 1: "p"}
 
@@ -120,6 +122,28 @@ class PageProfile:
             hud_box=(0.0, 0.0, 190 / 640, 70 / 400),
             ready="document.body.dataset.drawn !== undefined && "
             "document.body.dataset.session !== undefined",
+        )
+
+    @classmethod
+    def qwop(cls, url: str) -> PageProfile:
+        """The real HTML5 QWOP page's layout, at ``url`` (measured in headless Chromium).
+
+        The game is the first canvas inside ``#gameContent`` (640 x 400); it loads its
+        assets for 2-3 s, then a click in its centre starts it. The running distance
+        ("N.N metres") is at the top centre. On a fall a light grey panel, RGB (237, 237,
+        237), covers about 24 % of the canvas (within a tolerance of 40; about 3 % during
+        play), with the result ("N.N metres", on a finish "... in N.N seconds") in the
+        middle. The server's ``/qwop-layout`` page draws our game the same way (for tests).
+        """
+        return cls(
+            url=url,
+            canvas="#gameContent canvas",
+            click=(0.5, 0.5),
+            game_over=ColourSignature(colour=QWOP_PANEL_RGB, tolerance=40, min_fraction=0.16),
+            result_box=(0.325, 0.46, 0.666, 0.5475),
+            hud_box=(0.36, 0.05, 0.63, 0.13),
+            ready=None,
+            settle_seconds=QWOP_SETTLE_SECONDS,
         )
 
     @classmethod
@@ -339,12 +363,13 @@ class BrowserPlayer:
         page = self.page
         prof = self.profile
         page.goto(prof.url, wait_until="load")
-        page.wait_for_selector(prof.canvas, state="visible", timeout=30_000)
+        canvas = page.locator(prof.canvas).first  # a page may have more than one canvas
+        canvas.wait_for(state="visible", timeout=30_000)
         if prof.ready:
             page.wait_for_function(prof.ready, timeout=30_000)
         if prof.settle_seconds > 0:
             time.sleep(prof.settle_seconds)
-        box = page.locator(prof.canvas).first.bounding_box()
+        box = canvas.bounding_box()
         if box is None:
             raise RuntimeError(f"the canvas {prof.canvas!r} is not on screen")
         return box

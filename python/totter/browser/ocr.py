@@ -21,6 +21,15 @@ _WHITELIST = (
     "-c tessedit_char_whitelist="
     "0123456789.,:!-abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ\\ "
 )
+# Letters Tesseract gives for digits in small text, and the digit each stands for.
+_LOOKALIKES = str.maketrans("LlI|iOoDSBfTZg", "11110005877229")
+# A word of digits, signs and such letters just before "metres"/"seconds".
+_BEFORE_UNIT = re.compile(
+    r"(?<![A-Za-z])([-\d.,LlI|iOoDSBfTZg]{1,8})(\s*(?:metres|meters|metre|meter|seconds|second))",
+    re.I,
+)
+#: Text boxes shorter than this (pixels) are enlarged twice before OCR.
+SMALL_BOX_HEIGHT = 60
 _TIME_LABEL = re.compile(r"time\s*(\d{1,5}(?:[.,]\d{1,2})?)", re.I)
 
 
@@ -48,8 +57,16 @@ def tesseract_available() -> bool:
     return shutil.which("tesseract") is not None
 
 
-def prepare(image: Image.Image, scale: int = 1) -> Image.Image:
-    """Greyscale, dark text on a light background, enlarged and thresholded."""
+def prepare(image: Image.Image, scale: int | None = None) -> Image.Image:
+    """Greyscale, dark text on a light background, enlarged and thresholded.
+
+    Args:
+        image: The text's box.
+        scale: Enlargement; by default 2 for a box under :data:`SMALL_BOX_HEIGHT` pixels
+            tall (one line of 14-24 px text, as on the real QWOP page), else 1.
+    """
+    if scale is None:
+        scale = 2 if image.height < SMALL_BOX_HEIGHT else 1
     grey = ImageOps.grayscale(image)
     hist = grey.histogram()
     mean = sum(i * n for i, n in enumerate(hist)) / max(1, sum(hist))
@@ -83,9 +100,23 @@ def _number(raw: str) -> float:
     return float(raw.replace(" ", "").replace(",", "."))
 
 
+def _fix_digits(match: re.Match[str]) -> str:
+    word = match.group(1)
+    if not any(c.isdigit() for c in word):
+        return match.group(0)
+    if "." not in word and "," not in word:
+        # "1." in small text can merge into an "L"; every distance and time has a point.
+        word = word.replace("L", "1.", 1)
+    return word.translate(_LOOKALIKES) + match.group(2)
+
+
 def parse_result(text: str) -> ReadResult:
-    """Find "<number> metres" and "time <number>" (or "<number> seconds") in OCR text."""
-    clean = text.translate(_DASHES)
+    """Find "<number> metres" and "time <number>" (or "<number> seconds") in OCR text.
+
+    A letter that looks like a digit ("L1", "23.f") is read as that digit inside the
+    word just before a unit, when the word has a digit too.
+    """
+    clean = _BEFORE_UNIT.sub(_fix_digits, text.translate(_DASHES))
     d = _DISTANCE.search(clean)
     s = _TIME_LABEL.search(clean) or _SECONDS.search(clean)
     return ReadResult(

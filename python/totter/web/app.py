@@ -4,6 +4,8 @@ Pages (hand-written HTML/JS/CSS in ``static/``):
     ``/``: the index (gait files from ``--gaits DIR`` and an experiment's best gaits).
     ``/play``: play the game with Q, W, O, P and R; the physics runs here, in the server.
     ``/watch?id=...``: replay a stored gait with play / pause / step / scrub / speed.
+    ``/qwop-layout``: the play page drawn in the real QWOP page's layout (canvas, distance,
+    game-over panel), to test the browser interface's ``qwop`` profile.
 
 API:
     ``GET /api/world``: static drawing data (part sizes, hurdle, lines).
@@ -256,6 +258,7 @@ def create_app(
         Route("/", _page("index.html")),
         Route("/play", _page("play.html")),
         Route("/watch", _page("watch.html")),
+        Route("/qwop-layout", _page("qwop-layout.html")),
         Route("/api/world", api_world),
         Route("/api/gaits", api_gaits),
         Route("/api/replay", api_replay_get, methods=["GET"]),

@@ -45,10 +45,10 @@ const TotterDraw = (() => {
     ctx.restore();
   }
 
-  function background(ctx, world, cam, W, H) {
+  function background(ctx, world, cam, W, H, colours) {
     const sky = ctx.createLinearGradient(0, 0, 0, H);
-    sky.addColorStop(0, "#9fd3f0");
-    sky.addColorStop(1, "#e4f3fb");
+    sky.addColorStop(0, colours ? colours[0] : "#9fd3f0");
+    sky.addColorStop(1, colours ? colours[1] : "#e4f3fb");
     ctx.fillStyle = sky;
     ctx.fillRect(0, 0, W, H);
     // Stands, scrolling slower than the track.
@@ -217,17 +217,19 @@ const TotterDraw = (() => {
    *   end: {d, t} at the game's end or null}
    * @param {object} opts  {panel: draw the game-over panel when ended (default true),
    *   intro: draw "click to start" before the start (default true),
-   *   hint: show how to restart on the panel (default true)}
+   *   hint: show how to restart on the panel (default true),
+   *   hud: draw the distance and timer at the top left (default true),
+   *   sky: [top, bottom] CSS colours of the sky gradient (default light blue)}
    */
   function drawScene(ctx, world, st, opts = {}) {
     const W = ctx.canvas.width, H = ctx.canvas.height;
     const cam = st.cam;
     ctx.save();
-    background(ctx, world, cam, W, H);
+    background(ctx, world, cam, W, H, opts.sky);
     track(ctx, world, cam, W, H);
     hurdle(ctx, world, cam, st.h);
     runner(ctx, world, cam, st.b);
-    hud(ctx, st);
+    if (opts.hud !== false) hud(ctx, st);
     const ended = st.s === "fallen" || st.s === "finished";
     if (ended && opts.panel !== false) panel(ctx, st, W, H, opts.hint !== false);
     if (!st.started && opts.intro !== false) intro(ctx, W, H);
