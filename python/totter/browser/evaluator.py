@@ -6,9 +6,10 @@ genome), but it lets a GA run against any QWOP page the interface can read.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import TracebackType
 from typing import Any
 
@@ -16,6 +17,17 @@ from totter.browser.interface import BrowserPlayer, PageProfile
 from totter.game import DEFAULT_MAX_UPDATES
 
 log = logging.getLogger(__name__)
+
+#: Genomes in a row whose runs fail (after a retry each) before the evaluator gives up.
+MAX_FAILURES_IN_A_ROW = 3
+
+
+class BrowserFailedError(RuntimeError):
+    """The browser or the page failed run after run (a trial stops; what is stored stays)."""
+
+
+#: Page layouts the evaluator knows by name.
+PAGES = ("totter", "qwop")
 
 
 class BrowserEvaluator:
@@ -32,8 +44,12 @@ class BrowserEvaluator:
             or instance.
         fitness: A fitness name (see ``totter.fitness.FITNESS``).
         max_updates: Time limit per run in updates (1350 = 45 s of real time).
-        url: The page; None starts our own ``totter serve`` page on a free port.
-        profile: How to read the page (default: our play page's layout at ``url``).
+        url: The page; None starts our own ``totter serve`` page on a free port (for
+            ``page="totter"``).
+        page: The page's layout when no ``profile`` is given: ``"totter"`` (our play
+            page) or ``"qwop"`` (the real QWOP page, :meth:`PageProfile.qwop`; needs
+            ``url``).
+        profile: How to read the page (overrides ``page``).
         headless: Run Chromium without a window.
         executable_path: The Chromium to launch.
     """
@@ -45,6 +61,7 @@ class BrowserEvaluator:
         max_updates: int = DEFAULT_MAX_UPDATES,
         *,
         url: str | None = None,
+        page: str = "totter",
         profile: PageProfile | None = None,
         headless: bool = True,
         executable_path: str | None = None,
@@ -57,29 +74,42 @@ class BrowserEvaluator:
         self.max_updates = check_settings(fitness, max_updates)
         self.fitness = fitness
         self._fitness_fn = get_fitness(fitness)
+        if page not in PAGES:
+            raise ValueError(f"page must be one of {', '.join(PAGES)}, got {page!r}")
+        if page == "qwop" and url is None and profile is None:
+            raise ValueError("the qwop page layout needs the page's url")
         self.url = url
+        self.page = page
         self._profile = profile
         self.headless = headless
         self.executable_path = executable_path
         self._server: Any = None
         self._player: BrowserPlayer | None = None
-        self._owner = True
+        self._parent: BrowserEvaluator | None = None  # a variant plays on its browser
         #: Genomes evaluated so far.
         self.count = 0
         #: The :class:`~totter.browser.interface.BrowserRun` of every evaluation, in order.
         self.runs: list[Any] = []
+        #: Called with each genome's ``Evaluation`` as soon as it is played (progress).
+        self.on_evaluation: Callable[[Any], None] | None = None
+        self._failures = 0  # browser failures in a row
 
     # ------------------------------------------------------------ lifecycle
 
     def _ensure_player(self) -> BrowserPlayer:
+        if self._parent is not None:
+            return self._parent._ensure_player()
         if self._player is not None:
             return self._player
         profile = self._profile
-        if profile is None:
+        if profile is None and self.page == "qwop":
+            profile = PageProfile.qwop(str(self.url))
+        elif profile is None:
             if self.url is None:
                 from totter.web.server import ServerThread
 
-                self._server = ServerThread().start()
+                if self._server is None:  # kept when the browser restarts
+                    self._server = ServerThread().start()
                 profile = PageProfile.totter(self._server.url)
             else:
                 profile = PageProfile.totter_at(self.url)
@@ -100,7 +130,7 @@ class BrowserEvaluator:
 
     def close(self) -> None:
         """Close the browser and any server this evaluator started."""
-        if not self._owner:
+        if self._parent is not None:  # the browser is the parent's
             return
         if self._player is not None:
             self._player.close()
@@ -123,18 +153,22 @@ class BrowserEvaluator:
     def variant(
         self, *, fitness: str | None = None, max_updates: int | None = None
     ) -> BrowserEvaluator:
-        """An evaluator like this one with another fitness and/or limit, sharing its browser."""
+        """An evaluator like this one with another fitness and/or limit, sharing its browser.
+
+        The browser starts when either of them first plays a genome (a resumed trial
+        whose evaluations are all stored needs none).
+        """
         other = BrowserEvaluator(
             self.representation,
             fitness=self.fitness if fitness is None else fitness,
             max_updates=self.max_updates if max_updates is None else max_updates,
             url=self.url,
+            page=self.page,
             profile=self._profile,
             headless=self.headless,
             executable_path=self.executable_path,
         )
-        other._player = self._ensure_player()
-        other._owner = False
+        other._parent = self if self._parent is None else self._parent
         return other
 
     # ------------------------------------------------------------ evaluation
@@ -149,19 +183,51 @@ class BrowserEvaluator:
                 schedule = self.representation.decode(genome)
             except (ValueError, TypeError, KeyError, IndexError) as exc:
                 log.warning("genome %d does not decode: %s", i, exc)
-                out.append(Evaluation.failure(f"decode: {exc}"))
-                continue
+                ev = Evaluation.failure(f"decode: {exc}")
+            else:
+                ev = self._play(Evaluation, i, schedule)
+            out.append(ev)
+            if self.on_evaluation is not None:
+                self.on_evaluation(ev)
+        self.count += len(genomes)
+        return out
+
+    def _play(self, evaluation: Any, i: int, schedule: Any) -> Any:
+        """Play one schedule; a failed run is retried once on a fresh browser."""
+        for attempt in (1, 2):
             try:
                 player = self._ensure_player()
                 run = player.play(schedule.masks, self.max_updates, intro=schedule.intro)
             except Exception as exc:  # failure is data: no browser, no page, no server
                 log.warning("genome %d could not be played: %s", i, exc)
-                out.append(Evaluation.failure(f"browser: {exc}"))
-                continue
-            self.runs.append(run)
-            out.append(self._score(Evaluation, run))
-        self.count += len(genomes)
-        return out
+                ev = evaluation.failure(f"browser: {exc}")
+            else:
+                self.runs.append(run)
+                ev = self._score(evaluation, run)
+                if run.status != "error":
+                    self._root()._failures = 0
+                    return ev
+            if attempt == 1:
+                self._restart()
+        root = self._root()
+        root._failures += 1
+        if root._failures >= MAX_FAILURES_IN_A_ROW:
+            raise BrowserFailedError(
+                f"{root._failures} genomes in a row could not be played or read "
+                f"({ev.error}); stopping rather than storing more errors"
+            )
+        return ev
+
+    def _root(self) -> BrowserEvaluator:
+        return self if self._parent is None else self._parent
+
+    def _restart(self) -> None:
+        """Close the browser (not the server), so that the next run starts a fresh one."""
+        root = self._root()
+        if root._player is not None:
+            with contextlib.suppress(Exception):
+                root._player.close()
+            root._player = None
 
     def _score(self, evaluation: Any, run: Any) -> Any:
         if run.status == "error":

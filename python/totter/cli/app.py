@@ -120,6 +120,8 @@ def _finite(x: float) -> float | None:
         "totter evolve --representation keystroke --evaluations 1000 --seed 7 --out best.json",
         "totter evolve --algorithm cellular --init random --population 25 --json",
         "totter evolve --config my-trial.toml --seed 3",
+        "totter evolve --evaluator browser --init random --evaluations 200 --dir runs/web",
+        "totter evolve --evaluator browser --page qwop --url URL --init random --dir runs/qwop",
     )
 )
 def evolve(
@@ -149,6 +151,38 @@ def evolve(
     threads: Annotated[
         int | None, typer.Option(help="Native engine threads (default: all cores).")
     ] = None,
+    time_limit: Annotated[
+        float | None, typer.Option(help="Time limit of an evaluation, in game seconds (45).")
+    ] = None,
+    evaluator: Annotated[
+        str | None,
+        typer.Option(
+            help="Who plays the genomes: 'engine' (ours, thousands a second) or 'browser' (a "
+            "QWOP page in headless Chromium, in real time as the paper did: SLOW, one run at "
+            "a time and up to --time-limit of wall time each, so 1000 evaluations of 45 s "
+            "take about 13 hours, seeding more; needs chromium and tesseract-ocr)."
+        ),
+    ] = None,
+    page: Annotated[
+        str | None,
+        typer.Option(
+            help="With --evaluator browser: 'totter' (our play page) or 'qwop' (the real "
+            "HTML5 QWOP page, at --url)."
+        ),
+    ] = None,
+    url: Annotated[
+        str | None,
+        typer.Option(help="With --evaluator browser: the page (default: our own server's)."),
+    ] = None,
+    run_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--dir",
+            help="Store every evaluation in this run directory as it comes; the same command "
+            "again finishes an interrupted run (Ctrl-C, kill -9). Default with --evaluator "
+            "browser: runs/evolve-TIMESTAMP.",
+        ),
+    ] = None,
     json_out: Annotated[
         bool, typer.Option("--json", help="End the output with one JSON line of results.")
     ] = False,
@@ -157,6 +191,8 @@ def evolve(
 
     Parameters not given come from --config, else from the paper's defaults (steady-state
     Bitmask GA, population 25, Seeding(500, 25), 1000 evaluations of 45 game seconds).
+    With --evaluator browser every genome is played on a page in real time, as the paper
+    did: slow by nature, so every evaluation is stored (--dir) and the run can be resumed.
     """
     from totter.experiments.runner import _Counter, run_trial
 
@@ -172,6 +208,10 @@ def evolve(
                 "pool": pool,
                 "evaluations": evaluations,
                 "seed": seed,
+                "time_limit_seconds": time_limit,
+                "evaluator": evaluator,
+                "page": page,
+                "url": url,
             }.items()
             if v is not None
         }
@@ -185,11 +225,15 @@ def evolve(
         counter = _Counter()
         log: list = []
         start = time.perf_counter()
-        result = _with_progress(
-            lambda stop: run_trial(cfg, counter=counter, threads=threads, log=log, stop=stop),
-            counter,
-            total=cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0),
-        )
+        total = cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0)
+        if run_dir is not None or cfg.uses_browser:
+            run_dir, cfg, result = _evolve_stored(cfg, run_dir, changes, config, counter, threads)
+        else:
+            result = _with_progress(
+                lambda stop: run_trial(cfg, counter=counter, threads=threads, log=log, stop=stop),
+                counter,
+                total=total,
+            )
         wall = time.perf_counter() - start
         from totter.gaits import get_representation, save_gait
 
@@ -219,6 +263,8 @@ def evolve(
     )
     err.print(f"best gait ({cfg.representation}): {_genome_text(genome)}")
     err.print(f"wrote {out_path}")
+    if run_dir is not None:
+        err.print(f"every evaluation is in {run_dir} (totter report {run_dir})")
     if json_out:
         _print_json(
             {
@@ -235,9 +281,89 @@ def evolve(
                 "init": cfg.init,
                 "seed": cfg.seed,
                 "out": str(out_path),
+                "evaluator": cfg.evaluator,
+                "run_dir": None if run_dir is None else str(run_dir),
                 "wall_seconds": round(wall, 3),
             }
         )
+
+
+def _evolve_stored(
+    cfg: TrialConfig,
+    run_dir: Path | None,
+    changes: dict[str, Any],
+    config: Path | None,
+    counter: Any,
+    threads: int | None,
+) -> tuple[Path, TrialConfig, Any]:
+    """``totter evolve`` with a store: create or resume ``run_dir``, run its trial.
+
+    Returns:
+        The run directory, the trial's config (the stored one on a resume), the result.
+    """
+    from totter.browser.evaluator import BrowserFailedError
+    from totter.experiments.gaadapter import browser_requirement
+    from totter.experiments.single import (
+        create_single_run,
+        find_single_run,
+        run_single,
+        stored_evaluations,
+    )
+
+    if run_dir is None:
+        run_dir = Path("runs") / f"evolve-{time.strftime('%Y%m%d-%H%M%S')}"
+    found = find_single_run(run_dir, cfg.to_dict() if config is not None else changes)
+    if found is not None:
+        cfg = found[1]
+    if (reason := browser_requirement(cfg)) is not None:
+        raise UserError(f"the browser evaluator cannot run here: {reason}")
+    if found is None:
+        trial_id = create_single_run(run_dir, cfg)
+        err.print(f"storing every evaluation in {run_dir}")
+    else:
+        trial_id = found[0]
+        err.print(f"resuming {run_dir}: {stored_evaluations(run_dir)} evaluations stored")
+    if cfg.uses_browser:
+        where = cfg.url or "our own play page"
+        err.print(
+            f"playing every genome on {where} ({cfg.page} layout) in real time: up to "
+            f"{cfg.time_limit_seconds:g} s each"
+        )
+    hook = _print_browser_runs if cfg.uses_browser else None
+    try:
+        result = _with_progress(
+            lambda stop: run_single(
+                run_dir,
+                trial_id,
+                cfg,
+                counter=counter,
+                stop=stop,
+                threads=threads,
+                evaluator_hook=hook,
+            ),
+            counter,
+            total=cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0),
+            resume=f"totter evolve --dir {run_dir}",
+        )
+    except BrowserFailedError as exc:
+        raise UserError(
+            f"{exc}; the evaluations so far are stored: fix the cause and run "
+            f"`totter evolve --dir {run_dir}` to go on"
+        ) from None
+    return run_dir, cfg, result
+
+
+def _print_browser_runs(inner: Any, phase: str) -> Any:
+    """Print each browser evaluation as it comes (a run takes seconds)."""
+
+    def show(ev: Any) -> None:
+        what = f"{ev.status}, {ev.distance:.1f} m in {ev.game_seconds:.1f} s"
+        if ev.error:
+            what = f"error: {ev.error}"
+        err.print(f"  {phase} evaluation: {what}, fitness {ev.fitness:.2f}")
+
+    inner.on_evaluation = show
+    return inner
 
 
 def load_trial(path: Path) -> TrialConfig:
@@ -254,8 +380,11 @@ def _genome_text(genome: list) -> str:
     return " ".join(parts)
 
 
-def _with_progress(fn: Any, counter: Any, total: int) -> Any:
-    """Run ``fn(stop)`` under a Rich progress bar fed by ``counter``; Ctrl-C stops it."""
+def _with_progress(fn: Any, counter: Any, total: int, resume: str | None = None) -> Any:
+    """Run ``fn(stop)`` under a Rich progress bar fed by ``counter``; Ctrl-C stops it.
+
+    ``resume`` is the command that finishes the run after an interruption, if any.
+    """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
     from totter.experiments.runner import TrialInterruptedError
@@ -278,10 +407,9 @@ def _with_progress(fn: Any, counter: Any, total: int) -> Any:
             last[0] = now
             rate = counter.evaluations / max(now - start, 1e-9)
             best = counter.best if math.isfinite(counter.best) else float("nan")
+            speed = f"{rate:,.0f} eval/s" if rate >= 1 or rate == 0 else f"{1 / rate:.1f} s/eval"
             prog.update(
-                task,
-                completed=counter.evaluations,
-                info=f"{rate:,.0f} eval/s  best so far {best:.2f}",
+                task, completed=counter.evaluations, info=f"{speed}  best so far {best:.2f}"
             )
         return False
 
@@ -289,7 +417,7 @@ def _with_progress(fn: Any, counter: Any, total: int) -> Any:
         with prog:
             return fn(stop)
     except (KeyboardInterrupt, TrialInterruptedError):
-        err.print("[yellow]interrupted[/yellow]")
+        err.print("[yellow]interrupted[/yellow]" + (f": finish with {resume}" if resume else ""))
         raise typer.Exit(130) from None
 
 

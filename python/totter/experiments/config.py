@@ -57,6 +57,10 @@ ALGORITHM_NAMES = ("steady-state", "generational", "cellular", "cma-es")
 INIT_NAMES = ("random", "seeded")
 #: Names accepted for ``TrialConfig.fitness``.
 FITNESS_NAMES = ("paper", "distance", "finish-time")
+#: Names accepted for ``TrialConfig.evaluator``: our engine, or a QWOP page in Chromium.
+EVALUATOR_NAMES = ("engine", "browser")
+#: Names accepted for ``TrialConfig.page`` (the browser evaluator's page layout).
+PAGE_NAMES = ("totter", "qwop")
 
 
 class ConfigError(ValueError):
@@ -91,6 +95,13 @@ class TrialConfig:
         seed: The trial's seed; the runner sets it from the study seed and trial index.
         options: Extra algorithm options passed through unchanged (e.g. the cellular
             neighbourhood), for choices the paper leaves open.
+        evaluator: ``engine`` (our native engine) or ``browser`` (play every genome on a
+            QWOP page in headless Chromium, in real time, as the paper did: one run at a
+            time, up to ``time_limit_seconds`` of wall time each).
+        page: The browser evaluator's page layout: ``totter`` (our play page) or ``qwop``
+            (the real HTML5 QWOP page, at ``url``).
+        url: The browser evaluator's page; ``None`` with ``page = "totter"`` starts our
+            own server. Needed for ``page = "qwop"``.
     """
 
     representation: str = "bitmask"
@@ -110,6 +121,9 @@ class TrialConfig:
     fitness: str = "paper"
     seed: int = 0
     options: dict[str, Any] = field(default_factory=dict)
+    evaluator: str = "engine"
+    page: str = "totter"
+    url: str | None = None
 
     def __post_init__(self) -> None:
         """Validate every field; raise ConfigError naming the bad one."""
@@ -117,6 +131,9 @@ class TrialConfig:
         _choice("algorithm", self.algorithm, ALGORITHM_NAMES)
         _choice("init", self.init, INIT_NAMES)
         _choice("fitness", self.fitness, FITNESS_NAMES)
+        _choice("evaluator", self.evaluator, EVALUATOR_NAMES)
+        _choice("page", self.page, PAGE_NAMES)
+        self._check_page()
         _int_at_least("population", self.population, 2)
         _int_at_least("pool", self.pool, 1)
         _int_at_least("evaluations", self.evaluations, 1)
@@ -152,6 +169,26 @@ class TrialConfig:
             ga_config(self)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
+
+    def _check_page(self) -> None:
+        if self.url is not None and (not isinstance(self.url, str) or not self.url.strip()):
+            raise ConfigError(f"url must be the address of a page, got {self.url!r}")
+        if self.evaluator != "browser":
+            if self.url is not None or self.page != "totter":
+                raise ConfigError('page and url are settings of evaluator = "browser"')
+            return
+        if self.page == "qwop" and self.url is None:
+            raise ConfigError('page = "qwop" needs the url of the page with the game')
+        if self.representation.startswith("controller"):
+            raise ConfigError(
+                "the browser evaluator plays key schedules; a controller needs the game's "
+                "state every update, which only the engine gives"
+            )
+
+    @property
+    def uses_browser(self) -> bool:
+        """Whether the trial plays its genomes in a browser (one run at a time)."""
+        return self.evaluator == "browser"
 
     @property
     def max_updates(self) -> int:

@@ -414,6 +414,12 @@ def execute_run_dask(
         Store.open(run_dir, game_version=GAME_VERSION) as store,
     ):
         trials = store.trials()
+        for t in trials:
+            if t.status != "done" and t.config.get("evaluator") == "browser":
+                raise DaskRunError(
+                    f"arm {t.arm!r} plays its genomes in a browser, in real time, one run at "
+                    "a time: run this study without --scheduler"
+                )
         total_evals = sum(_expected(t.config) for t in trials)
         done_evals0 = sum(n for n, _ in store.progress().values())
         prog = Progress(

@@ -86,16 +86,53 @@ def run_ga(cfg: TrialConfig, wrap: Callable[[Any, str], Any], threads: int | Non
     gcfg = ga_config(cfg)
     rng = np.random.default_rng(cfg.seed)
     algo = make_algorithm(gcfg, rng, budget=cfg.evaluations)
-    inner = evaluator_for(
-        cfg.representation, fitness=cfg.fitness, max_updates=cfg.max_updates, threads=threads
-    )
-    budget = wrap(inner, "budget")
-    seed = None
-    if cfg.init == "seeded":
-        seed = wrap(inner.variant(fitness="distance", max_updates=cfg.seeding_max_updates), "seed")
-    history = algo.run(budget, seed_evaluator=seed)
+    if cfg.uses_browser:
+        inner = browser_evaluator(cfg)
+    else:
+        inner = evaluator_for(
+            cfg.representation, fitness=cfg.fitness, max_updates=cfg.max_updates, threads=threads
+        )
+    try:
+        budget = wrap(inner, "budget")
+        seed = None
+        if cfg.init == "seeded":
+            seeding = inner.variant(fitness="distance", max_updates=cfg.seeding_max_updates)
+            seed = wrap(seeding, "seed")
+        history = algo.run(budget, seed_evaluator=seed)
+    finally:
+        close = getattr(inner, "close", None)
+        if callable(close):  # the browser evaluator's Chromium and server
+            close()
     extra: dict[str, Any] = {}
     if history.seeding is not None:
         extra["seeding"] = history.seeding.to_dict()
     extra["initial_mean_fitness"] = float(history.initial_mean_fitness)
     return GARun(history=history, budget_evaluator=budget, seed_evaluator=seed, extra=extra)
+
+
+def browser_requirement(cfg: TrialConfig) -> str | None:
+    """Why a trial cannot run on this machine (no Chromium, no Tesseract...), or None."""
+    if not cfg.uses_browser:
+        return None
+    try:
+        from totter.browser.interface import missing_requirement
+    except ImportError as exc:  # numpy / PIL present, but not the web extra
+        return f"{exc.name} is not installed (pip install totter[web])"
+    return missing_requirement()
+
+
+def browser_evaluator(cfg: TrialConfig) -> Any:
+    """The trial's browser evaluator: its page, fitness and time limit.
+
+    The one place the core reaches the ``browser`` side entry, imported only when a
+    trial asks to be played in a browser (an optional dependency, like Dask's).
+    """
+    from totter.browser.evaluator import BrowserEvaluator
+
+    return BrowserEvaluator(
+        cfg.representation,
+        fitness=cfg.fitness,
+        max_updates=cfg.max_updates,
+        url=cfg.url,
+        page=cfg.page,
+    )

@@ -518,6 +518,24 @@ def create_run(study: Study, run_dir: str | Path) -> Path:
     return Path(run_dir)
 
 
+def _check_browser_trials(pending: Sequence[Any]) -> bool:
+    """Whether any pending trial plays in a browser; ConfigError if it cannot run here."""
+    from totter.experiments.config import ConfigError
+    from totter.experiments.gaadapter import browser_requirement
+
+    found = False
+    for t in pending:
+        cfg = TrialConfig.from_dict(t.config)
+        if cfg.uses_browser:
+            found = True
+            reason = browser_requirement(cfg)
+            if reason is not None:
+                raise ConfigError(
+                    f"arm {t.arm!r} plays in a browser, which cannot run here: {reason}"
+                )
+    return found
+
+
 def default_workers() -> int:
     """Worker processes by default: the CPUs this process may use."""
     try:
@@ -579,6 +597,12 @@ def _execute(
         trials = store.trials()
         pending = [t for t in trials if t.status != "done"]
         base = store.progress()
+    if _check_browser_trials(pending) and workers != 1:
+        console.print(
+            "[yellow]note:[/yellow] the study plays genomes in a browser, in real time: "
+            "its trials run one at a time"
+        )
+        workers = 1
     total_evals = sum(_expected_evaluations(t.config) for t in trials)
     done_evals0 = sum(n for n, _ in base.values())
     total = len(trials)

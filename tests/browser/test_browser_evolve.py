@@ -1,0 +1,166 @@
+"""Evolution in the browser: `totter evolve --evaluator browser` and a study's browser arm."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("typer")
+
+#: A tiny steady-state GA whose runs last 0.3 s: its evaluations take a second or two each.
+TINY = """\
+representation = "keystroke"
+init = "random"
+population = 2
+evaluations = 6
+time_limit_seconds = 0.3
+options = { replacement_k = 1 }
+"""
+
+
+def cli(*args, **kwargs):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    return [sys.executable, "-m", "totter.cli", *args], {"env": env, "text": True, **kwargs}
+
+
+def budget_rows(run_dir):
+    from totter.experiments.store import Store
+
+    with Store.open(run_dir) as store:
+        (trial,) = store.trials()
+        return [(r.idx, r.genome, r.status, r.distance) for r in store.evaluations(trial.id)]
+
+
+def needs_browser():
+    from totter.browser.interface import missing_requirement
+
+    if (reason := missing_requirement()) is not None:
+        pytest.skip(reason)
+
+
+@pytest.mark.browser
+def test_browser_evolve_stores_every_evaluation_and_resumes_after_kill_9(tmp_path):
+    needs_browser()
+    (tmp_path / "tiny.toml").write_text(TINY)
+    run_dir, out = tmp_path / "run", tmp_path / "best.json"
+    args = ["evolve", "--config", str(tmp_path / "tiny.toml"), "--evaluator", "browser"]
+    args += ["--page", "totter", "--dir", str(run_dir), "--out", str(out), "--json"]
+    argv, kw = cli(*args)
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, **kw
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not (run_dir / "results.sqlite").exists() or len(budget_rows(run_dir)) < 2:
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "no evaluation stored within 60 s"
+            time.sleep(0.1)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.communicate(timeout=10)
+    finally:  # the browser it left behind, if any (its own session)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    before = budget_rows(run_dir)
+    assert 2 <= len(before) < 6 and not out.exists()
+
+    # The same command again finishes the run; what was stored stays as it was.
+    res = subprocess.run(argv, capture_output=True, timeout=90, **kw)
+    assert res.returncode == 0, res.stderr
+    assert f"resuming {run_dir}: {len(before)} evaluations stored" in res.stderr
+    after = budget_rows(run_dir)
+    assert [r[0] for r in after] == list(range(6)) and after[: len(before)] == before
+    assert all(r[2] in ("fallen", "timeout") for r in after)  # played and read, no errors
+    summary = json.loads(res.stdout.strip().splitlines()[-1])
+    assert summary["evaluations"] == 6 and summary["evaluator"] == "browser"
+    assert summary["best_fitness"] == max(r[3] for r in after)  # the paper's F below 10 m
+    gait = json.loads(out.read_text())
+    assert gait["config"]["evaluator"] == "browser" and gait["distance"] == summary["best_distance"]
+
+
+@pytest.mark.browser
+def test_study_arm_plays_in_the_browser_one_trial_at_a_time(tmp_path):
+    needs_browser()
+    arm = TINY.replace("evaluations = 6", "evaluations = 3")
+    study = "[study]\nname = 'web'\ntrials = 1\n\n[arms.web]\nevaluator = 'browser'\n"
+    study += arm + "\n[experiments.1]\narms = { Web = 'web' }\n"
+    (tmp_path / "web.toml").write_text(study)
+    argv, kw = cli(
+        "experiment",
+        "run",
+        str(tmp_path / "web.toml"),
+        "--dir",
+        str(tmp_path / "run"),
+        "--workers",
+        "2",
+        "--no-progress",
+        "--json",
+    )
+    res = subprocess.run(argv, capture_output=True, timeout=90, **kw)
+    assert res.returncode == 0, res.stderr
+    assert "trials run one at a time" in res.stderr
+    rows = budget_rows(tmp_path / "run")
+    assert len(rows) == 3 and all(r[2] in ("fallen", "timeout") for r in rows)
+    assert json.loads(res.stdout.strip().splitlines()[-1])["done"] == 1
+
+
+def test_browser_evolve_without_chromium_is_one_clear_error(tmp_path):
+    from typer.testing import CliRunner
+
+    from totter.cli.app import app
+
+    (tmp_path / "tiny.toml").write_text(TINY)
+    args = ["evolve", "--config", str(tmp_path / "tiny.toml"), "--evaluator", "browser"]
+    args += ["--dir", str(tmp_path / "run")]
+    env = {"TOTTER_CHROMIUM": str(tmp_path / "no-chromium")}
+    res = CliRunner().invoke(app, args, env=env)
+    assert res.exit_code == 2, res.output
+    assert "browser evaluator cannot run here" in res.output and "apt-get install" in res.output
+    assert not (tmp_path / "run").exists()  # nothing half made
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--evaluator", "browser", "--page", "qwop"], "needs the url of the page"),
+        (["--url", "http://127.0.0.1:9/play"], 'settings of evaluator = "browser"'),
+        (["--evaluator", "chrome"], "unknown evaluator 'chrome'"),
+        (["--evaluator", "browser", "--page", "real"], "unknown page 'real'"),
+        (["--evaluator", "browser", "--representation", "controller"], "only the engine"),
+    ],
+)
+def test_browser_evolve_settings_are_checked(tmp_path, flags, message):
+    from typer.testing import CliRunner
+
+    from totter.cli.app import app
+
+    res = CliRunner().invoke(app, ["evolve", *flags, "--dir", str(tmp_path / "run")])
+    assert res.exit_code == 2 and message in res.output, res.output
+    assert not (tmp_path / "run").exists()
+
+
+def test_evolve_dir_with_other_settings_is_refused(tmp_path):
+    """A stored run is resumed with its own settings; a flag that differs is an error."""
+    from typer.testing import CliRunner
+
+    from totter.cli.app import app
+
+    (tmp_path / "tiny.toml").write_text(TINY)
+    run = ["evolve", "--config", str(tmp_path / "tiny.toml"), "--dir", str(tmp_path / "run")]
+    out = ["--out", str(tmp_path / "best.json"), "--json"]
+    first = CliRunner().invoke(app, [*run, *out])  # the engine: quick
+    assert first.exit_code == 0, first.output
+    res = CliRunner().invoke(app, [*run, "--seed", "4"])
+    assert res.exit_code == 2 and "holds a run with seed = 0, not 4" in res.output
+    again = CliRunner().invoke(app, ["evolve", "--dir", str(tmp_path / "run"), *out])
+    assert again.exit_code == 0 and "resuming" in again.output
+    assert (
+        json.loads(again.output.strip().splitlines()[-1])["best_fitness"]
+        == (json.loads(first.output.strip().splitlines()[-1])["best_fitness"])
+    )
