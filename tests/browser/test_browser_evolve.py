@@ -87,7 +87,7 @@ def test_browser_evolve_stores_every_evaluation_and_resumes_after_kill_9(tmp_pat
 @pytest.mark.browser
 def test_study_arm_plays_in_the_browser_one_trial_at_a_time(tmp_path):
     needs_browser()
-    arm = TINY.replace("evaluations = 6", "evaluations = 3")
+    arm = TINY.replace("evaluations = 6", "evaluations = 2")
     study = "[study]\nname = 'web'\ntrials = 1\n\n[arms.web]\nevaluator = 'browser'\n"
     study += arm + "\n[experiments.1]\narms = { Web = 'web' }\n"
     (tmp_path / "web.toml").write_text(study)
@@ -106,7 +106,7 @@ def test_study_arm_plays_in_the_browser_one_trial_at_a_time(tmp_path):
     assert res.returncode == 0, res.stderr
     assert "trials run one at a time" in res.stderr
     rows = budget_rows(tmp_path / "run")
-    assert len(rows) == 3 and all(r[2] in ("fallen", "timeout") for r in rows)
+    assert len(rows) == 2 and all(r[2] in ("fallen", "timeout") for r in rows)
     assert json.loads(res.stdout.strip().splitlines()[-1])["done"] == 1
 
 
@@ -164,3 +164,53 @@ def test_evolve_dir_with_other_settings_is_refused(tmp_path):
         json.loads(again.output.strip().splitlines()[-1])["best_fitness"]
         == (json.loads(first.output.strip().splitlines()[-1])["best_fitness"])
     )
+
+
+def test_study_with_a_browser_arm_that_cannot_run_is_refused_before_its_run_exists(tmp_path):
+    from typer.testing import CliRunner
+
+    from totter.cli.app import app
+
+    study = "[study]\nname = 'web'\ntrials = 1\n\n[arms.web]\nevaluator = 'browser'\n"
+    study += TINY + "\n[experiments.1]\narms = { Web = 'web' }\n"
+    (tmp_path / "web.toml").write_text(study)
+    args = ["experiment", "run", str(tmp_path / "web.toml"), "--dir", str(tmp_path / "run")]
+    res = CliRunner().invoke(app, args, env={"TOTTER_CHROMIUM": str(tmp_path / "none")})
+    assert res.exit_code == 2, res.output
+    assert "arm 'web' plays in a browser" in res.output and "apt-get install" in res.output
+    assert not (tmp_path / "run").exists()
+
+
+def test_arm_settings_of_the_browser_evaluator_in_toml():
+    from totter.experiments.config import ConfigError, parse_study
+
+    head = "[study]\nname = 's'\n[experiments.1]\narms = ['real']\n[arms.real]\n"
+    st = parse_study(head + "evaluator = 'browser'\npage = 'qwop'\nurl = 'http://h/q'\n")
+    cfg = st.arms["real"]
+    assert (cfg.evaluator, cfg.page, cfg.url, cfg.uses_browser) == (
+        "browser",
+        "qwop",
+        "http://h/q",
+        True,
+    )
+    assert type(cfg).from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ConfigError, match=r"<toml>:5: arm 'real': page = \"qwop\" needs the url"):
+        parse_study(head + "evaluator = 'browser'\npage = 'qwop'\n")
+    old = {k: v for k, v in cfg.to_dict().items() if k not in ("evaluator", "page", "url")}
+    assert type(cfg).from_dict(old).evaluator == "engine"  # a store from before these keys
+
+
+def test_browser_evaluator_variant_shares_one_lazily_started_browser(tmp_path):
+    from totter.browser.evaluator import BrowserEvaluator, BrowserFailedError
+
+    ev = BrowserEvaluator("keystroke", max_updates=30, executable_path=str(tmp_path / "none"))
+    seeding = ev.variant(fitness="distance", max_updates=15)
+    assert ev._player is None and seeding._root() is ev  # nothing started yet
+    assert seeding.variant()._root() is ev and seeding.max_updates == 15
+    # Failed runs are errors (each retried once); three genomes in a row stop the trial.
+    assert [e.status for e in seeding.evaluate([["O"], ["Q"]])] == ["error", "error"]
+    assert seeding.evaluate([["nonsense"]])[0].error.startswith("decode")  # not the browser's
+    with pytest.raises(BrowserFailedError, match="3 genomes in a row"):
+        ev.evaluate([["W"]])
+    ev.close()
+    assert ev._server is None

@@ -159,8 +159,8 @@ def evolve(
         typer.Option(
             help="Who plays the genomes: 'engine' (ours, thousands a second) or 'browser' (a "
             "QWOP page in headless Chromium, in real time as the paper did: SLOW, one run at "
-            "a time and up to --time-limit of wall time each, so 1000 evaluations of 45 s "
-            "take about 13 hours, seeding more; needs chromium and tesseract-ocr)."
+            "a time and up to --time-limit of wall time each: 1000 evaluations of 45 s "
+            "take up to about 15 hours, seeding more; needs chromium and tesseract-ocr)."
         ),
     ] = None,
     page: Annotated[

@@ -506,9 +506,12 @@ def create_run(study: Study, run_dir: str | Path) -> Path:
 
     Raises:
         StoreError: If ``run_dir`` already holds a run.
+        ConfigError: If an arm plays in a browser and this machine cannot (no Chromium...).
     """
     from totter.game import GAME_VERSION
 
+    # A browser arm that cannot run here fails before the run directory exists.
+    _check_browser_trials([_Pending(arm, cfg.to_dict()) for arm, _, cfg in study.trial_configs()])
     store = Store.create(run_dir, GAME_VERSION, study.to_dict())
     with store:
         store.add_trials(
@@ -516,6 +519,14 @@ def create_run(study: Study, run_dir: str | Path) -> Path:
             GAME_VERSION,
         )
     return Path(run_dir)
+
+
+@dataclass
+class _Pending:
+    """A trial not stored yet, as :func:`_check_browser_trials` reads it."""
+
+    arm: str
+    config: dict[str, Any]
 
 
 def _check_browser_trials(pending: Sequence[Any]) -> bool:
