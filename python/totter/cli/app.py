@@ -259,7 +259,7 @@ def evolve(
         f"{result.best_distance:.1f} m in {result.best_game_seconds:.1f} game s, "
         f"{result.best_status}; {result.evaluations} evaluations"
         + (f" + {result.seed_evaluations} seeding" if result.seed_evaluations else "")
-        + f" in {wall:.1f} s ({n_all / max(wall, 1e-9):,.0f}/s)"
+        + f" in {wall:.1f} s ({_rate(n_all, wall)})"
     )
     err.print(f"best gait ({cfg.representation}): {_genome_text(genome)}")
     err.print(f"wrote {out_path}")
@@ -351,6 +351,11 @@ def _evolve_stored(
             f"`totter evolve --dir {run_dir}` to go on"
         ) from None
     return run_dir, cfg, result
+
+
+def _rate(n: int, seconds: float) -> str:
+    rate = n / max(seconds, 1e-9)
+    return f"{rate:,.0f}/s" if rate >= 1 or n == 0 else f"{1 / rate:.1f} s each"
 
 
 def _print_browser_runs(inner: Any, phase: str) -> Any:
