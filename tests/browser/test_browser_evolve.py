@@ -38,6 +38,16 @@ def budget_rows(run_dir):
         return [(r.idx, r.genome, r.status, r.distance) for r in store.evaluations(trial.id)]
 
 
+def stored(run_dir):
+    """Evaluations stored so far (0 while the store is still being made)."""
+    from totter.experiments.store import StoreError
+
+    try:
+        return len(budget_rows(run_dir))
+    except StoreError:
+        return 0
+
+
 def needs_browser():
     from totter.browser.interface import missing_requirement
 
@@ -58,7 +68,7 @@ def test_browser_evolve_stores_every_evaluation_and_resumes_after_kill_9(tmp_pat
     )
     try:
         deadline = time.monotonic() + 60
-        while not (run_dir / "results.sqlite").exists() or len(budget_rows(run_dir)) < 2:
+        while stored(run_dir) < 2:
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, "no evaluation stored within 60 s"
             time.sleep(0.1)
