@@ -506,9 +506,12 @@ def create_run(study: Study, run_dir: str | Path) -> Path:
 
     Raises:
         StoreError: If ``run_dir`` already holds a run.
+        ConfigError: If an arm plays in a browser and this machine cannot (no Chromium...).
     """
     from totter.game import GAME_VERSION
 
+    # A browser arm that cannot run here fails before the run directory exists.
+    _check_browser_trials([_Pending(arm, cfg.to_dict()) for arm, _, cfg in study.trial_configs()])
     store = Store.create(run_dir, GAME_VERSION, study.to_dict())
     with store:
         store.add_trials(
@@ -516,6 +519,32 @@ def create_run(study: Study, run_dir: str | Path) -> Path:
             GAME_VERSION,
         )
     return Path(run_dir)
+
+
+@dataclass
+class _Pending:
+    """A trial not stored yet, as :func:`_check_browser_trials` reads it."""
+
+    arm: str
+    config: dict[str, Any]
+
+
+def _check_browser_trials(pending: Sequence[Any]) -> bool:
+    """Whether any pending trial plays in a browser; ConfigError if it cannot run here."""
+    from totter.experiments.config import ConfigError
+    from totter.experiments.gaadapter import browser_requirement
+
+    found = False
+    for t in pending:
+        cfg = TrialConfig.from_dict(t.config)
+        if cfg.uses_browser:
+            found = True
+            reason = browser_requirement(cfg)
+            if reason is not None:
+                raise ConfigError(
+                    f"arm {t.arm!r} plays in a browser, which cannot run here: {reason}"
+                )
+    return found
 
 
 def default_workers() -> int:
@@ -579,6 +608,12 @@ def _execute(
         trials = store.trials()
         pending = [t for t in trials if t.status != "done"]
         base = store.progress()
+    if _check_browser_trials(pending) and workers != 1:
+        console.print(
+            "[yellow]note:[/yellow] the study plays genomes in a browser, in real time: "
+            "its trials run one at a time"
+        )
+        workers = 1
     total_evals = sum(_expected_evaluations(t.config) for t in trials)
     done_evals0 = sum(n for n, _ in base.values())
     total = len(trials)
