@@ -22,7 +22,9 @@ def test_a_run_file_seeds_the_initial_population(tmp_path):
 
 
 def test_bad_initial_genomes_are_refused():
-    config = GAConfig(representation="bitmask-duration", population=2, init="random", replacement_k=1)
+    config = GAConfig(
+        representation="bitmask-duration", population=2, init="random", replacement_k=1
+    )
     with pytest.raises(GAConfigError, match="initial genome 0"):
         SteadyStateGA(config, 1, budget=4, initial_genomes=[[("Z", 10)]])
     with pytest.raises(GAConfigError, match="3 initial genomes"):

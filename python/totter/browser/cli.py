@@ -107,7 +107,12 @@ def play_in_browser(
     limit = max_updates
     if limit is None:
         stored = g.extra.get("max_updates")
-        limit = stored if isinstance(stored, int) and stored > 0 else DEFAULT_MAX_UPDATES
+        if isinstance(stored, int) and stored > 0:
+            limit = stored
+        elif not g.loop:  # a run plays once, to its end
+            limit = int(g.schedule.size)
+        else:
+            limit = DEFAULT_MAX_UPDATES
 
     server = None
     try:
@@ -152,7 +157,8 @@ def play_in_browser(
         profile = replace(profile, **changes)
 
         with BrowserPlayer(profile, headless=not headed) as player:
-            run = player.play(g.schedule, limit, intro=g.intro)
+            # A run is played once (no keys after it); a gait loops after its intro.
+            run = player.play(g.unrolled(limit), limit)
     except typer.Exit:
         raise
     except (RuntimeError, ValueError, OSError) as exc:  # no Chromium, bad option or image
