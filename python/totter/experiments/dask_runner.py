@@ -406,7 +406,8 @@ def execute_run_dask(
     console = console or Console(stderr=True)
     start = time.perf_counter()
     interrupted = False
-    Store.open(run_dir).close()  # a clear error for a missing or bad store first
+    # A clear error for a missing or damaged store first, with the file left as it is.
+    Store.open(run_dir, check_integrity=True).close()
     # One runner per run at a time (the store's lock, when this Totter has one).
     lock = getattr(store_module, "run_lock", None)
     with (

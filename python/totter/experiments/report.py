@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from totter.atomic import atomic_path, write_text
 from totter.experiments.store import Store
 
 #: The paper's Tables II-V: experiment -> arm label -> (MBF, MAF, sigma_MBF).
@@ -220,13 +221,18 @@ def _fmt(x: float, digits: int = 2) -> str:
 # --------------------------------------------------------------------------- gathering
 
 
-def build_report(run: str | Path) -> RunReport:
+def build_report(run: str | Path, check_integrity: bool = False) -> RunReport:
     """Read a run's store and compute its report.
+
+    Args:
+        run: The run directory (or its store file).
+        check_integrity: Check the whole file first (``PRAGMA quick_check``), so that a
+            page damaged in the middle is one clear error rather than one met halfway.
 
     Raises:
         StoreError: For a missing, corrupt or incompatible store.
     """
-    with Store.open(run) as store:
+    with Store.open(run, check_integrity=check_integrity) as store:
         study = store.study()
         meta = store.meta()
         trials = store.trials()
@@ -733,7 +739,8 @@ def plot_experiment(exp: ExperimentStats, stem: Path, bars: int = 10) -> list[Pa
     paths = []
     for ext in ("png", "svg"):
         p = stem.with_suffix(f".{ext}")
-        fig.savefig(p, format=ext)
+        with atomic_path(p) as tmp:
+            fig.savefig(tmp, format=ext)
         paths.append(p)
     return paths
 
@@ -751,7 +758,7 @@ def write_report(run: str | Path, out_dir: str | Path | None = None) -> tuple[Ru
     Raises:
         StoreError: For a missing, corrupt or incompatible store (nothing is written).
     """
-    report = build_report(run)
+    report = build_report(run, check_integrity=True)
     run_path = Path(run)
     base = run_path if run_path.is_dir() else run_path.parent
     out = Path(out_dir) if out_dir is not None else base / "report"
@@ -762,17 +769,18 @@ def write_report(run: str | Path, out_dir: str | Path | None = None) -> tuple[Ru
         plot_experiment(exp, stem)
         figures[exp.key] = stem.with_suffix(".png").name
         rows = _table_rows(exp, report.study.get("name") == "paper")
-        with open(stem.with_suffix(".csv"), "w", newline="", encoding="utf-8") as fh:
-            if rows:
-                w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
-                w.writeheader()
-                w.writerows(rows)
+        buf = io.StringIO()
+        if rows:
+            w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+            w.writeheader()
+            w.writerows(rows)
+        write_text(stem.with_suffix(".csv"), buf.getvalue())
     gaits = export_best_gaits(run, out)
-    (out / "report.md").write_text(markdown(report, figures, gaits), encoding="utf-8")
-    (out / "tables.csv").write_text(csv_text(report), encoding="utf-8")
+    write_text(out / "report.md", markdown(report, figures, gaits))
+    write_text(out / "tables.csv", csv_text(report))
     full = report.table_json()
     full["findings"] = [f.__dict__ for f in report.findings]
-    (out / "report.json").write_text(json.dumps(full, indent=1) + "\n", encoding="utf-8")
+    write_text(out / "report.json", json.dumps(full, indent=1) + "\n")
     return report, out
 
 

@@ -291,13 +291,18 @@ class Store:
         return cls(path, conn)
 
     @classmethod
-    def open(cls, run: str | Path, game_version: str | None = None) -> Store:
+    def open(
+        cls, run: str | Path, game_version: str | None = None, check_integrity: bool = False
+    ) -> Store:
         """Open an existing store and check its versions.
 
         Args:
             run: A run directory or a store file.
             game_version: If given, the store must have been made with this game version
                 (resuming on other physics would mix incomparable results).
+            check_integrity: Also check every page of the file (``PRAGMA quick_check``,
+                a read of the whole file): done when a report or a resume starts, so
+                that a file damaged in the middle is refused before any work, as it is.
 
         Raises:
             StoreError: For a missing, corrupt or non-Totter database, a schema newer than
@@ -306,15 +311,27 @@ class Store:
         path = cls.locate(run)
         if not path.is_file():
             raise StoreError(f"no Totter run at {run} (missing {path.name})")
+        conn = None
         try:
             conn = cls._connect(path)
             conn.execute("PRAGMA synchronous = NORMAL")
             rows = dict(conn.execute("SELECT key, value FROM meta").fetchall())
             conn.execute("SELECT count(*) FROM trials").fetchone()
+            problems = _quick_check(conn) if check_integrity else []
         except sqlite3.DatabaseError as exc:
+            if conn is not None:
+                conn.close()
             raise StoreError(
-                f"{path} is not a readable Totter store (corrupt or not a database: {exc})"
+                f"{path} is not a readable Totter store (corrupt or not a database: {exc}); "
+                "it was left as it is"
             ) from None
+        if problems:
+            conn.close()
+            more = f" (and {len(problems) - 1} more problems)" if len(problems) > 1 else ""
+            raise StoreError(
+                f"{path} is damaged: {problems[0]}{more}; it was left as it is (restore it "
+                "from a copy, or start a new run)"
+            )
         try:
             schema = int(rows["schema_version"])
             stored_game = rows["game_version"]
@@ -595,6 +612,16 @@ class Store:
             "history": hist,
             "progress": prog,
         }
+
+
+def _quick_check(conn: sqlite3.Connection) -> list[str]:
+    """The problems ``PRAGMA quick_check`` finds (empty for a sound file).
+
+    Raises:
+        sqlite3.DatabaseError: When a page is too damaged even to be checked.
+    """
+    rows = [str(r[0]) for r in conn.execute("PRAGMA quick_check(10)").fetchall()]
+    return [] if rows == ["ok"] else rows
 
 
 def _real(x: float) -> float | None:

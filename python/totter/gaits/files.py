@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from totter.atomic import write_text
 from totter.gaits.base import Genome, KeySchedule
 from totter.gaits.registry import get_representation
 
@@ -60,7 +61,8 @@ def save_gait(
     """Write a gait file.
 
     Args:
-        path: Where to write (parent directories must exist).
+        path: Where to write (parent directories must exist); written atomically (a
+            complete file or the old one, never half of one).
         representation_name: A key of ``REPRESENTATIONS``.
         genome: A valid genome of that representation.
         **extra: JSON-serialisable values stored alongside (names must not clash with
@@ -89,9 +91,8 @@ def save_gait(
         "schedule_passes": int(schedule.passes),
     }
     obj.update(extra)
-    out = Path(path)
-    out.write_text(json.dumps(obj, indent=1) + "\n", encoding="utf-8")
-    return out
+    text = json.dumps(obj, indent=1) + "\n"  # fails before the file is touched
+    return write_text(path, text)
 
 
 def load_gait(path: str | os.PathLike[str]) -> GaitFile:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from totter.atomic import atomic_path
 from totter.game import PART_HALF_EXTENTS, PARTS
 
 #: Pixels per world unit (the game's worldScale).
@@ -231,20 +232,32 @@ def render_frames(
 
 
 def save_gif(frames: Sequence[object], path: str | Path, fps: float = 15.0) -> Path:
-    """Write frames as a looping GIF with Pillow."""
+    """Write frames as a looping GIF with Pillow (a GIF whatever the file's suffix).
+
+    Written atomically: the file is complete or not there (an old one stays as it was).
+    """
     if not frames:
         raise ValueError("no frames to write")
     path = Path(path)
     duration = max(20, round(1000.0 / fps))
     first, *rest = frames
-    first.save(  # type: ignore[attr-defined]
-        path, save_all=True, append_images=list(rest), duration=duration, loop=0, optimize=False
-    )
+    with atomic_path(path) as tmp:
+        first.save(  # type: ignore[attr-defined]
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=list(rest),
+            duration=duration,
+            loop=0,
+            optimize=False,
+        )
     return path
 
 
 def save_mp4(frames: Iterable[object], path: str | Path, fps: float = 15.0) -> Path:
     """Write frames as an H.264 MP4 with imageio-ffmpeg (an optional dependency).
+
+    The file is an MP4 whatever its suffix, written atomically (complete or not there).
 
     Raises:
         RuntimeError: If imageio-ffmpeg is not installed (naming the extra to install).
@@ -260,13 +273,19 @@ def save_mp4(frames: Iterable[object], path: str | Path, fps: float = 15.0) -> P
         raise ValueError("no frames to write")
     path = Path(path)
     w, h = frames[0].size  # type: ignore[attr-defined]
-    writer = imageio_ffmpeg.write_frames(
-        str(path), (w, h), fps=fps, macro_block_size=1, pix_fmt_in="rgb24"
-    )
-    writer.send(None)
-    for f in frames:
-        writer.send(np.asarray(f.convert("RGB")).tobytes())  # type: ignore[attr-defined]
-    writer.close()
+    with atomic_path(path) as tmp:
+        writer = imageio_ffmpeg.write_frames(
+            str(tmp),
+            (w, h),
+            fps=fps,
+            macro_block_size=1,
+            pix_fmt_in="rgb24",
+            output_params=["-f", "mp4"],  # the container from the flag, not the suffix
+        )
+        writer.send(None)
+        for f in frames:
+            writer.send(np.asarray(f.convert("RGB")).tobytes())  # type: ignore[attr-defined]
+        writer.close()
     return path
 
 

@@ -1,0 +1,59 @@
+"""Atomic file writes: a file is either its old self or complete, never half written.
+
+Everything Totter exports (gait files, reports, figures, videos) is written to a
+temporary file beside the target and renamed over it only once complete, so an error,
+a full disk or a kill in the middle leaves the old file (or none), never a truncated one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path to write; on success it replaces ``path`` at once.
+
+    The temporary file is in the same folder (a rename within one file system is atomic)
+    and keeps the suffix, for writers that look at it. On any error it is removed and
+    ``path`` is left as it was.
+
+    Args:
+        path: The file to write.
+
+    Yields:
+        The temporary file's path (it exists, empty).
+    """
+    target = Path(path)
+    fd, tmp_name = tempfile.mkstemp(
+        dir=target.parent if str(target.parent) else ".",
+        prefix=f".{target.name}.",
+        suffix=f".tmp{target.suffix}",
+    )
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        if target.exists():
+            # mkstemp makes the file private (0600); keep the mode the file had.
+            os.chmod(tmp, target.stat().st_mode & 0o7777)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; returns the path."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
