@@ -1,3 +1,4 @@
+import contextlib
 import os
 import signal
 import sqlite3
@@ -108,28 +109,38 @@ def memo_rows(store):
     return store._conn.execute("SELECT * FROM memo ORDER BY key").fetchall()
 
 
+def _start(path, run_dir):
+    """Run the study in a subprocess, in its own session (so its processes can be found)."""
+    cmd = [sys.executable, "-m", "totter.cli", "experiment", "run", str(path)]
+    cmd += ["--dir", str(run_dir), "--workers", "2", "--no-progress"]
+    return subprocess.Popen(
+        cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
+
+
+def _wait_for_evaluations(proc, run_dir, after):
+    """Wait until ``after`` evaluations are stored (or the run ended)."""
+    db = run_dir / STORE_NAME
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if db.exists():
+            try:
+                con = sqlite3.connect(db, timeout=1)
+                n = con.execute("SELECT count(*) FROM evaluations").fetchone()[0]
+                con.close()
+            except sqlite3.OperationalError:
+                n = 0
+            if n >= after:
+                return
+        time.sleep(0.02)
+
+
 def _start_and_signal(path, run_dir, sig, after):
     """Run the study in a subprocess (own process group); send ``sig`` to the group once
     ``after`` evaluations are stored. Returns (returncode, stderr)."""
-    cmd = [sys.executable, "-m", "totter.cli", "experiment", "run", str(path)]
-    cmd += ["--dir", str(run_dir), "--workers", "2", "--no-progress"]
-    proc = subprocess.Popen(
-        cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
-    )
-    db = run_dir / STORE_NAME
-    deadline = time.monotonic() + 120
+    proc = _start(path, run_dir)
     try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            if db.exists():
-                try:
-                    con = sqlite3.connect(db, timeout=1)
-                    n = con.execute("SELECT count(*) FROM evaluations").fetchone()[0]
-                    con.close()
-                except sqlite3.OperationalError:
-                    n = 0
-                if n >= after:
-                    break
-            time.sleep(0.02)
+        _wait_for_evaluations(proc, run_dir, after)
         if proc.poll() is None:
             os.killpg(proc.pid, sig)
         _, err = proc.communicate(timeout=60)
@@ -138,6 +149,48 @@ def _start_and_signal(path, run_dir, sig, after):
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=30)
     return proc.returncode, err.decode()
+
+
+def session_processes(session):
+    """Live (not zombie) processes of a session, from /proc: the run and its workers."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                stat = fh.read()
+        except OSError:  # ended meanwhile
+            continue
+        state, _ppid, _pgrp, sid = stat[stat.rindex(")") + 2 :].split()[:4]
+        if int(sid) == session and state != "Z":
+            found.append(int(entry))
+    return found
+
+
+def _signal_parent_only(path, run_dir, sig, after):
+    """Start the run, send ``sig`` to its main process alone (as ``kill PID`` does) once
+    ``after`` evaluations are stored, and wait up to 15 s for every process of the run to
+    end. Returns (returncode, stderr, processes still alive, workers seen)."""
+    proc = _start(path, run_dir)
+    try:
+        _wait_for_evaluations(proc, run_dir, after)
+        workers = [p for p in session_processes(proc.pid) if p != proc.pid]
+        assert proc.poll() is None, "the run ended before the signal"
+        os.kill(proc.pid, sig)
+        proc.wait(timeout=60)
+        deadline = time.monotonic() + 15
+        while session_processes(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = session_processes(proc.pid)
+        err = proc.stderr.read().decode() if not left else ""
+    finally:
+        with contextlib.suppress(ProcessLookupError):  # clean up whatever is left
+            os.killpg(proc.pid, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.wait(timeout=30)
+        proc.stderr.close()
+    return proc.returncode, err, left, workers
 
 
 def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path, reference, grouped_progress):
@@ -200,3 +253,38 @@ def test_execute_refuses_other_game_version(tmp_path):
     with pytest.raises(StoreError, match="game version QWOP-v0"):
         execute_run(run, workers=1, progress=False)
     assert (run / STORE_NAME).read_bytes() == before
+
+
+linux_only = pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
+
+
+@linux_only
+@pytest.mark.slow
+def test_workers_end_within_seconds_after_the_parent_is_killed(tmp_path, reference):
+    path, ref = reference
+    run = tmp_path / "orphaned"
+    code, _, left, workers = _signal_parent_only(path, run, signal.SIGKILL, after=200)
+    assert code == -signal.SIGKILL
+    assert len(workers) >= 2  # two workers (and multiprocessing's resource tracker)
+    assert left == [], f"processes left after kill -9 of the run: {left}"
+    outcome = execute_run(run, workers=2, progress=False)
+    assert outcome.done == outcome.total == 8
+    with Store.open(run) as s:
+        assert {**comparable(s.dump()), "memo": memo_rows(s)} == ref
+
+
+@linux_only
+@pytest.mark.slow
+def test_sigterm_stops_the_run_like_ctrl_c(tmp_path, reference):
+    path, ref = reference
+    run = tmp_path / "terminated"
+    code, err, left, _ = _signal_parent_only(path, run, signal.SIGTERM, after=200)
+    assert left == [], f"processes left after SIGTERM of the run: {left}"
+    assert code == 128 + signal.SIGTERM, err
+    assert "interrupted" in err and f"totter experiment resume {run}" in err
+    assert "Traceback" not in err
+    with Store.open(run) as s:
+        assert any(t.status != "done" for t in s.trials())
+    execute_run(run, workers=1, progress=False)
+    with Store.open(run) as s:
+        assert {**comparable(s.dump()), "memo": memo_rows(s)} == ref

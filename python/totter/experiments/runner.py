@@ -21,6 +21,8 @@ import math
 import multiprocessing
 import os
 import signal
+import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -438,18 +440,67 @@ def single_threaded_libraries() -> Any:
 
 _STOP_EVENT: Any = None
 _PARENT_PID: int | None = None
+_TERMINATED = False
+#: How often a worker checks that its parent is alive (where the OS cannot tell it).
+PARENT_WATCH_SECONDS = 0.5
+#: ``prctl`` option: the signal a process gets when its parent dies (Linux).
+_PR_SET_PDEATHSIG = 1
 
 
 def _worker_init(stop_event: Any, parent_pid: int) -> None:
-    """Pool initializer: ignore SIGINT (the parent handles Ctrl-C) and keep the stop event."""
+    """Pool initializer: the parent handles Ctrl-C and SIGTERM; die with the parent.
+
+    SIGINT is ignored (Ctrl-C reaches the whole process group; the parent tells the
+    workers through the stop event). SIGTERM stops this worker's trial at its next
+    batch, as the stop event does. If the parent dies, even by SIGKILL, the worker is
+    killed at once (Linux: ``prctl(PR_SET_PDEATHSIG)``) or within
+    :data:`PARENT_WATCH_SECONDS` (a thread watching the parent's pid): an idle worker
+    waits on the pool's pipe and would otherwise never notice.
+    """
     global _STOP_EVENT, _PARENT_PID
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_terminate)
     _STOP_EVENT = stop_event
     _PARENT_PID = parent_pid
+    _die_with_parent(parent_pid)
+
+
+def _on_terminate(signum: int, frame: Any) -> None:
+    """SIGTERM in a worker: stop the trial at its next batch (stored work is kept)."""
+    global _TERMINATED
+    _TERMINATED = True
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Make this process end when the process ``parent_pid`` (its parent) ends."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no prctl: the thread remains
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the death signal was set
+        os._exit(1)
+    threading.Thread(
+        target=_watch_parent, args=(parent_pid,), name="totter-parent-watch", daemon=True
+    ).start()
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """End this process once its parent is gone (it is then re-parented)."""
+    while os.getppid() == parent_pid:
+        time.sleep(PARENT_WATCH_SECONDS)
+    # Whatever the worker was doing is lost as by SIGKILL: the store keeps every
+    # committed batch, and a resume redoes the rest.
+    os._exit(1)
 
 
 def _stopped() -> bool:
-    """Whether to stop: the parent asked (Ctrl-C), or died (killed, even with SIGKILL)."""
+    """Whether to stop: asked by the parent or by SIGTERM, or the parent died."""
+    if _TERMINATED:
+        return True
     if _PARENT_PID is not None and os.getppid() != _PARENT_PID:
         return True
     return _STOP_EVENT is not None and _STOP_EVENT.is_set()
@@ -537,6 +588,7 @@ def execute_run(
     workers: int | None = None,
     progress: bool = True,
     console: Any = None,
+    check_integrity: bool = True,
 ) -> RunOutcome:
     """Run (or finish) every pending trial of a stored run.
 
@@ -545,6 +597,8 @@ def execute_run(
         workers: Worker processes (default: all usable CPUs). 1 runs in this process.
         progress: Show a Rich progress display (on stderr).
         console: A ``rich.console.Console`` to draw on (default: stderr).
+        check_integrity: Check every page of the store before starting (a read of the
+            whole file; skip it only when the caller just did).
 
     Returns:
         A :class:`RunOutcome`; ``interrupted`` is True after Ctrl-C (the run can be resumed).
@@ -553,7 +607,8 @@ def execute_run(
         StoreError: For a bad store, a game-version mismatch, or a run that another
             process is running.
     """
-    Store.open(run_dir).close()  # a clear error for a missing or bad store first
+    # A clear error for a missing or damaged store first, with the file left as it is.
+    Store.open(run_dir, check_integrity=check_integrity).close()
     with run_lock(run_dir):
         return _execute(Path(run_dir), workers=workers, progress=progress, console=console)
 
@@ -673,6 +728,8 @@ def _execute(
                             break
                         if fut.result()[1] == "done":
                             done += 1
+                        else:  # a worker was stopped (SIGTERM): resume finishes it
+                            interrupted = True
                     if error is not None:
                         stop_event.set()
                         for f in futures:
