@@ -14,11 +14,18 @@ from totter.browser.detect import ColourSignature
 
 
 def _fail(message: str) -> typer.Exit:
-    typer.echo(f"error: {message}", err=True)
-    return typer.Exit(2)
+    from totter.cli.errors import fail  # here: totter.cli imports this module
+
+    return fail(message)
 
 
-def _floats(text: str | None, n: int, name: str) -> tuple[float, ...] | None:
+#: Longest run played in a browser (real time): one game hour.
+MAX_BROWSER_UPDATES = 108_000
+#: Longest wait before the click, in seconds.
+MAX_SETTLE_SECONDS = 600.0
+
+
+def _floats(text: str | None, n: int, name: str, high: float = 1.0) -> tuple[float, ...] | None:
     if text is None:
         return None
     try:
@@ -27,7 +34,22 @@ def _floats(text: str | None, n: int, name: str) -> tuple[float, ...] | None:
         values = ()
     if len(values) != n:
         raise _fail(f"{name} takes {n} comma-separated numbers, got {text!r}")
+    if not all(0.0 <= v <= high for v in values):  # NaN fails too
+        raise _fail(f"{name} takes numbers in 0-{high:g}, got {text!r}")
     return values
+
+
+def _check_numbers(
+    max_updates: int | None, over_fraction: float | None, settle: float | None
+) -> None:
+    from totter.cli.errors import UserError, check_number
+
+    try:
+        check_number("--max-updates", max_updates, low=1, high=MAX_BROWSER_UPDATES)
+        check_number("--over-fraction", over_fraction, low=0, low_open=True, high=1)
+        check_number("--settle", settle, low=0, high=MAX_SETTLE_SECONDS)
+    except UserError as exc:
+        raise _fail(str(exc)) from None
 
 
 def play_in_browser(
@@ -88,6 +110,7 @@ def play_in_browser(
 
     if page not in ("totter", "other"):
         raise _fail("--page must be 'totter' or 'other'")
+    _check_numbers(max_updates, over_fraction, settle)
     try:
         from totter.fitness import get_fitness
 
@@ -138,7 +161,7 @@ def play_in_browser(
             if normal_reference is not None and not normal_reference.is_file():
                 raise _fail(f"--normal-reference {normal_reference} is not a file")
             sig = ColourSignature.from_reference(over_reference, normal=normal_reference)
-        if (rgb := _floats(over_colour, 3, "--over-colour")) is not None:
+        if (rgb := _floats(over_colour, 3, "--over-colour", high=255)) is not None:
             sig = replace(sig, colour=tuple(int(c) for c in rgb))
         if over_fraction is not None:
             sig = replace(sig, min_fraction=over_fraction)

@@ -7,12 +7,10 @@ no traceback. Machine-readable output (``--json``) is one JSON line at the end o
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -20,14 +18,24 @@ import typer
 from rich.console import Console
 
 from totter.browser.cli import play_in_browser
+from totter.cli.errors import (
+    OneLineErrorGroup,
+    StopSignal,
+    UserError,
+    check_number,
+    check_writable_dir,
+    check_writable_file,
+    err,
+    plain,
+    terminate_as_interrupt,
+)
+from totter.cli.errors import user_errors as _user_errors
 from totter.experiments.config import (
     ALGORITHM_NAMES,
     INIT_NAMES,
     REPRESENTATION_NAMES,
-    ConfigError,
     TrialConfig,
 )
-from totter.experiments.store import StoreError
 from totter.web.cli import serve
 
 
@@ -36,7 +44,6 @@ def _epilog(*lines: str) -> str:
     return f"[bold]Examples[/bold]\n\n{body}"
 
 
-err = Console(stderr=True, highlight=False, soft_wrap=True)
 out = Console(highlight=False)
 
 app = typer.Typer(
@@ -51,6 +58,7 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
     rich_markup_mode="rich",
+    cls=OneLineErrorGroup,
 )
 experiment_app = typer.Typer(
     help="Run, resume and list studies (named arms x trials from TOML).",
@@ -64,36 +72,6 @@ experiment_app = typer.Typer(
     rich_markup_mode="rich",
 )
 app.add_typer(experiment_app, name="experiment")
-
-
-class UserError(Exception):
-    """An error caused by the user's input; shown as one line."""
-
-
-@contextlib.contextmanager
-def _user_errors() -> Iterator[None]:
-    """Turn expected errors into one ``error:`` line and exit status 2."""
-    from totter.experiments.runner import ReplayMismatchError
-
-    try:
-        yield
-    except (UserError, ConfigError, StoreError, ReplayMismatchError, FileNotFoundError) as exc:
-        err.print(f"[red]error:[/red] {_one_line(exc)}")
-        raise typer.Exit(2) from None
-    except ValueError as exc:
-        err.print(f"[red]error:[/red] {_one_line(exc)}")
-        raise typer.Exit(2) from None
-    except OSError as exc:
-        name = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-        err.print(f"[red]error:[/red] {exc.strerror or exc}{name and ':' + name}")
-        raise typer.Exit(2) from None
-
-
-def _one_line(exc: BaseException) -> str:
-    text = str(exc) or type(exc).__name__
-    if isinstance(exc, FileNotFoundError) and exc.filename and exc.strerror:
-        text = f"{exc.strerror}: {exc.filename}"
-    return " ".join(text.split())
 
 
 def _print_json(obj: dict[str, Any]) -> None:
@@ -110,6 +88,17 @@ def _jsonable(x: Any) -> Any:
 
 def _finite(x: float) -> float | None:
     return float(x) if x is not None and math.isfinite(float(x)) else None
+
+
+#: Upper bounds of options (far above any real use: they catch slips, not choices).
+MAX_THREADS = 1024
+MAX_WORKERS = 1024
+MAX_POOL_SCALE = 1000.0
+MAX_REPLAY_SECONDS = 3600.0
+MAX_VIDEO_WIDTH = 3840
+MAX_BENCH_GAITS = 1_000_000
+#: Frames of a video are drawn in memory: refuse one that would need more than this.
+MAX_VIDEO_BYTES = 4 * 1024**3
 
 
 # =========================================================================== evolve
@@ -178,10 +167,8 @@ def evolve(
         if "population" in changes and "pool" not in changes and cfg.pool < changes["population"]:
             changes["pool"] = changes["population"]
         cfg = cfg.replace(**changes)
-        if threads is not None and threads < 1:
-            raise UserError("--threads must be at least 1")
-        if out_path.exists() and out_path.is_dir():
-            raise UserError(f"--out {out_path} is a directory")
+        check_number("--threads", threads, low=1, high=MAX_THREADS)
+        check_writable_file("--out", out_path)  # before the work, which it would lose
         counter = _Counter()
         log: list = []
         start = time.perf_counter()
@@ -217,8 +204,8 @@ def evolve(
         + (f" + {result.seed_evaluations} seeding" if result.seed_evaluations else "")
         + f" in {wall:.1f} s ({n_all / max(wall, 1e-9):,.0f}/s)"
     )
-    err.print(f"best gait ({cfg.representation}): {_genome_text(genome)}")
-    err.print(f"wrote {out_path}")
+    err.print(f"best gait ({cfg.representation}): {plain(_genome_text(genome))}")
+    err.print(f"wrote {plain(out_path)}")
     if json_out:
         _print_json(
             {
@@ -267,6 +254,7 @@ def _with_progress(fn: Any, counter: Any, total: int) -> Any:
         TextColumn("{task.fields[info]}"),
         console=err,
         transient=True,
+        disable=not err.is_terminal,  # a bar drawn off a terminal only leaves a blank line
     )
     task = prog.add_task("run", total=total, info="")
     start = time.perf_counter()
@@ -285,12 +273,13 @@ def _with_progress(fn: Any, counter: Any, total: int) -> Any:
             )
         return False
 
+    caught = StopSignal()
     try:
-        with prog:
+        with prog, terminate_as_interrupt() as caught:
             return fn(stop)
     except (KeyboardInterrupt, TrialInterruptedError):
         err.print("[yellow]interrupted[/yellow]")
-        raise typer.Exit(130) from None
+        raise typer.Exit(caught.exit_code) from None
 
 
 # =========================================================================== experiment
@@ -356,10 +345,16 @@ def experiment_run(
     from totter.experiments.runner import create_run
 
     with _user_errors():
+        check_number("--pool-scale", pool_scale, low=0, low_open=True, high=MAX_POOL_SCALE)
+        check_number("--workers", workers, low=1, high=MAX_WORKERS)
+        keys = None
+        if experiments is not None:
+            keys = [k.strip() for k in experiments.split(",") if k.strip()]
+            if not keys:
+                raise UserError(
+                    f"--experiments {experiments!r} names no experiment (give keys, e.g. 1,3)"
+                )
         st = load_study(study)
-        keys = [k.strip() for k in experiments.split(",") if k.strip()] if experiments else None
-        if pool_scale is not None and pool_scale <= 0:
-            raise UserError("--pool-scale must be positive")
         st = st.with_overrides(
             trials=trials,
             evaluations=evaluations,
@@ -367,32 +362,42 @@ def experiment_run(
             seed=seed,
             experiments=keys,
         )
-        if workers is not None and workers < 1:
-            raise UserError("--workers must be at least 1")
         if scheduler is not None and scheduler != "local":
             from totter.distributed import check_address
 
             scheduler = check_address(scheduler)  # a bad address fails before the run exists
         if run_dir is None:
             run_dir = Path("runs") / f"{st.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+        check_writable_dir("--dir", run_dir)
         create_run(st, run_dir)
         n_trials = len(st.trial_configs())
         err.print(
-            f"study [bold]{st.name}[/bold]: {len(st.experiments)} experiments, "
+            f"study [bold]{plain(st.name)}[/bold]: {len(st.experiments)} experiments, "
             f"{len(st.used_arms())} distinct arms x {st.trials} trials = {n_trials} trials "
-            f"-> {run_dir}"
+            f"-> {plain(run_dir)}"
         )
     _execute(run_dir, workers, progress, json_out, scheduler)
 
 
 def _execute(
-    run_dir: Path, workers: int | None, progress: bool, json_out: bool, scheduler: str | None
+    run_dir: Path,
+    workers: int | None,
+    progress: bool,
+    json_out: bool,
+    scheduler: str | None,
+    checked: bool = False,
 ) -> None:
     from totter.experiments.runner import execute_run
 
-    with _user_errors():
+    with _user_errors(), terminate_as_interrupt() as caught:
         if scheduler is None:
-            outcome = execute_run(run_dir, workers=workers, progress=progress, console=err)
+            outcome = execute_run(
+                run_dir,
+                workers=workers,
+                progress=progress,
+                console=err,
+                check_integrity=not checked,
+            )
         else:
             from totter.distributed import DaskNotInstalledError
             from totter.experiments.dask_runner import DaskRunError, execute_run_dask
@@ -407,12 +412,13 @@ def _execute(
     if outcome.interrupted:
         err.print(
             f"[yellow]interrupted[/yellow]: {outcome.done}/{outcome.total} trials done; "
-            f"finish with: totter experiment resume {run_dir}"
+            f"finish with: totter experiment resume {plain(run_dir)}"
         )
     else:
         err.print(
             f"done: {outcome.done}/{outcome.total} trials, {outcome.evaluations} evaluations "
-            f"in {outcome.wall_seconds:.1f} s ({rate:,.0f}/s); report: totter report {run_dir}"
+            f"in {outcome.wall_seconds:.1f} s ({rate:,.0f}/s); report: totter report "
+            f"{plain(run_dir)}"
         )
     if json_out:
         _print_json(
@@ -427,7 +433,7 @@ def _execute(
             }
         )
     if outcome.interrupted:
-        raise typer.Exit(130)
+        raise typer.Exit(caught.exit_code)
 
 
 @experiment_app.command(
@@ -454,13 +460,14 @@ def experiment_resume(
         from totter.experiments.store import Store
         from totter.game import GAME_VERSION
 
-        with Store.open(run_dir, game_version=GAME_VERSION) as store:
+        check_number("--workers", workers, low=1, high=MAX_WORKERS)
+        with Store.open(run_dir, game_version=GAME_VERSION, check_integrity=True) as store:
             trials = store.trials()
         left = sum(1 for t in trials if t.status != "done")
-        err.print(f"{run_dir}: {len(trials) - left}/{len(trials)} trials done, {left} to finish")
-        if workers is not None and workers < 1:
-            raise UserError("--workers must be at least 1")
-    _execute(run_dir, workers, progress, json_out, scheduler)
+        err.print(
+            f"{plain(run_dir)}: {len(trials) - left}/{len(trials)} trials done, {left} to finish"
+        )
+    _execute(run_dir, workers, progress, json_out, scheduler, checked=True)
 
 
 @experiment_app.command(
@@ -483,21 +490,22 @@ def experiment_list(
             for name in preset_names():
                 st = load_study(name)
                 table.add_row(
-                    name,
+                    plain(name),
                     str(len(st.experiments)),
                     str(len(st.used_arms())),
                     str(st.trials),
-                    st.title,
+                    plain(st.title),
                 )
             out.print(table)
             return
         st = load_study(study)
         defaults = TrialConfig()
         out.print(
-            f"[bold]{st.name}[/bold]: {st.title} ({st.trials} trials per arm, seed {st.seed})"
+            f"[bold]{plain(st.name)}[/bold]: {plain(st.title)} "
+            f"({st.trials} trials per arm, seed {st.seed})"
         )
         for exp in st.experiments:
-            table = Table(title=f"Experiment {exp.key}: {exp.title} {exp.note}".strip())
+            table = Table(title=plain(f"Experiment {exp.key}: {exp.title} {exp.note}".strip()))
             table.add_column("label")
             table.add_column("arm")
             table.add_column("settings (beyond the defaults)")
@@ -508,7 +516,8 @@ def experiment_list(
                     for k, v in cfg.to_dict().items()
                     if k != "seed" and getattr(defaults, k) != v
                 }
-                table.add_row(label, arm, ", ".join(f"{k}={v}" for k, v in diff.items()) or "-")
+                settings = ", ".join(f"{k}={v}" for k, v in diff.items()) or "-"
+                table.add_row(plain(label), plain(arm), plain(settings))
             out.print(table)
 
 
@@ -541,12 +550,16 @@ def report(
     from totter.experiments.report import write_report
 
     with _user_errors():
+        if out_dir is not None:
+            check_writable_dir("--out", out_dir)
         rep, where = write_report(run_dir, out_dir)
     if json_out:
         _print_json(rep.table_json())
         return
     sys.stdout.write((where / "report.md").read_text(encoding="utf-8"))
-    err.print(f"wrote {where}/report.md, tables.csv, report.json and experiment-*.png/.svg/.csv")
+    err.print(
+        f"wrote {plain(where)}/report.md, tables.csv, report.json and experiment-*.png/.svg/.csv"
+    )
 
 
 # =========================================================================== replay
@@ -561,9 +574,12 @@ def report(
 )
 def replay(
     gait: Annotated[Path, typer.Argument(help="A gait file written by totter.")],
-    gif: Annotated[Path | None, typer.Option(help="Write the run as an animated GIF.")] = None,
+    gif: Annotated[
+        Path | None, typer.Option(help="Write the run as an animated GIF (whatever the suffix).")
+    ] = None,
     mp4: Annotated[
-        Path | None, typer.Option(help="Write the run as an MP4 (needs imageio-ffmpeg).")
+        Path | None,
+        typer.Option(help="Write the run as an MP4, whatever the suffix (needs imageio-ffmpeg)."),
     ] = None,
     seconds: Annotated[float, typer.Option(help="Time limit in game seconds.")] = 45.0,
     stride: Annotated[int, typer.Option(help="Draw every STRIDE-th update.")] = 2,
@@ -583,15 +599,22 @@ def replay(
         from totter.gaits import load_gait
         from totter.game import GAME_VERSION, UPDATES_PER_SECOND, rollout
 
-        if seconds <= 0:
-            raise UserError("--seconds must be positive")
-        if stride < 1:
-            raise UserError("--stride must be at least 1")
-        if width < 64:
-            raise UserError("--width must be at least 64")
-        for target in (gif, mp4):
-            if target is not None and target.is_dir():
-                raise UserError(f"{target} is a directory")
+        check_number("--seconds", seconds, low=0, low_open=True, high=MAX_REPLAY_SECONDS)
+        max_updates = max(1, round(seconds * UPDATES_PER_SECOND))
+        check_number("--stride", stride, low=1, high=max(max_updates, 1))
+        check_number("--width", width, low=64, high=MAX_VIDEO_WIDTH)
+        for option, target in (("--gif", gif), ("--mp4", mp4)):
+            if target is not None:
+                check_writable_file(option, target)
+        if gif is not None or mp4 is not None:
+            frames = max_updates // stride + 2
+            need = frames * width * (width * 5 // 8) * 3 * (2 if mp4 is not None else 1)
+            if need > MAX_VIDEO_BYTES:
+                raise UserError(
+                    f"the video would need about {need / 1024**3:.0f} GiB of memory "
+                    f"({frames} frames of {width} px): raise --stride or lower --seconds "
+                    "or --width"
+                )
         if mp4 is not None:
             try:
                 import imageio_ffmpeg  # noqa: F401
@@ -603,10 +626,9 @@ def replay(
         gf = load_gait(gait)
         if gf.game_version and gf.game_version != GAME_VERSION:
             err.print(
-                f"[yellow]warning:[/yellow] {gait} was written for {gf.game_version}; "
-                f"this engine is {GAME_VERSION}"
+                f"[yellow]warning:[/yellow] {plain(gait)} was written for "
+                f"{plain(gf.game_version)}; this engine is {GAME_VERSION}"
             )
-        max_updates = round(seconds * UPDATES_PER_SECOND)
         want_video = gif is not None or mp4 is not None
         res = rollout(
             [gf.schedule.for_rollout(max_updates)], max_updates, loop=True, trace=want_video
@@ -630,12 +652,12 @@ def replay(
             fps = UPDATES_PER_SECOND / stride
             if gif is not None:
                 save_gif(frames, gif, fps=fps)
-                err.print(f"wrote {gif} ({len(frames)} frames)")
+                err.print(f"wrote {plain(gif)} ({len(frames)} frames, GIF)")
             if mp4 is not None:
                 save_mp4(frames, mp4, fps=fps)
-                err.print(f"wrote {mp4} ({len(frames)} frames)")
+                err.print(f"wrote {plain(mp4)} ({len(frames)} frames, MP4)")
     err.print(
-        f"{gait}: {status} after {updates} updates ({game_seconds:.2f} game s), "
+        f"{plain(gait)}: {status} after {updates} updates ({game_seconds:.2f} game s), "
         f"{distance:.1f} m, fitness {fit:.2f}"
     )
     if json_out:
@@ -670,9 +692,12 @@ def bench(
     and on all threads; the GA runs a steady-state Bitmask trial (random initialisation,
     one engine thread) through the experiments layer. The ratio shows the GA's overhead.
     """
+    from totter.experiments.config import MAX_EVALUATIONS, MAX_SEED
+
     with _user_errors():
-        if gaits < 1 or evaluations < 2:
-            raise UserError("--gaits must be at least 1 and --evaluations at least 2")
+        check_number("--gaits", gaits, low=1, high=MAX_BENCH_GAITS)
+        check_number("--evaluations", evaluations, low=2, high=MAX_EVALUATIONS)
+        check_number("--seed", seed, low=0, high=MAX_SEED)
         figures = run_bench(gaits, evaluations, seed)
     for line in figures["lines"]:
         out.print(line)

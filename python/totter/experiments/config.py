@@ -59,8 +59,28 @@ INIT_NAMES = ("random", "seeded")
 FITNESS_NAMES = ("paper", "distance", "finish-time")
 
 
+#: Upper bounds of the numbers of a trial or study: far above any real use, they turn a
+#: slip of the keyboard (``pool = 5e8``) into an error instead of a run that never ends.
+MAX_POPULATION = 100_000
+MAX_POOL = 10_000_000
+MAX_EVALUATIONS = 100_000_000
+MAX_GAME_SECONDS = 3600.0
+MAX_TRIALS = 100_000
+#: Seeds are stored as SQLite integers (signed 64-bit).
+MAX_SEED = 2**63 - 1
+
+
 class ConfigError(ValueError):
-    """A configuration problem, with a message fit to show a user as one line."""
+    """A configuration problem, with a message fit to show a user as one line.
+
+    Args:
+        message: The message.
+        key: The parameter at fault, when one is (lets a TOML error point at its line).
+    """
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
 
 
 @dataclass(frozen=True)
@@ -117,36 +137,45 @@ class TrialConfig:
         _choice("algorithm", self.algorithm, ALGORITHM_NAMES)
         _choice("init", self.init, INIT_NAMES)
         _choice("fitness", self.fitness, FITNESS_NAMES)
-        _int_at_least("population", self.population, 2)
-        _int_at_least("pool", self.pool, 1)
-        _int_at_least("evaluations", self.evaluations, 1)
-        _int_at_least("seed", self.seed, 0)
+        _int_at_least("population", self.population, 2, MAX_POPULATION)
+        _int_at_least("pool", self.pool, 1, MAX_POOL)
+        _int_at_least("evaluations", self.evaluations, 1, MAX_EVALUATIONS)
+        _int_at_least("seed", self.seed, 0, MAX_SEED)
         if self.tournament_size is not None:
-            _int_at_least("tournament_size", self.tournament_size, 1)
+            _int_at_least("tournament_size", self.tournament_size, 1, MAX_POPULATION)
         for name in ("crossover_probability", "mutation_probability"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"{name} must be a number in [0, 1], got {value!r}")
+                raise ConfigError(f"{name} must be a number in [0, 1], got {value!r}", name)
             if not 0.0 <= float(value) <= 1.0:
-                raise ConfigError(f"{name} must be in [0, 1], got {value}")
+                raise ConfigError(f"{name} must be in [0, 1], got {value}", name)
         for name in ("seeding_seconds", "time_limit_seconds"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 0:
-                raise ConfigError(f"{name} must be a positive number of game seconds")
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not 0 < value <= MAX_GAME_SECONDS
+            ):
+                raise ConfigError(
+                    f"{name} must be a number of game seconds in (0, {MAX_GAME_SECONDS:g}], "
+                    f"got {value!r}",
+                    name,
+                )
         for name in ("seeding_counts", "dynamic_mutation", "dynamic_replacement"):
             if not isinstance(getattr(self, name), bool):
-                raise ConfigError(f"{name} must be true or false")
+                raise ConfigError(f"{name} must be true or false", name)
         if not isinstance(self.options, dict):
-            raise ConfigError("options must be a table")
+            raise ConfigError("options must be a table", "options")
         from totter.experiments.gaadapter import ga_config, ga_option_names
 
         valid = ga_option_names()
         for key in self.options:
             if key not in valid:
-                raise ConfigError(f"unknown option {key!r} (valid: {', '.join(valid)})")
+                raise ConfigError(f"unknown option {key!r} (valid: {', '.join(valid)})", "options")
         if self.init == "seeded" and self.pool < self.population:
             raise ConfigError(
-                f"pool (M = {self.pool}) must be at least the population (N = {self.population})"
+                f"pool (M = {self.pool}) must be at least the population (N = {self.population})",
+                "pool",
             )
         try:
             ga_config(self)
@@ -191,15 +220,17 @@ TRIAL_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialCo
 
 
 def _choice(name: str, value: object, valid: tuple[str, ...]) -> None:
-    if value not in valid:
-        raise ConfigError(f"unknown {name} {value!r} (valid: {', '.join(valid)})")
+    if not isinstance(value, str) or value not in valid:
+        raise ConfigError(f"unknown {name} {value!r} (valid: {', '.join(valid)})", name)
 
 
-def _int_at_least(name: str, value: object, low: int) -> None:
+def _int_at_least(name: str, value: object, low: int, high: int) -> None:
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"{name} must be an integer, got {value!r}")
+        raise ConfigError(f"{name} must be an integer, got {value!r}", name)
     if value < low:
-        raise ConfigError(f"{name} must be at least {low}, got {value}")
+        raise ConfigError(f"{name} must be at least {low}, got {value}", name)
+    if value > high:
+        raise ConfigError(f"{name} must be at most {high}, got {value}", name)
 
 
 def trial_seed(study_seed: int, trial_index: int) -> int:
@@ -309,9 +340,9 @@ class Study:
                 except ConfigError as exc:
                     raise ConfigError(f"arm {name!r}: {exc}") from None
         if trials is not None:
-            _int_at_least("trials", trials, 1)
+            _int_at_least("trials", trials, 1, MAX_TRIALS)
         if seed is not None:
-            _int_at_least("seed", seed, 0)
+            _int_at_least("seed", seed, 0, MAX_SEED)
         return dataclasses.replace(
             self,
             trials=self.trials if trials is None else trials,
@@ -486,7 +517,15 @@ def parse_study(text: str, source: str = "<toml>") -> Study:
         try:
             arms[name] = TrialConfig(**merged)
         except (ConfigError, TypeError) as exc:
-            raise loc.error(("arms", name), f"arm {name!r}: {exc}") from None
+            # Point at the value's own line: in the arm, else in [defaults].
+            key = getattr(exc, "key", None)
+            if key is not None and key in table:
+                where: tuple[str, ...] = ("arms", name, key)
+            elif key is not None and key in defaults:
+                where = ("defaults", key)
+            else:
+                where = ("arms", name)
+            raise loc.error(where, f"arm {name!r}: {exc}") from None
     experiments = []
     for key, table in data.get("experiments", {}).items():
         path = ("experiments", key)
@@ -524,10 +563,10 @@ def parse_study(text: str, source: str = "<toml>") -> Study:
     trials = study.get("trials", 5)
     seed = study.get("seed", 1)
     try:
-        _int_at_least("trials", trials, 1)
-        _int_at_least("seed", seed, 0)
+        _int_at_least("trials", trials, 1, MAX_TRIALS)
+        _int_at_least("seed", seed, 0, MAX_SEED)
     except ConfigError as exc:
-        raise loc.error(("study",), str(exc)) from None
+        raise loc.error(("study", exc.key or ""), str(exc)) from None
     name = str(study.get("name", Path(source).stem))
     return Study(
         name=name,
@@ -597,4 +636,4 @@ def load_trial_config(path: str | Path) -> TrialConfig:
     try:
         return TrialConfig(**data)
     except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+        raise loc.error((*prefix, exc.key) if exc.key in data else prefix, str(exc)) from None

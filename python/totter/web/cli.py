@@ -15,8 +15,9 @@ DEFAULT_PORT = 8000
 
 
 def _fail(message: str) -> typer.Exit:
-    typer.echo(f"error: {message}", err=True)
-    return typer.Exit(2)
+    from totter.cli.errors import fail  # here: totter.cli imports this module
+
+    return fail(message)
 
 
 def serve(
@@ -39,23 +40,34 @@ def serve(
     """
     if gaits is not None and not gaits.is_dir():
         raise _fail(f"--gaits {gaits} is not a folder")
-    if store is not None and not store.exists():
-        raise _fail(f"--store {store} does not exist")
+    if store is not None:
+        from totter.experiments.store import Store, StoreError
+
+        if not store.exists():
+            raise _fail(f"--store {store} does not exist")
+        try:
+            Store.open(store).close()
+        except StoreError as exc:
+            raise _fail(f"--store: {exc}") from None
+    try:
+        from totter.web.server import listen
+        from totter.web.server import serve as run
+    except ImportError as exc:
+        raise _fail(
+            f"totter serve needs the web extra ({exc.name} is missing): pip install 'totter[web]'"
+        ) from None
+    try:
+        sock = listen(host, port)  # here, so that a port in use is one clear line
+    except OSError as exc:
+        raise _fail(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from None
     try:
         loopback = ipaddress.ip_address(host).is_loopback
     except ValueError:
         loopback = host == "localhost"
     if not loopback:
         typer.echo(f"warning: serving on {host}: other machines can reach this server", err=True)
-    try:
-        from totter.web.server import serve as run
-    except ImportError as exc:
-        raise _fail(
-            f"totter serve needs the web extra ({exc.name} is missing): pip install 'totter[web]'"
-        ) from None
-
     typer.echo(f"Totter: http://{host}:{port}/  (Ctrl-C to stop)")
-    run(host=host, port=port, store=store, gaits=gaits)
+    run(host=host, port=port, store=store, gaits=gaits, sock=sock)
 
 
 def main() -> None:  # pragma: no cover - for python -m totter.web.cli

@@ -34,12 +34,30 @@ def make_config(app: Starlette, host: str, port: int, log_level: str = "warning"
     )
 
 
+def listen(host: str, port: int) -> socket.socket:
+    """A TCP socket bound to ``host``:``port`` (0: a free port), ready for uvicorn.
+
+    Raises:
+        OSError: If the address cannot be bound (a port in use, an unknown host, ...).
+    """
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((host, port))
+    except OSError:
+        sock.close()
+        raise
+    return sock
+
+
 def serve(
     host: str = DEFAULT_HOST,
     port: int = DEFAULT_PORT,
     store: Path | None = None,
     gaits: Path | None = None,
     log_level: str = "info",
+    sock: socket.socket | None = None,
 ) -> None:
     """Serve the app in the foreground until interrupted.
 
@@ -49,9 +67,17 @@ def serve(
         store: Experiment run directory to list best gaits from.
         gaits: Folder of gait JSON files.
         log_level: uvicorn's log level.
+        sock: A socket already bound by :func:`listen` (default: bind one here).
+
+    Raises:
+        OSError: If the address cannot be bound.
     """
     app = create_app(store=store, gaits=gaits, host=host)
-    uvicorn.Server(make_config(app, host, port, log_level)).run()
+    sock = sock if sock is not None else listen(host, port)
+    try:
+        uvicorn.Server(make_config(app, host, port, log_level)).run(sockets=[sock])
+    finally:
+        sock.close()
 
 
 class ServerThread:
@@ -77,9 +103,7 @@ class ServerThread:
         gaits: Path | None = None,
     ) -> None:
         self.app = create_app(store=store, gaits=gaits, host=host)
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        self._sock.bind((host, port))
+        self._sock = listen(host, port)
         self.host, self.port = self._sock.getsockname()[:2]
         config = make_config(self.app, self.host, self.port)
         self._server = uvicorn.Server(config)

@@ -1,0 +1,260 @@
+"""The one rule for errors of every ``totter`` command: one ``error: ...`` line, exit 2.
+
+User text (paths, names, values, messages that quote them) is escaped before it reaches a
+Rich console, so brackets in it are shown as typed and never taken for markup. The
+command group :class:`OneLineErrorGroup` applies the rule to Typer's own usage errors too
+(a bad option value, a missing argument), and :func:`user_errors` to the errors commands
+raise. :func:`check_number` is the range check every numeric option goes through, and
+:func:`terminate_as_interrupt` makes SIGTERM stop a command as Ctrl-C does.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import math
+import signal
+import sqlite3
+import sys
+import threading
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from typer.core import TyperGroup
+
+#: Exit status of a user error (as Click's usage errors).
+USER_ERROR_EXIT = 2
+
+err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+class UserError(Exception):
+    """An error caused by the user's input; shown as one line."""
+
+
+def plain(value: object) -> str:
+    """``value`` as text that a Rich console prints as it is (markup escaped)."""
+    return escape(str(value))
+
+
+def one_line(exc: BaseException | str) -> str:
+    """The text of an error on one line (whitespace runs, newlines included, become one space)."""
+    if isinstance(exc, str):
+        text = exc
+    else:
+        text = str(exc) or type(exc).__name__
+        if isinstance(exc, OSError) and exc.strerror:
+            name = f": {exc.filename}" if exc.filename else ""
+            text = f"{exc.strerror}{name}"
+    return " ".join(text.split())
+
+
+def print_error(message: BaseException | str) -> None:
+    """Print ``error: MESSAGE`` as one line on stderr, the message shown as typed."""
+    err.print(f"[red]error:[/red] {plain(one_line(message))}")
+
+
+def fail(message: BaseException | str) -> typer.Exit:
+    """Print the error line and return the ``typer.Exit`` (status 2) to raise."""
+    print_error(message)
+    return typer.Exit(USER_ERROR_EXIT)
+
+
+def _expected_errors() -> tuple[type[BaseException], ...]:
+    """The error types that mean bad input or a bad file, never a bug of ours."""
+    from totter.experiments.config import ConfigError
+    from totter.experiments.runner import ReplayMismatchError
+    from totter.experiments.store import StoreError
+
+    return (UserError, ConfigError, StoreError, ReplayMismatchError, ValueError, OSError)
+
+
+@contextlib.contextmanager
+def user_errors() -> Iterator[None]:
+    """Turn expected errors into one ``error:`` line and exit status 2.
+
+    A damaged SQLite file met anywhere in the command (``sqlite3.DatabaseError``) is one
+    of them: the store is left as it is.
+    """
+    try:
+        yield
+    except sqlite3.DatabaseError as exc:
+        raise fail(
+            f"the run's store is damaged or unreadable ({one_line(exc)}); it was left as it is"
+        ) from None
+    except _expected_errors() as exc:
+        raise fail(exc) from None
+
+
+def check_number(
+    option: str,
+    value: float | None,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+) -> None:
+    """Check a numeric option: finite and within [low, high] (``low_open``: above low).
+
+    ``None`` (an option not given) passes.
+
+    Raises:
+        UserError: Naming the option, the range and the value.
+    """
+    if value is None:
+        return
+    integer = isinstance(value, int)
+    kind = "an integer" if integer else "a finite number"
+    lo = "(" if low_open else "["
+    what = (
+        f"{option} must be {kind} in {lo}{_number(low, '-inf')}, {_number(high, 'inf')}], "
+        f"got {_number(value, '')}"
+    )
+    if not integer and not math.isfinite(value):
+        raise UserError(what)
+    if low is not None and (value <= low if low_open else value < low):
+        raise UserError(what)
+    if high is not None and value > high:
+        raise UserError(what)
+
+
+def _number(x: float | None, none: str) -> str:
+    """A bound or value as a user typed it (integers in full, floats short)."""
+    if x is None:
+        return none
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+def check_writable_file(option: str, path: Path) -> None:
+    """Check, before any work, that ``path`` can be written as a file.
+
+    A file is created and removed beside it to be sure (permissions alone do not say,
+    e.g. for root or on a read-only mount).
+
+    Raises:
+        UserError: If it is a folder, its folder is missing or not a folder, or a file
+            cannot be created there.
+    """
+    import tempfile
+
+    if path.is_dir():
+        raise UserError(f"{option} {path} is a folder, not a file")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.exists():
+        raise UserError(f"{option} {path}: folder {parent} does not exist")
+    if not parent.is_dir():
+        raise UserError(f"{option} {path}: {parent} is not a folder")
+    try:
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=f".{path.name}.", suffix=".probe"):
+            pass
+    except OSError as exc:
+        raise UserError(
+            f"{option} {path}: cannot write in {parent} ({exc.strerror or exc})"
+        ) from None
+
+
+def check_writable_dir(option: str, path: Path) -> None:
+    """Check, before any work, that ``path`` is (or can be made as) a writable folder.
+
+    A file is created and removed in it, or in its nearest existing parent.
+
+    Raises:
+        UserError: If it is a file, or neither it nor its nearest existing parent is a
+            folder where a file can be created.
+    """
+    import tempfile
+
+    here = path
+    while not here.exists() and here.parent != here:
+        here = here.parent
+    if not here.is_dir():
+        raise UserError(f"{option} {path}: {here} is not a folder")
+    try:
+        with tempfile.NamedTemporaryFile(dir=here, prefix=".totter.", suffix=".probe"):
+            pass
+    except OSError as exc:
+        raise UserError(
+            f"{option} {path}: cannot write in {here} ({exc.strerror or exc})"
+        ) from None
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread by SIGTERM within :func:`terminate_as_interrupt`."""
+
+
+@dataclass
+class StopSignal:
+    """What stopped a command within :func:`terminate_as_interrupt`."""
+
+    terminated: bool = False
+
+    @property
+    def exit_code(self) -> int:
+        """The status of a stopped command: 143 after SIGTERM, 130 after Ctrl-C."""
+        return 128 + (signal.SIGTERM if self.terminated else signal.SIGINT)
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt() -> Iterator[StopSignal]:
+    """Within the block, SIGTERM stops the command as Ctrl-C does.
+
+    The handler raises :class:`Terminated`, a ``KeyboardInterrupt``, so what Ctrl-C
+    already does happens: a run finishes the evaluations in flight, stores them and says
+    how to resume. Only the main thread can set signal handlers; elsewhere this does
+    nothing.
+    """
+    caught = StopSignal()
+    if threading.current_thread() is not threading.main_thread():
+        yield caught
+        return
+
+    def on_term(signum: int, frame: Any) -> None:
+        caught.terminated = True
+        raise Terminated
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield caught
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+class OneLineErrorGroup(TyperGroup):
+    """A Typer group whose usage errors (bad option values, ...) are one ``error:`` line.
+
+    Typer would draw a panel of several lines; here they follow the rule of every other
+    error: one line naming the problem (and the command's ``--help``), exit status 2.
+    """
+
+    def main(
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        """Run the command; format Click's errors as one line when standalone."""
+        # Typer's own copy of Click, or Click itself in older Typers.
+        click_errors = importlib.import_module(typer.BadParameter.__module__)
+        no_args = getattr(click_errors, "NoArgsIsHelpError", ())
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        try:
+            code = super().main(args, prog_name, complete_var, False, **extra)
+        except no_args as exc:  # the help was printed
+            sys.exit(exc.exit_code)
+        except click_errors.ClickException as exc:
+            ctx = getattr(exc, "ctx", None)
+            hint = f" (see: {ctx.command_path} --help)" if ctx is not None else ""
+            print_error(f"{exc.format_message().rstrip('.')}{hint}")
+            sys.exit(exc.exit_code)
+        except typer.Abort:
+            print_error("aborted")
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) else 0)
