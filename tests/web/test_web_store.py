@@ -92,8 +92,11 @@ def test_trial_replay_matches_a_direct_rollout(store_server):
     assert replay["stored"]["fitness"] == 1.1
 
 
-def test_missing_trial_and_bad_store(store_server, tmp_path):
-    assert get(store_server.url + "/api/replay?id=trial:999")[0] == 404
+def test_missing_trial_and_bad_store(store_server, run_dir, tmp_path):
+    status, body = get(store_server.url + "/api/replay?id=trial:999")
+    assert status == 404 and body["error"] == "no trial 999 in the store"
+    # The page is never told where the store is on the server's disk.
+    assert str(run_dir) not in body["error"] and run_dir.name not in body["error"]
     from totter.web.store import StoreUnavailableError, list_best_gaits
 
     with pytest.raises(StoreUnavailableError):
@@ -101,3 +104,15 @@ def test_missing_trial_and_bad_store(store_server, tmp_path):
     (tmp_path / "results.sqlite").write_text("not a database")
     with pytest.raises(StoreUnavailableError):
         list_best_gaits(tmp_path)
+
+
+def test_store_errors_name_no_server_path(tmp_path):
+    from totter.web.store import StoreUnavailableError, list_best_gaits
+
+    run = tmp_path / "a-run"
+    run.mkdir()
+    (run / "results.sqlite").write_text("not a database")
+    with pytest.raises(StoreUnavailableError) as info:
+        list_best_gaits(run)
+    assert "not a readable Totter store" in str(info.value)
+    assert str(tmp_path) not in str(info.value)

@@ -203,14 +203,18 @@ def test_many_connections_and_abrupt_disconnects(server, stack):
     assert not server.app.state.sessions
 
 
-def test_cross_origin_pages_cannot_open_sessions(server, stack):
-    from websockets.exceptions import InvalidStatus
-
-    with pytest.raises((InvalidStatus, ConnectionClosed)):
-        ws = stack.enter_context(
-            connect(ws_url(server), origin="http://evil.example", open_timeout=10)
-        )
+def refusal(ws) -> tuple[int, str]:
+    """The close code and reason of a connection the server refuses (docs/web.md)."""
+    with pytest.raises(ConnectionClosed) as info:
         ws.recv(timeout=5)
+    assert info.value.rcvd is not None, "closed without a close frame"
+    return info.value.rcvd.code, info.value.rcvd.reason
+
+
+def test_cross_origin_pages_cannot_open_sessions(server, stack):
+    ws = stack.enter_context(connect(ws_url(server), origin="http://evil.example", open_timeout=10))
+    assert refusal(ws) == (1008, "cross-origin connections are refused")
+    assert not server.app.state.sessions
     ws = stack.enter_context(
         connect(ws_url(server), origin=f"http://{server.host}:{server.port}", open_timeout=10)
     )
@@ -218,8 +222,6 @@ def test_cross_origin_pages_cannot_open_sessions(server, stack):
 
 
 def test_sessions_beyond_the_limit_are_refused(monkeypatch, stack):
-    from websockets.exceptions import InvalidStatus
-
     import totter.web.app as web_app
     from totter.web.server import ServerThread
 
@@ -227,7 +229,8 @@ def test_sessions_beyond_the_limit_are_refused(monkeypatch, stack):
     srv = stack.enter_context(ServerThread())
     for _ in range(3):
         open_session(srv, stack)
-    with pytest.raises((InvalidStatus, ConnectionClosed)):
-        extra = stack.enter_context(connect(ws_url(srv), open_timeout=10))
-        extra.recv(timeout=5)
+    extra = stack.enter_context(connect(ws_url(srv), open_timeout=10))
+    code, reason = refusal(extra)
+    assert code == 1013 and "too many sessions" in reason
+    assert len(srv.app.state.sessions) == 3
     check_alive(srv)

@@ -184,12 +184,15 @@ async def ws_play(ws: WebSocket) -> None:
     """One play session per connection."""
     state = ws.app.state
     origin = ws.headers.get("origin")
+    # A refusal accepts, then closes with its code (1008 policy, 1013 try again later):
+    # closing before the handshake would be an HTTP 403 that says neither. Nothing is
+    # sent before the close, so a refused page learns nothing else.
     if origin is not None and urlsplit(origin).netloc != ws.headers.get("host"):
         # Another site's page in the user's browser must not drive sessions here.
-        await ws.close(code=1008, reason="cross-origin connections are refused")
+        await _refuse(ws, 1008, "cross-origin connections are refused")
         return
     if len(state.sessions) >= MAX_SESSIONS:
-        await ws.close(code=1013, reason="too many sessions")
+        await _refuse(ws, 1013, "too many sessions: try again later")
         return
     await ws.accept()
     session = PlaySession()
@@ -228,6 +231,13 @@ async def ws_play(ws: WebSocket) -> None:
     finally:
         state.sessions.pop(session.id, None)
         state.closed_sessions.append(session)
+
+
+async def _refuse(ws: WebSocket, code: int, reason: str) -> None:
+    """Accept the connection only to close it at once with ``code`` and ``reason``."""
+    with contextlib.suppress(WebSocketDisconnect, RuntimeError, OSError):  # client gone
+        await ws.accept()
+        await ws.close(code=code, reason=reason)
 
 
 def _allowed_hosts(host: str) -> list[str]:

@@ -37,7 +37,16 @@ def _open(run_dir: Path) -> Any:
     try:
         return Store.open(run_dir)
     except (StoreError, OSError) as exc:
-        raise StoreUnavailableError(str(exc)) from None
+        raise StoreUnavailableError(_without_paths(str(exc), run_dir)) from None
+
+
+def _without_paths(message: str, run_dir: Path) -> str:
+    """``message`` with the store's paths replaced: the page has no business with them."""
+    from totter.experiments.store import Store
+
+    for path in sorted({str(Store.locate(run_dir)), str(run_dir)}, key=len, reverse=True):
+        message = message.replace(path, "the store")
+    return message
 
 
 def _best_evaluation(store: Any, trial_id: int) -> Any | None:
@@ -118,8 +127,8 @@ def load_trial_gait(run_dir: Path, trial_id: int) -> GaitData:
     try:
         try:
             trial = store.trial(trial_id)
-        except Exception as exc:
-            raise TrialNotFoundError(f"no trial {trial_id} in the store ({exc})") from None
+        except Exception:  # the reason names the store's path: not for the page
+            raise TrialNotFoundError(f"no trial {trial_id} in the store") from None
         best = _best_evaluation(store, trial.id)
         game_version = trial.game_version
     finally:

@@ -31,8 +31,11 @@
   }
 
   ws.addEventListener("open", () => { connEl.textContent = "connected"; });
-  ws.addEventListener("close", () => {
-    connEl.textContent = "disconnected: reload the page to play again";
+  ws.addEventListener("close", (ev) => {
+    // 1008 and 1013 are the server's refusals; their reason says why.
+    connEl.textContent = (ev.code === 1008 || ev.code === 1013) && ev.reason
+      ? `refused: ${ev.reason}`
+      : "disconnected: reload the page to play again";
     document.body.dataset.connection = "closed";
   });
   ws.addEventListener("message", (ev) => {
