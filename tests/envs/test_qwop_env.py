@@ -160,3 +160,30 @@ def test_bad_action():
     env.reset()
     with pytest.raises(ValueError):
         env.step(9)
+
+
+@pytest.mark.parametrize(
+    "size",
+    [(0, 0), (640, 0), (100_000, 100_000), (640.5, 400), ("640", 400), (640,), 640, None],
+)
+def test_bad_render_size_is_refused_when_made(size):
+    with pytest.raises(ValueError, match="render_size"):
+        QWOPEnv(render_mode="rgb_array", render_size=size)
+    with pytest.raises(ValueError, match="render_size"):
+        gym.make("totter/QWOP-v1", render_size=size)
+
+
+def test_smallest_render_size_renders():
+    env = QWOPEnv(render_mode="rgb_array", render_size=(16, 16))
+    env.reset(seed=0)
+    assert env.render().shape == (16, 16, 3)
+
+
+def test_step_before_reset_is_an_error():
+    env = QWOPEnv()
+    with pytest.raises(gym.error.ResetNeeded, match="reset"):
+        env.step(0)
+    assert env.game.updates == 0
+    env.reset(seed=0)
+    env.step(0)
+    assert env.game.updates == 1

@@ -118,3 +118,22 @@ def test_vector_bad_inputs():
         v.step(np.array([1, 16]))
     with pytest.raises(ValueError):
         v.step(np.array([1, 2, 3]))
+
+
+def test_step_before_reset_is_an_error():
+    envs = QWOPVectorEnv(num_envs=3)
+    with pytest.raises(gym.error.ResetNeeded, match="reset"):
+        envs.step(np.zeros(3, dtype=np.int64))
+    # A partial reset leaves the others never reset: still an error.
+    envs.reset(options={"reset_mask": np.array([True, False, True])})
+    with pytest.raises(gym.error.ResetNeeded):
+        envs.step(np.zeros(3, dtype=np.int64))
+    envs.reset(seed=0)
+    _, _, _, _, infos = envs.step(np.zeros(3, dtype=np.int64))
+    assert list(infos["updates"]) == [1, 1, 1]
+
+
+@pytest.mark.parametrize("size", [(0, 0), (10_000, 400), (640, -1)])
+def test_bad_render_size_is_refused_when_made(size):
+    with pytest.raises(ValueError, match="render_size"):
+        QWOPVectorEnv(num_envs=2, render_mode="rgb_array", render_size=size)

@@ -49,6 +49,30 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
 REWARDS: tuple[str, ...] = ("velocity", "progress", "score")
 #: Longest allowed episode, in game seconds (about 2.6 game hours).
 MAX_GAME_SECONDS_LIMIT = 10_000.0
+#: Smallest and largest rendered frame side, in pixels.
+RENDER_SIDE_RANGE = (16, 4096)
+
+
+def check_render_size(size: object) -> tuple[int, int]:
+    """``size`` as a (width, height) pair of ints within :data:`RENDER_SIDE_RANGE`.
+
+    Raises:
+        ValueError: For anything else (checked when the environment is made, not at the
+            first ``render()``).
+    """
+    low, high = RENDER_SIDE_RANGE
+    try:
+        width, height = size  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise ValueError(f"render_size must be a (width, height) pair, got {size!r}") from None
+    for side in (width, height):
+        if isinstance(side, bool) or not isinstance(side, (int, np.integer)):
+            raise ValueError(f"render_size must hold two integers, got {size!r}")
+        if not low <= side <= high:
+            raise ValueError(
+                f"render_size sides must be in {low}..{high} pixels, got {tuple(size)!r}"  # type: ignore[arg-type]
+            )
+    return int(width), int(height)
 
 
 @dataclass(frozen=True)
@@ -182,7 +206,7 @@ class QWOPEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r} (valid: 'rgb_array' or None)")
         self.render_mode = render_mode
-        self.render_size = (int(render_size[0]), int(render_size[1]))
+        self.render_size = check_render_size(render_size)
         self.metadata = {
             **type(self).metadata,
             "render_fps": UPDATES_PER_SECOND / self.options.frame_skip,
@@ -192,6 +216,7 @@ class QWOPEnv(gym.Env):
         self._masks = self.options.masks
         self._game = Game()
         self._mask = 0
+        self._needs_reset = True
 
     # ------------------------------------------------------------------ API
     def reset(
@@ -212,6 +237,7 @@ class QWOPEnv(gym.Env):
             self.action_space.seed(seed)
         self._game.reset()
         self._mask = 0
+        self._needs_reset = False
         return self._observation(), self._info()
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -221,8 +247,11 @@ class QWOPEnv(gym.Env):
             ``(observation, reward, terminated, truncated, info)``.
 
         Raises:
+            gymnasium.error.ResetNeeded: Before the first ``reset()``.
             ValueError: For an action outside the action space.
         """
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("call reset() before step()")
         if not self.action_space.contains(action):
             raise ValueError(f"action {action!r} is not in {self.action_space}")
         g = self._game

@@ -20,11 +20,12 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from totter import _engine
-from totter.envs.qwop import EnvOptions, draw
+from totter.envs.qwop import EnvOptions, check_render_size, draw
 from totter.game import UPDATES_PER_SECOND
 
 _STATUS = np.array(["running", "fallen", "finished"])
@@ -73,7 +74,7 @@ class QWOPVectorEnv(VectorEnv):
         self.num_envs = int(num_envs)
         self.threads = threads
         self.render_mode = render_mode
-        self.render_size = (int(render_size[0]), int(render_size[1]))
+        self.render_size = check_render_size(render_size)
         self.metadata = {
             **type(self).metadata,
             "render_fps": UPDATES_PER_SECOND / self.options.frame_skip,
@@ -86,6 +87,8 @@ class QWOPVectorEnv(VectorEnv):
         self._period = self.options.clock_period * UPDATES_PER_SECOND
         self._games = _engine.NativeVecGame(self.num_envs)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        # Sub-environments reset at least once: all of them before the first step.
+        self._was_reset = np.zeros(self.num_envs, dtype=bool)
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -112,6 +115,7 @@ class QWOPVectorEnv(VectorEnv):
                 raise ValueError(f"reset_mask must have shape ({self.num_envs},)")
         self._games.reset(np.ascontiguousarray(which))
         self._autoreset[which] = False
+        self._was_reset |= which
         return self._observations(), self._infos()
 
     def step(
@@ -123,8 +127,11 @@ class QWOPVectorEnv(VectorEnv):
             ``(observations, rewards, terminations, truncations, infos)``.
 
         Raises:
+            gymnasium.error.ResetNeeded: While a sub-environment was never reset.
             ValueError: For actions of the wrong shape or outside the action space.
         """
+        if not self._was_reset.all():
+            raise ResetNeeded("call reset() before step()")
         acts = np.asarray(actions)
         if acts.shape != (self.num_envs,) or not np.issubdtype(acts.dtype, np.integer):
             raise ValueError(f"actions must be {self.num_envs} integers, got {acts!r}")
