@@ -542,11 +542,12 @@ def print_report(report: FidelityReport, console: Console | None = None) -> None
         console: A ``rich.console.Console`` (default: a new one on stdout).
     """
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     # Wide enough for every column when stdout is a pipe or a file.
     con = console if console is not None else Console(width=None if sys.stdout.isatty() else 150)
-    table = Table(title=f"Fidelity: {report.path}", show_lines=False)
+    table = Table(title=f"Fidelity: {escape(str(report.path))}", show_lines=False)
     table.add_column("run")
     for t in report.thresholds:
         table.add_column(f"first >{t:g}", justify="right")
@@ -554,7 +555,7 @@ def print_report(report: FidelityReport, console: Console | None = None) -> None
         table.add_column(col, justify="right")
     for r in report.runs:
         table.add_row(
-            r.name,
+            escape(r.name),
             *(_fmt_first(f) for f in r.first_over),
             r.ref_outcome,
             r.sim_outcome,

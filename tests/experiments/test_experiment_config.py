@@ -148,7 +148,8 @@ def test_unknown_parameter_in_defaults_and_bad_values():
     with pytest.raises(ConfigError, match=r"small.toml:\d+: unknown parameter 'colour'"):
         parse_study(bad, "small.toml")
     bad = SMALL.replace('algorithm = "cellular"', 'algorithm = "annealing"')
-    with pytest.raises(ConfigError, match=rf"small.toml:{_line_of(SMALL, '[arms.cell]')}:"):
+    # Reported at the value's own line, not the arm's header.
+    with pytest.raises(ConfigError, match=rf"small.toml:{_line_of(bad, 'annealing')}:"):
         parse_study(bad, "small.toml")
     with pytest.raises(ConfigError, match="unknown section 'extra'"):
         parse_study(SMALL + "\n[extra]\nx = 1\n", "small.toml")
