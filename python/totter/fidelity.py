@@ -646,7 +646,7 @@ def print_report(report: FidelityReport, console: Console | None = None) -> None
         markup=False,
         highlight=False,
     )
-    table = Table(title=f"Fidelity: {escape(report.path)}", show_lines=False)
+    table = Table(title=f"Fidelity: {escape(str(report.path))}", show_lines=False)
     table.add_column("run")
     table.add_column("exact", justify="center")
     for t in report.thresholds:

@@ -72,7 +72,7 @@ def test_sigterm_stops_with_a_checkpoint_that_resumes(tmp_path):
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
     _, errs = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and "checkpoint saved" in errs
+    assert proc.returncode == 143 and "checkpoint saved" in errs
     assert _finish(_sprint(tmp_path / "t"))["resumed"] is True
 
 

@@ -15,17 +15,10 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.console import Console
 from rich.markup import escape
 
+from totter.cli.errors import err, fail
 from totter.search.config import DEFAULT_METHOD, METHOD_CONFIGS, SearchConfig, SearchConfigError
-
-err = Console(stderr=True, highlight=False, soft_wrap=True)
-
-
-def _fail(message: str) -> typer.Exit:
-    err.print(f"[red]error:[/red] {escape(' '.join(message.split()))}")
-    return typer.Exit(2)
 
 
 def parse_params(method: str, items: list[str]) -> Any:
@@ -157,7 +150,7 @@ def sprint(
         err.print("[yellow]interrupted[/yellow]: checkpoint saved; the same command resumes it")
         raise typer.Exit(130) from None
     except (ValueError, OSError, ImportError, ConnectionError) as exc:
-        raise _fail(str(exc)) from None
+        raise fail(exc) from None
     run = result.run
     if run.finished:
         head = f"finished 100 m in {run.finish_seconds:.2f} game s ({run.updates} updates)"

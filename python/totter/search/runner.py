@@ -39,6 +39,10 @@ class CheckpointError(ValueError):
     """A run directory whose checkpoint cannot be resumed, with the reason."""
 
 
+class SearchTerminated(KeyboardInterrupt):
+    """SIGTERM arrived: the search stopped at a step boundary after a checkpoint."""
+
+
 @dataclass(frozen=True)
 class SearchResult:
     """How a search ended.
@@ -156,7 +160,7 @@ def _sigterm_as_interrupt() -> Iterator[None]:
     """SIGTERM stops a search like Ctrl-C: at a step boundary, with a checkpoint."""
 
     def handler(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
+        raise SearchTerminated
 
     try:
         previous = signal.signal(signal.SIGTERM, handler)
@@ -196,7 +200,8 @@ def run_search(
     Raises:
         CheckpointError: For a checkpoint of other settings or a damaged one (nothing in
             the directory is changed then).
-        KeyboardInterrupt: On Ctrl-C or SIGTERM, after a checkpoint.
+        KeyboardInterrupt: On Ctrl-C, after a checkpoint (:class:`SearchTerminated`, a
+            subclass, on SIGTERM).
     """
     from totter.gaits.files import save_run
 
