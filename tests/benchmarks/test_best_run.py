@@ -17,7 +17,9 @@ BEST = Path(__file__).resolve().parents[2] / "benchmarks" / "runs" / "best-run.j
 def test_the_best_run_finishes_at_its_stated_time(threads):
     gait = load_gait(BEST)
     assert not gait.loop
-    r = rollout(gait.masks_for(len(gait.schedule)), len(gait.schedule), loop=False, threads=threads)
+    r = rollout(
+        [gait.masks_for(len(gait.schedule))], len(gait.schedule), loop=False, threads=threads
+    )
     assert r.status[0] == "finished"
     assert r.updates[0] == len(gait.schedule)
     assert math.isclose(gait.extra["finish_seconds"], r.updates[0] / 30)
