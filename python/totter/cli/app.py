@@ -771,6 +771,7 @@ def replay(
             max_updates = len(gf.schedule) if not gf.loop else 45 * UPDATES_PER_SECOND
         else:
             max_updates = max(1, round(seconds * UPDATES_PER_SECOND))
+        check_number("--stride", stride, low=1, high=max(max_updates, 1))
         if gif is not None or mp4 is not None:
             frames = max_updates // stride + 2
             need = frames * width * (width * 5 // 8) * 3 * (2 if mp4 is not None else 1)

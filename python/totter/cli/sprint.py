@@ -146,9 +146,12 @@ def sprint(
         if run_dir.exists() and not run_dir.is_dir():
             raise SearchConfigError(f"--dir {run_dir} exists and is not a directory")
         result = _run(config, run_dir, scheduler, workers, progress, checkpoint_seconds)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        from totter.search.runner import SearchTerminated
+
         err.print("[yellow]interrupted[/yellow]: checkpoint saved; the same command resumes it")
-        raise typer.Exit(130) from None
+        # 128 + the signal's number, as a shell reports a death by that signal.
+        raise typer.Exit(143 if isinstance(exc, SearchTerminated) else 130) from None
     except (ValueError, OSError, ImportError, ConnectionError) as exc:
         raise fail(exc) from None
     run = result.run
