@@ -230,7 +230,7 @@ def reference(tmp_path_factory):
 
 
 def test_experiment_on_dask_equals_local(client, reference, tmp_path):
-    from totter.experiments.dask_runner import _supports_hook, execute_run_dask
+    from totter.distributed.executor import _supports_hook, execute_run_dask
 
     assert _supports_hook()
     path = _tiny_run(tmp_path / "run")
@@ -245,8 +245,8 @@ def test_experiment_on_dask_equals_local(client, reference, tmp_path):
 
 
 def test_sigkilled_worker_during_experiment(client, reference, tmp_path):
+    from totter.distributed.executor import execute_run_dask
     from totter.evaluation.engine import reset_shared_prefix_cache
-    from totter.experiments.dask_runner import execute_run_dask
 
     path = _tiny_run(tmp_path / "run")
     client.wait_for_workers(2, timeout=30)

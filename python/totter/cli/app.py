@@ -184,7 +184,9 @@ def evolve(
     With --evaluator browser every genome is played on a page in real time, as the paper
     did: slow by nature, so every evaluation is stored (--dir) and the run can be resumed.
     """
-    from totter.experiments.runner import _Counter, run_trial
+    from totter.experiments.progress import rate_text
+    from totter.experiments.recording import EvaluationCounter
+    from totter.experiments.trial import run_trial
 
     with _user_errors():
         cfg = load_trial(config) if config is not None else TrialConfig()
@@ -210,7 +212,7 @@ def evolve(
         cfg = cfg.replace(**changes)
         check_number("--threads", threads, low=1, high=MAX_THREADS)
         check_writable_file("--out", out_path)  # before the work, which it would lose
-        counter = _Counter()
+        counter = EvaluationCounter()
         log: list = []
         start = time.perf_counter()
         total = cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0)
@@ -247,7 +249,7 @@ def evolve(
         f"{result.best_distance:.1f} m in {result.best_game_seconds:.1f} game s, "
         f"{result.best_status}; {result.evaluations} evaluations"
         + (f" + {result.seed_evaluations} seeding" if result.seed_evaluations else "")
-        + f" in {wall:.1f} s ({_rate(n_all, wall)})"
+        + f" in {wall:.1f} s ({rate_text(n_all, wall, '/s', ' s each')})"
     )
     err.print(f"best gait ({cfg.representation}): {plain(_genome_text(genome))}")
     err.print(f"wrote {plain(out_path)}")
@@ -341,11 +343,6 @@ def _evolve_stored(
     return run_dir, cfg, result
 
 
-def _rate(n: int, seconds: float) -> str:
-    rate = n / max(seconds, 1e-9)
-    return f"{rate:,.0f}/s" if rate >= 1 or n == 0 else f"{1 / rate:.1f} s each"
-
-
 def _print_browser_runs(inner: Any, phase: str) -> Any:
     """Print each browser evaluation as it comes (a run takes seconds)."""
 
@@ -378,18 +375,12 @@ def _with_progress(fn: Any, counter: Any, total: int, resume: str | None = None)
 
     ``resume`` is the command that finishes the run after an interruption, if any.
     """
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+    from totter.experiments.progress import make_progress, speed_text
+    from totter.experiments.recording import TrialInterruptedError
 
-    from totter.experiments.runner import TrialInterruptedError
-
-    prog = Progress(
-        TextColumn("evaluations"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[info]}"),
-        console=err,
-        transient=True,
-        disable=not err.is_terminal,  # a bar drawn off a terminal only leaves a blank line
+    # A bar drawn off a terminal only leaves a blank line.
+    prog = make_progress(
+        err, enabled=err.is_terminal, label="evaluations", elapsed=False, transient=True
     )
     task = prog.add_task("run", total=total, info="")
     start = time.perf_counter()
@@ -399,12 +390,8 @@ def _with_progress(fn: Any, counter: Any, total: int, resume: str | None = None)
         now = time.perf_counter()
         if now - last[0] > 0.2:
             last[0] = now
-            rate = counter.evaluations / max(now - start, 1e-9)
-            best = counter.best if math.isfinite(counter.best) else float("nan")
-            speed = f"{rate:,.0f} eval/s" if rate >= 1 or rate == 0 else f"{1 / rate:.1f} s/eval"
-            prog.update(
-                task, completed=counter.evaluations, info=f"{speed}  best so far {best:.2f}"
-            )
+            info = speed_text(counter.evaluations, now - start, counter.best)
+            prog.update(task, completed=counter.evaluations, info=info)
         return False
 
     caught = StopSignal()
@@ -478,7 +465,7 @@ def experiment_run(
     an uninterrupted run would have.
     """
     from totter.experiments.config import load_study
-    from totter.experiments.runner import create_run
+    from totter.experiments.local import create_run
 
     with _user_errors():
         check_number("--pool-scale", pool_scale, low=0, low_open=True, high=MAX_POOL_SCALE)
@@ -523,7 +510,7 @@ def _execute(
     scheduler: str | None,
     checked: bool = False,
 ) -> None:
-    from totter.experiments.runner import execute_run
+    from totter.experiments.local import execute_run
 
     with _user_errors(), terminate_as_interrupt() as caught:
         if scheduler is None:
@@ -536,7 +523,7 @@ def _execute(
             )
         else:
             from totter.distributed import DaskNotInstalledError
-            from totter.experiments.dask_runner import DaskRunError, execute_run_dask
+            from totter.distributed.executor import DaskRunError, execute_run_dask
 
             try:
                 outcome = execute_run_dask(
@@ -865,7 +852,8 @@ def run_bench(gaits: int, evaluations: int, seed: int) -> dict[str, Any]:
     import numpy as np
 
     from totter.evaluation import EngineEvaluator
-    from totter.experiments.runner import default_workers, run_trial
+    from totter.experiments.local import default_workers
+    from totter.experiments.trial import run_trial
     from totter.gaits import get_representation
 
     rep = get_representation("bitmask")

@@ -68,7 +68,7 @@ def fail(message: BaseException | str) -> typer.Exit:
 def _expected_errors() -> tuple[type[BaseException], ...]:
     """The error types that mean bad input or a bad file, never a bug of ours."""
     from totter.experiments.config import ConfigError
-    from totter.experiments.runner import ReplayMismatchError
+    from totter.experiments.recording import ReplayMismatchError
     from totter.experiments.store import StoreError
 
     return (UserError, ConfigError, StoreError, ReplayMismatchError, ValueError, OSError)

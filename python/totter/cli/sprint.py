@@ -198,19 +198,10 @@ def _run(
     progress: bool,
     checkpoint_seconds: float,
 ) -> Any:
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
+    from totter.experiments.progress import make_progress
     from totter.search.runner import run_search
 
-    prog = Progress(
-        TextColumn("sprint"),
-        BarColumn(),
-        TimeElapsedColumn(),
-        TextColumn("{task.fields[info]}"),
-        console=err,
-        transient=True,
-        disable=not progress,
-    )
+    prog = make_progress(err, enabled=progress, label="sprint", counts=False, transient=True)
     budget = config.minutes * 60.0
     task = prog.add_task("sprint", total=budget if math.isfinite(budget) else None, info="")
     last = [0.0]

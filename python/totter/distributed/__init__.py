@@ -1,4 +1,4 @@
-"""Scale out on Dask: an evaluator, cluster helpers, and (in ``totter.experiments``) a runner.
+"""Scale out on Dask: an evaluator, cluster helpers, and the experiments' Dask executor.
 
 Dask is optional: install the ``distributed`` extra (``pip install -e '.[distributed]'``).
 Importing this package does not import Dask; the functions below do, with a
@@ -7,7 +7,8 @@ Importing this package does not import Dask; the functions below do, with a
 - :class:`DaskEvaluator`: the Evaluator protocol on a cluster.
 - :func:`dask_client`: a client for ``tcp://HOST:PORT`` or for a local cluster.
 - :func:`connect`, :func:`start_local_cluster`: the pieces of :func:`dask_client`.
-- Experiments: :func:`totter.experiments.dask_runner.execute_run_dask`.
+- :mod:`totter.distributed.executor`: :func:`~totter.distributed.executor.execute_run_dask`
+  runs a stored study's trials on a cluster (imported on use: it needs the experiments).
 """
 
 from totter.distributed.cluster import (

@@ -9,14 +9,14 @@ reads it. This is how the browser evaluator runs (hours of real-time runs).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from totter.experiments.config import ConfigError, Experiment, Study, TrialConfig
-from totter.experiments.runner import TrialResult, _Counter, run_trial
+from totter.experiments.recording import EvaluationCounter
 from totter.experiments.store import Store, StoreError, run_lock
+from totter.experiments.trial import TrialResult, run_stored_trial
 
 #: The study name and arm of a ``totter evolve`` run.
 EVOLVE = "evolve"
@@ -92,7 +92,7 @@ def run_single(
     trial_id: int,
     cfg: TrialConfig,
     *,
-    counter: _Counter | None = None,
+    counter: EvaluationCounter | None = None,
     stop: Callable[[], bool] | None = None,
     threads: int | None = None,
     evaluator_hook: Callable[[Any, str], Any] | None = None,
@@ -104,23 +104,12 @@ def run_single(
         TrialInterruptedError: When ``stop`` returns True (everything so far is stored).
     """
     with run_lock(run_dir), Store.open(run_dir) as store:
-        done = store.trial(trial_id).status == "done"
-        start = time.perf_counter()
-        result = run_trial(
+        return run_stored_trial(
+            store,
+            trial_id,
             cfg,
-            store=store,
-            trial_id=trial_id,
             stop=stop,
             counter=counter,
             threads=threads,
             evaluator_hook=evaluator_hook,
         )
-        if not done:
-            store.finish_trial(
-                trial_id,
-                result.best_curve,
-                result.mean_curve,
-                result.summary(),
-                time.perf_counter() - start,
-            )
-    return result

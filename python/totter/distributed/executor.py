@@ -1,7 +1,7 @@
-"""Run a stored study's trials on a Dask cluster; the store stays on the client.
+"""The Dask executor: run a stored study's trials on a cluster; the store stays on the client.
 
 Each pending trial is one Dask task: the worker runs the trial's GA with
-:func:`~totter.experiments.runner.run_trial` against a stand-in store
+:func:`~totter.experiments.trial.run_trial` against a stand-in store
 (:class:`_WorkerStore`) that holds the evaluations already stored for that trial (they
 are replayed, exactly as a local resume replays them) and streams every new evaluation
 back to the client as a Dask event. The client alone writes the SQLite store: rows as
@@ -22,7 +22,6 @@ Failures:
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import inspect
 import math
 import queue
@@ -32,10 +31,12 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from totter.experiments import store as store_module
 from totter.experiments.config import TrialConfig
-from totter.experiments.runner import ReplayMismatchError, RunOutcome, run_trial
-from totter.experiments.store import EvaluationRow, MemoEntry, Store
+from totter.experiments.progress import RunOutcome, RunProgress, expected_evaluations
+from totter.experiments.recording import ReplayMismatchError
+from totter.experiments.records import row_from_tuple, row_to_tuple
+from totter.experiments.store import EvaluationRow, MemoEntry, Store, run_lock
+from totter.experiments.trial import run_trial
 
 #: Seeding pools at least this large have their evaluations spread over the cluster
 #: (smaller pools run inside the trial's task: ~3 ms per random gait on one core).
@@ -53,14 +54,6 @@ class DaskRunError(RuntimeError):
 
 
 # --------------------------------------------------------------------------- worker side
-
-
-def _row_tuple(row: EvaluationRow) -> tuple:
-    return dataclasses.astuple(row)
-
-
-def _row_from(values: Any) -> EvaluationRow:
-    return EvaluationRow(*values)
 
 
 class _WorkerStore:
@@ -100,7 +93,7 @@ class _WorkerStore:
         """Keep new rows and send them to the client in batches (``memo`` is dropped)."""
         self._rows.extend(rows)
         self.new.extend(rows)
-        self._buffer.extend(_row_tuple(r) for r in rows)
+        self._buffer.extend(row_to_tuple(r) for r in rows)
         if len(self._buffer) >= FLUSH_ROWS or time.monotonic() - self._last >= FLUSH_SECONDS:
             self.flush()
 
@@ -171,7 +164,7 @@ def _dask_trial(
             worker.log_event(topic, {"trial": trial_id, "rows": rows})
 
     cfg = TrialConfig.from_dict(config)
-    proxy = _WorkerStore(trial_id, [_row_from(r) for r in stored], emit)
+    proxy = _WorkerStore(trial_id, [row_from_tuple(r) for r in stored], emit)
     kwargs: dict[str, Any] = {}
     if cfg.init == "seeded" and cfg.pool >= seed_split and _supports_hook():
         from totter.evaluation import EngineEvaluator
@@ -188,7 +181,7 @@ def _dask_trial(
     proxy.flush()
     return {
         "trial_id": trial_id,
-        "rows": [_row_tuple(r) for r in proxy.new],
+        "rows": [row_to_tuple(r) for r in proxy.new],
         "best_curve": result.best_curve,
         "mean_curve": result.mean_curve,
         "summary": result.summary(),
@@ -203,7 +196,7 @@ def _same(a: EvaluationRow, b: EvaluationRow) -> bool:
     """Whether two rows hold the same evaluation (NaN equal to NaN)."""
 
     def norm(r: EvaluationRow) -> tuple:
-        return tuple(repr(v) if isinstance(v, float) else v for v in _row_tuple(r))
+        return tuple(repr(v) if isinstance(v, float) else v for v in row_to_tuple(r))
 
     return norm(a) == norm(b)
 
@@ -258,10 +251,6 @@ class _Writer:
                     self.best = r.fitness
 
 
-def _expected(cfg: dict[str, Any]) -> int:
-    return int(cfg["evaluations"]) + (int(cfg["pool"]) if cfg["init"] == "seeded" else 0)
-
-
 def run_trials_on_dask(
     store: Store,
     client: Any,
@@ -295,7 +284,7 @@ def run_trials_on_dask(
     writer = _Writer(store, [t.id for t in pending])
     if not pending:
         return 0, 0
-    pending.sort(key=lambda t: -_expected(t.config))
+    pending.sort(key=lambda t: -expected_evaluations(t.config))
     events: queue.SimpleQueue[Any] = queue.SimpleQueue()
     token = uuid.uuid4().hex
     topic = f"totter-rows-{token}"
@@ -309,11 +298,11 @@ def run_trials_on_dask(
                 msg = events.get_nowait()
             except queue.Empty:
                 return
-            writer.write(int(msg["trial"]), [_row_from(r) for r in msg["rows"]])
+            writer.write(int(msg["trial"]), [row_from_tuple(r) for r in msg["rows"]])
 
     try:
         for t in pending:
-            stored = [_row_tuple(r) for r in _prefix(writer.stored(t.id))]
+            stored = [row_to_tuple(r) for r in _prefix(writer.stored(t.id))]
             fut = client.submit(
                 _dask_trial,
                 t.id,
@@ -339,7 +328,7 @@ def run_trials_on_dask(
                     ) from exc
                 out = fut.result()
                 drain()
-                writer.write(tid, [_row_from(r) for r in out["rows"]])
+                writer.write(tid, [row_from_tuple(r) for r in out["rows"]])
                 store.finish_trial(
                     tid, out["best_curve"], out["mean_curve"], out["summary"], out["wall_seconds"]
                 )
@@ -386,7 +375,7 @@ def execute_run_dask(
         console: A ``rich.console.Console`` (default: stderr).
 
     Returns:
-        A :class:`~totter.experiments.runner.RunOutcome` (``interrupted`` after Ctrl-C;
+        A :class:`~totter.experiments.progress.RunOutcome` (``interrupted`` after Ctrl-C;
         the run can then be resumed).
 
     Raises:
@@ -396,68 +385,38 @@ def execute_run_dask(
         DaskRunError: If a trial failed on the cluster.
     """
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from totter.distributed import dask_client
-    from totter.experiments.runner import default_workers
+    from totter.experiments.local import default_workers
     from totter.game import GAME_VERSION
 
     run_dir = Path(run_dir)
     console = console or Console(stderr=True)
-    start = time.perf_counter()
     interrupted = False
     # A clear error for a missing or damaged store first, with the file left as it is.
     Store.open(run_dir, check_integrity=True).close()
-    # One runner per run at a time (the store's lock, when this Totter has one).
-    lock = getattr(store_module, "run_lock", None)
-    with (
-        lock(run_dir) if lock is not None else contextlib.nullcontext(),
-        Store.open(run_dir, game_version=GAME_VERSION) as store,
-    ):
-        trials = store.trials()
-        for t in trials:
+    with run_lock(run_dir), Store.open(run_dir, game_version=GAME_VERSION) as store:
+        for t in store.trials():
             if t.status != "done" and t.config.get("evaluator") == "browser":
                 raise DaskRunError(
                     f"arm {t.arm!r} plays its genomes in a browser, in real time, one run at "
                     "a time: run this study without --scheduler"
                 )
-        total_evals = sum(_expected(t.config) for t in trials)
-        done_evals0 = sum(n for n, _ in store.progress().values())
-        prog = Progress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[info]}"),
-            TimeElapsedColumn(),
-            console=console,
-            disable=not progress,
-        )
-        done0 = sum(1 for t in trials if t.status == "done")
-        t_trials = prog.add_task("trials", total=len(trials), completed=done0, info="")
-        t_evals = prog.add_task(
-            "evaluations", total=total_evals, completed=done_evals0, info="on Dask"
-        )
-
-        started = [start]
+        tracker = RunProgress(run_dir, store, console, enabled=progress, note="on Dask")
 
         def show(done: int, total: int, written: int, best: float) -> None:
-            rate = written / max(time.perf_counter() - started[0], 1e-9)
-            best_text = f"{best:.2f}" if math.isfinite(best) else "-"
-            prog.update(t_trials, completed=done)
-            prog.update(
-                t_evals,
-                completed=min(total_evals, done_evals0 + written),
-                info=f"{rate:,.0f} eval/s  best so far {best_text}",
-            )
+            tracker.done = done
+            tracker.show(tracker.evaluations0 + written, best)
 
         if client is not None:
-            ctx: Any = _borrowed(client)
+            ctx: Any = contextlib.nullcontext(client)
         else:
             local = scheduler is None or scheduler == "local"
             n = workers or (default_workers() if local else None)
             ctx = dask_client(scheduler, n, timeout=timeout)
-        with ctx as c, prog:  # connect (or start the cluster) before drawing progress
-            started[0] = time.perf_counter()
+        # Connect (or start the cluster) before drawing progress.
+        with ctx as c, tracker.display:
+            tracker.restart_clock()
             try:
                 run_trials_on_dask(
                     store, c, seed_split=seed_split, threads=threads, on_progress=show
@@ -465,29 +424,7 @@ def execute_run_dask(
             except KeyboardInterrupt:
                 interrupted = True
                 console.print("[yellow]stopped: every evaluation received is stored; resume later")
-        now_done = sum(1 for t in store.trials() if t.status == "done")
-        n_evals = sum(n for n, _ in store.progress().values())
-    return RunOutcome(
-        run_dir=run_dir,
-        done=now_done,
-        total=len(trials),
-        interrupted=interrupted,
-        wall_seconds=time.perf_counter() - start,
-        evaluations=n_evals - done_evals0,
-    )
-
-
-class _borrowed:  # noqa: N801 - a tiny context manager
-    """Use a caller's client as a context manager without closing it."""
-
-    def __init__(self, client: Any) -> None:
-        self.client = client
-
-    def __enter__(self) -> Any:
-        return self.client
-
-    def __exit__(self, *exc: object) -> None:
-        return None
+        return tracker.outcome(store, interrupted)
 
 
 __all__ = [

@@ -1,0 +1,205 @@
+"""The local executor: create a stored run, and run its trials in processes here.
+
+Trials run in worker processes (:mod:`~totter.experiments.workers`), or in this process
+with ``workers=1``; every evaluation goes to the store as it happens, so Ctrl-C, a crash
+or ``kill -9`` loses at most the batches in flight and ``resume`` finishes the run.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import multiprocessing
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from totter.experiments.config import ConfigError, Study, TrialConfig
+from totter.experiments.progress import RunOutcome, RunProgress, expected_evaluations
+from totter.experiments.recording import EvaluationCounter
+from totter.experiments.store import Store, TrialRow, run_lock
+from totter.experiments.trial import run_stored_trial
+from totter.experiments.workers import single_threaded_libraries, trial_task, worker_init
+
+
+def create_run(study: Study, run_dir: str | Path) -> Path:
+    """Create a run directory and its store with every trial pending.
+
+    Raises:
+        StoreError: If ``run_dir`` already holds a run.
+        ConfigError: If an arm plays in a browser and this machine cannot (no Chromium...).
+    """
+    from totter.game import GAME_VERSION
+
+    # A browser arm that cannot run here fails before the run directory exists.
+    _check_browser_trials([_Pending(arm, cfg.to_dict()) for arm, _, cfg in study.trial_configs()])
+    store = Store.create(run_dir, GAME_VERSION, study.to_dict())
+    with store:
+        store.add_trials(
+            [(arm, i, cfg.seed, cfg.to_json()) for arm, i, cfg in study.trial_configs()],
+            GAME_VERSION,
+        )
+    return Path(run_dir)
+
+
+@dataclass
+class _Pending:
+    """A trial not stored yet, as :func:`_check_browser_trials` reads it."""
+
+    arm: str
+    config: dict[str, Any]
+
+
+def _check_browser_trials(pending: Sequence[Any]) -> bool:
+    """Whether any pending trial plays in a browser; ConfigError if it cannot run here."""
+    from totter.experiments.gaadapter import browser_requirement
+
+    found = False
+    for t in pending:
+        cfg = TrialConfig.from_dict(t.config)
+        if cfg.uses_browser:
+            found = True
+            reason = browser_requirement(cfg)
+            if reason is not None:
+                raise ConfigError(
+                    f"arm {t.arm!r} plays in a browser, which cannot run here: {reason}"
+                )
+    return found
+
+
+def default_workers() -> int:
+    """Worker processes by default: the CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def execute_run(
+    run_dir: str | Path,
+    *,
+    workers: int | None = None,
+    progress: bool = True,
+    console: Any = None,
+    check_integrity: bool = True,
+) -> RunOutcome:
+    """Run (or finish) every pending trial of a stored run.
+
+    Args:
+        run_dir: A run directory made by :func:`create_run`.
+        workers: Worker processes (default: all usable CPUs). 1 runs in this process.
+        progress: Show a Rich progress display (on stderr).
+        console: A ``rich.console.Console`` to draw on (default: stderr).
+        check_integrity: Check every page of the store before starting (a read of the
+            whole file; skip it only when the caller just did).
+
+    Returns:
+        A :class:`RunOutcome`; ``interrupted`` is True after Ctrl-C (the run can be resumed).
+
+    Raises:
+        StoreError: For a bad store, a game-version mismatch, or a run that another
+            process is running.
+    """
+    from rich.console import Console
+
+    from totter.game import GAME_VERSION
+
+    run_dir = Path(run_dir)
+    console = console or Console(stderr=True)
+    workers = workers or default_workers()
+    # A clear error for a missing or damaged store first, with the file left as it is.
+    Store.open(run_dir, check_integrity=check_integrity).close()
+    with run_lock(run_dir), Store.open(run_dir, game_version=GAME_VERSION) as reader:
+        pending = [t for t in reader.trials() if t.status != "done"]
+        if _check_browser_trials(pending) and workers != 1:
+            console.print(
+                "[yellow]note:[/yellow] the study plays genomes in a browser, in real time: "
+                "its trials run one at a time"
+            )
+            workers = 1
+        # Longest trials first: better load balance; the order never changes any result.
+        pending.sort(key=lambda t: -expected_evaluations(t.config))
+        tracker = RunProgress(run_dir, reader, console, enabled=progress)
+        with tracker.display:
+            if workers == 1:
+                interrupted = _run_here(run_dir, pending, reader, tracker)
+            else:
+                interrupted = _run_in_pool(reader, pending, workers, tracker, console)
+            tracker.show_store(reader, force=True)
+        return tracker.outcome(reader, interrupted)
+
+
+def _run_here(run_dir: Path, pending: list[TrialRow], reader: Store, tracker: RunProgress) -> bool:
+    """Run the trials one after another in this process; whether Ctrl-C stopped them."""
+    counter = EvaluationCounter()
+
+    def tick() -> bool:
+        tracker.show_store(reader)
+        return False
+
+    try:
+        for t in pending:
+            with Store.open(run_dir) as store:
+                cfg = TrialConfig.from_dict(t.config)
+                run_stored_trial(store, t.id, cfg, counter=counter, threads=None, stop=tick)
+            tracker.done += 1
+            tracker.show_store(reader, force=True)
+    except KeyboardInterrupt:
+        return True
+    return False
+
+
+def _run_in_pool(
+    reader: Store, pending: list[TrialRow], workers: int, tracker: RunProgress, console: Any
+) -> bool:
+    """Run the trials in worker processes; whether they were stopped (Ctrl-C, SIGTERM).
+
+    Raises:
+        Exception: The first error of a trial, once the other workers have stopped.
+    """
+    interrupted = False
+    ctx = multiprocessing.get_context("spawn")
+    stop_event = ctx.Event()
+    pool = cf.ProcessPoolExecutor(
+        max_workers=min(workers, max(1, len(pending))),
+        mp_context=ctx,
+        initializer=worker_init,
+        initargs=(stop_event, os.getpid()),
+    )
+    with single_threaded_libraries():
+        futures = {pool.submit(trial_task, str(reader.path), t.id, 1) for t in pending}
+    error: BaseException | None = None
+    try:
+        while futures:
+            finished, futures = cf.wait(futures, timeout=0.5, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                exc = fut.exception()
+                if exc is not None:
+                    error = exc
+                    break
+                if fut.result()[1] == "done":
+                    tracker.done += 1
+                else:  # a worker was stopped (SIGTERM): resume finishes it
+                    interrupted = True
+            if error is not None:
+                stop_event.set()
+                for f in futures:
+                    f.cancel()
+                cf.wait(futures)
+                break
+            tracker.show_store(reader, force=True)
+    except KeyboardInterrupt:
+        interrupted = True
+        stop_event.set()
+        for f in futures:
+            f.cancel()
+        console.print("[yellow]stopping: finishing the evaluations in flight...")
+        with contextlib.suppress(KeyboardInterrupt):
+            cf.wait(futures)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    if error is not None:
+        raise error
+    return interrupted

@@ -1,0 +1,127 @@
+"""Worker processes of the local executor: their environment, signals and trial task.
+
+The parent handles Ctrl-C and SIGTERM and tells its workers to stop through an event; a
+worker stops its trial at the next batch (every committed batch is stored) and dies with
+its parent, even when the parent is killed with SIGKILL.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+import threading
+import time
+from typing import Any
+
+from totter.experiments.config import TrialConfig
+from totter.experiments.recording import TrialInterruptedError
+from totter.experiments.store import Store
+from totter.experiments.trial import run_stored_trial
+
+#: Thread-count variables of the numerical libraries numpy may load.
+_LIBRARY_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def single_threaded_libraries() -> Any:
+    """Let processes started meanwhile load numpy's BLAS with one thread (unless set).
+
+    Each worker already keeps one core busy; a BLAS thread pool per worker only spins on
+    the cores the other workers need. Variables the user set are left alone, and the
+    environment is restored afterwards (worker processes start when trials are submitted).
+    """
+    saved = {k: os.environ.get(k) for k in _LIBRARY_THREAD_VARIABLES}
+    for k, v in saved.items():
+        if v is None:
+            os.environ[k] = "1"
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+
+
+_STOP_EVENT: Any = None
+_PARENT_PID: int | None = None
+_TERMINATED = False
+#: How often a worker checks that its parent is alive (where the OS cannot tell it).
+PARENT_WATCH_SECONDS = 0.5
+#: ``prctl`` option: the signal a process gets when its parent dies (Linux).
+_PR_SET_PDEATHSIG = 1
+
+
+def worker_init(stop_event: Any, parent_pid: int) -> None:
+    """Pool initializer: the parent handles Ctrl-C and SIGTERM; die with the parent.
+
+    SIGINT is ignored (Ctrl-C reaches the whole process group; the parent tells the
+    workers through the stop event). SIGTERM stops this worker's trial at its next
+    batch, as the stop event does. If the parent dies, even by SIGKILL, the worker is
+    killed at once (Linux: ``prctl(PR_SET_PDEATHSIG)``) or within
+    :data:`PARENT_WATCH_SECONDS` (a thread watching the parent's pid): an idle worker
+    waits on the pool's pipe and would otherwise never notice.
+    """
+    global _STOP_EVENT, _PARENT_PID
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_terminate)
+    _STOP_EVENT = stop_event
+    _PARENT_PID = parent_pid
+    _die_with_parent(parent_pid)
+
+
+def _on_terminate(signum: int, frame: Any) -> None:
+    """SIGTERM in a worker: stop the trial at its next batch (stored work is kept)."""
+    global _TERMINATED
+    _TERMINATED = True
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Make this process end when the process ``parent_pid`` (its parent) ends."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no prctl: the thread remains
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the death signal was set
+        os._exit(1)
+    threading.Thread(
+        target=_watch_parent, args=(parent_pid,), name="totter-parent-watch", daemon=True
+    ).start()
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """End this process once its parent is gone (it is then re-parented)."""
+    while os.getppid() == parent_pid:
+        time.sleep(PARENT_WATCH_SECONDS)
+    # Whatever the worker was doing is lost as by SIGKILL: the store keeps every
+    # committed batch, and a resume redoes the rest.
+    os._exit(1)
+
+
+def stopped() -> bool:
+    """Whether to stop: asked by the parent or by SIGTERM, or the parent died."""
+    if _TERMINATED:
+        return True
+    if _PARENT_PID is not None and os.getppid() != _PARENT_PID:
+        return True
+    return _STOP_EVENT is not None and _STOP_EVENT.is_set()
+
+
+def trial_task(store_path: str, trial_id: int, threads: int | None) -> tuple[int, str]:
+    """Run one stored trial to the end; returns (trial id, "done" or "interrupted")."""
+    with Store.open(store_path) as store:
+        row = store.trial(trial_id)
+        if row.status == "done":
+            return trial_id, "done"
+        try:
+            run_stored_trial(
+                store, trial_id, TrialConfig.from_dict(row.config), stop=stopped, threads=threads
+            )
+        except TrialInterruptedError:
+            return trial_id, "interrupted"
+    return trial_id, "done"
