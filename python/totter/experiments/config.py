@@ -31,9 +31,9 @@ Every unknown key or arm name is an error naming the key and its line.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
-import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -42,21 +42,20 @@ from typing import Any
 
 import numpy as np
 
-#: Names accepted for ``TrialConfig.representation``.
-REPRESENTATION_NAMES = (
-    "keystroke",
-    "keyup-keydown",
-    "bitmask",
-    "bitmask-duration",
-    "controller",
-    "controller-mlp",
-)
-#: Names accepted for ``TrialConfig.algorithm``.
-ALGORITHM_NAMES = ("steady-state", "generational", "cellular", "cma-es")
-#: Names accepted for ``TrialConfig.init``.
-INIT_NAMES = ("random", "seeded")
-#: Names accepted for ``TrialConfig.fitness``.
-FITNESS_NAMES = ("paper", "distance", "finish-time")
+from totter.experiments.tomllines import Located
+from totter.fitness import FITNESS
+from totter.ga import ALGORITHMS, INITIALISATIONS, SEEDING_MAX_UPDATES, GAConfig
+from totter.gaits.base import UPDATES_PER_SECOND
+from totter.gaits.registry import REPRESENTATIONS
+
+#: Names accepted for ``TrialConfig.representation`` (the gait registry's).
+REPRESENTATION_NAMES = tuple(REPRESENTATIONS)
+#: Names accepted for ``TrialConfig.algorithm`` (the GA registry's).
+ALGORITHM_NAMES = tuple(ALGORITHMS)
+#: Names accepted for ``TrialConfig.init`` (the initialisation registry's).
+INIT_NAMES = tuple(INITIALISATIONS)
+#: Names accepted for ``TrialConfig.fitness`` (the fitness registry's).
+FITNESS_NAMES = tuple(FITNESS)
 #: Names accepted for ``TrialConfig.evaluator``: our engine, or a QWOP page in Chromium.
 EVALUATOR_NAMES = ("engine", "browser")
 #: Names accepted for ``TrialConfig.page`` (the browser evaluator's page layout).
@@ -72,6 +71,15 @@ MAX_GAME_SECONDS = 3600.0
 MAX_TRIALS = 100_000
 #: Seeds are stored as SQLite integers (signed 64-bit).
 MAX_SEED = 2**63 - 1
+
+
+def game_updates(seconds: float) -> int:
+    """A limit in game seconds as game updates (30 a second): the one conversion."""
+    return round(seconds * UPDATES_PER_SECOND)
+
+
+#: The GA's own defaults, which a trial's GA fields share (but for ``init``).
+_GA = GAConfig()
 
 
 class ConfigError(ValueError):
@@ -124,18 +132,18 @@ class TrialConfig:
             own server. Needed for ``page = "qwop"``.
     """
 
-    representation: str = "bitmask"
-    algorithm: str = "steady-state"
-    population: int = 25
-    init: str = "seeded"
-    pool: int = 500
-    seeding_seconds: float = 20.0
-    seeding_counts: bool = False
-    crossover_probability: float = 0.9
-    mutation_probability: float = 0.15
-    dynamic_mutation: bool = False
-    dynamic_replacement: bool = False
-    tournament_size: int | None = None
+    representation: str = _GA.representation
+    algorithm: str = _GA.algorithm
+    population: int = _GA.population
+    init: str = "seeded"  # the paper's trial; the bare GA (GAConfig) starts random
+    pool: int = _GA.pool
+    seeding_seconds: float = SEEDING_MAX_UPDATES / UPDATES_PER_SECOND
+    seeding_counts: bool = _GA.seeding_counts
+    crossover_probability: float = _GA.crossover_probability
+    mutation_probability: float = _GA.mutation_probability
+    dynamic_mutation: bool = _GA.dynamic_mutation
+    dynamic_replacement: bool = _GA.dynamic_replacement
+    tournament_size: int | None = _GA.tournament_size
     time_limit_seconds: float = 45.0
     evaluations: int = 1000
     fitness: str = "paper"
@@ -144,6 +152,8 @@ class TrialConfig:
     evaluator: str = "engine"
     page: str = "totter"
     url: str | None = None
+    #: The trial's GA, made from the fields above and ``options`` (not a parameter).
+    ga: GAConfig = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         """Validate every field; raise ConfigError naming the bad one."""
@@ -183,9 +193,7 @@ class TrialConfig:
                 raise ConfigError(f"{name} must be true or false", name)
         if not isinstance(self.options, dict):
             raise ConfigError("options must be a table", "options")
-        from totter.experiments.gaadapter import ga_config, ga_option_names
-
-        valid = ga_option_names()
+        valid = GA_OPTION_NAMES
         for key in self.options:
             if key not in valid:
                 raise ConfigError(f"unknown option {key!r} (valid: {', '.join(valid)})", "options")
@@ -194,10 +202,12 @@ class TrialConfig:
                 f"pool (M = {self.pool}) must be at least the population (N = {self.population})",
                 "pool",
             )
+        values = {name: getattr(self, name) for name in GA_SHARED_FIELDS}
         try:
-            ga_config(self)
+            ga = GAConfig(**values, seeding_max_updates=self.seeding_max_updates, **self.options)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
+        object.__setattr__(self, "ga", ga)
 
     def _check_page(self) -> None:
         if self.url is not None and (not isinstance(self.url, str) or not self.url.strip()):
@@ -222,16 +232,16 @@ class TrialConfig:
     @property
     def max_updates(self) -> int:
         """The evaluation limit in game updates (30 per game second)."""
-        return round(self.time_limit_seconds * 30)
+        return game_updates(self.time_limit_seconds)
 
     @property
     def seeding_max_updates(self) -> int:
         """The seeding evaluation limit in game updates."""
-        return round(self.seeding_seconds * 30)
+        return game_updates(self.seeding_seconds)
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict of every field."""
-        return dataclasses.asdict(self)
+        """A JSON-ready dict of every parameter (the stored and TOML form)."""
+        return {name: copy.deepcopy(getattr(self, name)) for name in TRIAL_FIELDS}
 
     def to_json(self) -> str:
         """Canonical JSON (sorted keys), as stored."""
@@ -252,8 +262,19 @@ class TrialConfig:
         return dataclasses.replace(self, **changes)
 
 
-#: Field names of TrialConfig, in declaration order.
-TRIAL_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialConfig))
+#: Parameter names of TrialConfig, in declaration order (its ``ga`` is made from them).
+TRIAL_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialConfig) if f.init)
+#: GAConfig fields a trial sets under the same name.
+GA_SHARED_FIELDS: tuple[str, ...] = tuple(
+    f.name for f in dataclasses.fields(GAConfig) if f.name in TRIAL_FIELDS
+)
+#: GAConfig fields a trial may set through ``options`` (those it does not cover; the
+#: seeding limit is ``seeding_seconds``).
+GA_OPTION_NAMES: tuple[str, ...] = tuple(
+    f.name
+    for f in dataclasses.fields(GAConfig)
+    if f.name not in GA_SHARED_FIELDS and f.name != "seeding_max_updates"
+)
 
 
 def _choice(name: str, value: object, valid: tuple[str, ...]) -> None:
@@ -417,92 +438,11 @@ class Study:
 # --------------------------------------------------------------------------- TOML
 
 
-_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
-
-
-def _split_key(text: str) -> list[str]:
-    """Split a dotted TOML key (bare or quoted parts) into its parts."""
-    parts: list[str] = []
-    i, n = 0, len(text)
-    while i < n:
-        ch = text[i]
-        if ch in " \t.":
-            i += 1
-        elif ch in "\"'":
-            end = text.find(ch, i + 1)
-            if end < 0:
-                break
-            parts.append(text[i + 1 : end])
-            i = end + 1
-        else:
-            m = _BARE_KEY.match(text, i)
-            if not m:
-                break
-            parts.append(m.group(0))
-            i = m.end()
-    return parts
-
-
-def _key_lines(text: str) -> dict[tuple[str, ...], int]:
-    """Map every key path in a TOML text to its 1-based line (tables and their keys).
-
-    tomllib does not report positions, so this scans the text: table headers set the
-    current path; ``key = value`` lines add ``path + key``; keys of a one-line inline
-    table are found too. Multi-line strings and arrays are skipped roughly, which is
-    enough to point at a line for a message.
-    """
-    lines: dict[tuple[str, ...], int] = {}
-    table: tuple[str, ...] = ()
-    in_multiline = False
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if in_multiline:
-            if '"""' in line or "'''" in line:
-                in_multiline = False
-            continue
-        if not line or line.startswith("#"):
-            continue
-        if line.startswith("["):
-            header = line.lstrip("[").split("]")[0]
-            table = tuple(_split_key(header))
-            lines.setdefault(table, lineno)
-            continue
-        if "=" not in line:
-            continue
-        key_text, value = line.split("=", 1)
-        path = table + tuple(_split_key(key_text))
-        lines.setdefault(path, lineno)
-        value = value.strip()
-        if value.count('"""') == 1 or value.count("'''") == 1:
-            in_multiline = True
-        if value.startswith("{"):
-            for m in re.finditer(r'(?:^|[{,])\s*("[^"]*"|\'[^\']*\'|[A-Za-z0-9_-]+)\s*=', value):
-                lines.setdefault(path + tuple(_split_key(m.group(1))), lineno)
-    return lines
-
-
-class _Located:
-    """Raise ConfigErrors that name the file and the line of a key path."""
-
-    def __init__(self, source: str, text: str) -> None:
-        self.source = source
-        self.lines = _key_lines(text)
-
-    def error(self, path: tuple[str, ...], message: str) -> ConfigError:
-        line = None
-        for k in range(len(path), 0, -1):
-            if path[:k] in self.lines:
-                line = self.lines[path[:k]]
-                break
-        where = f"{self.source}:{line}" if line else self.source
-        return ConfigError(f"{where}: {message}")
-
-
 _STUDY_KEYS = ("name", "title", "trials", "seed")
 _EXPERIMENT_KEYS = ("title", "arms", "note")
 
 
-def _trial_from_table(loc: _Located, path: tuple[str, ...], table: object, base: dict) -> dict:
+def _trial_from_table(loc: Located, path: tuple[str, ...], table: object, base: dict) -> dict:
     if not isinstance(table, dict):
         raise loc.error(path, f"[{'.'.join(path)}] must be a table")
     merged = dict(base)
@@ -534,7 +474,7 @@ def parse_study(text: str, source: str = "<toml>") -> Study:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: invalid TOML: {exc}") from None
-    loc = _Located(source, text)
+    loc = Located(source, text)
     for key in data:
         if key not in ("study", "defaults", "arms", "experiments"):
             raise loc.error(
@@ -657,7 +597,7 @@ def load_trial_config(path: str | Path) -> TrialConfig:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: invalid TOML: {exc}") from None
-    loc = _Located(str(path), text)
+    loc = Located(str(path), text)
     prefix: tuple[str, ...] = ()
     if "trial" in data and isinstance(data["trial"], dict):
         for key in data:

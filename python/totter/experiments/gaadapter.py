@@ -1,7 +1,7 @@
 """The one place where a :class:`TrialConfig` meets ``totter.ga`` and ``totter.evaluation``.
 
-A trial runs as: build the GA from ``GAConfig`` fields taken from the trial config (plus
-its ``options``), seed a ``numpy.random.Generator`` with the trial's seed, and call
+A trial runs as: build the GA from the trial's ``GAConfig`` (``TrialConfig.ga``, made
+from its fields and ``options``), seed a ``numpy.random.Generator`` with the trial's seed, and call
 ``ga.run`` with two evaluators, both wrapped by the caller (to store or replay
 evaluations): the main one (the trial's fitness and time limit) and the seeding one
 (distance within the seeding limit).
@@ -17,41 +17,6 @@ import numpy as np
 
 if TYPE_CHECKING:
     from totter.experiments.config import TrialConfig
-
-#: TrialConfig fields passed to GAConfig under the same name.
-_SHARED = (
-    "algorithm",
-    "representation",
-    "population",
-    "init",
-    "pool",
-    "seeding_counts",
-    "tournament_size",
-    "crossover_probability",
-    "mutation_probability",
-    "dynamic_mutation",
-    "dynamic_replacement",
-)
-
-
-def ga_option_names() -> tuple[str, ...]:
-    """GAConfig fields a trial may set through ``options`` (the ones it does not cover)."""
-    import dataclasses
-
-    from totter.ga import GAConfig
-
-    covered = set(_SHARED) | {"seeding_max_updates"}
-    return tuple(f.name for f in dataclasses.fields(GAConfig) if f.name not in covered)
-
-
-def ga_config(cfg: TrialConfig) -> Any:
-    """The ``totter.ga.GAConfig`` of a trial (raises ``GAConfigError``, a ValueError)."""
-    from totter.ga import GAConfig
-
-    values = {name: getattr(cfg, name) for name in _SHARED}
-    values["seeding_max_updates"] = cfg.seeding_max_updates
-    values.update(cfg.options)
-    return GAConfig(**values)
 
 
 @dataclass
@@ -83,9 +48,8 @@ def run_ga(cfg: TrialConfig, wrap: Callable[[Any, str], Any], threads: int | Non
     from totter.evaluation import evaluator_for
     from totter.ga import make_algorithm
 
-    gcfg = ga_config(cfg)
     rng = np.random.default_rng(cfg.seed)
-    algo = make_algorithm(gcfg, rng, budget=cfg.evaluations)
+    algo = make_algorithm(cfg.ga, rng, budget=cfg.evaluations)
     if cfg.uses_browser:
         inner = browser_evaluator(cfg)
     else:
