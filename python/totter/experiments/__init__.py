@@ -3,8 +3,11 @@
 - :mod:`~totter.experiments.config`: :class:`TrialConfig` (one trial), :class:`Study`
   (named arms x trials and the experiments over them) and their TOML form; the paper's
   study ships as the ``paper`` preset (``presets/paper.toml``).
-- :mod:`~totter.experiments.runner`: runs trials in local worker processes with a Rich
-  progress display; every evaluation goes to the store as it happens; ``resume`` replays.
+- :mod:`~totter.experiments.trial`, :mod:`~totter.experiments.recording`: one trial, its
+  evaluations stored as they happen and replayed on ``resume``.
+- :mod:`~totter.experiments.local`: runs a study's trials in local worker processes
+  (``totter.distributed.executor``: on Dask), with :mod:`~totter.experiments.progress`.
+- :mod:`~totter.experiments.runner`: those entry points in one import.
 - :mod:`~totter.experiments.store`: the SQLite results store.
 - :mod:`~totter.experiments.report`: tables, figures, statistics and the paper's findings,
   from the store only.
