@@ -111,6 +111,11 @@ def ga_row(name: str, seed: int, evaluations: int, quick: bool) -> Row:
     )
 
 
+def _brief(r: Row) -> str:
+    what = f"{r.finish_seconds:.2f} game s" if r.finish_seconds is not None else "no finish"
+    return f"{r.method} seed {r.seed}: {what}, {r.distance:.1f} m, {r.wall_seconds:.0f} s wall"
+
+
 def print_table(rows: list[Row]) -> None:
     """The rows as a table, then the best finish of each method."""
     head = f"{'method':34} {'seed':>4} {'finish (game s)':>16} {'x record':>9} "
@@ -159,12 +164,12 @@ def main(argv: list[str] | None = None) -> int:
     for seed in seeds:
         for method in methods:
             rows.append(search_row(method, seed, args.minutes, args.quick))
-            print(f"  done: {method} seed {seed}", flush=True)
+            print(f"  done: {_brief(rows[-1])}", flush=True)
         if not args.no_ga:
             evaluations = 60 if args.quick else args.ga_evaluations
             for name in GA_ARMS:
                 rows.append(ga_row(name, seed, evaluations, args.quick))
-                print(f"  done: {name} seed {seed}", flush=True)
+                print(f"  done: {_brief(rows[-1])}", flush=True)
     print_table(rows)
     if args.json:
         out = [dict(asdict(r), record_ratio=r.record_ratio) for r in rows]
