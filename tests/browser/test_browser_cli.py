@@ -28,14 +28,9 @@ def test_play_in_browser_command(tmp_path):
     from typer.testing import CliRunner
 
     from totter.browser.cli import play_in_browser
+    from totter.gaits import save_gait
 
-    try:
-        from totter.gaits import save_gait
-
-        gait = save_gait(tmp_path / "o.json", "bitmask", ["N"])  # N: O held
-    except ImportError:
-        gait = tmp_path / "o.json"
-        gait.write_text(json.dumps({"schedule": [2]}))
+    gait = save_gait(tmp_path / "o.json", "bitmask", ["N"])  # N: O held
     app = typer.Typer()
     app.command()(play_in_browser)
     res = CliRunner().invoke(app, [str(gait), "--max-updates", "200", "--json"])

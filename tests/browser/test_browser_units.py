@@ -9,8 +9,9 @@ import pytest
 from PIL import Image, ImageDraw, ImageFont
 
 from totter.browser.detect import TOTTER_PANEL_RGB, ColourSignature
-from totter.browser.interface import MIN_KEY_GAP, key_plan, unroll
+from totter.browser.interface import KEY_NAMES, MIN_KEY_GAP, key_plan
 from totter.browser.ocr import parse_result, read_result
+from totter.gaits import KeySchedule
 
 
 def scene(panel: bool) -> Image.Image:
@@ -53,7 +54,7 @@ def test_signature_validates():
 
 
 def test_key_plan_follows_the_schedule_in_real_time():
-    masks = unroll([8] * 5 + [2] * 5, 30)
+    masks = KeySchedule([8] * 5 + [2] * 5).unrolled(30)
     plan = key_plan(masks, 30)
     assert plan == [(0.0, 8), (5 / 30, 2), (10 / 30, 8), (15 / 30, 2), (20 / 30, 8), (25 / 30, 2)]
 
@@ -68,10 +69,8 @@ def test_key_presses_are_at_least_50_ms_apart():
     assert all(t >= k / 30 - 1e-12 for (t, _), k in zip(plan, range(len(plan)), strict=False))
 
 
-def test_unroll_plays_the_intro_once():
-    assert unroll([1, 2], 7, intro=[8, 8, 8]).tolist() == [8, 8, 8, 1, 2, 1, 2]
-    with pytest.raises(ValueError):
-        unroll([], 3)
+def test_key_names_follow_the_mask_bits():
+    assert KEY_NAMES == {8: "q", 4: "w", 2: "o", 1: "p"}
 
 
 @pytest.mark.parametrize(

@@ -3,7 +3,8 @@ import json
 import numpy as np
 import pytest
 
-from totter.gaits import REPRESENTATIONS, get_representation, load_gait, save_gait
+from totter.gaits import REPRESENTATIONS, KeySchedule, get_representation, load_gait, save_gait
+from totter.gaits.files import FILE_KEYS, file_extras, save_run, stored_schedule
 from totter.game import GAME_VERSION
 
 
@@ -81,3 +82,42 @@ def test_schedule_mismatch(tmp_path):
 def test_reserved_extra(tmp_path):
     with pytest.raises(ValueError, match="reserved"):
         save_gait(tmp_path / "g.json", "bitmask", ["A"], schedule=[1])
+
+
+def test_stored_schedule_reads_the_schedule_fields_alone():
+    obj = {"schedule": [1, 2], "schedule_intro": [8], "schedule_passes": 2, "note": "x"}
+    assert stored_schedule(obj) == KeySchedule([1, 2], intro=[8], passes=2)
+    assert stored_schedule({"schedule": [3], "loop": False}) == KeySchedule([3], loop=False)
+    assert stored_schedule({"schedule": [3]}, default_passes=4).passes == 4
+    assert file_extras(obj) == {"note": "x"} and "loop" in FILE_KEYS
+
+
+@pytest.mark.parametrize(
+    ("obj", "message"),
+    [
+        ({}, "has no 'schedule'"),
+        ({"schedule": []}, "'schedule' must be a non-empty list"),
+        ({"schedule": [1, 16]}, r"schedule\[1\] = 16 is not a key mask"),
+        ({"schedule": [True]}, r"schedule\[0\] = True is not a key mask"),
+        ({"schedule": [1], "schedule_intro": "8"}, "'schedule_intro' must be"),
+        ({"schedule": [1], "schedule_passes": 0}, "'schedule_passes' must be a positive"),
+        ({"schedule": [1], "loop": "no"}, "'loop' must be true or false"),
+        ({"schedule": [1, 2, 3]}, "longer than 2 updates"),
+    ],
+)
+def test_stored_schedule_names_the_bad_field(obj, message):
+    with pytest.raises(ValueError, match=message):
+        stored_schedule(obj, max_length=2)
+
+
+def test_a_run_file_loads_as_a_run_schedule(tmp_path):
+    run = np.array([8] * 6 + [2] * 4, np.uint8)
+    g = load_gait(save_run(tmp_path / "r.json", run, seed=1))
+    assert not g.loop and not g.schedule.loop and g.extra == {"seed": 1}
+    assert g.schedule == KeySchedule(run, loop=False)
+    assert g.schedule.unrolled(12).tolist() == [*run.tolist(), 0, 0]
+    obj = json.loads((tmp_path / "r.json").read_text())
+    obj["schedule"][3] = 4
+    (tmp_path / "r.json").write_text(json.dumps(obj))
+    with pytest.raises(ValueError, match="stored run does not match"):
+        load_gait(tmp_path / "r.json")

@@ -305,6 +305,18 @@ def test_keyschedule_basics():
     assert KeySchedule.from_json([4, 5]) == plain
 
 
+def test_a_run_schedule_plays_once_then_no_keys():
+    run = KeySchedule([8, 8, 2], intro=[4], loop=False)
+    assert run.unrolled(7).tolist() == [4, 8, 8, 2, 0, 0, 0]
+    assert run.unrolled(2).tolist() == [4, 8]
+    assert run.for_rollout(6).tolist() == [4, 8, 8, 2, 0, 0]  # loops nothing back in
+    assert run != KeySchedule([8, 8, 2], intro=[4])
+    assert KeySchedule.from_json(run.to_json()) == run
+    assert "loop" not in KeySchedule([1]).to_json()
+    with pytest.raises(ValueError, match="loop must be true or false"):
+        KeySchedule([1], loop="no")
+
+
 @pytest.mark.parametrize("bad", [[], [16], [-1], [[1, 2]], [0.5]])
 def test_keyschedule_rejects_bad_masks(bad):
     with pytest.raises(ValueError):

@@ -14,20 +14,10 @@ pytest.importorskip("uvicorn", reason="the web tests need the web extra (pip ins
 
 
 def write_gait(path: Path, representation: str, genome: list, **extra: object) -> Path:
-    """A gait file, through totter.gaits when it is installed."""
-    try:
-        from totter.gaits import save_gait
-    except ImportError:
-        save_gait = None
-    if save_gait is not None:
-        return save_gait(path, representation, genome, **extra)
-    from totter.game import GAME_VERSION
+    """A gait file, as ``totter evolve --out`` writes it."""
+    from totter.gaits import save_gait
 
-    masks = {"Q": 8, "W": 4, "O": 2, "P": 1}
-    sched = [masks[g] for g in genome for _ in range(5)]
-    obj = {"representation": representation, "genome": genome, "game_version": GAME_VERSION}
-    path.write_text(json.dumps({**obj, "schedule": sched, **extra}))
-    return path
+    return save_gait(path, representation, genome, **extra)
 
 
 @pytest.fixture(scope="session")

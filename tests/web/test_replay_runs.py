@@ -26,7 +26,7 @@ def test_the_watch_page_replays_a_finishing_run_to_its_finish():
     replay = compute_replay(g)
     assert replay["loop"] is False
     assert replay["outcome"]["status"] == "finished"
-    assert replay["outcome"]["updates"] == g.schedule.size == 1587
+    assert replay["outcome"]["updates"] == len(g.schedule) == 1587
     assert len(replay["frames"]) == 1588
 
 

@@ -133,7 +133,7 @@ def play_in_browser(
         if isinstance(stored, int) and stored > 0:
             limit = stored
         elif not g.loop:  # a run plays once, to its end
-            limit = int(g.schedule.size)
+            limit = len(g.schedule)
         else:
             limit = DEFAULT_MAX_UPDATES
 
@@ -181,7 +181,7 @@ def play_in_browser(
 
         with BrowserPlayer(profile, headless=not headed) as player:
             # A run is played once (no keys after it); a gait loops after its intro.
-            run = player.play(g.unrolled(limit), limit)
+            run = player.play(g.schedule, limit)
     except typer.Exit:
         raise
     except (RuntimeError, ValueError, OSError) as exc:  # no Chromium, bad option or image

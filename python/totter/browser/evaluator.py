@@ -197,7 +197,7 @@ class BrowserEvaluator:
         for attempt in (1, 2):
             try:
                 player = self._ensure_player()
-                run = player.play(schedule.masks, self.max_updates, intro=schedule.intro)
+                run = player.play(schedule, self.max_updates)
             except Exception as exc:  # failure is data: no browser, no page, no server
                 log.warning("genome %d could not be played: %s", i, exc)
                 ev = evaluation.failure(f"browser: {exc}")

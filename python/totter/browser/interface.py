@@ -28,6 +28,7 @@ from PIL import Image
 
 from totter.browser.detect import QWOP_PANEL_RGB, ColourSignature
 from totter.browser.ocr import read_result
+from totter.gaits.base import KEY_BITS, MIN_PRESS_GAP_MS, KeySchedule
 from totter.game import DEFAULT_MAX_UPDATES, UPDATES_PER_SECOND
 
 #: Debian's Chromium (override with the TOTTER_CHROMIUM environment variable).
@@ -45,11 +46,11 @@ CHROMIUM_ARGS: tuple[str, ...] = (
 #: The paper's sampling period for the game-over screen, in seconds.
 SAMPLE_INTERVAL = 0.25
 #: The paper's shortest gap between key presses, in seconds.
-MIN_KEY_GAP = 0.05
+MIN_KEY_GAP = MIN_PRESS_GAP_MS / 1000
 #: Wait after loading the real QWOP page before the click (its assets load in 2-3 s).
 QWOP_SETTLE_SECONDS = 4.0
 #: Playwright key names of the mask bits.
-KEY_NAMES: dict[int, str] = {8: "q", 4: "w", 2: "o", 1: "p"}
+KEY_NAMES: dict[int, str] = {bit: key.lower() for key, bit in KEY_BITS.items()}
 
 Box = tuple[float, float, float, float]
 
@@ -238,17 +239,6 @@ def key_plan(
     return plan
 
 
-def unroll(loop: Sequence[int] | np.ndarray, n: int, intro: Sequence[int] = ()) -> np.ndarray:
-    """The first ``n`` masks of a schedule: ``intro`` once, then ``loop`` repeated."""
-    head = np.asarray(intro, dtype=np.uint8)[:n]
-    body = np.asarray(loop, dtype=np.uint8)
-    if body.size == 0:
-        raise ValueError("a schedule needs at least one mask")
-    rest = n - head.size
-    reps = -(-rest // body.size) if rest > 0 else 0
-    return np.concatenate([head, np.tile(body, reps)[:rest]]).astype(np.uint8)
-
-
 def _crop(image: Image.Image, box: Box) -> Image.Image:
     w, h = image.size
     return image.crop((round(box[0] * w), round(box[1] * h), round(box[2] * w), round(box[3] * h)))
@@ -259,7 +249,7 @@ class BrowserPlayer:
 
     Example:
         >>> with BrowserPlayer(PageProfile.totter("http://127.0.0.1:8000")) as p:  # doctest: +SKIP
-        ...     run = p.play([2], max_updates=300)
+        ...     run = p.play([2], max_updates=300)  # hold O
 
     Args:
         profile: The page and how to read it.
@@ -418,17 +408,15 @@ class BrowserPlayer:
 
     def play(
         self,
-        loop: Sequence[int] | np.ndarray,
+        schedule: KeySchedule | Sequence[int] | np.ndarray,
         max_updates: int = DEFAULT_MAX_UPDATES,
-        *,
-        intro: Sequence[int] = (),
     ) -> BrowserRun:
         """Load the page, click, play the schedule in real time, and read the result.
 
         Args:
-            loop: Key masks, one per update, repeated (Q=8, W=4, O=2, P=1).
+            schedule: A key schedule (its intro, then its loop repeated, or a run played
+                once), or plain key masks, one per update, repeated (Q=8, W=4, O=2, P=1).
             max_updates: The time limit in updates (1350 = 45 s of real time).
-            intro: Masks played once before the loop.
 
         Returns:
             The run's outcome. Problems with the browser or the page come back as
@@ -442,7 +430,9 @@ class BrowserPlayer:
         if max_updates < 1:
             raise ValueError(f"max_updates must be at least 1, got {max_updates}")
         self._max_updates = int(max_updates)
-        masks = unroll(loop, max_updates, intro)
+        if not isinstance(schedule, KeySchedule):
+            schedule = KeySchedule(np.asarray(schedule))
+        masks = schedule.unrolled(int(max_updates))
         plan = key_plan(masks, max_updates, self.min_key_gap)
         prof = self.profile
         try:

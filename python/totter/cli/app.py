@@ -742,7 +742,7 @@ def replay(
     with _user_errors():
         from totter.fitness import get_fitness
         from totter.gaits import load_gait
-        from totter.game import GAME_VERSION, UPDATES_PER_SECOND, rollout
+        from totter.game import DEFAULT_MAX_UPDATES, GAME_VERSION, UPDATES_PER_SECOND, rollout
 
         if seconds is not None:
             check_number("--seconds", seconds, low=0, low_open=True, high=MAX_REPLAY_SECONDS)
@@ -768,7 +768,7 @@ def replay(
                 f"{plain(gf.game_version)}; this engine is {GAME_VERSION}"
             )
         if seconds is None:
-            max_updates = len(gf.schedule) if not gf.loop else 45 * UPDATES_PER_SECOND
+            max_updates = len(gf.schedule) if not gf.loop else DEFAULT_MAX_UPDATES
         else:
             max_updates = max(1, round(seconds * UPDATES_PER_SECOND))
         if gif is not None or mp4 is not None:

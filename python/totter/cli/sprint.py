@@ -179,15 +179,11 @@ def _start_keys(path: Path, seconds: float) -> tuple[int, ...]:
         raise SearchConfigError(f"--start-seconds must be in (0, 3600], got {seconds}")
     gf = load_gait(path)
     n = round(seconds * UPDATES_PER_SECOND)
-    if gf.loop:
-        masks = gf.schedule.unrolled(n)
-    else:
-        if n > len(gf.schedule):
-            raise SearchConfigError(
-                f"{path} is a run of {len(gf.schedule)} updates, shorter than --start-seconds"
-            )
-        masks = gf.schedule.masks[:n]
-    return tuple(int(m) for m in masks)
+    if not gf.loop and n > len(gf.schedule):
+        raise SearchConfigError(
+            f"{path} is a run of {len(gf.schedule)} updates, shorter than --start-seconds"
+        )
+    return tuple(int(m) for m in gf.schedule.unrolled(n))
 
 
 def _run(

@@ -68,11 +68,14 @@ class KeySchedule:
             representation except Keyup-Keydown, whose first pass starts with all keys up
             while later passes start in the state the previous pass ended in). Read-only.
         passes: How many passes of the genome ``masks`` spans (see the module docstring).
+        loop: False for a *run* (a whole schedule from spawn, as ``totter sprint`` writes):
+            ``masks`` is then played once, after ``intro``, with no keys held after it.
     """
 
     masks: np.ndarray
     intro: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
     passes: int = 1
+    loop: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "masks", _frozen_masks(self.masks, "masks"))
@@ -83,6 +86,9 @@ class KeySchedule:
             raise ValueError(f"passes must be a positive integer, got {self.passes!r}")
         if self.passes < 1:
             raise ValueError(f"passes must be a positive integer, got {self.passes}")
+        if not isinstance(self.loop, (bool, np.bool_)):
+            raise ValueError(f"loop must be true or false, got {self.loop!r}")
+        object.__setattr__(self, "loop", bool(self.loop))
 
     @classmethod
     def _of_valid(
@@ -102,6 +108,7 @@ class KeySchedule:
         object.__setattr__(schedule, "masks", masks)
         object.__setattr__(schedule, "intro", intro)
         object.__setattr__(schedule, "passes", int(passes))
+        object.__setattr__(schedule, "loop", True)
         return schedule
 
     def __eq__(self, other: object) -> bool:
@@ -111,10 +118,11 @@ class KeySchedule:
             np.array_equal(self.masks, other.masks)
             and np.array_equal(self.intro, other.intro)
             and self.passes == other.passes
+            and self.loop == other.loop
         )
 
     def __hash__(self) -> int:
-        return hash((self.masks.tobytes(), self.intro.tobytes(), self.passes))
+        return hash((self.masks.tobytes(), self.intro.tobytes(), self.passes, self.loop))
 
     def __len__(self) -> int:
         """Updates in one loop period."""
@@ -122,6 +130,8 @@ class KeySchedule:
 
     def unrolled(self, n: int) -> np.ndarray:
         """The masks of the first ``n`` updates: the intro, then the loop repeated.
+
+        A run (``loop`` False) is played once after the intro, then no keys (0).
 
         Args:
             n: Number of updates (at least 0).
@@ -134,26 +144,32 @@ class KeySchedule:
         n = int(n)
         head = self.intro[:n]
         rest = n - head.size
+        if not self.loop:
+            tail = np.zeros(max(rest - self.masks.size, 0), np.uint8)
+            return np.concatenate([head, self.masks[: max(rest, 0)], tail]).astype(np.uint8)
         reps = -(-rest // self.masks.size) if rest > 0 else 0
         return np.concatenate([head, np.tile(self.masks, reps)[:rest]]).astype(np.uint8)
 
     def for_rollout(self, max_updates: int) -> np.ndarray:
         """The shortest array that ``game.rollout(..., loop=True)`` plays identically.
 
-        The loop itself when there is no intro and it fits in ``max_updates``, else the
-        first ``max_updates`` updates unrolled.
+        The loop itself when there is no intro and it fits in ``max_updates``, else (and
+        always for a run) the first ``max_updates`` updates unrolled.
         """
-        if self.intro.size == 0 and self.masks.size <= max_updates:
+        if self.loop and self.intro.size == 0 and self.masks.size <= max_updates:
             return self.masks
         return self.unrolled(max_updates)
 
     def to_json(self) -> dict[str, Any]:
-        """A JSON-ready dict: ``masks``, ``intro`` (lists of ints) and ``passes``."""
-        return {
+        """A JSON-ready dict: ``masks``, ``intro``, ``passes`` (and ``loop`` false for a run)."""
+        out: dict[str, Any] = {
             "masks": [int(m) for m in self.masks],
             "intro": [int(m) for m in self.intro],
             "passes": int(self.passes),
         }
+        if not self.loop:
+            out["loop"] = False
+        return out
 
     @classmethod
     def from_json(cls, obj: object) -> KeySchedule:
@@ -166,6 +182,7 @@ class KeySchedule:
             np.array(obj["masks"], dtype=np.int64),
             np.array(obj.get("intro", []), dtype=np.int64),
             int(obj.get("passes", 1)),
+            obj.get("loop", True),
         )
 
 

@@ -29,19 +29,19 @@ from totter.atomic import write_text
 from totter.gaits.base import Genome, KeySchedule
 from totter.gaits.registry import get_representation
 
-#: Keys written by :func:`save_gait` itself (not extras).
-_RESERVED = (
-    "format",
-    "representation",
-    "genome",
-    "game_version",
-    "schedule",
-    "schedule_intro",
-    "schedule_passes",
-    "loop",
+#: The keys a gait or run file gives a meaning to; every other key is an extra.
+FILE_KEYS: frozenset[str] = frozenset(
+    (
+        "format",
+        "representation",
+        "genome",
+        "game_version",
+        "schedule",
+        "schedule_intro",
+        "schedule_passes",
+        "loop",
+    )
 )
-#: Milliseconds per update (the game's 30 Hz clock).
-_MS_PER_UPDATE = 100 / 3
 
 
 @dataclass(frozen=True)
@@ -54,8 +54,6 @@ class GaitFile:
         schedule: Its key schedule (checked against a fresh decode).
         game_version: The game version the file was written for.
         extra: Every other key of the file (e.g. ``fitness``, ``distance``, ``seed``).
-        loop: False for a run file: ``schedule.masks`` is then the whole run, played
-            once (``rollout(..., loop=False)``).
     """
 
     representation: str
@@ -63,7 +61,11 @@ class GaitFile:
     schedule: KeySchedule
     game_version: str
     extra: dict[str, Any] = field(default_factory=dict)
-    loop: bool = True
+
+    @property
+    def loop(self) -> bool:
+        """False for a run file: ``schedule.masks`` is then the whole run, played once."""
+        return self.schedule.loop
 
     def masks_for(self, max_updates: int) -> np.ndarray:
         """The masks to give ``rollout(..., loop=self.loop)`` for ``max_updates``."""
@@ -94,7 +96,7 @@ def save_gait(
     from totter.game import GAME_VERSION  # gaits stays importable without the engine
 
     rep = get_representation(representation_name)
-    clash = sorted(set(extra) & set(_RESERVED))
+    clash = sorted(set(extra) & FILE_KEYS)
     if clash:
         raise ValueError(f"extra key {clash[0]!r} is reserved in a gait file")
     schedule = rep.decode(genome)
@@ -164,7 +166,7 @@ def save_run(path: str | os.PathLike[str], masks: np.ndarray, **extra: Any) -> P
     """
     from totter.game import GAME_VERSION
 
-    clash = sorted(set(extra) & set(_RESERVED))
+    clash = sorted(set(extra) & FILE_KEYS)
     if clash:
         raise ValueError(f"extra key {clash[0]!r} is reserved in a gait file")
     run = np.asarray(masks)
@@ -178,15 +180,59 @@ def save_run(path: str | os.PathLike[str], masks: np.ndarray, **extra: Any) -> P
         "schedule": [int(m) for m in run],
     }
     obj.update(extra)
-    out = Path(path)
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text(json.dumps(obj) + "\n", encoding="utf-8")
-    os.replace(tmp, out)
-    return out
+    return write_text(path, json.dumps(obj) + "\n")
+
+
+def file_extras(obj: dict[str, Any]) -> dict[str, Any]:
+    """The extras of a parsed gait or run file: every key but :data:`FILE_KEYS`."""
+    return {k: v for k, v in obj.items() if k not in FILE_KEYS}
+
+
+def _mask_list(raw: object, key: str, *, empty_ok: bool, max_length: int | None) -> np.ndarray:
+    if not isinstance(raw, list) or (not raw and not empty_ok):
+        raise ValueError(f"'{key}' must be a non-empty list of key masks (integers 0-15)")
+    if max_length is not None and len(raw) > max_length:
+        raise ValueError(f"'{key}' is longer than {max_length} updates")
+    for i, m in enumerate(raw):
+        if isinstance(m, bool) or not isinstance(m, int) or not 0 <= m <= 15:
+            raise ValueError(f"{key}[{i}] = {m!r} is not a key mask (an integer 0-15)")
+    return np.asarray(raw, dtype=np.uint8)
+
+
+def stored_schedule(
+    obj: dict[str, Any], *, default_passes: int = 1, max_length: int | None = None
+) -> KeySchedule:
+    """The key schedule a parsed gait or run file stores, whatever its genome says.
+
+    Reads ``schedule``, ``schedule_intro``, ``schedule_passes`` and ``loop`` (a run file's
+    ``false`` makes a non-looping schedule). :func:`load_gait` checks it against the
+    genome; a file with only a ``schedule`` (what the watch page accepts) has no genome.
+
+    Args:
+        obj: The parsed JSON object.
+        default_passes: ``passes`` when the file does not say.
+        max_length: Refuse a ``schedule`` or intro longer than this (None: no limit).
+
+    Raises:
+        ValueError: Naming the field at fault.
+    """
+    if "schedule" not in obj:
+        raise ValueError("the gait has no 'schedule' (a list of per-update key masks)")
+    masks = _mask_list(obj["schedule"], "schedule", empty_ok=False, max_length=max_length)
+    intro = _mask_list(
+        obj.get("schedule_intro", []), "schedule_intro", empty_ok=True, max_length=max_length
+    )
+    passes = obj.get("schedule_passes", default_passes)
+    if isinstance(passes, bool) or not isinstance(passes, int) or passes < 1:
+        raise ValueError(f"'schedule_passes' must be a positive integer, got {passes!r}")
+    loop = obj.get("loop", True)
+    if not isinstance(loop, bool):
+        raise ValueError("'loop' must be true or false")
+    return KeySchedule(masks, intro, passes, loop)
 
 
 def load_gait(path: str | os.PathLike[str]) -> GaitFile:
-    """Read and check a gait file written by :func:`save_gait`.
+    """Read and check a gait file written by :func:`save_gait` (or a run file).
 
     Raises:
         FileNotFoundError: If the file does not exist.
@@ -198,7 +244,7 @@ def load_gait(path: str | os.PathLike[str]) -> GaitFile:
         raise FileNotFoundError(f"no gait file at {p}")
     try:
         obj = json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ValueError(f"{p} is not valid JSON: {exc}") from None
     if not isinstance(obj, dict):
         raise ValueError(f"{p}: a gait file must hold a JSON object")
@@ -213,58 +259,34 @@ def load_gait(path: str | os.PathLike[str]) -> GaitFile:
         genome = rep.from_json(obj["genome"])
     except ValueError as exc:
         raise ValueError(f"{p}: bad genome: {exc}") from None
-    schedule = rep.decode(genome)
+    decoded = rep.decode(genome)
     loop = obj.get("loop", True)
     if not isinstance(loop, bool):
         raise ValueError(f"{p}: 'loop' must be true or false, got {loop!r}")
-    if not loop:
-        return _load_run(p, obj, rep.name, genome, schedule)
+    if not loop and "schedule" not in obj:
+        raise ValueError(f"{p}: a run file (loop false) needs its 'schedule'")
+    schedule = decoded
     if "schedule" in obj:
         try:
-            stored = KeySchedule(
-                np.asarray(obj["schedule"], dtype=np.int64),
-                np.asarray(obj.get("schedule_intro", []), dtype=np.int64),
-                int(obj.get("schedule_passes", schedule.passes)),
-            )
-        except (TypeError, ValueError) as exc:
+            stored = stored_schedule(obj, default_passes=decoded.passes if loop else 1)
+        except ValueError as exc:
             raise ValueError(f"{p}: bad schedule: {exc}") from None
-        if stored != schedule:
+        if loop and stored != decoded:
             raise ValueError(
                 f"{p}: the stored schedule does not match the genome's decode "
                 "(edited file, or written by a different version of the representation)"
             )
-    extra = {k: v for k, v in obj.items() if k not in _RESERVED}
+        n = stored.intro.size + stored.masks.size
+        if not loop and not np.array_equal(decoded.unrolled(n), stored.unrolled(n)):
+            raise ValueError(
+                f"{p}: the stored run does not match the genome's decode (edited file?)"
+            )
+        if not loop:
+            schedule = stored  # the run itself, played once
     return GaitFile(
         representation=rep.name,
         genome=genome,
         schedule=schedule,
         game_version=str(obj.get("game_version", "")),
-        extra=extra,
-    )
-
-
-def _load_run(
-    p: Path, obj: dict[str, Any], name: str, genome: Genome, decoded: KeySchedule
-) -> GaitFile:
-    """The run of a ``"loop": false`` file, checked against its genome's decode."""
-    if "schedule" not in obj:
-        raise ValueError(f"{p}: a run file (loop false) needs its 'schedule'")
-    try:
-        masks = np.asarray(obj["schedule"], dtype=np.int64)
-        if masks.ndim != 1 or masks.size == 0:
-            raise ValueError("it must be a non-empty list of masks")
-        if masks.min() < 0 or masks.max() > 15:
-            raise ValueError("masks must be in 0-15")
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{p}: bad schedule: {exc}") from None
-    if not np.array_equal(decoded.unrolled(masks.size), masks):
-        raise ValueError(f"{p}: the stored run does not match the genome's decode (edited file?)")
-    extra = {k: v for k, v in obj.items() if k not in _RESERVED}
-    return GaitFile(
-        representation=name,
-        genome=genome,
-        schedule=KeySchedule(masks.astype(np.uint8)),
-        game_version=str(obj.get("game_version", "")),
-        extra=extra,
-        loop=False,
+        extra=file_extras(obj),
     )

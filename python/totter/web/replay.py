@@ -1,7 +1,7 @@
 """Gait files and replays for the watch page.
 
-A gait file is JSON with ``representation``, ``genome``, ``game_version`` and
-``schedule`` (one loop of 4-bit key masks, one per update); see docs/interfaces.md.
+Gait and run files are read by ``totter.gaits`` (``load_gait``, and ``stored_schedule``
+for an uploaded file that holds only a ``schedule``); see docs/interfaces.md.
 Replays are computed here, on the server, with ``rollout(trace=True)``: the page
 only draws the frames it is sent.
 """
@@ -16,6 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from totter.fitness import FITNESS
+from totter.gaits import KeySchedule, load_gait
+from totter.gaits.files import file_extras, stored_schedule
 from totter.game import DEFAULT_MAX_UPDATES, GAME_VERSION, UPDATES_PER_SECOND, Game, rollout
 
 #: Refuse gait files larger than this (bytes).
@@ -24,19 +27,6 @@ MAX_GAIT_BYTES = 2 * 1024 * 1024
 MAX_REPLAY_UPDATES = 600 * UPDATES_PER_SECOND
 #: Longest schedule loop accepted from a file.
 MAX_UPDATES_LIMIT_SCHEDULE = 100_000
-#: Keys of a gait file that are not extras.
-_OWN_KEYS = frozenset(
-    (
-        "format",
-        "representation",
-        "genome",
-        "game_version",
-        "schedule",
-        "schedule_intro",
-        "schedule_passes",
-        "loop",
-    )
-)
 #: Digits kept in the frames sent to the page.
 _DIGITS = 4
 
@@ -55,53 +45,36 @@ class GaitData:
 
     Attributes:
         name: A label for the page.
-        schedule: One loop of key masks (uint8, 0-15), repeated after ``intro``.
+        schedule: Its key schedule: a loop after an intro, or a run played once
+            (``loop`` False, as ``totter sprint`` writes).
         representation: The genome's representation, if known.
         genome: The genome as stored (JSON-ready), if any.
         game_version: The game version the gait was evolved on, if recorded.
         extra: Other stored fields (fitness, distance, seed, ...).
-        intro: Masks played once before the loop (Keyup-Keydown's first pass).
-        loop: False for a run (``totter sprint``'s files): ``schedule`` is then played
-            once from spawn, with no keys held after it.
     """
 
     name: str
-    schedule: np.ndarray
+    schedule: KeySchedule
     representation: str | None = None
     genome: Any = None
     game_version: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
-    intro: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
-    loop: bool = True
+
+    @property
+    def loop(self) -> bool:
+        """False for a run: played once from spawn, with no keys held after it."""
+        return self.schedule.loop
 
     def unrolled(self, n: int) -> np.ndarray:
-        """The masks of the first ``n`` updates.
-
-        A gait: the intro, then the loop repeated. A run: itself, then no keys.
-        """
-        if not self.loop:
-            out = np.zeros(n, np.uint8)
-            out[: min(n, self.schedule.size)] = self.schedule[:n]
-            return out
-        head = self.intro[:n]
-        rest = n - head.size
-        reps = -(-rest // self.schedule.size) if rest > 0 else 0
-        return np.concatenate([head, np.tile(self.schedule, reps)[:rest]]).astype(np.uint8)
-
-
-def _check_schedule(raw: object, key: str = "schedule", empty_ok: bool = False) -> np.ndarray:
-    if not isinstance(raw, list) or (not raw and not empty_ok):
-        raise GaitError(f"'{key}' must be a non-empty list of key masks (integers 0-15)")
-    if len(raw) > MAX_UPDATES_LIMIT_SCHEDULE:
-        raise GaitError(f"'{key}' is longer than {MAX_UPDATES_LIMIT_SCHEDULE} updates")
-    for i, m in enumerate(raw):
-        if isinstance(m, bool) or not isinstance(m, int) or not 0 <= m <= 15:
-            raise GaitError(f"{key}[{i}] = {m!r} is not a key mask (an integer 0-15)")
-    return np.asarray(raw, dtype=np.uint8)
+        """The masks of the first ``n`` updates (see :meth:`KeySchedule.unrolled`)."""
+        return self.schedule.unrolled(n)
 
 
 def gait_from_json(obj: object, name: str) -> GaitData:
-    """Validate a parsed gait file.
+    """Read a parsed gait file for its schedule; a genome, if any, is not checked.
+
+    The watch page's file picker accepts any JSON with a ``schedule``; files from the
+    gait folder go through :func:`load_gait_file`, which checks the genome too.
 
     Args:
         obj: The parsed JSON.
@@ -115,33 +88,24 @@ def gait_from_json(obj: object, name: str) -> GaitData:
     """
     if not isinstance(obj, dict):
         raise GaitError("a gait file must hold a JSON object")
-    if "schedule" not in obj:
-        raise GaitError("the gait has no 'schedule' (a list of per-update key masks)")
-    schedule = _check_schedule(obj["schedule"])
-    intro = _check_schedule(obj.get("schedule_intro", []), "schedule_intro", empty_ok=True)
+    try:
+        schedule = stored_schedule(obj, max_length=MAX_UPDATES_LIMIT_SCHEDULE)
+    except ValueError as exc:
+        raise GaitError(str(exc)) from None
     rep = obj.get("representation")
     version = obj.get("game_version")
-    loop = obj.get("loop", True)
-    if not isinstance(loop, bool):
-        raise GaitError("'loop' must be true or false")
-    extra = {k: v for k, v in obj.items() if k not in _OWN_KEYS}
     return GaitData(
-        loop=loop,
         name=name,
         schedule=schedule,
         representation=rep if isinstance(rep, str) else None,
         genome=obj.get("genome"),
         game_version=version if isinstance(version, str) else None,
-        extra=extra,
-        intro=intro,
+        extra=file_extras(obj),
     )
 
 
 def load_gait_file(path: Path) -> GaitData:
-    """Read a gait JSON file.
-
-    Uses ``totter.gaits.load_gait`` when that package is installed (it also checks
-    the genome against its schedule); otherwise reads the documented fields here.
+    """Read and check a gait or run file with :func:`totter.gaits.load_gait`.
 
     Args:
         path: The file.
@@ -150,7 +114,8 @@ def load_gait_file(path: Path) -> GaitData:
         The gait.
 
     Raises:
-        GaitError: For a missing, oversized or malformed file.
+        GaitError: For a missing, oversized or malformed file (named without the
+            server's folders).
     """
     path = Path(path)
     try:
@@ -160,31 +125,18 @@ def load_gait_file(path: Path) -> GaitData:
     if size > MAX_GAIT_BYTES:
         raise GaitError(f"gait file {path.name} is over {MAX_GAIT_BYTES // 1024} KiB")
     try:
-        from totter.gaits import load_gait  # type: ignore[attr-defined]
-    except ImportError:
-        load_gait = None
-    if load_gait is not None:
-        try:
-            g = load_gait(path)
-        except (ValueError, OSError) as exc:
-            # Name the file, not where it lives on the server.
-            raise GaitError(str(exc).replace(str(path), path.name)) from None
-        schedule = g.schedule
-        return GaitData(
-            name=path.name,
-            schedule=np.asarray(getattr(schedule, "masks", schedule), dtype=np.uint8),
-            representation=g.representation,
-            genome=_jsonable(g.genome),
-            game_version=g.game_version,
-            extra=dict(g.extra or {}),
-            intro=np.asarray(getattr(schedule, "intro", []), dtype=np.uint8),
-            loop=g.loop,
-        )
-    try:
-        obj = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        raise GaitError(f"{path.name} is not a readable JSON file: {exc}") from exc
-    return gait_from_json(obj, path.name)
+        g = load_gait(path)
+    except (ValueError, OSError) as exc:
+        # Name the file, not where it lives on the server.
+        raise GaitError(str(exc).replace(str(path), path.name)) from None
+    return GaitData(
+        name=path.name,
+        schedule=g.schedule,
+        representation=g.representation,
+        genome=_jsonable(g.genome),
+        game_version=g.game_version,
+        extra=dict(g.extra),
+    )
 
 
 def _jsonable(obj: Any) -> Any:
@@ -218,7 +170,7 @@ def list_gait_files(directory: Path | None) -> list[dict[str, Any]]:
             entry["error"] = str(exc)
         else:
             entry["representation"] = g.representation
-            entry["length"] = int(g.schedule.size)
+            entry["length"] = len(g.schedule)
             for key in ("fitness", "distance"):
                 value = g.extra.get(key)
                 if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -244,11 +196,7 @@ def resolve_gait_file(directory: Path | None, name: str) -> Path:
     raise GaitNotFoundError(f"no gait file named {name!r}")
 
 
-def _fitness_values(distance: float, seconds: float) -> dict[str, float] | None:
-    try:
-        from totter.fitness import FITNESS  # type: ignore[attr-defined]
-    except ImportError:
-        return None
+def _fitness_values(distance: float, seconds: float) -> dict[str, float]:
     values = {}
     for key, fn in FITNESS.items():
         try:
@@ -278,7 +226,7 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
 
     Returns:
         JSON-ready dict: ``outcome`` (status, updates, distance, game_seconds),
-        ``fitness`` (per registered fitness, or None), ``frames`` (per update, 12
+        ``fitness`` (per registered fitness), ``frames`` (per update, 12
         parts x (x, y, angle)), ``hurdle``, ``camera``, ``distance``, ``masks``.
 
     Raises:
@@ -290,7 +238,7 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
         if ok:
             max_updates = stored
         elif not gait.loop:
-            max_updates = min(int(gait.schedule.size), MAX_REPLAY_UPDATES)
+            max_updates = min(len(gait.schedule), MAX_REPLAY_UPDATES)
         else:
             max_updates = DEFAULT_MAX_UPDATES
     if isinstance(max_updates, bool) or not isinstance(max_updates, int):
@@ -326,9 +274,9 @@ def compute_replay(gait: GaitData, max_updates: int | None = None) -> dict[str, 
         "version_ok": gait.game_version in (None, GAME_VERSION),
         "engine_version": GAME_VERSION,
         "stored": {k: _finite_or_none(v) for k, v in gait.extra.items() if _is_scalar(v)},
-        "schedule_length": int(gait.schedule.size),
+        "schedule_length": len(gait.schedule),
         "loop": gait.loop,
-        "intro_length": int(gait.intro.size),
+        "intro_length": int(gait.schedule.intro.size),
         "max_updates": max_updates,
         "outcome": {
             "status": status,

@@ -13,8 +13,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from totter.gaits import get_representation
+from totter.game import UPDATES_PER_SECOND
 from totter.web.replay import GaitData
 
 #: How many trials the index page lists.
@@ -137,21 +137,14 @@ def load_trial_gait(run_dir: Path, trial_id: int) -> GaitData:
         raise StoreUnavailableError(f"trial {trial_id} has no successful evaluation yet")
     rep_name = trial.config.get("representation")
     try:
-        from totter.gaits import get_representation
-
         rep = get_representation(rep_name)
-        genome = rep.from_json(json.loads(best.genome))
-        decoded = rep.decode(genome)
-        masks = np.asarray(decoded.masks, dtype=np.uint8)
-        intro = np.asarray(getattr(decoded, "intro", []), dtype=np.uint8)
-    except ImportError as exc:
-        raise StoreUnavailableError(f"the gaits package is not available ({exc})") from None
+        decoded = rep.decode(rep.from_json(json.loads(best.genome)))
     except (ValueError, TypeError) as exc:
         raise StoreUnavailableError(f"trial {trial_id}'s genome does not decode: {exc}") from None
     seconds = trial.config.get("time_limit_seconds", 45.0)
     return GaitData(
         name=f"{trial.arm} #{trial.trial_index} (best)",
-        schedule=masks,
+        schedule=decoded,
         representation=rep_name,
         genome=json.loads(best.genome),
         game_version=game_version,
@@ -161,9 +154,8 @@ def load_trial_gait(run_dir: Path, trial_id: int) -> GaitData:
             "status": best.status,
             "game_seconds": best.game_seconds,
             "updates": best.updates,
-            "max_updates": round(float(seconds) * 30),
+            "max_updates": round(float(seconds) * UPDATES_PER_SECOND),
             "arm": trial.arm,
             "seed": trial.seed,
         },
-        intro=intro,
     )
