@@ -43,7 +43,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from totter.game import DEFAULT_MAX_UPDATES, PARTS, rollout
+from totter.game import DEFAULT_MAX_UPDATES, PARTS, RUN_STATUS, rollout
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -55,7 +55,7 @@ KEY_THRESHOLD = 0.1
 #: A run "tracks well" when its first > 0.1 update is at least this (or never).
 GOOD_TRACKING_UPDATES = 30
 #: Outcome classes, as :func:`totter.game.rollout` reports them.
-OUTCOMES: tuple[str, ...] = ("fallen", "finished", "timeout")
+OUTCOMES: tuple[str, ...] = tuple(str(s) for s in RUN_STATUS)
 #: Keys a reference file must hold.
 REQUIRED_KEYS: tuple[str, ...] = (
     "masks",

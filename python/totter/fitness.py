@@ -4,8 +4,8 @@ Every function takes the distance run (the game's score in metres) and the game
 seconds on the game's timer at the end of the run (fall, finish or time limit), plus an
 optional ``finished`` flag, and returns a float where higher is better.
 
-Evaluation time limits (in game updates, 30 per game second): :data:`DEFAULT_MAX_UPDATES`
-= 1350 (45 s, the paper's runs) and :data:`SEEDING_MAX_UPDATES` = 600 (20 s, seeding).
+The evaluation time limits (1350 updates = 45 s, the paper's runs, and 600 = 20 s for
+seeding) are ``totter.game.DEFAULT_MAX_UPDATES`` and ``SEEDING_MAX_UPDATES``.
 """
 
 from __future__ import annotations
@@ -13,17 +13,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from totter.units import TRACK_LENGTH_M
+
 #: The paper's distance threshold for the speed bonus, in metres.
 SPEED_BONUS_THRESHOLD_M = 10.0
-#: The track length, in metres.
-TRACK_LENGTH_M = 100.0
 #: Fitness given to an evaluation that failed (error or NaN); below any real outcome
 #: (the game's distance cannot go below about -3.4 m), so it never becomes the best.
 WORST_FITNESS = -1000.0
-#: The paper's evaluation limit: 45 game seconds.
-DEFAULT_MAX_UPDATES = 45 * 30
-#: The paper's seeding evaluation limit: 20 game seconds.
-SEEDING_MAX_UPDATES = 20 * 30
 
 
 def _check(distance_m: float, game_seconds: float) -> tuple[float, float]:

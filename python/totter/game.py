@@ -1,9 +1,14 @@
 """The Python face of the native QWOP engine: :class:`Game` and :func:`rollout`.
 
-Clocks and units (see DESIGN.md): one *update* is one game tick (keys read, one
-0.04 s physics step); *game seconds* are updates / 30, the game's own timer;
-distance is the game's score in metres (torso x / 10, rounded as the game
+Clocks and units (``totter.units``, README "Clocks and units"): one *update* is one game
+tick (keys read, one 0.04 s physics step); *game seconds* are updates / 30, the game's
+own timer; distance is the game's score in metres (torso x / 10, rounded as the game
 rounds it); bodies are in world units with +y pointing down.
+
+This module is where the facts about the game are exported once: the engine's own
+(parts, version, which keys win, outcome codes), the clock and the limits
+(``totter.units``, which the engine-free layers import directly) and where things are
+in the world (``totter.scene``).
 """
 
 from __future__ import annotations
@@ -14,6 +19,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from totter import _engine
+from totter.scene import (  # noqa: F401 (re-exported: the facts are read here)
+    FINISH_X,
+    HURDLE_BOXES,
+    HURDLE_X,
+    PIXELS_PER_UNIT,
+    SCREEN,
+    START_X,
+    TRACK_END_X,
+    TRACK_HALF_HEIGHT,
+    TRACK_TOP_Y,
+    TRACK_Y,
+    WALL,
+)
+from totter.units import (  # noqa: F401 (re-exported, as above)
+    DEFAULT_MAX_UPDATES,
+    KEY_BITS,
+    SEEDING_MAX_UPDATES,
+    TRACK_LENGTH_M,
+    UNITS_PER_METRE,
+    UPDATES_PER_SECOND,
+)
 
 #: Part names in the order of every ``bodies`` / ``trace`` array.
 PARTS: tuple[str, ...] = tuple(_engine.PART_NAMES)
@@ -32,16 +58,20 @@ GAME_VERSION: str = _engine.GAME_VERSION
 #: as Q, O+P as O), from the engine; ``EFFECTIVE_MASKS[schedule]`` maps a whole schedule.
 EFFECTIVE_MASKS: np.ndarray = np.array(list(_engine.EFFECTIVE_MASKS), dtype=np.uint8)
 EFFECTIVE_MASKS.flags.writeable = False
-#: Game updates per game second.
-UPDATES_PER_SECOND = 30
-#: The paper's evaluation limit: 45 game seconds.
-DEFAULT_MAX_UPDATES = 45 * UPDATES_PER_SECOND
+#: The 9 distinct effects, ascending: the masks that are their own effect (thighs none /
+#: W / Q x knees none / P / O).
+KEY_EFFECTS: np.ndarray = np.unique(EFFECTIVE_MASKS)
+KEY_EFFECTS.flags.writeable = False
+#: The engine's outcome codes, by name: a run's end (``rollout``, the controllers'
+#: ``run_policy_batch``) and a game's state (``continue_games``, ``NativeVecGame.status``).
+RUN_STATUS: np.ndarray = np.array(["fallen", "finished", "timeout"])
+GAME_STATUS: np.ndarray = np.array(["running", "fallen", "finished"])
+RUN_STATUS.flags.writeable = False
+GAME_STATUS.flags.writeable = False
 #: Refuse runs longer than this many updates (about 2.6 game hours).
 MAX_UPDATES_LIMIT = 300_000
 #: Refuse traces larger than this many bytes.
 MAX_TRACE_BYTES = 4 * 1024**3
-
-_STATUS_NAMES = np.array(["fallen", "finished", "timeout"])
 
 
 def _check_mask(mask: object) -> int:
@@ -209,9 +239,6 @@ class ContinueResult:
         return len(self.status)
 
 
-_CONTINUE_STATUS = np.array(["running", "fallen", "finished"])
-
-
 def continue_games(
     games: Sequence[Game],
     keys: np.ndarray,
@@ -288,7 +315,7 @@ def continue_games(
         bool(features),
     )
     return ContinueResult(
-        status=_CONTINUE_STATUS[codes],
+        status=GAME_STATUS[codes],
         updates=updates,
         distance=score,
         game_seconds=timer,
@@ -510,7 +537,7 @@ def rollout(
         rows, int(max_updates), bool(loop), bool(trace), threads, native_cache
     )
     return RolloutResult(
-        status=_STATUS_NAMES[codes],
+        status=RUN_STATUS[codes],
         updates=updates,
         distance=distance,
         game_seconds=seconds,

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from totter.game import PART_HALF_EXTENTS as HALF_EXTENTS
 from totter.game import PARTS, Game, rollout
 from totter.render import (
-    HALF_EXTENTS,
     draw_frame,
     frame_indices,
     render_frames,

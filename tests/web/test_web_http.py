@@ -11,9 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from totter.game import PARTS, rollout
+from totter.game import PART_HALF_EXTENTS, PARTS, rollout
 from totter.web.replay import load_gait_file
-from totter.web.world import HALF_EXTENTS
 
 
 def get(url: str, data: bytes | None = None) -> tuple[int, bytes, dict]:
@@ -49,13 +48,15 @@ def test_static_files(server):
         assert status == 200 and body
 
 
-def test_world_matches_the_spec(server):
+def test_world_matches_the_engine(server):
     status, body, _ = get(server.url + "/api/world")
     assert status == 200
     world = json.loads(body)
     assert [p["name"] for p in world["parts"]] == list(PARTS)
-    assert {p["name"]: (p["hw"], p["hh"]) for p in world["parts"]} == HALF_EXTENTS
+    assert {p["name"]: (p["hw"], p["hh"]) for p in world["parts"]} == PART_HALF_EXTENTS
     assert world["hurdle_x"] == 500 and world["finish_x"] == 1000 and world["scale"] == 20
+    assert world["ground_top"] == 9.14275 and world["start_x"] == 4.5
+    assert world["hurdle"] == [{"hw": 1.675, "hh": 0.3}, {"hw": 0.5375, "hh": 3.65}]
 
 
 def test_gait_listing(server):

@@ -28,8 +28,8 @@ from PIL import Image
 
 from totter.browser.detect import QWOP_PANEL_RGB, ColourSignature
 from totter.browser.ocr import read_result
-from totter.gaits.base import KEY_BITS, MIN_PRESS_GAP_MS, KeySchedule
-from totter.game import DEFAULT_MAX_UPDATES, UPDATES_PER_SECOND
+from totter.gaits.base import MIN_PRESS_GAP_MS, KeySchedule
+from totter.game import DEFAULT_MAX_UPDATES, KEY_BITS, UPDATES_PER_SECOND
 
 #: Debian's Chromium (override with the TOTTER_CHROMIUM environment variable).
 DEFAULT_CHROMIUM = "/usr/bin/chromium"

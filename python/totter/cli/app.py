@@ -867,13 +867,14 @@ def run_bench(gaits: int, evaluations: int, seed: int) -> dict[str, Any]:
     from totter.evaluation import EngineEvaluator
     from totter.experiments.runner import default_workers, run_trial
     from totter.gaits import get_representation
+    from totter.game import DEFAULT_MAX_UPDATES
 
     rep = get_representation("bitmask")
     rng = np.random.default_rng(seed)
     genomes = [rep.random(rng) for _ in range(gaits)]
     rates = {}
     for label, threads in (("1 thread", 1), ("all threads", None)):
-        ev = EngineEvaluator(rep, max_updates=1350, threads=threads)
+        ev = EngineEvaluator(rep, max_updates=DEFAULT_MAX_UPDATES, threads=threads)
         t0 = time.perf_counter()
         ev.evaluate(genomes)
         rates[label] = gaits / (time.perf_counter() - t0)

@@ -36,10 +36,9 @@ from totter.distributed.cluster import (
 )
 from totter.evaluation.base import Evaluation
 from totter.evaluation.engine import EngineEvaluator
-from totter.fitness import DEFAULT_MAX_UPDATES
 from totter.gaits.base import Genome, Representation
 from totter.gaits.registry import REPRESENTATIONS
-from totter.game import GAME_VERSION
+from totter.game import DEFAULT_MAX_UPDATES, GAME_VERSION
 
 log = logging.getLogger(__name__)
 

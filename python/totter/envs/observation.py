@@ -10,7 +10,7 @@ order:
 ========================  ===========================================================
 index                     value
 ========================  ===========================================================
-0                         torso height above the track, ``(10.74275 - y) / 10``
+0                         torso height, ``(TRACK_Y - y) / 10`` (``totter.game.TRACK_Y``)
 1, 2                      sin, cos of the torso angle
 3, 4                      torso ``vx / 10``, ``vy / 10``
 5                         torso ``omega / 5``
@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from totter import _engine
-from totter.game import PARTS, UPDATES_PER_SECOND
+from totter.game import EFFECTIVE_MASKS, KEY_EFFECTS, PARTS, UPDATES_PER_SECOND
 
 #: Entries in an observation.
 OBS_DIM: int = int(_engine.OBS_DIM)
@@ -61,8 +61,8 @@ assert len(OBSERVATION_NAMES) == OBS_DIM
 #: The 16 key subsets: action ``a`` of ``Discrete(16)`` holds the mask ``a``
 #: (Q = 8, W = 4, O = 2, P = 1).
 KEY_MASKS: tuple[int, ...] = tuple(range(16))
-#: The 9 distinct effects (Q beats W, O beats P): thighs none/Q/W x knees none/O/P.
-EFFECT_MASKS: tuple[int, ...] = (0, 1, 2, 4, 5, 6, 8, 9, 10)
+#: The 9 distinct effects (Q beats W, O beats P), ascending: ``totter.game.KEY_EFFECTS``.
+EFFECT_MASKS: tuple[int, ...] = tuple(int(m) for m in KEY_EFFECTS)
 #: Action sets by option name.
 ACTION_SETS: dict[str, tuple[int, ...]] = {"keys": KEY_MASKS, "effects": EFFECT_MASKS}
 
@@ -84,6 +84,4 @@ def observe(bodies: np.ndarray, updates: int, clock_period: float = 1.0) -> np.n
 
 def effective_mask(mask: int) -> int:
     """The canonical mask with the same effect (Q beats W, O beats P)."""
-    thigh = 8 if mask & 8 else (mask & 4)
-    knee = 2 if mask & 2 else (mask & 1)
-    return thigh | knee
+    return int(EFFECTIVE_MASKS[mask])

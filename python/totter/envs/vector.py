@@ -26,9 +26,7 @@ from gymnasium.vector.utils import batch_space
 
 from totter import _engine
 from totter.envs.qwop import EnvOptions, check_render_size, draw
-from totter.game import UPDATES_PER_SECOND
-
-_STATUS = np.array(["running", "fallen", "finished"])
+from totter.game import GAME_STATUS, UPDATES_PER_SECOND
 
 
 class QWOPVectorEnv(VectorEnv):
@@ -174,5 +172,5 @@ class QWOPVectorEnv(VectorEnv):
             "distance": g.score(),
             "game_seconds": g.game_seconds(),
             "updates": g.updates().astype(np.int64),
-            "status": _STATUS[g.status()],
+            "status": GAME_STATUS[g.status()],
         }

@@ -11,10 +11,10 @@ import numpy as np
 
 from totter.fitness import FITNESS, WORST_FITNESS
 from totter.gaits.base import Genome, Representation
-from totter.game import MAX_UPDATES_LIMIT
+from totter.game import MAX_UPDATES_LIMIT, RUN_STATUS
 
 #: Status values an :class:`Evaluation` may carry.
-STATUSES = ("fallen", "finished", "timeout", "error")
+STATUSES: tuple[str, ...] = (*(str(s) for s in RUN_STATUS), "error")
 
 
 @dataclass(frozen=True)

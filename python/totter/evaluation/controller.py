@@ -12,12 +12,10 @@ from collections.abc import Sequence
 
 from totter.evaluation.base import Evaluation
 from totter.evaluation.engine import EngineEvaluator
-from totter.fitness import DEFAULT_MAX_UPDATES
 from totter.gaits.base import Genome, Representation
+from totter.game import DEFAULT_MAX_UPDATES, RUN_STATUS
 
 log = logging.getLogger(__name__)
-
-_STATUS = ("fallen", "finished", "timeout")
 
 
 class ControllerEvaluator(EngineEvaluator):
@@ -88,7 +86,7 @@ class ControllerEvaluator(EngineEvaluator):
             )
             for j, i in enumerate(where):
                 results[i] = self._score(
-                    _STATUS[int(status[j])],
+                    str(RUN_STATUS[int(status[j])]),
                     float(distance[j]),
                     float(seconds[j]),
                     int(updates[j]),

@@ -9,10 +9,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from totter.evaluation.base import Evaluation, check_settings
-from totter.fitness import DEFAULT_MAX_UPDATES, get_fitness
+from totter.fitness import get_fitness
 from totter.gaits.base import Genome, Representation
 from totter.gaits.registry import REPRESENTATIONS, get_representation
-from totter.game import EFFECTIVE_MASKS, GAME_VERSION, PrefixCache, rollout
+from totter.game import DEFAULT_MAX_UPDATES, EFFECTIVE_MASKS, GAME_VERSION, PrefixCache, rollout
 
 log = logging.getLogger(__name__)
 

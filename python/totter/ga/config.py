@@ -11,13 +11,14 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from totter.ga.initialisation import INITIALISATIONS, SEEDING_MAX_UPDATES
+from totter.ga.initialisation import INITIALISATIONS
 from totter.ga.operators.crossover import CROSSOVERS, check_probability
 from totter.ga.operators.mutation import CREEP_MODES, MUTATIONS, PAPER_MUTATIONS
 from totter.ga.operators.real import operators_for
 from totter.ga.operators.replacement import REPLACEMENTS
 from totter.ga.operators.selection import SELECTIONS
 from totter.gaits.registry import REPRESENTATIONS
+from totter.units import SEEDING_MAX_UPDATES
 
 #: Algorithm names (the registry itself is ``totter.ga.ALGORITHMS``).
 ALGORITHM_NAMES = ("steady-state", "generational", "cellular", "cma-es")

@@ -19,9 +19,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from totter.gaits.base import Genome, Representation
-
-#: The paper's seeding evaluation limit: 20 game seconds, in updates.
-SEEDING_MAX_UPDATES = 600
+from totter.units import SEEDING_MAX_UPDATES
 
 
 class Initialisation:

@@ -27,10 +27,8 @@ from typing import Any, ClassVar, TypeAlias
 
 import numpy as np
 
-#: Key mask bits (one mask per update): Q = 8, W = 4, O = 2, P = 1.
-KEY_BITS: dict[str, int] = {"Q": 8, "W": 4, "O": 2, "P": 1}
-#: Game updates per game second.
-UPDATES_PER_SECOND = 30
+from totter.units import KEY_BITS
+
 #: The paper's shortest gap between key presses, in milliseconds.
 MIN_PRESS_GAP_MS = 50
 

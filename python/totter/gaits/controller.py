@@ -44,9 +44,10 @@ from typing import Any, ClassVar
 import numpy as np
 
 from totter.gaits.base import Genome, KeySchedule, Representation
+from totter.units import DEFAULT_MAX_UPDATES
 
 #: Updates of the decoded schedule (45 game seconds).
-DEFAULT_HORIZON = 1350
+DEFAULT_HORIZON = DEFAULT_MAX_UPDATES
 #: Entries in an observation (must equal the engine's ``OBS_DIM``).
 OBS_DIM = 85
 

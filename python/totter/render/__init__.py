@@ -8,7 +8,6 @@ GIF with Pillow and ``save_mp4`` an MP4 with imageio-ffmpeg (optional, imported 
 """
 
 from totter.render.draw import (
-    HALF_EXTENTS,
     draw_frame,
     frame_indices,
     render_frames,
@@ -18,7 +17,6 @@ from totter.render.draw import (
 )
 
 __all__ = [
-    "HALF_EXTENTS",
     "draw_frame",
     "frame_indices",
     "render_frames",

@@ -1,6 +1,6 @@
 """Draw QWOP frames from body states, and write them as GIF or MP4.
 
-Geometry follows the game (spec sections 2, 4 and 6): 20 pixels per world unit, +y down,
+Geometry follows the game (``totter.game``'s scene facts): 20 pixels per world unit, +y down,
 angles clockwise on screen, every body part a box with the half-extents of its sprite,
 the track's top surface at y = 9.14275, the hurdle at x = 500 (50 m), the start line
 sprite at x = 4.5 and the finish at x = 1000 (100 m). The camera follows the torso as the
@@ -17,18 +17,15 @@ from pathlib import Path
 import numpy as np
 
 from totter.atomic import atomic_path
-from totter.game import PART_HALF_EXTENTS, PARTS
-
-#: Pixels per world unit (the game's worldScale).
-WORLD_SCALE = 20.0
-#: Half-extents (world units) of every body part's box, from the game's sprite atlas.
-HALF_EXTENTS: dict[str, tuple[float, float]] = PART_HALF_EXTENTS
-#: Top surface of the track (world y).
-GROUND_Y = 9.14275
-#: Hurdle boxes at rest: (centre x, centre y, half-width, half-height).
-HURDLE_BOXES = ((500.0, 8.775, 1.675, 0.3), (500.865, 5.0575, 0.5375, 3.65))
-START_X = 4.5
-FINISH_X = 1000.0
+from totter.game import (
+    FINISH_X,
+    HURDLE_BOXES,
+    PART_HALF_EXTENTS,
+    PARTS,
+    PIXELS_PER_UNIT,
+    START_X,
+    TRACK_TOP_Y,
+)
 
 # Far-side limbs first, then the torso and head, then the near side (as the game layers).
 _DRAW_ORDER = (
@@ -85,12 +82,12 @@ def _camera(bodies: np.ndarray, width: int, height: int, scale: float) -> tuple[
         float(bodies[_PART_INDEX["torso"], 1]),
     )
     view_w, view_h = width / scale, height / scale
-    cam_x = (torso_x - 14.0) * WORLD_SCALE if math.isfinite(torso_x) else -280.0
+    cam_x = (torso_x - 14.0) * PIXELS_PER_UNIT if math.isfinite(torso_x) else -280.0
     cam_x = min(max(cam_x, -1200.0), 20933.0)
     # Ground top at 90% of the view height; follow the torso up when it is high.
-    cam_y = GROUND_Y * WORLD_SCALE - 0.9 * view_h
+    cam_y = TRACK_TOP_Y * PIXELS_PER_UNIT - 0.9 * view_h
     if math.isfinite(torso_y) and torso_y < -5:
-        cam_y = min(cam_y, torso_y * WORLD_SCALE - 0.3 * view_h)
+        cam_y = min(cam_y, torso_y * PIXELS_PER_UNIT - 0.3 * view_h)
     del view_w
     return cam_x, cam_y
 
@@ -130,27 +127,27 @@ def draw_frame(
     cam_x, cam_y = _camera(arr, width, height, scale)
 
     def to_screen(x: float, y: float) -> tuple[float, float]:
-        return ((x * WORLD_SCALE - cam_x) * scale, (y * WORLD_SCALE - cam_y) * scale)
+        return ((x * PIXELS_PER_UNIT - cam_x) * scale, (y * PIXELS_PER_UNIT - cam_y) * scale)
 
     img = Image.new("RGB", (width, height), _SKY)
     d = ImageDraw.Draw(img)
     # Track.
-    _, ground = to_screen(0.0, GROUND_Y)
+    _, ground = to_screen(0.0, TRACK_TOP_Y)
     d.rectangle([0, ground, width, height], fill=_TRACK)
     for frac in (0.35, 0.7):
         y = ground + (height - ground) * frac
         d.line([0, y, width, y], fill=(205, 120, 85), width=max(1, round(2 * scale)))
     # A tick every metre (10 world units), labelled every 10 m; the start and finish lines.
-    left_x = cam_x / WORLD_SCALE
-    right_x = (cam_x + width / scale) / WORLD_SCALE
+    left_x = cam_x / PIXELS_PER_UNIT
+    right_x = (cam_x + width / scale) / PIXELS_PER_UNIT
     for mark in range(math.floor(left_x / 10.0) * 10, int(right_x) + 10, 10):
-        sx, _ = to_screen(float(mark), GROUND_Y)
+        sx, _ = to_screen(float(mark), TRACK_TOP_Y)
         big = mark % 100 == 0
         d.line([sx, ground, sx, ground + (8 if big else 4) * scale], fill=_LINE, width=1)
         if big:
             d.text((sx + 2, ground + 9 * scale), f"{mark // 10}m", fill=_LINE)
     for line_x in (START_X, FINISH_X):
-        sx, _ = to_screen(line_x, GROUND_Y)
+        sx, _ = to_screen(line_x, TRACK_TOP_Y)
         if -10 <= sx <= width + 10:
             d.rectangle([sx - 2 * scale, ground, sx + 2 * scale, height], fill=_LINE)
     # Hurdle (drawn where the game places it; it is not in the bodies array).
@@ -163,7 +160,7 @@ def draw_frame(
         x, y, angle = arr[_PART_INDEX[name], :3]
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(angle)):
             continue
-        hx, hy = HALF_EXTENTS[name]
+        hx, hy = PART_HALF_EXTENTS[name]
         pts = [to_screen(px, py) for px, py in _box(x, y, angle, hx, hy)]
         d.polygon(pts, fill=_COLOURS[name], outline=_OUTLINE)
     # Text: the distance as the game shows it, centred at the top.

@@ -1,19 +1,16 @@
 """The keys a search presses: the nine distinct key effects and segments of them.
 
 The game gives Q priority over W and O over P (``EFFECTIVE_MASKS``), so of the 16 masks
-only nine act differently: none, Q, W, O, P and the four thigh-calf pairs. A search
-chooses among those, each held for a segment of updates.
+only nine act differently: none, Q, W, O, P and the four thigh-calf pairs
+(``totter.game.KEY_EFFECTS``, smallest first: 0, P, O, W, W+P, W+O, Q, Q+P, Q+O). A
+search chooses among those, each held for a segment of updates.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from totter.game import EFFECTIVE_MASKS
-
-#: One mask per distinct key effect, smallest first: 0, P, O, W, W+P, W+O, Q, Q+P, Q+O.
-KEY_EFFECTS: np.ndarray = np.unique(EFFECTIVE_MASKS)
-KEY_EFFECTS.flags.writeable = False
+from totter.game import KEY_EFFECTS
 
 
 def held(masks: np.ndarray, length: int) -> np.ndarray:
