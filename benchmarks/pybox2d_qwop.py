@@ -1,7 +1,7 @@
 """The QWOP world on stock pybox2d (``box2d==2.3.10``), driven from Python: the speed
 baseline of ``benchmarks/engine.py``.
 
-It builds the same world as the native engine from the spec's tables (12 box parts, 11
+It builds the same world as the native engine from the engine's layout tables (12 box parts, 11
 revolute joints, three camera-driven track segments, the back wall and the hurdle),
 applies keys to motor speeds and the sticky hip limits, accumulates the head torque,
 takes ``Step(0.04, 5, 5)`` per update and detects falls through a contact listener.

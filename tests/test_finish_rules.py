@@ -1,10 +1,11 @@
 """The end of the race on a whole finishing run, update by update.
 
 ``tests/data/finishing-run.json`` is a run found by ``totter sprint`` that finishes 100 m
-on the engine. Stepping it checks the order of the spec's end-of-race rules: the score
-follows the torso until the jump rule fires (the left foot touching the track past
-98.9 m), the landing comes after it (the left foot past 100 m), and at the landing the
-score and the timer freeze, the game ends and the world pauses.
+on the engine. Stepping it checks the order of the game's end-of-race rules
+(``engine/NOTES.md``): the score follows the torso until the jump rule fires (the left
+foot touching the track past 98.9 m), the landing comes after it (the left foot past
+100 m), and at the landing the score and the timer freeze, the game ends and the world
+pauses.
 """
 
 from __future__ import annotations

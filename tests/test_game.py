@@ -51,7 +51,7 @@ def _load_regenerate():
 
 regen = _load_regenerate()
 
-#: Spec §4: spawn (x, y, angle) of every part.
+#: The spawn (x, y, angle) of every part (the engine's layout, ``engine/src/qwop/layout.rs``).
 SPAWN = {
     "torso": (2.5111726226000157, -1.8709517533957938, -1.2514497119301329),
     "head": (3.888130278719558, -5.621802929095265, 0.06448415835225099),

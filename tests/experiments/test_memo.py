@@ -215,5 +215,5 @@ def test_the_effect_table_matches_the_game():
     ]
     a, b = rollout(rows, 300), rollout(effects, 300)
     assert a.distance.tobytes() == b.distance.tobytes() and np.array_equal(a.updates, b.updates)
-    # Nine distinct effects, as the spec says of the sixteen key combinations.
+    # Nine distinct effects of the sixteen key combinations (Q beats W, O beats P).
     assert len(set(EFFECTIVE_MASKS.tolist())) == 9

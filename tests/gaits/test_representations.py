@@ -14,7 +14,7 @@ from totter.gaits import (
 )
 
 # The paper's letter representations (the real-valued controllers are tested in
-# tests/controllers/).
+# tests/gaits/test_controller_policy.py and tests/ga/test_controller_ga.py).
 NAMES = [n for n, c in REPRESENTATIONS.items() if not getattr(c, "real_valued", False)]
 
 

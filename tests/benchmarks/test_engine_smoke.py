@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "engine.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "engine.py"
 
 pytestmark = pytest.mark.skipif(
     importlib.util.find_spec("Box2D") is None,
