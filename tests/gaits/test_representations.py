@@ -14,7 +14,7 @@ from totter.gaits import (
 )
 
 # The paper's letter representations (the real-valued controllers are tested in
-# tests/controllers/).
+# tests/gaits/test_controller_policy.py and tests/ga/test_controller_ga.py).
 NAMES = [n for n, c in REPRESENTATIONS.items() if not getattr(c, "real_valued", False)]
 
 
@@ -303,6 +303,18 @@ def test_keyschedule_basics():
         plain.masks[0] = 1
     assert KeySchedule.from_json(s.to_json()) == s
     assert KeySchedule.from_json([4, 5]) == plain
+
+
+def test_a_run_schedule_plays_once_then_no_keys():
+    run = KeySchedule([8, 8, 2], intro=[4], loop=False)
+    assert run.unrolled(7).tolist() == [4, 8, 8, 2, 0, 0, 0]
+    assert run.unrolled(2).tolist() == [4, 8]
+    assert run.for_rollout(6).tolist() == [4, 8, 8, 2, 0, 0]  # loops nothing back in
+    assert run != KeySchedule([8, 8, 2], intro=[4])
+    assert KeySchedule.from_json(run.to_json()) == run
+    assert "loop" not in KeySchedule([1]).to_json()
+    with pytest.raises(ValueError, match="loop must be true or false"):
+        KeySchedule([1], loop="no")
 
 
 @pytest.mark.parametrize("bad", [[], [16], [-1], [[1, 2]], [0.5]])

@@ -729,7 +729,7 @@ def replay(
     with _user_errors():
         from totter.fitness import get_fitness
         from totter.gaits import load_gait
-        from totter.game import GAME_VERSION, UPDATES_PER_SECOND, rollout
+        from totter.game import DEFAULT_MAX_UPDATES, GAME_VERSION, UPDATES_PER_SECOND, rollout
 
         if seconds is not None:
             check_number("--seconds", seconds, low=0, low_open=True, high=MAX_REPLAY_SECONDS)
@@ -755,7 +755,7 @@ def replay(
                 f"{plain(gf.game_version)}; this engine is {GAME_VERSION}"
             )
         if seconds is None:
-            max_updates = len(gf.schedule) if not gf.loop else 45 * UPDATES_PER_SECOND
+            max_updates = len(gf.schedule) if not gf.loop else DEFAULT_MAX_UPDATES
         else:
             max_updates = max(1, round(seconds * UPDATES_PER_SECOND))
         check_number("--stride", stride, low=1, high=max(max_updates, 1))
@@ -856,13 +856,14 @@ def run_bench(gaits: int, evaluations: int, seed: int) -> dict[str, Any]:
     from totter.experiments.local import default_workers
     from totter.experiments.trial import run_trial
     from totter.gaits import get_representation
+    from totter.game import DEFAULT_MAX_UPDATES
 
     rep = get_representation("bitmask")
     rng = np.random.default_rng(seed)
     genomes = [rep.random(rng) for _ in range(gaits)]
     rates = {}
     for label, threads in (("1 thread", 1), ("all threads", None)):
-        ev = EngineEvaluator(rep, max_updates=1350, threads=threads)
+        ev = EngineEvaluator(rep, max_updates=DEFAULT_MAX_UPDATES, threads=threads)
         t0 = time.perf_counter()
         ev.evaluate(genomes)
         rates[label] = gaits / (time.perf_counter() - t0)
