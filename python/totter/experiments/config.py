@@ -45,8 +45,8 @@ import numpy as np
 from totter.experiments.tomllines import Located
 from totter.fitness import FITNESS
 from totter.ga import ALGORITHMS, INITIALISATIONS, SEEDING_MAX_UPDATES, GAConfig
-from totter.gaits.base import UPDATES_PER_SECOND
 from totter.gaits.registry import REPRESENTATIONS
+from totter.units import UPDATES_PER_SECOND
 
 #: Names accepted for ``TrialConfig.representation`` (the gait registry's).
 REPRESENTATION_NAMES = tuple(REPRESENTATIONS)
