@@ -4,28 +4,21 @@ Only the output's shape is checked, never the figures or timings.
 """
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
+
+@pytest.fixture
+def run(bench):
+    def lines(script, *args):
+        proc = bench(script, *args)
+        assert proc.returncode == 0, proc.stderr
+        return proc.stdout.strip().splitlines()
+
+    return lines
 
 
-def run(script, *args):
-    proc = subprocess.run(
-        [sys.executable, str(BENCH / script), *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-    assert proc.returncode == 0, proc.stderr
-    return proc.stdout.strip().splitlines()
-
-
-def test_controllers_benchmark_quick():
+def test_controllers_benchmark_quick(run):
     pytest.importorskip("cma", reason="the cma-es arm needs the cma package (gym extra)")
     lines = run("controllers.py", "--quick", "--json", "--arms", "controller-ss,controller-cma")
     assert any(line.startswith("seed 100:") for line in lines)
@@ -37,7 +30,7 @@ def test_controllers_benchmark_quick():
         assert 0 <= arm["beats_open_loop"] <= 2
 
 
-def test_envs_benchmark_quick():
+def test_envs_benchmark_quick(run):
     pytest.importorskip("gymnasium", reason="the envs need the gym extra (gymnasium)")
     lines = run("envs.py", "--quick", "--json")
     assert any("steps/s" in line for line in lines[:-1])

@@ -7,13 +7,8 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "engine.py"
 
 pytestmark = pytest.mark.skipif(
     importlib.util.find_spec("Box2D") is None,
@@ -21,14 +16,8 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-def test_quick_benchmark_json():
-    proc = subprocess.run(
-        [sys.executable, str(SCRIPT), "--quick", "--json"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+def test_quick_benchmark_json(bench):
+    proc = bench("engine.py", "--quick", "--json")
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
     assert any("updates/s" in line for line in lines[:-1]), "no human-readable lines"

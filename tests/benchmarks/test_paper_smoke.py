@@ -1,19 +1,8 @@
 import json
-import subprocess
-import sys
-from pathlib import Path
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "paper.py"
 
 
-def test_paper_benchmark_quick(tmp_path):
-    out = subprocess.run(
-        [sys.executable, str(SCRIPT), "--quick", "--json", "--dir", str(tmp_path / "run")],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+def test_paper_benchmark_quick(bench, tmp_path):
+    out = bench("paper.py", "--quick", "--json", "--dir", str(tmp_path / "run"))
     assert out.returncode == 0, out.stderr
     lines = out.stdout.strip().splitlines()
     assert any(line.startswith("wall time:") for line in lines)

@@ -3,21 +3,10 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "sprint.py"
 
 
-def test_quick_sprint_benchmark_reports_every_arm():
-    proc = subprocess.run(
-        [sys.executable, str(SCRIPT), "--quick", "--json", "--seeds", "1"],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
+def test_quick_sprint_benchmark_reports_every_arm(bench):
+    proc = bench("sprint.py", "--quick", "--json", "--seeds", "1", timeout=600)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
     assert any("human world record" in line for line in lines)
@@ -29,12 +18,6 @@ def test_quick_sprint_benchmark_reports_every_arm():
         assert (r["finish_seconds"] is None) == (not r["finished"])
 
 
-def test_bad_arguments_are_refused():
-    proc = subprocess.run(
-        [sys.executable, str(SCRIPT), "--methods", "nope"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
-    )
+def test_bad_arguments_are_refused(bench):
+    proc = bench("sprint.py", "--methods", "nope", timeout=60)
     assert proc.returncode == 2 and "--methods" in proc.stderr

@@ -323,3 +323,17 @@ def test_cli_client_sigkilled_then_resumed_on_a_scheduler(cluster, reference, tm
     assert bad.returncode == 2
     assert "error: bad scheduler address 'nonsense'" in bad.stderr
     assert not (tmp_path / "bad").exists()
+
+
+def test_a_search_on_dask_workers_finds_the_same_run(client):
+    """The search's continuations split over the workers: the same run, the same count."""
+    from totter.search import BeamConfig, DaskEngine, LocalEngine, SearchConfig, make_search
+
+    config = SearchConfig(seed=5, params=BeamConfig(width=8, lookaheads=2, lookahead_updates=20))
+    results = []
+    for engine in (LocalEngine(1), DaskEngine(client, rows_per_task=8)):
+        search = make_search(config)
+        for _ in range(4):
+            search.step(engine)
+        results.append((search.best.keys.tobytes(), engine.played, search.beam[0].game.to_bytes()))
+    assert results[0] == results[1]

@@ -2,46 +2,28 @@
 
 Both give the same results for the same rows (each row is independent and exact), so a
 search's run does not depend on where its work went, nor on how many threads or workers
-did it. Both count the engine updates they were asked to play.
+did it. Both count the engine updates they played.
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from totter.game import ContinueResult, Game, continue_games
 
 
-class SearchEngine(Protocol):
-    """Continues games; see :func:`totter.game.continue_games`."""
+class SearchEngine(ABC):
+    """Continues games (see :func:`totter.game.continue_games`) and counts the updates.
 
-    played: int
-
-    def run(
-        self,
-        games: Sequence[Game],
-        keys: np.ndarray,
-        starts: np.ndarray,
-        *,
-        states: bool = False,
-        features: bool = False,
-    ) -> ContinueResult:
-        """Continue ``games[starts[i]]`` with ``keys[i]`` for every row i."""
-        ...
-
-
-class LocalEngine:
-    """Native threads of this process.
-
-    Args:
-        threads: Native threads (default: all cores).
+    Attributes:
+        played: Engine updates played so far (rows stop early when a game ends).
     """
 
-    def __init__(self, threads: int | None = None) -> None:
-        self.threads = threads
+    def __init__(self) -> None:
         self.played = 0
 
     def run(
@@ -54,29 +36,45 @@ class LocalEngine:
         features: bool = False,
     ) -> ContinueResult:
         """Continue ``games[starts[i]]`` with ``keys[i]`` for every row i."""
-        result = continue_games(
-            games, keys, starts=starts, threads=self.threads, states=states, features=features
-        )
-        self.played += updates_played(games, starts, result)
+        result = self._continue(list(games), keys, np.asarray(starts), states, features)
+        begin = np.array([g.updates for g in games], np.int64)[starts]
+        self.played += int((result.updates.astype(np.int64) - begin).sum())
         return result
 
+    @abstractmethod
+    def _continue(
+        self, games: list[Game], keys: np.ndarray, starts: np.ndarray, states: bool, features: bool
+    ) -> ContinueResult: ...
 
-def updates_played(games: Sequence[Game], starts: np.ndarray, result: ContinueResult) -> int:
-    """Engine updates a continuation call played (rows stop early when a game ends)."""
-    begin = np.array([g.updates for g in games], np.int64)[starts]
-    return int((result.updates.astype(np.int64) - begin).sum())
+
+class LocalEngine(SearchEngine):
+    """Native threads of this process.
+
+    Args:
+        threads: Native threads (default: all cores).
+    """
+
+    def __init__(self, threads: int | None = None) -> None:
+        super().__init__()
+        self.threads = threads
+
+    def _continue(self, games, keys, starts, states, features) -> ContinueResult:
+        return continue_games(
+            games, keys, starts=starts, threads=self.threads, states=states, features=features
+        )
 
 
 def _continue_chunk(
     game_bytes: list[bytes], keys: np.ndarray, starts: np.ndarray, states: bool, features: bool
 ) -> tuple:
+    """One Dask task: the games travel as bytes, and so do the games it returns."""
     games = [Game.from_bytes(b) for b in game_bytes]
     r = continue_games(games, keys, starts=starts, threads=1, states=states, features=features)
     kept = None if r.games is None else [g.to_bytes() for g in r.games]
     return r.status, r.updates, r.distance, r.game_seconds, kept, r.features
 
 
-class DaskEngine:
+class DaskEngine(SearchEngine):
     """Rows split into chunks over the task slots of a Dask cluster.
 
     Args:
@@ -85,29 +83,18 @@ class DaskEngine:
     """
 
     def __init__(self, client: Any, rows_per_task: int = 64) -> None:
+        super().__init__()
         self.client = client
         self.rows_per_task = rows_per_task
-        self.played = 0
         self._local = LocalEngine()
 
-    def run(
-        self,
-        games: Sequence[Game],
-        keys: np.ndarray,
-        starts: np.ndarray,
-        *,
-        states: bool = False,
-        features: bool = False,
-    ) -> ContinueResult:
-        """Continue ``games[starts[i]]`` with ``keys[i]`` for every row i, on the workers."""
+    def _continue(self, games, keys, starts, states, features) -> ContinueResult:
         from totter.distributed.cluster import worker_slots
 
         n = len(keys)
         tasks = min(worker_slots(self.client), max(1, n // self.rows_per_task))
         if tasks <= 1:
-            result = self._local.run(games, keys, starts, states=states, features=features)
-            self.played += updates_played(games, starts, result)
-            return result
+            return self._local._continue(games, keys, starts, states, features)
         futures = []
         for rows in np.array_split(np.arange(n), tasks):
             used = np.unique(starts[rows])
@@ -119,10 +106,8 @@ class DaskEngine:
                 )
             )
         parts = self.client.gather(futures)
-        kept = None
-        if states:
-            kept = [Game.from_bytes(b) for p in parts for b in p[4]]
-        result = ContinueResult(
+        kept = [Game.from_bytes(b) for p in parts for b in p[4]] if states else None
+        return ContinueResult(
             status=np.concatenate([p[0] for p in parts]),
             updates=np.concatenate([p[1] for p in parts]),
             distance=np.concatenate([p[2] for p in parts]),
@@ -130,5 +115,3 @@ class DaskEngine:
             games=kept,
             features=np.concatenate([p[5] for p in parts]) if features else None,
         )
-        self.played += updates_played(games, starts, result)
-        return result
