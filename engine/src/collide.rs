@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::math::{Aabb, Transform, Vec2};
+use crate::math::{game_max, game_min, Aabb, Transform, Vec2};
 
 /// Skin radius of every polygon (the game's `linearSlop`).
 pub const POLYGON_RADIUS: f64 = 0.005;
@@ -68,10 +68,10 @@ impl BoxShape {
         let (mut lx, mut ly, mut ux, mut uy) = (v0.x, v0.y, v0.x, v0.y);
         for v in &self.vertices[1..] {
             let w = xf.apply(*v);
-            lx = if lx < w.x { lx } else { w.x };
-            ly = if ly < w.y { ly } else { w.y };
-            ux = if ux > w.x { ux } else { w.x };
-            uy = if uy > w.y { uy } else { w.y };
+            lx = game_min(lx, w.x);
+            ly = game_min(ly, w.y);
+            ux = game_max(ux, w.x);
+            uy = game_max(uy, w.y);
         }
         Aabb {
             lo: Vec2::new(lx - self.radius, ly - self.radius),

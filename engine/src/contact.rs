@@ -3,8 +3,8 @@
 
 use crate::body::Body;
 use crate::collide::{Manifold, ManifoldKind};
-use crate::math::{clamp, Mat22, Vec2};
-use crate::revolute::{pair_mut, StepInfo, LINEAR_SLOP};
+use crate::math::{clamp, game_max, game_min, Mat22, Vec2};
+use crate::step::{pair_mut, StepInfo, LINEAR_SLOP};
 
 pub const MAX_LINEAR_CORRECTION: f64 = 0.2;
 pub const VELOCITY_THRESHOLD: f64 = 1.0;
@@ -85,11 +85,7 @@ impl ContactConstraint {
         let ra = ba.shape.radius;
         let rb = bb.shape.radius;
         let friction = (ba.friction * bb.friction).sqrt();
-        let restitution = if ba.restitution > bb.restitution {
-            ba.restitution
-        } else {
-            bb.restitution
-        };
+        let restitution = game_max(ba.restitution, bb.restitution);
         let (normal, wp) = world_manifold(m, ba, ra, bb, rb);
         let mut cc = ContactConstraint {
             contact,
@@ -216,7 +212,7 @@ impl ContactConstraint {
             let vn = dvx * nx + dvy * ny;
             let mut lambda = -p.normal_mass * (vn - p.velocity_bias);
             let mut new_impulse = p.normal_impulse + lambda;
-            new_impulse = if new_impulse > 0.0 { new_impulse } else { 0.0 };
+            new_impulse = game_max(new_impulse, 0.0);
             lambda = new_impulse - p.normal_impulse;
             let px = lambda * nx;
             let py = lambda * ny;
@@ -324,11 +320,7 @@ impl ContactConstraint {
             let ray = point.y - ba.c.y;
             let rbx = point.x - bb.c.x;
             let rby = point.y - bb.c.y;
-            min_sep = if min_sep < separation {
-                min_sep
-            } else {
-                separation
-            };
+            min_sep = game_min(min_sep, separation);
             let c = clamp(
                 baumgarte * (separation + LINEAR_SLOP),
                 -MAX_LINEAR_CORRECTION,

@@ -17,6 +17,7 @@ pub mod qwop;
 pub mod revolute;
 pub mod rollout;
 pub mod snapshot;
+pub mod step;
 pub mod world;
 
 #[cfg(feature = "python")]

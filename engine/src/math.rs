@@ -205,6 +205,31 @@ impl Aabb {
     }
 }
 
+/// The smaller of `a` and `b` as the game's engine computes it
+/// (`a < b ? a : b`). Not `f64::min`: the two differ in which zero they give
+/// for `-0.0` and `0.0` and in what they do with a NaN, and the game's choice
+/// is part of its bits.
+#[inline(always)]
+pub fn game_min(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The larger of `a` and `b` as the game's engine computes it
+/// (`a > b ? a : b`); see [`game_min`].
+#[inline(always)]
+pub fn game_max(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `v` clamped to `[lo, hi]`, tested in the game's order (below, then above).
 #[inline]
 pub fn clamp(v: f64, lo: f64, hi: f64) -> f64 {
     if v < lo {

@@ -6,11 +6,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::body::Body;
-use crate::math::{clamp, Mat22, Vec2};
+use crate::math::{clamp, game_max, game_min, Mat22, Vec2};
+use crate::step::{pair_mut, StepInfo, ANGULAR_SLOP, LINEAR_SLOP};
 
-pub const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
 pub const MAX_ANGULAR_CORRECTION: f64 = 8.0 / 180.0 * std::f64::consts::PI;
-pub const LINEAR_SLOP: f64 = 0.005;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum LimitState {
@@ -47,30 +46,6 @@ pub struct RevoluteJoint {
     pub arm_b: Vec2,
 }
 
-/// Temporary values of one step.
-pub struct StepInfo {
-    pub dt: f64,
-    pub inv_dt: f64,
-    pub dt_ratio: f64,
-}
-
-#[inline(always)]
-fn two_mut(bodies: &mut [Body], i: usize, j: usize) -> (&mut Body, &mut Body) {
-    assert!(i != j);
-    if i < j {
-        let (lo, hi) = bodies.split_at_mut(j);
-        (&mut lo[i], &mut hi[0])
-    } else {
-        let (lo, hi) = bodies.split_at_mut(i);
-        (&mut hi[0], &mut lo[j])
-    }
-}
-
-#[inline(always)]
-pub(crate) fn pair_mut(bodies: &mut [Body], i: usize, j: usize) -> (&mut Body, &mut Body) {
-    two_mut(bodies, i, j)
-}
-
 fn effective_mass(inv_m1: f64, inv_m2: f64, inv_i1: f64, inv_i2: f64, r1: Vec2, r2: Vec2) -> Mat22 {
     let k1 = Mat22 {
         c1x: inv_m1 + inv_m2,
@@ -105,7 +80,7 @@ impl RevoluteJoint {
 
     #[inline]
     pub fn init_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
-        let (b1, b2) = two_mut(bodies, self.a, self.b);
+        let (b1, b2) = pair_mut(bodies, self.a, self.b);
         let r1 = b1.xf.r.mul(self.local_anchor_a);
         let r2 = b2.xf.r.mul(self.local_anchor_b);
         self.arm_a = r1;
@@ -150,7 +125,7 @@ impl RevoluteJoint {
 
     #[inline]
     pub fn solve_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
-        let (b1, b2) = two_mut(bodies, self.a, self.b);
+        let (b1, b2) = pair_mut(bodies, self.a, self.b);
         let (r1, r2) = (self.arm_a, self.arm_b);
         let cdot_x = b2.v.x + (-b2.w * r2.y) - b1.v.x - (-b1.w * r1.y);
         let cdot_y = b2.v.y + (b2.w * r2.x) - b1.v.y - (b1.w * r1.x);
@@ -190,13 +165,13 @@ impl RevoluteJoint {
                 LimitState::AtLower => {
                     let old = self.limit_force;
                     let sum = self.limit_force + force;
-                    self.limit_force = if sum > 0.0 { sum } else { 0.0 };
+                    self.limit_force = game_max(sum, 0.0);
                     force = self.limit_force - old;
                 }
                 LimitState::AtUpper => {
                     let old = self.limit_force;
                     let sum = self.limit_force + force;
-                    self.limit_force = if sum < 0.0 { sum } else { 0.0 };
+                    self.limit_force = game_min(sum, 0.0);
                     force = self.limit_force - old;
                 }
                 LimitState::Inactive => {}
@@ -209,7 +184,7 @@ impl RevoluteJoint {
     /// Returns whether the joint is within tolerance.
     #[inline]
     pub fn solve_position(&mut self, bodies: &mut [Body]) -> bool {
-        let (b1, b2) = two_mut(bodies, self.a, self.b);
+        let (b1, b2) = pair_mut(bodies, self.a, self.b);
         let r1 = b1.xf.r.mul(self.local_anchor_a);
         let r2 = b2.xf.r.mul(self.local_anchor_b);
         let p1 = Vec2::new(b1.c.x + r1.x, b1.c.y + r1.y);
@@ -240,22 +215,22 @@ impl RevoluteJoint {
                 }
                 LimitState::AtLower => {
                     let mut c = angle - self.lower;
-                    angular_error = if -c > 0.0 { -c } else { 0.0 };
+                    angular_error = game_max(-c, 0.0);
                     c = clamp(c + ANGULAR_SLOP, -MAX_ANGULAR_CORRECTION, 0.0);
                     impulse = -self.motor_mass * c;
                     let old = self.limit_position_impulse;
                     let sum = self.limit_position_impulse + impulse;
-                    self.limit_position_impulse = if sum > 0.0 { sum } else { 0.0 };
+                    self.limit_position_impulse = game_max(sum, 0.0);
                     impulse = self.limit_position_impulse - old;
                 }
                 LimitState::AtUpper => {
                     let mut c = angle - self.upper;
-                    angular_error = if c > 0.0 { c } else { 0.0 };
+                    angular_error = game_max(c, 0.0);
                     c = clamp(c - ANGULAR_SLOP, 0.0, MAX_ANGULAR_CORRECTION);
                     impulse = -self.motor_mass * c;
                     let old = self.limit_position_impulse;
                     let sum = self.limit_position_impulse + impulse;
-                    self.limit_position_impulse = if sum < 0.0 { sum } else { 0.0 };
+                    self.limit_position_impulse = game_min(sum, 0.0);
                     impulse = self.limit_position_impulse - old;
                 }
                 LimitState::Inactive => {}

@@ -10,8 +10,9 @@ use crate::body::{Body, BodyDef};
 use crate::broadphase::DynamicTree;
 use crate::collide::{collide_boxes, Manifold};
 use crate::contact::{world_manifold, ContactConstraint, CONTACT_BAUMGARTE};
-use crate::math::{Aabb, Vec2};
-use crate::revolute::{RevoluteJoint, StepInfo, ANGULAR_SLOP, LINEAR_SLOP};
+use crate::math::{game_max, game_min, Aabb, Vec2};
+use crate::revolute::RevoluteJoint;
+use crate::step::{StepInfo, LINEAR_SLOP};
 use std::sync::Arc;
 
 pub const AABB_EXTENSION: f64 = 0.1;
@@ -302,11 +303,7 @@ impl World {
             if touching && !was_touching {
                 let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
                 let (_, pts) = world_manifold(&m, ba, ba.shape.radius, bb, bb.shape.radius);
-                let max_x = if pts[0].x > pts[1].x {
-                    pts[0].x
-                } else {
-                    pts[1].x
-                };
+                let max_x = game_max(pts[0].x, pts[1].x);
                 self.events.push(BeginContact { a, b, max_x });
             }
             let c = &mut self.contacts[i];
@@ -563,7 +560,7 @@ impl World {
             let mut min_sep = 0.0f64;
             for cc in &self.constraints {
                 let s = cc.solve_position(&mut self.bodies, CONTACT_BAUMGARTE);
-                min_sep = if min_sep < s { min_sep } else { s };
+                min_sep = game_min(min_sep, s);
             }
             let contacts_ok = min_sep > -1.5 * LINEAR_SLOP;
             let mut joints_ok = true;
@@ -589,11 +586,7 @@ impl World {
                     min_sleep = 0.0;
                 } else {
                     b.sleep_time += step.dt;
-                    min_sleep = if min_sleep < b.sleep_time {
-                        min_sleep
-                    } else {
-                        b.sleep_time
-                    };
+                    min_sleep = game_min(min_sleep, b.sleep_time);
                 }
             }
             if min_sleep >= TIME_TO_SLEEP {
@@ -604,6 +597,3 @@ impl World {
         }
     }
 }
-
-#[allow(dead_code)]
-const _: f64 = ANGULAR_SLOP;
