@@ -1,5 +1,6 @@
 //! Box polygons and the box-box contact manifold (reference face, incident
-//! edge, clipping), with feature ids for warm starting.
+//! edge, clipping), with feature ids for warm starting, and the manifold's
+//! points in world space. Pure geometry: it knows transforms, not bodies.
 
 use serde::{Deserialize, Serialize};
 
@@ -333,4 +334,39 @@ pub fn collide_boxes(pa: &BoxShape, xfa: &Transform, pb: &BoxShape, xfb: &Transf
     }
     m.count = count;
     m
+}
+
+/// World-space normal and points of a manifold: each point midway between
+/// the two skin surfaces.
+pub fn world_manifold(
+    m: &Manifold,
+    xfa: &Transform,
+    ra: f64,
+    xfb: &Transform,
+    rb: f64,
+) -> (Vec2, [Vec2; 2]) {
+    let mut pts = [Vec2::ZERO; 2];
+    match m.kind {
+        ManifoldKind::FaceA => {
+            let n = xfa.r.mul(m.local_normal);
+            let pp = xfa.apply_flat(m.local_point);
+            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
+                let cp = xfb.apply_flat(mp.local_point);
+                let s = ra - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - rb;
+                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
+            }
+            (n, pts)
+        }
+        ManifoldKind::FaceB => {
+            let n = xfb.r.mul(m.local_normal);
+            let pp = xfb.apply_flat(m.local_point);
+            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
+                let cp = xfa.apply_flat(mp.local_point);
+                let s = rb - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - ra;
+                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
+            }
+            // Ensure the normal points from A to B.
+            (Vec2::new(-n.x, -n.y), pts)
+        }
+    }
 }

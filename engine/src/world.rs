@@ -8,9 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::body::{Body, BodyDef};
 use crate::broadphase::DynamicTree;
-use crate::collide::{collide_boxes, Manifold};
-use crate::contact::{world_manifold, ContactConstraint, CONTACT_BAUMGARTE};
-use crate::math::{game_max, game_min, Aabb, Vec2};
+use crate::contact::{self, BeginContact, Contact, ContactConstraint, CONTACT_BAUMGARTE};
+use crate::math::{game_min, Aabb, Vec2};
 use crate::revolute::RevoluteJoint;
 use crate::step::{StepInfo, LINEAR_SLOP};
 use std::sync::Arc;
@@ -22,28 +21,6 @@ pub const MAX_ROTATION: f64 = 0.5 * std::f64::consts::PI;
 pub const TIME_TO_SLEEP: f64 = 0.5;
 pub const LINEAR_SLEEP_TOLERANCE: f64 = 0.01;
 pub const ANGULAR_SLEEP_TOLERANCE: f64 = 2.0 / 180.0 * std::f64::consts::PI;
-
-/// A contact between two bodies whose fat bounds overlap.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Contact {
-    /// The lower proxy (earlier-created body) is A.
-    pub a: usize,
-    pub b: usize,
-    /// Creation sequence: lists run newest first.
-    pub seq: u64,
-    pub manifold: Manifold,
-    pub touching: bool,
-    pub island: bool,
-}
-
-/// A begin-contact event, with the largest x of its world points (an unused
-/// second point counts as x = 0, as in the game).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
-pub struct BeginContact {
-    pub a: usize,
-    pub b: usize,
-    pub max_x: f64,
-}
 
 #[derive(Debug, Serialize, Deserialize)]
 pub struct World {
@@ -203,10 +180,6 @@ impl World {
         self.move_buffer.push(id);
     }
 
-    fn contact_index(&self, a: usize, b: usize) -> Option<usize> {
-        self.contacts.iter().position(|c| c.a == a && c.b == b)
-    }
-
     /// Creates the contacts of every moved proxy with the proxies its fat
     /// bounds overlap.
     fn find_new_contacts(&mut self) {
@@ -228,6 +201,9 @@ impl World {
         self.query_out = found;
     }
 
+    /// Makes a contact for a pair of overlapping proxies (`a < b`), unless
+    /// the two cannot collide: neither moves, their filters reject each
+    /// other, or a joint connects them.
     fn add_pair(&mut self, a: usize, b: usize) {
         let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
         if !ba.is_dynamic() && !bb.is_dynamic() {
@@ -243,74 +219,7 @@ impl World {
         }) {
             return;
         }
-        if self.contact_index(a, b).is_some() {
-            return;
-        }
-        let seq = self.next_seq;
-        self.next_seq += 1;
-        self.contacts.insert(
-            0,
-            Contact {
-                a,
-                b,
-                seq,
-                manifold: Manifold::default(),
-                touching: false,
-                island: false,
-            },
-        );
-    }
-
-    /// Updates every contact: destroys those whose fat bounds have parted,
-    /// recomputes manifolds, matches warm-start impulses by feature key and
-    /// records begin-contact events.
-    fn collide(&mut self) {
-        let mut i = 0;
-        while i < self.contacts.len() {
-            let (a, b) = (self.contacts[i].a, self.contacts[i].b);
-            let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
-            if !ba.awake && !bb.awake {
-                i += 1;
-                continue;
-            }
-            if !ba.fat_aabb.overlaps(&bb.fat_aabb) {
-                self.contacts.remove(i);
-                continue;
-            }
-            let was_touching = self.contacts[i].touching;
-            let old = self.contacts[i].manifold;
-            let mut m = Manifold::default();
-            if ba.aabb.overlaps(&bb.aabb) {
-                m = collide_boxes(&ba.shape, &ba.xf, &bb.shape, &bb.xf);
-                for k in 0..m.count {
-                    m.points[k].normal_impulse = 0.0;
-                    m.points[k].tangent_impulse = 0.0;
-                    let key = m.points[k].key;
-                    for j in 0..old.count {
-                        if old.points[j].key == key {
-                            m.points[k].normal_impulse = old.points[j].normal_impulse;
-                            m.points[k].tangent_impulse = old.points[j].tangent_impulse;
-                            break;
-                        }
-                    }
-                }
-            }
-            let touching = m.count > 0;
-            if touching != was_touching {
-                self.bodies[a].set_awake(true);
-                self.bodies[b].set_awake(true);
-            }
-            if touching && !was_touching {
-                let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
-                let (_, pts) = world_manifold(&m, ba, ba.shape.radius, bb, bb.shape.radius);
-                let max_x = game_max(pts[0].x, pts[1].x);
-                self.events.push(BeginContact { a, b, max_x });
-            }
-            let c = &mut self.contacts[i];
-            c.manifold = m;
-            c.touching = touching;
-            i += 1;
-        }
+        contact::create(&mut self.contacts, &mut self.next_seq, a, b);
     }
 
     /// One physics step of `dt` seconds.
@@ -321,7 +230,7 @@ impl World {
             inv_dt: if dt > 0.0 { 1.0 / dt } else { 0.0 },
             dt_ratio: self.inv_dt0 * dt,
         };
-        self.collide();
+        contact::update(&mut self.contacts, &mut self.bodies, &mut self.events);
         if dt > 0.0 {
             self.solve(&step);
             self.inv_dt0 = step.inv_dt;

@@ -363,7 +363,7 @@ mod tests {
 
     #[test]
     fn only_the_left_foot_on_the_track_finishes() {
-        use crate::world::BeginContact;
+        use crate::contact::BeginContact;
         let mut g = Game::new();
         let track = g.layout.track[1];
         let event = |part: usize| BeginContact {
@@ -387,7 +387,7 @@ mod tests {
 
     #[test]
     fn head_arms_and_forearms_fall_but_legs_do_not() {
-        use crate::world::BeginContact;
+        use crate::contact::BeginContact;
         for (part, name) in PART_NAMES.iter().enumerate() {
             let mut g = Game::new();
             let track = g.layout.track[1];

@@ -1,8 +1,8 @@
-//! The contact solver: friction before normal, the two-point block solver,
+//! The contact constraint solver: friction before normal, the two-point block solver,
 //! and per-point position correction with "equalized" masses.
 
 use crate::body::Body;
-use crate::collide::{Manifold, ManifoldKind};
+use crate::collide::{world_manifold, Manifold, ManifoldKind};
 use crate::math::{clamp, game_max, game_min, Mat22, Vec2};
 use crate::step::{pair_mut, StepInfo, LINEAR_SLOP};
 
@@ -42,35 +42,6 @@ pub struct ContactConstraint {
     pub normal_mass: Mat22,
 }
 
-/// World-space normal and points of a manifold: each point midway between
-/// the two skin surfaces.
-pub fn world_manifold(m: &Manifold, ba: &Body, ra: f64, bb: &Body, rb: f64) -> (Vec2, [Vec2; 2]) {
-    let mut pts = [Vec2::ZERO; 2];
-    match m.kind {
-        ManifoldKind::FaceA => {
-            let n = ba.xf.r.mul(m.local_normal);
-            let pp = ba.xf.apply_flat(m.local_point);
-            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
-                let cp = bb.xf.apply_flat(mp.local_point);
-                let s = ra - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - rb;
-                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
-            }
-            (n, pts)
-        }
-        ManifoldKind::FaceB => {
-            let n = bb.xf.r.mul(m.local_normal);
-            let pp = bb.xf.apply_flat(m.local_point);
-            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
-                let cp = ba.xf.apply_flat(mp.local_point);
-                let s = rb - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - ra;
-                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
-            }
-            // Ensure the normal points from A to B.
-            (Vec2::new(-n.x, -n.y), pts)
-        }
-    }
-}
-
 impl ContactConstraint {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
@@ -86,7 +57,7 @@ impl ContactConstraint {
         let rb = bb.shape.radius;
         let friction = (ba.friction * bb.friction).sqrt();
         let restitution = game_max(ba.restitution, bb.restitution);
-        let (normal, wp) = world_manifold(m, ba, ra, bb, rb);
+        let (normal, wp) = world_manifold(m, &ba.xf, ra, &bb.xf, rb);
         let mut cc = ContactConstraint {
             contact,
             a,
