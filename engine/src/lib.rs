@@ -10,6 +10,7 @@ pub mod broadphase;
 pub mod collide;
 pub mod contact;
 pub mod continuation;
+pub mod island;
 pub mod math;
 pub mod policy;
 pub mod prefix;

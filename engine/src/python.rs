@@ -156,6 +156,7 @@ impl NativeGame {
             .map(|c| (c.a, c.b))
             .collect();
         let contacts = w
+            .island
             .constraints
             .iter()
             .map(|cc| {
@@ -233,6 +234,7 @@ impl NativeGame {
     fn constraint_internals(&self) -> Vec<(usize, usize, usize, Vec<Vec<f64>>)> {
         self.game
             .world
+            .island
             .constraints
             .iter()
             .map(|c| {

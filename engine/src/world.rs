@@ -1,26 +1,48 @@
-//! The world and one step, in the order of the game's engine:
-//! collide (update contacts, begin-contact events) → islands: integrate
-//! velocities, warm start, velocity iterations (joints, then contacts),
-//! integrate positions, position iterations (contacts, then joints), sleep →
-//! synchronise fixtures → find new contacts.
+//! The world and one step. [`World::step`] reads top to bottom in the order
+//! of the game's engine: find new contacts, update the contact list (narrow
+//! phase, begin-contact events), then [`World::solve`]: each island of awake
+//! bodies through the phases of `solve_island` (integrate velocities, prepare
+//! contacts, warm start, prepare joints, velocity iterations, store impulses,
+//! integrate positions, position iterations, sleep), then synchronise the
+//! fixtures' bounds and find the contacts the motion made.
 
 use serde::{Deserialize, Serialize};
 
 use crate::body::{Body, BodyDef};
 use crate::broadphase::DynamicTree;
-use crate::contact::{self, BeginContact, Contact, ContactConstraint, CONTACT_BAUMGARTE};
-use crate::math::{game_min, Aabb, Vec2};
+use crate::contact::{self, BeginContact, Contact};
+use crate::island::Island;
+use crate::math::{Aabb, Transform, Vec2};
 use crate::revolute::RevoluteJoint;
-use crate::step::{StepInfo, LINEAR_SLOP};
+use crate::step::StepInfo;
 use std::sync::Arc;
 
+/// Margin added around a body's bounds in the broad phase (world units).
 pub const AABB_EXTENSION: f64 = 0.1;
+/// The fat bounds also reach this many steps' displacement ahead.
 pub const AABB_MULTIPLIER: f64 = 2.0;
-pub const MAX_TRANSLATION: f64 = 2.0;
-pub const MAX_ROTATION: f64 = 0.5 * std::f64::consts::PI;
-pub const TIME_TO_SLEEP: f64 = 0.5;
-pub const LINEAR_SLEEP_TOLERANCE: f64 = 0.01;
-pub const ANGULAR_SLEEP_TOLERANCE: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+
+/// How a world is made. The defaults are the game's.
+#[derive(Clone, Copy, Debug)]
+pub struct WorldDef {
+    /// World units per second squared (+y down).
+    pub gravity: Vec2,
+    pub velocity_iterations: usize,
+    pub position_iterations: usize,
+    /// Whether islands that have been still for a while fall asleep.
+    pub allow_sleep: bool,
+}
+
+impl Default for WorldDef {
+    fn default() -> Self {
+        WorldDef {
+            gravity: Vec2::new(0.0, 10.0),
+            velocity_iterations: 5,
+            position_iterations: 5,
+            allow_sleep: true,
+        }
+    }
+}
 
 #[derive(Debug, Serialize, Deserialize)]
 pub struct World {
@@ -44,17 +66,9 @@ pub struct World {
     pub position_iterations: usize,
     pub allow_sleep: bool,
     pub events: Vec<BeginContact>,
-    // Scratch space reused by every step.
+    /// Scratch space of the island being solved, reused by every step.
     #[serde(skip)]
-    island_bodies: Vec<usize>,
-    #[serde(skip)]
-    island_contacts: Vec<usize>,
-    #[serde(skip)]
-    island_joints: Vec<usize>,
-    #[serde(skip)]
-    stack: Vec<usize>,
-    #[serde(skip)]
-    pub constraints: Vec<ContactConstraint>,
+    pub(crate) island: Island,
 }
 
 /// A copy of the world's state. The scratch space of the step (whose contents
@@ -78,19 +92,15 @@ impl Clone for World {
             position_iterations: self.position_iterations,
             allow_sleep: self.allow_sleep,
             events: self.events.clone(),
-            island_bodies: Vec::new(),
-            island_contacts: Vec::new(),
-            island_joints: Vec::new(),
-            stack: Vec::new(),
-            constraints: Vec::new(),
+            island: Island::default(),
         }
     }
 }
 
 impl World {
-    pub fn new(gravity: Vec2) -> World {
+    pub fn new(def: &WorldDef) -> World {
         World {
-            gravity,
+            gravity: def.gravity,
             bodies: Vec::new(),
             joints: Vec::new(),
             contacts: Vec::new(),
@@ -101,15 +111,11 @@ impl World {
             proxies: Vec::new(),
             query_out: Vec::new(),
             inv_dt0: 0.0,
-            velocity_iterations: 5,
-            position_iterations: 5,
-            allow_sleep: true,
+            velocity_iterations: def.velocity_iterations,
+            position_iterations: def.position_iterations,
+            allow_sleep: def.allow_sleep,
             events: Vec::new(),
-            island_bodies: Vec::new(),
-            island_contacts: Vec::new(),
-            island_joints: Vec::new(),
-            stack: Vec::new(),
-            constraints: Vec::new(),
+            island: Island::default(),
         }
     }
 
@@ -281,13 +287,37 @@ impl World {
     /// island solved, in solver order (empty after a copy until the next step).
     pub fn last_island(&self) -> (&[usize], &[usize], &[usize]) {
         (
-            &self.island_bodies,
-            &self.island_contacts,
-            &self.island_joints,
+            &self.island.bodies,
+            &self.island.contacts,
+            &self.island.joints,
         )
     }
 
+    /// Solves every island of awake bodies, seeded newest body first (the
+    /// order of the world's body list), then brings the broad phase up to
+    /// date with the motion.
     fn solve(&mut self, step: &StepInfo) {
+        self.clear_island_flags();
+        for seed in (0..self.bodies.len()).rev() {
+            let sb = &self.bodies[seed];
+            if sb.island || !sb.awake || !sb.is_dynamic() {
+                continue;
+            }
+            self.island.build(
+                seed,
+                &mut self.bodies,
+                &mut self.contacts,
+                &mut self.joints,
+                &self.joint_edges,
+            );
+            self.solve_island(step);
+            self.island.release_static(&mut self.bodies);
+        }
+        self.synchronize_fixtures();
+        self.find_new_contacts();
+    }
+
+    fn clear_island_flags(&mut self) {
         for b in self.bodies.iter_mut() {
             b.island = false;
         }
@@ -297,78 +327,34 @@ impl World {
         for j in self.joints.iter_mut() {
             j.island = false;
         }
-        let n = self.bodies.len();
-        // The world's body list runs newest first.
-        for seed in (0..n).rev() {
-            let sb = &self.bodies[seed];
-            if sb.island || !sb.awake || !sb.is_dynamic() {
-                continue;
-            }
-            self.island_bodies.clear();
-            self.island_contacts.clear();
-            self.island_joints.clear();
-            self.stack.clear();
-            self.stack.push(seed);
-            self.bodies[seed].island = true;
-            while let Some(bi) = self.stack.pop() {
-                self.island_bodies.push(bi);
-                if !self.bodies[bi].awake {
-                    self.bodies[bi].set_awake(true);
-                }
-                if !self.bodies[bi].is_dynamic() {
-                    continue;
-                }
-                // Contacts of this body, newest first (the list order).
-                for ci in 0..self.contacts.len() {
-                    let c = &self.contacts[ci];
-                    if c.a != bi && c.b != bi {
-                        continue;
-                    }
-                    if c.island || !c.touching {
-                        continue;
-                    }
-                    let other = if c.a == bi { c.b } else { c.a };
-                    self.island_contacts.push(ci);
-                    self.contacts[ci].island = true;
-                    if self.bodies[other].island {
-                        continue;
-                    }
-                    self.stack.push(other);
-                    self.bodies[other].island = true;
-                }
-                // Joints of this body, newest first.
-                let n_edges = self.joint_edges.get(bi).map_or(0, Vec::len);
-                for e in 0..n_edges {
-                    let ji = self.joint_edges[bi][e];
-                    let j = &self.joints[ji];
-                    if j.island {
-                        continue;
-                    }
-                    let other = if j.a == bi { j.b } else { j.a };
-                    self.island_joints.push(ji);
-                    self.joints[ji].island = true;
-                    if self.bodies[other].island {
-                        continue;
-                    }
-                    self.stack.push(other);
-                    self.bodies[other].island = true;
-                }
-            }
-            self.solve_island(step);
-            for k in 0..self.island_bodies.len() {
-                let bi = self.island_bodies[k];
-                if !self.bodies[bi].is_dynamic() {
-                    self.bodies[bi].island = false;
-                }
-            }
+    }
+
+    /// One island through the phases of the game's island solve, in order.
+    fn solve_island(&mut self, step: &StepInfo) {
+        let (island, bodies) = (&mut self.island, &mut self.bodies);
+        island.integrate_velocities(bodies, self.gravity, step);
+        island.prepare_contacts(&self.contacts, bodies);
+        island.warm_start_contacts(bodies, step);
+        island.prepare_joints(&mut self.joints, bodies, step);
+        island.solve_velocities(&mut self.joints, bodies, step, self.velocity_iterations);
+        island.store_impulses(&mut self.contacts);
+        island.integrate_positions(bodies, step);
+        island.solve_positions(&mut self.joints, bodies, self.position_iterations);
+        if self.allow_sleep {
+            island.update_sleep(bodies, step);
         }
-        // Synchronise fixtures of the moving bodies, newest first.
-        for id in (0..n).rev() {
+    }
+
+    /// Each moving body's bounds become the union of its bounds at the start
+    /// and the end of the step (newest body first), and its proxy moves if
+    /// they left its fat bounds.
+    fn synchronize_fixtures(&mut self) {
+        for id in (0..self.bodies.len()).rev() {
             let b = &self.bodies[id];
             if !b.awake || !b.is_dynamic() {
                 continue;
             }
-            let xf1 = crate::math::Transform { p: b.c0, r: b.r0 };
+            let xf1 = Transform { p: b.c0, r: b.r0 };
             // The bounds at the start pose were the end bounds of the last
             // step (or teleport) unless the body has moved in between.
             let a1 = if b.end_aabb_xf.same_bits(&xf1) {
@@ -384,125 +370,6 @@ impl World {
             bm.end_aabb = a2;
             bm.end_aabb_xf = xf2;
             self.move_proxy(id, displacement);
-        }
-        self.find_new_contacts();
-    }
-
-    fn solve_island(&mut self, step: &StepInfo) {
-        let g = self.gravity;
-        for &bi in &self.island_bodies {
-            let b = &mut self.bodies[bi];
-            if !b.is_dynamic() {
-                continue;
-            }
-            b.v.x += step.dt * (g.x + b.inv_mass * b.force.x);
-            b.v.y += step.dt * (g.y + b.inv_mass * b.force.y);
-            b.w += step.dt * b.inv_i * b.torque;
-        }
-        self.constraints.clear();
-        for &ci in &self.island_contacts {
-            let c = &self.contacts[ci];
-            self.constraints.push(ContactConstraint::new(
-                ci,
-                c.a,
-                c.b,
-                &c.manifold,
-                &self.bodies,
-            ));
-        }
-        for cc in self.constraints.iter_mut() {
-            cc.warm_start(&mut self.bodies, step);
-        }
-        for &ji in &self.island_joints {
-            self.joints[ji].init_velocity(&mut self.bodies, step);
-        }
-        for _ in 0..self.velocity_iterations {
-            for &ji in &self.island_joints {
-                self.joints[ji].solve_velocity(&mut self.bodies, step);
-            }
-            for cc in self.constraints.iter_mut() {
-                cc.solve_velocity(&mut self.bodies);
-            }
-        }
-        // Store impulses for warm starting.
-        for cc in &self.constraints {
-            let m = &mut self.contacts[cc.contact].manifold;
-            for k in 0..cc.count {
-                m.points[k].normal_impulse = cc.points[k].normal_impulse;
-                m.points[k].tangent_impulse = cc.points[k].tangent_impulse;
-            }
-        }
-        let max_translation_sq = MAX_TRANSLATION * MAX_TRANSLATION;
-        let max_rotation_sq = MAX_ROTATION * MAX_ROTATION;
-        for &bi in &self.island_bodies {
-            let b = &mut self.bodies[bi];
-            if !b.is_dynamic() {
-                continue;
-            }
-            let tx = step.dt * b.v.x;
-            let ty = step.dt * b.v.y;
-            if tx * tx + ty * ty > max_translation_sq {
-                let len = b.v.length();
-                let inv = 1.0 / len;
-                b.v.x *= inv;
-                b.v.y *= inv;
-                b.v.x *= MAX_TRANSLATION * step.inv_dt;
-                b.v.y *= MAX_TRANSLATION * step.inv_dt;
-            }
-            let rot = step.dt * b.w;
-            if rot * rot > max_rotation_sq {
-                b.w = if b.w < 0.0 {
-                    -MAX_ROTATION * step.inv_dt
-                } else {
-                    MAX_ROTATION * step.inv_dt
-                };
-            }
-            b.c0 = b.c;
-            b.a0 = b.a;
-            b.r0 = b.xf.r;
-            b.c.x += step.dt * b.v.x;
-            b.c.y += step.dt * b.v.y;
-            b.a += step.dt * b.w;
-            b.synchronize_transform();
-        }
-        for _ in 0..self.position_iterations {
-            let mut min_sep = 0.0f64;
-            for cc in &self.constraints {
-                let s = cc.solve_position(&mut self.bodies, CONTACT_BAUMGARTE);
-                min_sep = game_min(min_sep, s);
-            }
-            let contacts_ok = min_sep > -1.5 * LINEAR_SLOP;
-            let mut joints_ok = true;
-            for &ji in &self.island_joints {
-                let ok = self.joints[ji].solve_position(&mut self.bodies);
-                joints_ok = joints_ok && ok;
-            }
-            if contacts_ok && joints_ok {
-                break;
-            }
-        }
-        if self.allow_sleep {
-            let mut min_sleep = f64::MAX;
-            let lin_tol_sq = LINEAR_SLEEP_TOLERANCE * LINEAR_SLEEP_TOLERANCE;
-            let ang_tol_sq = ANGULAR_SLEEP_TOLERANCE * ANGULAR_SLEEP_TOLERANCE;
-            for &bi in &self.island_bodies {
-                let b = &mut self.bodies[bi];
-                if !b.is_dynamic() {
-                    continue;
-                }
-                if b.w * b.w > ang_tol_sq || b.v.dot(b.v) > lin_tol_sq {
-                    b.sleep_time = 0.0;
-                    min_sleep = 0.0;
-                } else {
-                    b.sleep_time += step.dt;
-                    min_sleep = game_min(min_sleep, b.sleep_time);
-                }
-            }
-            if min_sleep >= TIME_TO_SLEEP {
-                for &bi in &self.island_bodies {
-                    self.bodies[bi].set_awake(false);
-                }
-            }
         }
     }
 }

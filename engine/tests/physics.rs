@@ -5,10 +5,11 @@
 //! Run with `cargo test --release --manifest-path engine/Cargo.toml`.
 
 use totter_engine::body::{BodyDef, BodyType, Filter, Tag};
+use totter_engine::island::{ANGULAR_SLEEP_TOLERANCE, LINEAR_SLEEP_TOLERANCE, TIME_TO_SLEEP};
 use totter_engine::math::Vec2;
 use totter_engine::qwop::{Game, PART_NAMES};
 use totter_engine::revolute::{LimitState, RevoluteJoint};
-use totter_engine::world::{World, ANGULAR_SLEEP_TOLERANCE, LINEAR_SLEEP_TOLERANCE, TIME_TO_SLEEP};
+use totter_engine::world::{World, WorldDef};
 
 const DT: f64 = 0.04;
 const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
@@ -52,9 +53,18 @@ fn static_box(x: f64, y: f64, hx: f64, hy: f64) -> BodyDef {
     }
 }
 
-/// A world with the QWOP track's first segment as ground (top at y = 9.14275).
-fn world_with_ground(gravity: Vec2) -> (World, usize) {
-    let mut w = World::new(gravity);
+/// A world of gravity `gravity` (and the game's other settings).
+fn world(gravity: Vec2) -> World {
+    World::new(&WorldDef {
+        gravity,
+        ..WorldDef::default()
+    })
+}
+
+/// A world made by `def` (by default the game's: gravity 10 down) with the
+/// QWOP track's first segment as ground (top at y = 9.14275).
+fn world_with_ground(def: &WorldDef) -> (World, usize) {
+    let mut w = World::new(def);
     let g = w.create_body(&static_box(0.0, 10.74275, 16.0, 1.6));
     (w, g)
 }
@@ -88,7 +98,7 @@ fn hinge(world: &World, a: usize, b: usize, anchor: Vec2) -> RevoluteJoint {
 /// far-away static anchor (so the two never touch). With the pivot at its left
 /// end (-1), gravity pulls it clockwise (positive angle).
 fn hinged_bar(gravity: Vec2, pivot_x: f64) -> (World, usize, usize) {
-    let mut w = World::new(gravity);
+    let mut w = world(gravity);
     let anchor = w.create_body(&static_box(-50.0, -50.0, 0.5, 0.5));
     let bar = w.create_body(&dynamic_box(0.0, 0.0, 0.0, 1.0, 0.25));
     let j = hinge(&w, anchor, bar, Vec2::new(pivot_x, 0.0));
@@ -98,7 +108,7 @@ fn hinged_bar(gravity: Vec2, pivot_x: f64) -> (World, usize, usize) {
 
 #[test]
 fn box_on_ground_settles_and_sleeps_after_half_a_second() {
-    let (mut w, _) = world_with_ground(Vec2::new(0.0, 10.0));
+    let (mut w, _) = world_with_ground(&WorldDef::default());
     let hy = 0.5;
     let b = w.create_body(&dynamic_box(3.0, GROUND_TOP - hy - 0.2, 0.0, 1.0, hy));
     let mut below = Vec::new(); // per step: were the velocities under the sleep tolerances?
@@ -156,7 +166,7 @@ fn box_on_ground_settles_and_sleeps_after_half_a_second() {
 
 #[test]
 fn tilted_box_comes_to_rest_on_a_face() {
-    let (mut w, _) = world_with_ground(Vec2::new(0.0, 10.0));
+    let (mut w, _) = world_with_ground(&WorldDef::default());
     let b = w.create_body(&dynamic_box(0.0, GROUND_TOP - 1.5, 0.4, 1.0, 0.5));
     for _ in 0..400 {
         w.step(DT);
@@ -175,8 +185,10 @@ fn tilted_box_comes_to_rest_on_a_face() {
 
 #[test]
 fn sleeping_can_be_turned_off() {
-    let (mut w, _) = world_with_ground(Vec2::new(0.0, 10.0));
-    w.allow_sleep = false;
+    let (mut w, _) = world_with_ground(&WorldDef {
+        allow_sleep: false,
+        ..WorldDef::default()
+    });
     let b = w.create_body(&dynamic_box(0.0, GROUND_TOP - 0.6, 0.0, 1.0, 0.5));
     for _ in 0..100 {
         w.step(DT);
@@ -359,7 +371,7 @@ fn limits_hold() {
 
 #[test]
 fn free_body_keeps_its_momentum() {
-    let mut w = World::new(Vec2::ZERO);
+    let mut w = world(Vec2::ZERO);
     let b = w.create_body(&dynamic_box(0.0, 0.0, 0.3, 1.2, 0.4));
     let (v, omega) = (Vec2::new(3.0, -2.0), 1.5);
     w.bodies[b].v = v;
@@ -381,7 +393,7 @@ fn free_body_keeps_its_momentum() {
 
 #[test]
 fn free_body_under_gravity_gains_g_dt_per_step() {
-    let mut w = World::new(Vec2::new(0.0, 10.0));
+    let mut w = world(Vec2::new(0.0, 10.0));
     let b = w.create_body(&dynamic_box(0.0, -500.0, 0.0, 1.0, 1.0));
     w.bodies[b].v = Vec2::new(2.0, -30.0);
     w.bodies[b].w = -0.7;
@@ -401,7 +413,7 @@ fn free_body_under_gravity_gains_g_dt_per_step() {
 
 #[test]
 fn hinged_pair_in_flight_keeps_its_linear_momentum() {
-    let mut w = World::new(Vec2::ZERO);
+    let mut w = world(Vec2::ZERO);
     let a = w.create_body(&dynamic_box(0.0, 0.0, 0.0, 1.0, 0.3));
     let mut def = dynamic_box(2.2, 0.0, 0.5, 1.2, 0.2);
     def.density = 2.5;

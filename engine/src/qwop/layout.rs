@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::body::{BodyDef, BodyType, Filter, Tag};
 use crate::math::Vec2;
 use crate::revolute::{LimitState, RevoluteJoint};
-use crate::world::World;
+use crate::world::{World, WorldDef};
 
 /// Part names in the public order (the order of `bodies` arrays).
 pub const PART_NAMES: [&str; 12] = [
@@ -413,7 +413,7 @@ fn joint(world: &World, a: usize, b: usize, pa: Vec2, pb: Vec2, reference: f64) 
 
 /// Builds the world of the first game after a page load.
 pub fn build_world() -> (World, Layout) {
-    let mut world = World::new(Vec2::new(0.0, 10.0));
+    let mut world = World::new(&WorldDef::default());
     let mut track = [0; TRACK_SEGMENTS];
     for (i, t) in track.iter_mut().enumerate() {
         *t = world.create_body(&static_box(

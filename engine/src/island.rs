@@ -1,0 +1,282 @@
+//! One island: a set of awake bodies connected by touching contacts and
+//! joints, found by a depth-first search from a seed body, and the phases
+//! that solve it. The world calls the phases in order in
+//! [`crate::world::World`]'s `solve_island`; each phase is one loop of the
+//! game engine's island solve, with its arithmetic unchanged.
+
+use crate::body::Body;
+use crate::contact::{Contact, ContactConstraint, CONTACT_BAUMGARTE};
+use crate::math::{game_min, Vec2};
+use crate::revolute::RevoluteJoint;
+use crate::step::{StepInfo, LINEAR_SLOP};
+
+/// Largest distance a body may move in one step (world units).
+pub const MAX_TRANSLATION: f64 = 2.0;
+/// Largest angle a body may turn in one step (radians).
+pub const MAX_ROTATION: f64 = 0.5 * std::f64::consts::PI;
+/// An island falls asleep once all its bodies have been slow this long (s).
+pub const TIME_TO_SLEEP: f64 = 0.5;
+/// "Slow": speed at most this (world units per second)...
+pub const LINEAR_SLEEP_TOLERANCE: f64 = 0.01;
+/// ...and angular speed at most this (radians per second).
+pub const ANGULAR_SLEEP_TOLERANCE: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+
+/// The members of the island being solved, in the order the search added
+/// them (the solver's order), and its contact constraints. Scratch space: the
+/// world keeps one and every island of every step rebuilds it.
+#[derive(Debug, Default)]
+pub(crate) struct Island {
+    /// World body indices.
+    pub(crate) bodies: Vec<usize>,
+    /// World contact indices.
+    pub(crate) contacts: Vec<usize>,
+    /// World joint indices.
+    pub(crate) joints: Vec<usize>,
+    /// The search's stack of bodies to visit.
+    stack: Vec<usize>,
+    /// One per island contact, in the same order.
+    pub(crate) constraints: Vec<ContactConstraint>,
+}
+
+impl Island {
+    /// Collects the island of `seed`, marking its members. A body's contacts
+    /// are visited in the world list's order (newest first), then its joints
+    /// (newest first); static bodies join an island but do not extend it.
+    pub(crate) fn build(
+        &mut self,
+        seed: usize,
+        bodies: &mut [Body],
+        contacts: &mut [Contact],
+        joints: &mut [RevoluteJoint],
+        joint_edges: &[Vec<usize>],
+    ) {
+        self.bodies.clear();
+        self.contacts.clear();
+        self.joints.clear();
+        self.stack.clear();
+        self.stack.push(seed);
+        bodies[seed].island = true;
+        while let Some(bi) = self.stack.pop() {
+            self.bodies.push(bi);
+            if !bodies[bi].awake {
+                bodies[bi].set_awake(true);
+            }
+            if !bodies[bi].is_dynamic() {
+                continue;
+            }
+            for (ci, c) in contacts.iter_mut().enumerate() {
+                if c.a != bi && c.b != bi {
+                    continue;
+                }
+                if c.island || !c.touching {
+                    continue;
+                }
+                let other = if c.a == bi { c.b } else { c.a };
+                self.contacts.push(ci);
+                c.island = true;
+                if bodies[other].island {
+                    continue;
+                }
+                self.stack.push(other);
+                bodies[other].island = true;
+            }
+            let edges: &[usize] = joint_edges.get(bi).map_or(&[], |e| e);
+            for &ji in edges {
+                let j = &mut joints[ji];
+                if j.island {
+                    continue;
+                }
+                let other = if j.a == bi { j.b } else { j.a };
+                self.joints.push(ji);
+                j.island = true;
+                if bodies[other].island {
+                    continue;
+                }
+                self.stack.push(other);
+                bodies[other].island = true;
+            }
+        }
+    }
+
+    /// Lets static bodies join the next island too (a dynamic body belongs
+    /// to one island only).
+    pub(crate) fn release_static(&self, bodies: &mut [Body]) {
+        for &bi in &self.bodies {
+            if !bodies[bi].is_dynamic() {
+                bodies[bi].island = false;
+            }
+        }
+    }
+
+    /// Gravity and the accumulated force and torque, over `dt`.
+    pub(crate) fn integrate_velocities(&self, bodies: &mut [Body], g: Vec2, step: &StepInfo) {
+        for &bi in &self.bodies {
+            let b = &mut bodies[bi];
+            if !b.is_dynamic() {
+                continue;
+            }
+            b.v.x += step.dt * (g.x + b.inv_mass * b.force.x);
+            b.v.y += step.dt * (g.y + b.inv_mass * b.force.y);
+            b.w += step.dt * b.inv_i * b.torque;
+        }
+    }
+
+    /// One constraint per contact: its world points, masses and restitution
+    /// bias, from the bodies' state after velocity integration.
+    pub(crate) fn prepare_contacts(&mut self, contacts: &[Contact], bodies: &[Body]) {
+        self.constraints.clear();
+        for &ci in &self.contacts {
+            let c = &contacts[ci];
+            let cc = ContactConstraint::new(ci, c.a, c.b, &c.manifold, bodies);
+            self.constraints.push(cc);
+        }
+    }
+
+    /// Applies the contacts' impulses of the last step (scaled by the step
+    /// ratio).
+    pub(crate) fn warm_start_contacts(&mut self, bodies: &mut [Body], step: &StepInfo) {
+        for cc in self.constraints.iter_mut() {
+            cc.warm_start(bodies, step);
+        }
+    }
+
+    /// The joints' anchors and masses for this step; applies their stored
+    /// forces (the joints' warm start).
+    pub(crate) fn prepare_joints(
+        &self,
+        joints: &mut [RevoluteJoint],
+        bodies: &mut [Body],
+        step: &StepInfo,
+    ) {
+        for &ji in &self.joints {
+            joints[ji].init_velocity(bodies, step);
+        }
+    }
+
+    /// `iterations` passes over the joints, then the contacts.
+    pub(crate) fn solve_velocities(
+        &mut self,
+        joints: &mut [RevoluteJoint],
+        bodies: &mut [Body],
+        step: &StepInfo,
+        iterations: usize,
+    ) {
+        for _ in 0..iterations {
+            for &ji in &self.joints {
+                joints[ji].solve_velocity(bodies, step);
+            }
+            for cc in self.constraints.iter_mut() {
+                cc.solve_velocity(bodies);
+            }
+        }
+    }
+
+    /// Keeps the contacts' impulses in their manifolds for the next step's
+    /// warm start.
+    pub(crate) fn store_impulses(&self, contacts: &mut [Contact]) {
+        for cc in &self.constraints {
+            let m = &mut contacts[cc.contact].manifold;
+            for k in 0..cc.count {
+                m.points[k].normal_impulse = cc.points[k].normal_impulse;
+                m.points[k].tangent_impulse = cc.points[k].tangent_impulse;
+            }
+        }
+    }
+
+    /// Moves every body by its (limited) velocity over `dt`, keeping the
+    /// start pose in `c0`, `a0`, `r0`.
+    pub(crate) fn integrate_positions(&self, bodies: &mut [Body], step: &StepInfo) {
+        for &bi in &self.bodies {
+            let b = &mut bodies[bi];
+            if !b.is_dynamic() {
+                continue;
+            }
+            limit_motion(b, step);
+            b.c0 = b.c;
+            b.a0 = b.a;
+            b.r0 = b.xf.r;
+            b.c.x += step.dt * b.v.x;
+            b.c.y += step.dt * b.v.y;
+            b.a += step.dt * b.w;
+            b.synchronize_transform();
+        }
+    }
+
+    /// Up to `iterations` passes over the contacts, then the joints, stopping
+    /// after the first pass that finds every one within tolerance.
+    pub(crate) fn solve_positions(
+        &self,
+        joints: &mut [RevoluteJoint],
+        bodies: &mut [Body],
+        iterations: usize,
+    ) {
+        for _ in 0..iterations {
+            let mut min_sep = 0.0f64;
+            for cc in &self.constraints {
+                let s = cc.solve_position(bodies, CONTACT_BAUMGARTE);
+                min_sep = game_min(min_sep, s);
+            }
+            let contacts_ok = min_sep > -1.5 * LINEAR_SLOP;
+            let mut joints_ok = true;
+            for &ji in &self.joints {
+                let ok = joints[ji].solve_position(bodies);
+                joints_ok = joints_ok && ok;
+            }
+            if contacts_ok && joints_ok {
+                break;
+            }
+        }
+    }
+
+    /// Adds `dt` to the sleep time of every slow body (and resets it for the
+    /// others); puts the island to sleep when all have been slow long enough.
+    pub(crate) fn update_sleep(&self, bodies: &mut [Body], step: &StepInfo) {
+        let mut min_sleep = f64::MAX;
+        let lin_tol_sq = LINEAR_SLEEP_TOLERANCE * LINEAR_SLEEP_TOLERANCE;
+        let ang_tol_sq = ANGULAR_SLEEP_TOLERANCE * ANGULAR_SLEEP_TOLERANCE;
+        for &bi in &self.bodies {
+            let b = &mut bodies[bi];
+            if !b.is_dynamic() {
+                continue;
+            }
+            if b.w * b.w > ang_tol_sq || b.v.dot(b.v) > lin_tol_sq {
+                b.sleep_time = 0.0;
+                min_sleep = 0.0;
+            } else {
+                b.sleep_time += step.dt;
+                min_sleep = game_min(min_sleep, b.sleep_time);
+            }
+        }
+        if min_sleep >= TIME_TO_SLEEP {
+            for &bi in &self.bodies {
+                bodies[bi].set_awake(false);
+            }
+        }
+    }
+}
+
+/// Caps a body's velocity so that one step moves it at most
+/// [`MAX_TRANSLATION`] and turns it at most [`MAX_ROTATION`].
+#[inline]
+fn limit_motion(b: &mut Body, step: &StepInfo) {
+    let max_translation_sq = MAX_TRANSLATION * MAX_TRANSLATION;
+    let max_rotation_sq = MAX_ROTATION * MAX_ROTATION;
+    let tx = step.dt * b.v.x;
+    let ty = step.dt * b.v.y;
+    if tx * tx + ty * ty > max_translation_sq {
+        let len = b.v.length();
+        let inv = 1.0 / len;
+        b.v.x *= inv;
+        b.v.y *= inv;
+        b.v.x *= MAX_TRANSLATION * step.inv_dt;
+        b.v.y *= MAX_TRANSLATION * step.inv_dt;
+    }
+    let rot = step.dt * b.w;
+    if rot * rot > max_rotation_sq {
+        b.w = if b.w < 0.0 {
+            -MAX_ROTATION * step.inv_dt
+        } else {
+            MAX_ROTATION * step.inv_dt
+        };
+    }
+}
