@@ -5,6 +5,7 @@
 
 use crate::qwop::{Game, Status};
 use crate::rollout::run_parallel;
+use crate::run::press;
 
 /// Where one continued game stands after its keys (or at its end).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,12 +42,7 @@ pub fn continue_many(
     run_parallel(rows.len(), threads, features, FEATURES_PER_ROW, |i, out| {
         let row = &rows[i];
         let mut game = starts[row.start].clone();
-        for &mask in row.keys {
-            if game.ended {
-                break;
-            }
-            game.update(mask);
-        }
+        press(&mut game, row.keys.iter().copied());
         if let Some(out) = out {
             for (p, state) in game.state().iter().enumerate() {
                 out[p * 6..p * 6 + 6].copy_from_slice(state);
@@ -65,7 +61,7 @@ pub fn continue_many(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rollout::spawn_game;
+    use crate::run::spawn_game;
 
     fn keys(n: usize, seed: u8) -> Vec<u8> {
         (0..n)

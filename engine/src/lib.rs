@@ -17,6 +17,7 @@ pub mod prefix;
 pub mod qwop;
 pub mod revolute;
 pub mod rollout;
+pub mod run;
 pub mod snapshot;
 pub mod step;
 pub mod world;

@@ -38,7 +38,8 @@
 
 use crate::qwop::Status;
 use crate::qwop::{Game, KEY_O, KEY_P, KEY_Q, KEY_W};
-use crate::rollout::{run_parallel, spawn_game, Outcome, RunResult};
+use crate::rollout::run_parallel;
+use crate::run::{spawn_game, Outcome, RunResult};
 
 /// Length of an observation.
 pub const OBS_DIM: usize = 85;

@@ -15,7 +15,7 @@
 //! of all updates.
 
 use crate::qwop::{Game, KEY_O, KEY_P, KEY_Q, KEY_W};
-use crate::rollout::{Outcome, RunResult};
+use crate::run::{mask_at, Outcome, RunResult};
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 
 /// The mask with the same effect as `mask` and no overridden key.
@@ -301,7 +301,7 @@ pub fn effective_schedule(schedule: &[u8], n: usize, looped: bool) -> (Vec<u8>, 
     let mut h = 0xcbf2_9ce4_8422_2325u64;
     hashes.push(h);
     for u in 0..n {
-        let m = effective_mask(crate::rollout::mask_at(schedule, u, looped));
+        let m = effective_mask(mask_at(schedule, u, looped));
         effective.push(m);
         h = hash_step(h, m);
         hashes.push(h);

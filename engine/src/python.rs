@@ -3,7 +3,8 @@
 use crate::continuation::{continue_many, Row, FEATURES_PER_ROW};
 use crate::prefix::{PrefixCache, PrefixCacheConfig};
 use crate::qwop::{part_half_extents, Game, GAME_VERSION, PART_NAMES};
-use crate::rollout::{default_threads, run_many, spawn_game, RunResult};
+use crate::rollout::{default_threads, run_many};
+use crate::run::{spawn_game, RunResult};
 use crate::snapshot;
 use numpy::ndarray::{Array2, Array3, Array4};
 use numpy::{

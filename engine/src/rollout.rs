@@ -3,48 +3,10 @@
 //! the number of threads or on which thread ran which schedule.
 
 use crate::prefix::{effective_schedule, PrefixCache};
-use crate::qwop::{Game, Status};
+use crate::qwop::Game;
+use crate::run::{mask_at, play, spawn_game, RunResult};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, OnceLock};
-
-/// How a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Outcome {
-    Fallen = 0,
-    Finished = 1,
-    Timeout = 2,
-}
-
-/// The result of one run.
-#[derive(Clone, Copy, Debug)]
-pub struct RunResult {
-    pub outcome: Outcome,
-    /// The update at which the game ended, or `max_updates`.
-    pub updates: u32,
-    /// The game's score at the end (metres).
-    pub distance: f64,
-    /// The game's timer at the end.
-    pub game_seconds: f64,
-}
-
-/// The spawn state, built once and copied for every run.
-pub fn spawn_game() -> Game {
-    static SPAWN: OnceLock<Game> = OnceLock::new();
-    SPAWN.get_or_init(Game::new).clone()
-}
-
-/// The mask for update `u` (0-based) of a schedule.
-#[inline]
-pub fn mask_at(schedule: &[u8], u: usize, looped: bool) -> u8 {
-    if u < schedule.len() {
-        schedule[u]
-    } else if looped {
-        schedule[u % schedule.len()]
-    } else {
-        0
-    }
-}
+use std::sync::Mutex;
 
 /// Runs one schedule from spawn until the game ends or `max_updates` pass.
 /// `trace`, when given, receives the state after every update (index 0 =
@@ -60,13 +22,14 @@ pub fn run_one(
     if let Some(t) = trace.as_deref_mut() {
         write_state(&game, &mut t[0..72]);
     }
-    let mut after = |u: usize, game: &Game| {
+    let keys = |u: usize, _: &Game| mask_at(schedule, u, looped);
+    let after = |u: usize, game: &Game, _: u8| {
         if let Some(t) = trace.as_deref_mut() {
             let k = u + 1;
             write_state(game, &mut t[k * 72..(k + 1) * 72]);
         }
     };
-    finish_run(&mut game, 0, schedule, max_updates, looped, &mut after)
+    play(&mut game, 0, max_updates, keys, after)
 }
 
 /// Like [`run_one`] without a trace, but starting from the longest snapshot
@@ -118,7 +81,8 @@ fn play_cached(
         (c.longest(effective, hashes), c.config())
     };
     let (mut game, start) = found.unwrap_or_else(|| (spawn_game(), 0));
-    let mut after = |u: usize, game: &Game| {
+    let keys = |u: usize, _: &Game| mask_at(schedule, u, looped);
+    let after = |u: usize, game: &Game, _: u8| {
         let k = u + 1;
         if let Some(is_final) = config.snapshot_at(k, max_updates) {
             if !game.ended {
@@ -126,44 +90,12 @@ fn play_cached(
             }
         }
     };
-    let result = finish_run(&mut game, start, schedule, max_updates, looped, &mut after);
+    let result = play(&mut game, start, max_updates, keys, after);
     let mut c = lock();
     c.played_updates += u64::from(result.updates) - start as u64;
     c.insert_outcome(effective, hashes, result);
     drop(c);
     (result, game)
-}
-
-/// Plays updates `start..max_updates` (stopping when the game ends), calling
-/// `after(u, game)` after each update `u`.
-fn finish_run(
-    game: &mut Game,
-    start: usize,
-    schedule: &[u8],
-    max_updates: usize,
-    looped: bool,
-    after: &mut impl FnMut(usize, &Game),
-) -> RunResult {
-    let mut outcome = Outcome::Timeout;
-    let mut updates = max_updates as u32;
-    for u in start..max_updates {
-        game.update(mask_at(schedule, u, looped));
-        after(u, game);
-        if game.ended {
-            outcome = match game.status() {
-                Status::Finished => Outcome::Finished,
-                _ => Outcome::Fallen,
-            };
-            updates = (u + 1) as u32;
-            break;
-        }
-    }
-    RunResult {
-        outcome,
-        updates,
-        distance: game.score,
-        game_seconds: game.score_time,
-    }
 }
 
 fn write_state(game: &Game, out: &mut [f64]) {

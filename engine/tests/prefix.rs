@@ -4,7 +4,8 @@
 
 use std::sync::Mutex;
 use totter_engine::prefix::{PrefixCache, PrefixCacheConfig};
-use totter_engine::rollout::{run_game_cached, run_many, run_one, RunResult};
+use totter_engine::rollout::{run_game_cached, run_many, run_one};
+use totter_engine::run::RunResult;
 
 /// A tiny deterministic generator (no crate needed).
 struct Lcg(u64);
