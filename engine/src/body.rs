@@ -53,21 +53,21 @@ pub struct BodyDef {
 /// A body with its single box fixture and the bookkeeping the step needs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Body {
-    pub kind: BodyType,
-    pub tag: Tag,
-    pub shape: BoxShape,
-    pub friction: f64,
-    pub restitution: f64,
-    pub filter: Filter,
+    pub(crate) kind: BodyType,
+    pub(crate) tag: Tag,
+    pub(crate) shape: BoxShape,
+    pub(crate) friction: f64,
+    pub(crate) restitution: f64,
+    pub(crate) filter: Filter,
     pub xf: Transform,
     /// Centre of mass (= body origin for boxes) and angle; `c0`, `a0` at the
     /// start of the last position integration.
     pub c: Vec2,
     pub a: f64,
-    pub c0: Vec2,
-    pub a0: f64,
+    pub(crate) c0: Vec2,
+    pub(crate) a0: f64,
     /// The rotation at `a0` (saved when positions are integrated).
-    pub r0: Rot,
+    pub(crate) r0: Rot,
     /// Bits of the angle `xf.r` was last computed from: recomputing the
     /// rotation for an unchanged angle would give the same bits, so skip it.
     rot_bits: u64,
@@ -77,19 +77,19 @@ pub struct Body {
     pub force: Vec2,
     pub torque: f64,
     pub mass: f64,
-    pub inv_mass: f64,
+    pub(crate) inv_mass: f64,
     pub inertia: f64,
-    pub inv_i: f64,
-    pub sleep_time: f64,
+    pub(crate) inv_i: f64,
+    pub(crate) sleep_time: f64,
     pub awake: bool,
-    pub island: bool,
+    pub(crate) island: bool,
     /// The fixture's tight (swept) bounds and its broad-phase fat bounds.
-    pub aabb: Aabb,
-    pub fat_aabb: Aabb,
+    pub(crate) aabb: Aabb,
+    pub(crate) fat_aabb: Aabb,
     /// Tight bounds at the end of the last step, and the transform they
     /// were computed at (reused as the next step's start bounds).
-    pub end_aabb: Aabb,
-    pub end_aabb_xf: Transform,
+    pub(crate) end_aabb: Aabb,
+    pub(crate) end_aabb_xf: Transform,
 }
 
 impl Body {

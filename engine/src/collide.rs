@@ -12,11 +12,11 @@ pub const POLYGON_RADIUS: f64 = 0.005;
 /// A box polygon centred on its body origin.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct BoxShape {
-    pub hx: f64,
-    pub hy: f64,
-    pub vertices: [Vec2; 4],
-    pub normals: [Vec2; 4],
-    pub radius: f64,
+    pub(crate) hx: f64,
+    pub(crate) hy: f64,
+    pub(crate) vertices: [Vec2; 4],
+    pub(crate) normals: [Vec2; 4],
+    pub(crate) radius: f64,
 }
 
 impl BoxShape {
@@ -92,21 +92,21 @@ pub enum ManifoldKind {
 /// feature key and the impulses accumulated for it.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct ManifoldPoint {
-    pub local_point: Vec2,
-    pub normal_impulse: f64,
-    pub tangent_impulse: f64,
+    pub(crate) local_point: Vec2,
+    pub(crate) normal_impulse: f64,
+    pub(crate) tangent_impulse: f64,
     /// referenceEdge + 256 incidentEdge + 65536 incidentVertex + 2^24 flip.
-    pub key: u32,
+    pub(crate) key: u32,
 }
 
 /// A contact manifold of at most two points.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct Manifold {
-    pub kind: ManifoldKind,
-    pub local_normal: Vec2,
-    pub local_point: Vec2,
-    pub points: [ManifoldPoint; 2],
-    pub count: usize,
+    pub(crate) kind: ManifoldKind,
+    pub(crate) local_normal: Vec2,
+    pub(crate) local_point: Vec2,
+    pub(crate) points: [ManifoldPoint; 2],
+    pub(crate) count: usize,
 }
 
 impl Default for Manifold {

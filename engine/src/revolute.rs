@@ -37,13 +37,13 @@ pub struct RevoluteJoint {
     pub limit_force: f64,
     pub limit_position_impulse: f64,
     pub limit_state: LimitState,
-    pub pivot_mass: Mat22,
-    pub motor_mass: f64,
-    pub island: bool,
+    pub(crate) pivot_mass: Mat22,
+    pub(crate) motor_mass: f64,
+    pub(crate) island: bool,
     /// Anchor arms `R_A a_A`, `R_B a_B` for this step's velocity iterations
     /// (the rotations do not change until positions are integrated).
-    pub arm_a: Vec2,
-    pub arm_b: Vec2,
+    pub(crate) arm_a: Vec2,
+    pub(crate) arm_b: Vec2,
 }
 
 fn effective_mass(inv_m1: f64, inv_m2: f64, inv_i1: f64, inv_i2: f64, r1: Vec2, r2: Vec2) -> Mat22 {
@@ -79,7 +79,7 @@ impl RevoluteJoint {
     }
 
     #[inline]
-    pub fn init_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
+    pub(crate) fn init_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
         let (b1, b2) = pair_mut(bodies, self.a, self.b);
         let r1 = b1.xf.r.mul(self.local_anchor_a);
         let r2 = b2.xf.r.mul(self.local_anchor_b);
@@ -124,7 +124,7 @@ impl RevoluteJoint {
     }
 
     #[inline]
-    pub fn solve_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
+    pub(crate) fn solve_velocity(&mut self, bodies: &mut [Body], step: &StepInfo) {
         let (b1, b2) = pair_mut(bodies, self.a, self.b);
         let (r1, r2) = (self.arm_a, self.arm_b);
         let cdot_x = b2.v.x + (-b2.w * r2.y) - b1.v.x - (-b1.w * r1.y);
@@ -183,7 +183,7 @@ impl RevoluteJoint {
 
     /// Returns whether the joint is within tolerance.
     #[inline]
-    pub fn solve_position(&mut self, bodies: &mut [Body]) -> bool {
+    pub(crate) fn solve_position(&mut self, bodies: &mut [Body]) -> bool {
         let (b1, b2) = pair_mut(bodies, self.a, self.b);
         let r1 = b1.xf.r.mul(self.local_anchor_a);
         let r2 = b2.xf.r.mul(self.local_anchor_b);

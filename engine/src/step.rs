@@ -11,11 +11,11 @@ pub const LINEAR_SLOP: f64 = 0.005;
 pub const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
 
 /// The timing of one step, handed to every solver.
-pub struct StepInfo {
-    pub dt: f64,
-    pub inv_dt: f64,
+pub(crate) struct StepInfo {
+    pub(crate) dt: f64,
+    pub(crate) inv_dt: f64,
     /// `dt` of this step over `dt` of the last: scales warm-start impulses.
-    pub dt_ratio: f64,
+    pub(crate) dt_ratio: f64,
 }
 
 /// Both bodies of a constraint, mutably (`i != j`).

@@ -46,11 +46,11 @@ impl Default for WorldDef {
 
 #[derive(Debug, Serialize, Deserialize)]
 pub struct World {
-    pub gravity: Vec2,
+    pub(crate) gravity: Vec2,
     pub bodies: Vec<Body>,
     pub joints: Vec<RevoluteJoint>,
     /// Contacts in the world list's order: newest first.
-    pub contacts: Vec<Contact>,
+    pub(crate) contacts: Vec<Contact>,
     next_seq: u64,
     move_buffer: Vec<usize>,
     tree: DynamicTree,
@@ -61,11 +61,11 @@ pub struct World {
     proxies: Vec<usize>,
     #[serde(skip)]
     query_out: Vec<usize>,
-    pub inv_dt0: f64,
-    pub velocity_iterations: usize,
-    pub position_iterations: usize,
-    pub allow_sleep: bool,
-    pub events: Vec<BeginContact>,
+    pub(crate) inv_dt0: f64,
+    pub(crate) velocity_iterations: usize,
+    pub(crate) position_iterations: usize,
+    pub(crate) allow_sleep: bool,
+    pub(crate) events: Vec<BeginContact>,
     /// Scratch space of the island being solved, reused by every step.
     #[serde(skip)]
     pub(crate) island: Island,

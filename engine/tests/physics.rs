@@ -90,7 +90,6 @@ fn hinge(world: &World, a: usize, b: usize, anchor: Vec2) -> RevoluteJoint {
     j.limit_force = 0.0;
     j.limit_position_impulse = 0.0;
     j.limit_state = LimitState::Inactive;
-    j.island = false;
     j
 }
 

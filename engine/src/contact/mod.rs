@@ -9,10 +9,8 @@
 
 mod solver;
 
-pub use solver::{
-    ConstraintPoint, ContactConstraint, CONTACT_BAUMGARTE, MAX_LINEAR_CORRECTION,
-    VELOCITY_THRESHOLD,
-};
+pub(crate) use solver::ContactConstraint;
+pub use solver::{CONTACT_BAUMGARTE, MAX_LINEAR_CORRECTION, VELOCITY_THRESHOLD};
 
 use serde::{Deserialize, Serialize};
 
@@ -24,22 +22,22 @@ use crate::math::game_max;
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Contact {
     /// The lower proxy (earlier-created body) is A.
-    pub a: usize,
-    pub b: usize,
+    pub(crate) a: usize,
+    pub(crate) b: usize,
     /// Creation sequence: lists run newest first.
-    pub seq: u64,
-    pub manifold: Manifold,
-    pub touching: bool,
-    pub island: bool,
+    pub(crate) seq: u64,
+    pub(crate) manifold: Manifold,
+    pub(crate) touching: bool,
+    pub(crate) island: bool,
 }
 
 /// A begin-contact event, with the largest x of its world points (an unused
 /// second point counts as x = 0, as in the game).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct BeginContact {
-    pub a: usize,
-    pub b: usize,
-    pub max_x: f64,
+    pub(crate) a: usize,
+    pub(crate) b: usize,
+    pub(crate) max_x: f64,
 }
 
 /// Adds a contact between bodies `a < b` at the front of `contacts` (the

@@ -12,39 +12,39 @@ pub const VELOCITY_THRESHOLD: f64 = 1.0;
 pub const CONTACT_BAUMGARTE: f64 = 1.0;
 
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ConstraintPoint {
-    pub local_point: Vec2,
-    pub ra: Vec2,
-    pub rb: Vec2,
-    pub normal_impulse: f64,
-    pub tangent_impulse: f64,
-    pub normal_mass: f64,
-    pub tangent_mass: f64,
-    pub equalized_mass: f64,
-    pub velocity_bias: f64,
+pub(crate) struct ConstraintPoint {
+    pub(crate) local_point: Vec2,
+    pub(crate) ra: Vec2,
+    pub(crate) rb: Vec2,
+    pub(crate) normal_impulse: f64,
+    pub(crate) tangent_impulse: f64,
+    pub(crate) normal_mass: f64,
+    pub(crate) tangent_mass: f64,
+    pub(crate) equalized_mass: f64,
+    pub(crate) velocity_bias: f64,
 }
 
 #[derive(Clone, Debug)]
-pub struct ContactConstraint {
-    pub contact: usize,
-    pub a: usize,
-    pub b: usize,
-    pub normal: Vec2,
-    pub local_normal: Vec2,
-    pub local_point: Vec2,
-    pub kind: ManifoldKind,
-    pub radius: f64,
-    pub friction: f64,
-    pub restitution: f64,
-    pub points: [ConstraintPoint; 2],
-    pub count: usize,
-    pub k: Mat22,
-    pub normal_mass: Mat22,
+pub(crate) struct ContactConstraint {
+    pub(crate) contact: usize,
+    pub(crate) a: usize,
+    pub(crate) b: usize,
+    pub(crate) normal: Vec2,
+    pub(crate) local_normal: Vec2,
+    pub(crate) local_point: Vec2,
+    pub(crate) kind: ManifoldKind,
+    pub(crate) radius: f64,
+    pub(crate) friction: f64,
+    pub(crate) restitution: f64,
+    pub(crate) points: [ConstraintPoint; 2],
+    pub(crate) count: usize,
+    pub(crate) k: Mat22,
+    pub(crate) normal_mass: Mat22,
 }
 
 impl ContactConstraint {
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub(crate) fn new(
         contact: usize,
         a: usize,
         b: usize,
@@ -131,7 +131,7 @@ impl ContactConstraint {
         cc
     }
 
-    pub fn warm_start(&mut self, bodies: &mut [Body], step: &StepInfo) {
+    pub(crate) fn warm_start(&mut self, bodies: &mut [Body], step: &StepInfo) {
         let (ba, bb) = pair_mut(bodies, self.a, self.b);
         let (nx, ny) = (self.normal.x, self.normal.y);
         let (tx, ty) = (ny, -nx);
@@ -149,7 +149,7 @@ impl ContactConstraint {
         }
     }
 
-    pub fn solve_velocity(&mut self, bodies: &mut [Body]) {
+    pub(crate) fn solve_velocity(&mut self, bodies: &mut [Body]) {
         let (ba, bb) = pair_mut(bodies, self.a, self.b);
         let mut wa = ba.w;
         let mut wb = bb.w;
@@ -261,7 +261,7 @@ impl ContactConstraint {
     /// One position iteration for this contact; returns its smallest separation.
     /// Both points' positions and separations are taken from the transforms
     /// at the start of the iteration, before either point is corrected.
-    pub fn solve_position(&self, bodies: &mut [Body], baumgarte: f64) -> f64 {
+    pub(crate) fn solve_position(&self, bodies: &mut [Body], baumgarte: f64) -> f64 {
         let (ba, bb) = pair_mut(bodies, self.a, self.b);
         let ima = ba.mass * ba.inv_mass;
         let iia = ba.mass * ba.inv_i;

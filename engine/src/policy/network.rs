@@ -55,7 +55,7 @@ pub struct Policy<'a> {
     spec: PolicySpec,
     params: &'a [f64],
     /// Clock period in updates.
-    pub period: f64,
+    pub(crate) period: f64,
     hidden: Vec<f64>,
 }
 

@@ -12,7 +12,7 @@ const MIN_UPDATES_PER_THREAD: usize = 64;
 /// Many games stepped together.
 #[derive(Clone, Debug)]
 pub struct VecGame {
-    pub games: Vec<Game>,
+    pub(crate) games: Vec<Game>,
 }
 
 impl VecGame {

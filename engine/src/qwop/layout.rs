@@ -343,16 +343,16 @@ const JOINTS: [JointSpec; 11] = [
 /// Where everything sits in a built world.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Layout {
-    pub track: [usize; TRACK_SEGMENTS],
-    pub block: usize,
+    pub(crate) track: [usize; TRACK_SEGMENTS],
+    pub(crate) block: usize,
     pub hurdle_base: usize,
     pub hurdle_top: usize,
     /// Joint index of the hurdle's own joint (top to base).
-    pub hurdle_joint: usize,
+    pub(crate) hurdle_joint: usize,
     /// Body index of each part, in the public part order.
-    pub parts: [usize; 12],
+    pub(crate) parts: [usize; 12],
     /// Joint index of each runner joint, in creation order.
-    pub joints: [usize; 11],
+    pub(crate) joints: [usize; 11],
 }
 
 const TRACK_FILTER: Filter = Filter {

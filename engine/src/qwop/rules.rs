@@ -30,17 +30,17 @@ pub struct UpdateReport {
 pub struct Game {
     pub world: World,
     pub layout: Layout,
-    pub cam_x: f64,
-    pub cam_y: f64,
+    pub(crate) cam_x: f64,
+    pub(crate) cam_y: f64,
     pub score: f64,
-    pub score_time: f64,
+    pub(crate) score_time: f64,
     pub fallen: bool,
-    pub jumped: bool,
+    pub(crate) jumped: bool,
     pub finished: bool,
     pub ended: bool,
-    pub paused: bool,
+    pub(crate) paused: bool,
     pub updates: u32,
-    pub end_update: Option<u32>,
+    pub(crate) end_update: Option<u32>,
 }
 
 /// JavaScript's `Math.round`: half rounds up.
