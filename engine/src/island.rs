@@ -1,8 +1,8 @@
 //! One island: a set of awake bodies connected by touching contacts and
 //! joints, found by a depth-first search from a seed body, and the phases
-//! that solve it. The world calls the phases in order in
-//! [`crate::world::World`]'s `solve_island`; each phase is one loop of the
-//! game engine's island solve, with its arithmetic unchanged.
+//! that solve it. The world (`World::solve_island`) calls the phases in
+//! order; each phase is one loop of the game engine's island solve, with its
+//! arithmetic unchanged.
 
 use crate::body::Body;
 use crate::contact::{Contact, ContactConstraint, CONTACT_BAUMGARTE};

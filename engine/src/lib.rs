@@ -4,6 +4,18 @@
 //! The step pipeline reads top to bottom in [`world::World::step`]; the game's
 //! per-update order is in [`qwop::Game::update`]; many runs at once are in
 //! [`rollout`].
+//!
+//! Modules, each importing only those below it:
+//! - the physics: [`math`]; [`collide`] (box-box manifolds, pure geometry);
+//!   [`body`]; [`step`] (what the joint and contact solvers share);
+//!   [`revolute`] (the joint); [`contact`] (the contact record, the list
+//!   update and the contact solver); [`broadphase`] (the AABB tree);
+//!   [`island`] (one island and its solve phases); [`world`] (the step).
+//! - the game: [`qwop`] (the world as the game builds it, and its rules).
+//! - runs: [`run`] (outcome, spawn state, the play loop); [`prefix`] (the
+//!   snapshot cache); [`rollout`] (schedules across threads); [`continuation`]
+//!   (games continued from given states); [`policy`] (feedback controllers);
+//!   [`snapshot`] (game states as bytes).
 
 pub mod body;
 pub mod broadphase;

@@ -1,18 +1,29 @@
 //! Snapshots of games part-way through their schedules, so that a later run
 //! whose schedule begins the same way starts from the snapshot instead of
-//! from spawn.
+//! from spawn, and how runs ended, so that a later run with the same keys up
+//! to that end is answered without playing.
+//!
+//! What the cache keeps (the defaults of [`PrefixCacheConfig`]): a
+//! checkpoint every 10 updates up to update 450, the last state of runs of
+//! at most 900 updates that reach their limit standing (the seeding runs,
+//! which budget runs of the same genomes continue), and the outcomes of
+//! 20 000 runs; each kind first in, first out.
 //!
 //! The game is deterministic and a snapshot is a complete copy of it, so a
 //! run resumed from a snapshot ends exactly as the same run from spawn would
 //! (bit for bit): the cache changes how long a batch takes, never its results.
 //! Two schedules are compared by their *effective* masks: the game gives Q
-//! priority over W and O over P (spec §8), so `Q+W` acts as `Q` and `O+P` as
-//! `O`, and only the four key bits are read.
+//! priority over W and O over P (the game spec, shared/spec/qwop.md, section
+//! 8), so `Q+W` acts as `Q` and `O+P` as `O`, and only the four key bits are
+//! read.
 //!
 //! GA children share a prefix with a parent up to the first gene that differs,
 //! and a seeded population's budget runs share their first seconds with the
-//! seeding runs of the same genomes; for the paper's study that is about 7%
-//! of all updates.
+//! seeding runs of the same genomes. On the paper's study, kept outcomes and
+//! snapshots together saved about 13 % of the updates the run's memo left
+//! (engine counters, trial 0 of every arm); the start a run shares with any
+//! earlier run of the study covers 7.5 % of its distinct runs' updates, of
+//! which these snapshots can use 6.6 % (docs/experiments.md).
 
 use crate::qwop::{Game, KEY_O, KEY_P, KEY_Q, KEY_W};
 use crate::run::{mask_at, Outcome, RunResult};

@@ -1,6 +1,6 @@
 """The Python face of the native QWOP engine: :class:`Game` and :func:`rollout`.
 
-Clocks and units (see DESIGN.md): one *update* is one game tick (keys read, one
+Clocks and units (as in the README): one *update* is one game tick (keys read, one
 0.04 s physics step); *game seconds* are updates / 30, the game's own timer;
 distance is the game's score in metres (torso x / 10, rounded as the game
 rounds it); bodies are in world units with +y pointing down.

@@ -1,5 +1,6 @@
 //! The QWOP world as the game builds it: track, back wall, hurdle, the 12
-//! runner parts and 11 joints, with every number from the spec's tables.
+//! runner parts and 11 joints, with every number from the tables of the game
+//! spec (shared/spec/qwop.md, sections 4, 6 and 7).
 
 use serde::{Deserialize, Serialize};
 

@@ -1,5 +1,6 @@
-//! One game update in the game's order (spec §9), the keys (§8) and the
-//! fall and finish rules (§9.1, §9.2).
+//! One game update in the game's order (the game spec, shared/spec/qwop.md,
+//! section 9), the keys (section 8) and the fall and finish rules (sections
+//! 9.1 and 9.2).
 
 use serde::{Deserialize, Serialize};
 

@@ -1,11 +1,12 @@
 """Draw QWOP frames from body states, and write them as GIF or MP4.
 
-Geometry follows the game (spec sections 2, 4 and 6): 20 pixels per world unit, +y down,
-angles clockwise on screen, every body part a box with the half-extents of its sprite,
-the track's top surface at y = 9.14275, the hurdle at x = 500 (50 m), the start line
-sprite at x = 4.5 and the finish at x = 1000 (100 m). The camera follows the torso as the
-game's does: x = (torso x - 14) * 20 pixels, and it rises with the torso when the torso is
-high in the air (y < -5). The vertical framing (where the track sits on screen) is ours.
+Geometry follows the game (the game spec, shared/spec/qwop.md, sections 2, 4 and 6):
+20 pixels per world unit, +y down, angles clockwise on screen, every body part a box with
+the half-extents of its sprite, the track's top surface at y = 9.14275, the hurdle at
+x = 500 (50 m), the start line sprite at x = 4.5 and the finish at x = 1000 (100 m). The
+camera follows the torso as the game's does: x = (torso x - 14) * 20 pixels, and it rises
+with the torso when the torso is high in the air (y < -5). The vertical framing (where the
+track sits on screen) is ours.
 """
 
 from __future__ import annotations

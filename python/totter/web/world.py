@@ -1,8 +1,9 @@
 """What the page needs to draw the game: part sizes, hurdle, track and line positions.
 
-The numbers are the game's (spec §2, §4 and §6): box half-extents in world units
-(20 px per unit, +y down), the hurdle at x = 500 (50 m), the finish at x = 1000
-(100 m), the start line at x = 4.5 and the track's top surface at y = 9.14275.
+The numbers are the game's (the game spec, shared/spec/qwop.md, sections 2, 4 and 6):
+box half-extents in world units (20 px per unit, +y down), the hurdle at x = 500 (50 m),
+the finish at x = 1000 (100 m), the start line at x = 4.5 and the track's top surface at
+y = 9.14275.
 """
 
 from __future__ import annotations
@@ -11,10 +12,10 @@ from typing import Any
 
 from totter.game import GAME_VERSION, PART_HALF_EXTENTS, PARTS, UPDATES_PER_SECOND
 
-#: Box half-extents (width / 2, height / 2) in world units, per part (spec §4).
+#: Box half-extents (width / 2, height / 2) in world units, per part (game spec section 4).
 HALF_EXTENTS: dict[str, tuple[float, float]] = PART_HALF_EXTENTS
 
-#: Hurdle base and top half-extents (spec §6).
+#: Hurdle base and top half-extents (game spec section 6).
 HURDLE_HALF_EXTENTS: tuple[tuple[float, float], tuple[float, float]] = (
     (1.675, 0.3),
     (0.5375, 3.65),
@@ -26,7 +27,7 @@ WORLD_SCALE = 20.0
 UNITS_PER_METRE = 10.0
 #: The track's top surface (y grows downwards).
 GROUND_TOP = 9.14275
-#: Visual start line (spec §6: a sprite at 90 px).
+#: Visual start line (game spec section 6: a sprite at 90 px).
 START_X = 4.5
 #: Hurdle position (50 m).
 HURDLE_X = 500.0
