@@ -1,9 +1,10 @@
 //! Box polygons and the box-box contact manifold (reference face, incident
-//! edge, clipping), with feature ids for warm starting.
+//! edge, clipping), with feature ids for warm starting, and the manifold's
+//! points in world space. Pure geometry: it knows transforms, not bodies.
 
 use serde::{Deserialize, Serialize};
 
-use crate::math::{Aabb, Transform, Vec2};
+use crate::math::{game_max, game_min, Aabb, Transform, Vec2};
 
 /// Skin radius of every polygon (the game's `linearSlop`).
 pub const POLYGON_RADIUS: f64 = 0.005;
@@ -11,11 +12,11 @@ pub const POLYGON_RADIUS: f64 = 0.005;
 /// A box polygon centred on its body origin.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct BoxShape {
-    pub hx: f64,
-    pub hy: f64,
-    pub vertices: [Vec2; 4],
-    pub normals: [Vec2; 4],
-    pub radius: f64,
+    pub(crate) hx: f64,
+    pub(crate) hy: f64,
+    pub(crate) vertices: [Vec2; 4],
+    pub(crate) normals: [Vec2; 4],
+    pub(crate) radius: f64,
 }
 
 impl BoxShape {
@@ -68,10 +69,10 @@ impl BoxShape {
         let (mut lx, mut ly, mut ux, mut uy) = (v0.x, v0.y, v0.x, v0.y);
         for v in &self.vertices[1..] {
             let w = xf.apply(*v);
-            lx = if lx < w.x { lx } else { w.x };
-            ly = if ly < w.y { ly } else { w.y };
-            ux = if ux > w.x { ux } else { w.x };
-            uy = if uy > w.y { uy } else { w.y };
+            lx = game_min(lx, w.x);
+            ly = game_min(ly, w.y);
+            ux = game_max(ux, w.x);
+            uy = game_max(uy, w.y);
         }
         Aabb {
             lo: Vec2::new(lx - self.radius, ly - self.radius),
@@ -91,21 +92,21 @@ pub enum ManifoldKind {
 /// feature key and the impulses accumulated for it.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct ManifoldPoint {
-    pub local_point: Vec2,
-    pub normal_impulse: f64,
-    pub tangent_impulse: f64,
+    pub(crate) local_point: Vec2,
+    pub(crate) normal_impulse: f64,
+    pub(crate) tangent_impulse: f64,
     /// referenceEdge + 256 incidentEdge + 65536 incidentVertex + 2^24 flip.
-    pub key: u32,
+    pub(crate) key: u32,
 }
 
 /// A contact manifold of at most two points.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct Manifold {
-    pub kind: ManifoldKind,
-    pub local_normal: Vec2,
-    pub local_point: Vec2,
-    pub points: [ManifoldPoint; 2],
-    pub count: usize,
+    pub(crate) kind: ManifoldKind,
+    pub(crate) local_normal: Vec2,
+    pub(crate) local_point: Vec2,
+    pub(crate) points: [ManifoldPoint; 2],
+    pub(crate) count: usize,
 }
 
 impl Default for Manifold {
@@ -333,4 +334,39 @@ pub fn collide_boxes(pa: &BoxShape, xfa: &Transform, pb: &BoxShape, xfb: &Transf
     }
     m.count = count;
     m
+}
+
+/// World-space normal and points of a manifold: each point midway between
+/// the two skin surfaces.
+pub fn world_manifold(
+    m: &Manifold,
+    xfa: &Transform,
+    ra: f64,
+    xfb: &Transform,
+    rb: f64,
+) -> (Vec2, [Vec2; 2]) {
+    let mut pts = [Vec2::ZERO; 2];
+    match m.kind {
+        ManifoldKind::FaceA => {
+            let n = xfa.r.mul(m.local_normal);
+            let pp = xfa.apply_flat(m.local_point);
+            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
+                let cp = xfb.apply_flat(mp.local_point);
+                let s = ra - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - rb;
+                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
+            }
+            (n, pts)
+        }
+        ManifoldKind::FaceB => {
+            let n = xfb.r.mul(m.local_normal);
+            let pp = xfb.apply_flat(m.local_point);
+            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
+                let cp = xfa.apply_flat(mp.local_point);
+                let s = rb - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - ra;
+                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
+            }
+            // Ensure the normal points from A to B.
+            (Vec2::new(-n.x, -n.y), pts)
+        }
+    }
 }

@@ -3,7 +3,8 @@
 use crate::continuation::{continue_many, Row, FEATURES_PER_ROW};
 use crate::prefix::{PrefixCache, PrefixCacheConfig};
 use crate::qwop::{part_half_extents, Game, GAME_VERSION, PART_NAMES};
-use crate::rollout::{default_threads, run_many, spawn_game, RunResult};
+use crate::rollout::{default_threads, run_many};
+use crate::run::{spawn_game, RunResult};
 use crate::snapshot;
 use numpy::ndarray::{Array2, Array3, Array4};
 use numpy::{
@@ -156,6 +157,7 @@ impl NativeGame {
             .map(|c| (c.a, c.b))
             .collect();
         let contacts = w
+            .island
             .constraints
             .iter()
             .map(|cc| {
@@ -233,6 +235,7 @@ impl NativeGame {
     fn constraint_internals(&self) -> Vec<(usize, usize, usize, Vec<Vec<f64>>)> {
         self.game
             .world
+            .island
             .constraints
             .iter()
             .map(|c| {

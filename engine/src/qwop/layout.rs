@@ -1,12 +1,13 @@
 //! The QWOP world as the game builds it: track, back wall, hurdle, the 12
-//! runner parts and 11 joints, with every number from the spec's tables.
+//! runner parts and 11 joints, with every number from the tables of the game
+//! spec (shared/spec/qwop.md, sections 4, 6 and 7).
 
 use serde::{Deserialize, Serialize};
 
 use crate::body::{BodyDef, BodyType, Filter, Tag};
 use crate::math::Vec2;
 use crate::revolute::{LimitState, RevoluteJoint};
-use crate::world::World;
+use crate::world::{World, WorldDef};
 
 /// Part names in the public order (the order of `bodies` arrays).
 pub const PART_NAMES: [&str; 12] = [
@@ -343,16 +344,16 @@ const JOINTS: [JointSpec; 11] = [
 /// Where everything sits in a built world.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Layout {
-    pub track: [usize; TRACK_SEGMENTS],
-    pub block: usize,
+    pub(crate) track: [usize; TRACK_SEGMENTS],
+    pub(crate) block: usize,
     pub hurdle_base: usize,
     pub hurdle_top: usize,
     /// Joint index of the hurdle's own joint (top to base).
-    pub hurdle_joint: usize,
+    pub(crate) hurdle_joint: usize,
     /// Body index of each part, in the public part order.
-    pub parts: [usize; 12],
+    pub(crate) parts: [usize; 12],
     /// Joint index of each runner joint, in creation order.
-    pub joints: [usize; 11],
+    pub(crate) joints: [usize; 11],
 }
 
 const TRACK_FILTER: Filter = Filter {
@@ -413,7 +414,7 @@ fn joint(world: &World, a: usize, b: usize, pa: Vec2, pb: Vec2, reference: f64) 
 
 /// Builds the world of the first game after a page load.
 pub fn build_world() -> (World, Layout) {
-    let mut world = World::new(Vec2::new(0.0, 10.0));
+    let mut world = World::new(&WorldDef::default());
     let mut track = [0; TRACK_SEGMENTS];
     for (i, t) in track.iter_mut().enumerate() {
         *t = world.create_body(&static_box(

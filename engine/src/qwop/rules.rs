@@ -1,5 +1,6 @@
-//! One game update in the game's order (spec §9), the keys (§8) and the
-//! fall and finish rules (§9.1, §9.2).
+//! One game update in the game's order (the game spec, shared/spec/qwop.md,
+//! section 9), the keys (section 8) and the fall and finish rules (sections
+//! 9.1 and 9.2).
 
 use serde::{Deserialize, Serialize};
 
@@ -30,17 +31,17 @@ pub struct UpdateReport {
 pub struct Game {
     pub world: World,
     pub layout: Layout,
-    pub cam_x: f64,
-    pub cam_y: f64,
+    pub(crate) cam_x: f64,
+    pub(crate) cam_y: f64,
     pub score: f64,
-    pub score_time: f64,
+    pub(crate) score_time: f64,
     pub fallen: bool,
-    pub jumped: bool,
+    pub(crate) jumped: bool,
     pub finished: bool,
     pub ended: bool,
-    pub paused: bool,
+    pub(crate) paused: bool,
     pub updates: u32,
-    pub end_update: Option<u32>,
+    pub(crate) end_update: Option<u32>,
 }
 
 /// JavaScript's `Math.round`: half rounds up.
@@ -363,7 +364,7 @@ mod tests {
 
     #[test]
     fn only_the_left_foot_on_the_track_finishes() {
-        use crate::world::BeginContact;
+        use crate::contact::BeginContact;
         let mut g = Game::new();
         let track = g.layout.track[1];
         let event = |part: usize| BeginContact {
@@ -387,7 +388,7 @@ mod tests {
 
     #[test]
     fn head_arms_and_forearms_fall_but_legs_do_not() {
-        use crate::world::BeginContact;
+        use crate::contact::BeginContact;
         for (part, name) in PART_NAMES.iter().enumerate() {
             let mut g = Game::new();
             let track = g.layout.track[1];

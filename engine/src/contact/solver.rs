@@ -1,10 +1,10 @@
-//! The contact solver: friction before normal, the two-point block solver,
+//! The contact constraint solver: friction before normal, the two-point block solver,
 //! and per-point position correction with "equalized" masses.
 
 use crate::body::Body;
-use crate::collide::{Manifold, ManifoldKind};
-use crate::math::{clamp, Mat22, Vec2};
-use crate::revolute::{pair_mut, StepInfo, LINEAR_SLOP};
+use crate::collide::{world_manifold, Manifold, ManifoldKind};
+use crate::math::{clamp, game_max, game_min, Mat22, Vec2};
+use crate::step::{pair_mut, StepInfo, LINEAR_SLOP};
 
 pub const MAX_LINEAR_CORRECTION: f64 = 0.2;
 pub const VELOCITY_THRESHOLD: f64 = 1.0;
@@ -12,68 +12,39 @@ pub const VELOCITY_THRESHOLD: f64 = 1.0;
 pub const CONTACT_BAUMGARTE: f64 = 1.0;
 
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ConstraintPoint {
-    pub local_point: Vec2,
-    pub ra: Vec2,
-    pub rb: Vec2,
-    pub normal_impulse: f64,
-    pub tangent_impulse: f64,
-    pub normal_mass: f64,
-    pub tangent_mass: f64,
-    pub equalized_mass: f64,
-    pub velocity_bias: f64,
+pub(crate) struct ConstraintPoint {
+    pub(crate) local_point: Vec2,
+    pub(crate) ra: Vec2,
+    pub(crate) rb: Vec2,
+    pub(crate) normal_impulse: f64,
+    pub(crate) tangent_impulse: f64,
+    pub(crate) normal_mass: f64,
+    pub(crate) tangent_mass: f64,
+    pub(crate) equalized_mass: f64,
+    pub(crate) velocity_bias: f64,
 }
 
 #[derive(Clone, Debug)]
-pub struct ContactConstraint {
-    pub contact: usize,
-    pub a: usize,
-    pub b: usize,
-    pub normal: Vec2,
-    pub local_normal: Vec2,
-    pub local_point: Vec2,
-    pub kind: ManifoldKind,
-    pub radius: f64,
-    pub friction: f64,
-    pub restitution: f64,
-    pub points: [ConstraintPoint; 2],
-    pub count: usize,
-    pub k: Mat22,
-    pub normal_mass: Mat22,
-}
-
-/// World-space normal and points of a manifold: each point midway between
-/// the two skin surfaces.
-pub fn world_manifold(m: &Manifold, ba: &Body, ra: f64, bb: &Body, rb: f64) -> (Vec2, [Vec2; 2]) {
-    let mut pts = [Vec2::ZERO; 2];
-    match m.kind {
-        ManifoldKind::FaceA => {
-            let n = ba.xf.r.mul(m.local_normal);
-            let pp = ba.xf.apply_flat(m.local_point);
-            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
-                let cp = bb.xf.apply_flat(mp.local_point);
-                let s = ra - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - rb;
-                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
-            }
-            (n, pts)
-        }
-        ManifoldKind::FaceB => {
-            let n = bb.xf.r.mul(m.local_normal);
-            let pp = bb.xf.apply_flat(m.local_point);
-            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
-                let cp = ba.xf.apply_flat(mp.local_point);
-                let s = rb - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - ra;
-                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
-            }
-            // Ensure the normal points from A to B.
-            (Vec2::new(-n.x, -n.y), pts)
-        }
-    }
+pub(crate) struct ContactConstraint {
+    pub(crate) contact: usize,
+    pub(crate) a: usize,
+    pub(crate) b: usize,
+    pub(crate) normal: Vec2,
+    pub(crate) local_normal: Vec2,
+    pub(crate) local_point: Vec2,
+    pub(crate) kind: ManifoldKind,
+    pub(crate) radius: f64,
+    pub(crate) friction: f64,
+    pub(crate) restitution: f64,
+    pub(crate) points: [ConstraintPoint; 2],
+    pub(crate) count: usize,
+    pub(crate) k: Mat22,
+    pub(crate) normal_mass: Mat22,
 }
 
 impl ContactConstraint {
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub(crate) fn new(
         contact: usize,
         a: usize,
         b: usize,
@@ -85,12 +56,8 @@ impl ContactConstraint {
         let ra = ba.shape.radius;
         let rb = bb.shape.radius;
         let friction = (ba.friction * bb.friction).sqrt();
-        let restitution = if ba.restitution > bb.restitution {
-            ba.restitution
-        } else {
-            bb.restitution
-        };
-        let (normal, wp) = world_manifold(m, ba, ra, bb, rb);
+        let restitution = game_max(ba.restitution, bb.restitution);
+        let (normal, wp) = world_manifold(m, &ba.xf, ra, &bb.xf, rb);
         let mut cc = ContactConstraint {
             contact,
             a,
@@ -164,7 +131,7 @@ impl ContactConstraint {
         cc
     }
 
-    pub fn warm_start(&mut self, bodies: &mut [Body], step: &StepInfo) {
+    pub(crate) fn warm_start(&mut self, bodies: &mut [Body], step: &StepInfo) {
         let (ba, bb) = pair_mut(bodies, self.a, self.b);
         let (nx, ny) = (self.normal.x, self.normal.y);
         let (tx, ty) = (ny, -nx);
@@ -182,7 +149,7 @@ impl ContactConstraint {
         }
     }
 
-    pub fn solve_velocity(&mut self, bodies: &mut [Body]) {
+    pub(crate) fn solve_velocity(&mut self, bodies: &mut [Body]) {
         let (ba, bb) = pair_mut(bodies, self.a, self.b);
         let mut wa = ba.w;
         let mut wb = bb.w;
@@ -216,7 +183,7 @@ impl ContactConstraint {
             let vn = dvx * nx + dvy * ny;
             let mut lambda = -p.normal_mass * (vn - p.velocity_bias);
             let mut new_impulse = p.normal_impulse + lambda;
-            new_impulse = if new_impulse > 0.0 { new_impulse } else { 0.0 };
+            new_impulse = game_max(new_impulse, 0.0);
             lambda = new_impulse - p.normal_impulse;
             let px = lambda * nx;
             let py = lambda * ny;
@@ -294,7 +261,7 @@ impl ContactConstraint {
     /// One position iteration for this contact; returns its smallest separation.
     /// Both points' positions and separations are taken from the transforms
     /// at the start of the iteration, before either point is corrected.
-    pub fn solve_position(&self, bodies: &mut [Body], baumgarte: f64) -> f64 {
+    pub(crate) fn solve_position(&self, bodies: &mut [Body], baumgarte: f64) -> f64 {
         let (ba, bb) = pair_mut(bodies, self.a, self.b);
         let ima = ba.mass * ba.inv_mass;
         let iia = ba.mass * ba.inv_i;
@@ -324,11 +291,7 @@ impl ContactConstraint {
             let ray = point.y - ba.c.y;
             let rbx = point.x - bb.c.x;
             let rby = point.y - bb.c.y;
-            min_sep = if min_sep < separation {
-                min_sep
-            } else {
-                separation
-            };
+            min_sep = game_min(min_sep, separation);
             let c = clamp(
                 baumgarte * (separation + LINEAR_SLOP),
                 -MAX_LINEAR_CORRECTION,
