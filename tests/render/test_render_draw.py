@@ -6,14 +6,7 @@ from PIL import Image
 
 from totter.game import PART_HALF_EXTENTS as HALF_EXTENTS
 from totter.game import PARTS, Game, rollout
-from totter.render import (
-    draw_frame,
-    frame_indices,
-    render_frames,
-    save_gif,
-    save_mp4,
-    save_video,
-)
+from totter.render import draw_frame, frame_indices, render_frames, save_gif, save_mp4, save_video
 from totter.render.draw import _box
 
 

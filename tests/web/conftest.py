@@ -13,6 +13,23 @@ pytest.importorskip(
 pytest.importorskip("uvicorn", reason="the web tests need the web extra (pip install totter[web])")
 
 
+@pytest.fixture
+def snapshot():
+    """``snapshot(session)``: the masks applied so far and the bodies after them, read
+    consistently while the server's thread keeps stepping the game."""
+    import numpy as np
+
+    def read(session):
+        while True:
+            u = session.game.updates
+            bodies = session.game.bodies
+            applied = list(session.applied)
+            if session.game.updates == u and len(applied) >= u:
+                return np.array(applied[:u], np.uint8), bodies
+
+    return read
+
+
 def write_gait(path: Path, representation: str, genome: list, **extra: object) -> Path:
     """A gait file, as ``totter evolve --out`` writes it."""
     from totter.gaits import save_gait

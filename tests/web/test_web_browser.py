@@ -20,17 +20,6 @@ SKIN = np.array([0xE8, 0xB4, 0x8E])
 SHORTS = np.array([0x2F, 0x4F, 0x8A])
 
 
-def snapshot(session) -> tuple[np.ndarray, np.ndarray]:
-    """The masks applied so far and the bodies after them, read consistently while the
-    server's thread keeps stepping the game."""
-    while True:
-        u = session.game.updates
-        bodies = session.game.bodies
-        applied = list(session.applied)
-        if session.game.updates == u and len(applied) >= u:
-            return np.array(applied[:u], np.uint8), bodies
-
-
 def canvas_image(page) -> np.ndarray:
     png = page.locator("#game").screenshot()
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
@@ -64,7 +53,7 @@ def test_play_page_loads_and_draws_the_runner(page, server):
     assert page.js_errors == []
 
 
-def test_keys_move_the_runner_on_the_server(page, server):
+def test_keys_move_the_runner_on_the_server(page, server, snapshot):
     session = open_play(page, server)
     before = canvas_image(page)
     page.click("#game")

@@ -18,17 +18,6 @@ from websockets.exceptions import ConnectionClosed  # noqa: E402
 from websockets.sync.client import connect  # noqa: E402
 
 
-def snapshot(session) -> tuple[np.ndarray, np.ndarray]:
-    """The masks applied so far and the bodies after them, read consistently while the
-    server's thread keeps stepping the game."""
-    while True:
-        u = session.game.updates
-        bodies = session.game.bodies
-        applied = list(session.applied)
-        if session.game.updates == u and len(applied) >= u:
-            return np.array(applied[:u], np.uint8), bodies
-
-
 def ws_url(server) -> str:
     return f"ws://{server.host}:{server.port}/ws/play"
 
@@ -114,7 +103,7 @@ HOSTILE = [
 ]
 
 
-def test_hostile_messages_leave_sessions_working(server, stack):
+def test_hostile_messages_leave_sessions_working(server, stack, snapshot):
     good, good_id = open_session(server, stack)
     bad, bad_id = open_session(server, stack)
     good_reader = Reader(good)

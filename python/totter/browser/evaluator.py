@@ -10,10 +10,10 @@ import contextlib
 import logging
 import math
 from collections.abc import Callable, Sequence
-from types import TracebackType
 from typing import Any
 
 from totter.browser.interface import BrowserPlayer, PageProfile
+from totter.closing import Closing
 from totter.game import DEFAULT_MAX_UPDATES
 
 log = logging.getLogger(__name__)
@@ -30,7 +30,7 @@ class BrowserFailedError(RuntimeError):
 PAGES = ("totter", "qwop")
 
 
-class BrowserEvaluator:
+class BrowserEvaluator(Closing):
     """Evaluate genomes by playing them in headless Chromium (the ``Evaluator`` protocol).
 
     Each genome is decoded to its key schedule, played on a freshly loaded page
@@ -138,17 +138,6 @@ class BrowserEvaluator:
         if self._server is not None:
             self._server.stop()
             self._server = None
-
-    def __enter__(self) -> BrowserEvaluator:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def variant(
         self, *, fitness: str | None = None, max_updates: int | None = None

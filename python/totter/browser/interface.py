@@ -20,7 +20,6 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import numpy as np
@@ -28,6 +27,7 @@ from PIL import Image
 
 from totter.browser.detect import QWOP_PANEL_RGB, ColourSignature
 from totter.browser.ocr import read_result
+from totter.closing import Closing
 from totter.gaits.base import MIN_PRESS_GAP_MS, KeySchedule
 from totter.game import DEFAULT_MAX_UPDATES, KEY_BITS, UPDATES_PER_SECOND
 
@@ -244,7 +244,7 @@ def _crop(image: Image.Image, box: Box) -> Image.Image:
     return image.crop((round(box[0] * w), round(box[1] * h), round(box[2] * w), round(box[3] * h)))
 
 
-class BrowserPlayer:
+class BrowserPlayer(Closing):
     """Plays key schedules on a QWOP page in headless Chromium, one run at a time.
 
     Example:
@@ -328,16 +328,8 @@ class BrowserPlayer:
             self._pw.stop()
             self._pw = None
 
-    def __enter__(self) -> BrowserPlayer:
+    def _open(self) -> BrowserPlayer:
         return self.open()
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     @property
     def page(self) -> Any:

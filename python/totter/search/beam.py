@@ -83,12 +83,15 @@ class BeamSearch(Search):
         order = np.lexsort((np.arange(len(values)), -values))
         chosen: list[Node] = []
         seen: set[bytes] = set()
+        per_parent: dict[int, int] = {}
         for j in order:
             i = alive[j]
             mark = np.round(kids.features[i, :, :2], _DISTINCT_DECIMALS).tobytes()
-            if mark in seen:
+            parent = int(i) // len(KEY_EFFECTS)
+            if mark in seen or per_parent.get(parent, 0) >= self.params.max_children:
                 continue
             seen.add(mark)
+            per_parent[parent] = per_parent.get(parent, 0) + 1
             chosen.append(Node(kids.games[i], histories[i]))
             if len(chosen) == self.params.width:
                 break

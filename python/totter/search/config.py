@@ -32,6 +32,24 @@ def _finite_in(name: str, value: object, lo: float, hi: float) -> None:
         raise SearchConfigError(f"{name} must be in ({lo:g}, {hi:g}], got {value!r}")
 
 
+def _check_fields(
+    obj: object,
+    ints: dict[str, int | str] | None = None,
+    floats: dict[str, tuple[float, float]] | None = None,
+) -> None:
+    """Check fields: whole numbers in 1..upper, finite numbers in (lo, hi].
+
+    An upper bound may name the field that bounds it; every entry of a tuple is checked.
+    """
+    for name, upper in (ints or {}).items():
+        value = getattr(obj, name)
+        high = getattr(obj, upper) if isinstance(upper, str) else upper
+        for v in value if isinstance(value, tuple) else (value,):
+            _positive_int(name, v, high)
+    for name, (lo, hi) in (floats or {}).items():
+        _finite_in(name, getattr(obj, name), lo, hi)
+
+
 @dataclass(frozen=True)
 class BeamConfig:
     """Beam search over key segments with a survival look-ahead.
@@ -47,20 +65,28 @@ class BeamConfig:
         lookahead_updates: Updates each look-ahead plays.
         periods: Periods (updates) whose last keys a look-ahead repeats; the look-aheads
             past these are random.
+        max_children: Children of one game kept at most per step (9 = no limit): a
+            lower cap keeps several lineages in the beam instead of one.
     """
 
     width: int = 32
     lookaheads: int = 6
     lookahead_updates: int = 60
     periods: tuple[int, ...] = (20, 25, 30, 35, 40, 50)
+    max_children: int = 9
 
     def validate(self) -> None:
         """Raises :class:`SearchConfigError` naming a bad value."""
-        _positive_int("width", self.width, 100_000)
-        _positive_int("lookaheads", self.lookaheads, 1000)
-        _positive_int("lookahead_updates", self.lookahead_updates, 3000)
-        for p in self.periods:
-            _positive_int("periods", p, 3000)
+        _check_fields(
+            self,
+            ints={
+                "width": 100_000,
+                "lookaheads": 1000,
+                "lookahead_updates": 3000,
+                "periods": 3000,
+                "max_children": 9,
+            },
+        )
 
 
 @dataclass(frozen=True)
@@ -90,12 +116,16 @@ class ArchiveConfig:
 
     def validate(self) -> None:
         """Raises :class:`SearchConfigError` naming a bad value."""
-        _positive_int("batch", self.batch, 100_000)
-        _positive_int("explore_segments", self.explore_segments, 1000)
-        _finite_in("cell_metres", self.cell_metres, 0.0, 100.0)
-        _finite_in("height_bins", self.height_bins, 0.0, 100.0)
-        _finite_in("angle_bins", self.angle_bins, 0.0, 10.0)
-        _finite_in("temperature", self.temperature, 0.0, 1000.0)
+        _check_fields(
+            self,
+            ints={"batch": 100_000, "explore_segments": 1000},
+            floats={
+                "cell_metres": (0.0, 100.0),
+                "height_bins": (0.0, 100.0),
+                "angle_bins": (0.0, 10.0),
+                "temperature": (0.0, 1000.0),
+            },
+        )
 
 
 @dataclass(frozen=True)
@@ -128,12 +158,17 @@ class HorizonConfig:
 
     def validate(self) -> None:
         """Raises :class:`SearchConfigError` naming a bad value."""
-        _positive_int("horizon_segments", self.horizon_segments, 1000)
-        _positive_int("population", self.population, 100_000)
-        _positive_int("elite", self.elite, self.population)
-        _positive_int("iterations", self.iterations, 1000)
-        _positive_int("commit_segments", self.commit_segments, self.horizon_segments)
-        _positive_int("lookahead_updates", self.lookahead_updates, 3000)
+        _check_fields(
+            self,
+            ints={
+                "horizon_segments": 1000,
+                "population": 100_000,
+                "elite": "population",
+                "iterations": 1000,
+                "commit_segments": "horizon_segments",
+                "lookahead_updates": 3000,
+            },
+        )
         if not isinstance(self.smoothing, (int, float)) or not 0.0 <= self.smoothing < 1.0:
             raise SearchConfigError(f"smoothing must be in [0, 1), got {self.smoothing!r}")
 

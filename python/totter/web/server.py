@@ -10,11 +10,11 @@ import socket
 import threading
 import time
 from pathlib import Path
-from types import TracebackType
 
 import uvicorn
 from starlette.applications import Starlette
 
+from totter.closing import Closing
 from totter.web.app import WS_MAX_BYTES, create_app
 
 DEFAULT_HOST = "127.0.0.1"
@@ -80,7 +80,7 @@ def serve(
         sock.close()
 
 
-class ServerThread:
+class ServerThread(Closing):
     """``totter serve`` in a background thread, on a free port unless one is given.
 
     Example:
@@ -135,13 +135,9 @@ class ServerThread:
             self._thread.join(timeout)
         self._sock.close()
 
-    def __enter__(self) -> ServerThread:
+    def _open(self) -> ServerThread:
         return self.start()
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
+    def close(self) -> None:
+        """Stop the server (as :meth:`stop`)."""
         self.stop()
