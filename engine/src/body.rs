@@ -50,6 +50,30 @@ pub struct BodyDef {
     pub tag: Tag,
 }
 
+impl BodyDef {
+    /// A box of half-extents `hx` × `hy` at `position`: unrotated, density 1, friction
+    /// 0.2, no restitution, awake, colliding with everything, tagged as track. Callers
+    /// change what differs with struct-update syntax (`BodyDef { tag, ..BodyDef::boxed(..) }`).
+    pub fn boxed(kind: BodyType, position: Vec2, hx: f64, hy: f64) -> BodyDef {
+        BodyDef {
+            kind,
+            position,
+            angle: 0.0,
+            hx,
+            hy,
+            density: 1.0,
+            friction: 0.2,
+            restitution: 0.0,
+            filter: Filter {
+                category: 0x0001,
+                mask: 0xFFFF,
+            },
+            awake: true,
+            tag: Tag::Track,
+        }
+    }
+}
+
 /// A body with its single box fixture and the bookkeeping the step needs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Body {

@@ -17,39 +17,20 @@ const GROUND_TOP: f64 = 9.14275;
 
 fn dynamic_box(x: f64, y: f64, angle: f64, hx: f64, hy: f64) -> BodyDef {
     BodyDef {
-        kind: BodyType::Dynamic,
-        position: Vec2::new(x, y),
         angle,
-        hx,
-        hy,
-        density: 1.0,
-        friction: 0.2,
-        restitution: 0.0,
         filter: Filter {
             category: 0x0002,
             mask: 0xFFFD,
         },
-        awake: true,
         tag: Tag::Part(0),
+        ..BodyDef::boxed(BodyType::Dynamic, Vec2::new(x, y), hx, hy)
     }
 }
 
 fn static_box(x: f64, y: f64, hx: f64, hy: f64) -> BodyDef {
     BodyDef {
-        kind: BodyType::Static,
-        position: Vec2::new(x, y),
-        angle: 0.0,
-        hx,
-        hy,
         density: 0.0,
-        friction: 0.2,
-        restitution: 0.0,
-        filter: Filter {
-            category: 0x0001,
-            mask: 0xFFFF,
-        },
-        awake: true,
-        tag: Tag::Track,
+        ..BodyDef::boxed(BodyType::Static, Vec2::new(x, y), hx, hy)
     }
 }
 

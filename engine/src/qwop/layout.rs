@@ -367,17 +367,10 @@ const PART_FILTER: Filter = Filter {
 
 fn static_box(x: f64, y: f64, hx: f64, hy: f64, tag: Tag) -> BodyDef {
     BodyDef {
-        kind: BodyType::Static,
-        position: Vec2::new(x, y),
-        angle: 0.0,
-        hx,
-        hy,
         density: 30.0,
-        friction: 0.2,
-        restitution: 0.0,
         filter: TRACK_FILTER,
-        awake: true,
         tag,
+        ..BodyDef::boxed(BodyType::Static, Vec2::new(x, y), hx, hy)
     }
 }
 
@@ -427,20 +420,13 @@ pub fn build_world() -> (World, Layout) {
     }
     let block = world.create_body(&static_box(-39.99625, 2.10625, 6.275, 7.475, Tag::Block));
     let hurdle = |x: f64, y: f64, hx: f64, hy: f64, mask: u16| BodyDef {
-        kind: BodyType::Dynamic,
-        position: Vec2::new(x, y),
-        angle: 0.0,
-        hx,
-        hy,
-        density: 1.0,
-        friction: 0.2,
-        restitution: 0.0,
         filter: Filter {
             category: 0x0004,
             mask,
         },
         awake: false,
         tag: Tag::Hurdle,
+        ..BodyDef::boxed(BodyType::Dynamic, Vec2::new(x, y), hx, hy)
     };
     let hurdle_base = world.create_body(&hurdle(500.0, 8.775, 1.675, 0.3, 0xFFF9));
     // The game places the hurdle in pixels and divides by the 20 px/unit
