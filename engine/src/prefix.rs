@@ -25,22 +25,12 @@
 //! earlier run of the study covers 7.5 % of its distinct runs' updates, of
 //! which these snapshots can use 6.6 % (docs/experiments.md).
 
-use crate::qwop::{Game, KEY_O, KEY_P, KEY_Q, KEY_W};
+use crate::qwop::Game;
 use crate::run::{mask_at, Outcome, RunResult};
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 
-/// The mask with the same effect as `mask` and no overridden key.
-#[inline]
-pub fn effective_mask(mask: u8) -> u8 {
-    let mut m = mask & (KEY_Q | KEY_W | KEY_O | KEY_P);
-    if m & KEY_Q != 0 {
-        m &= !KEY_W;
-    }
-    if m & KEY_O != 0 {
-        m &= !KEY_P;
-    }
-    m
-}
+/// The mask with the same effect as `mask` (its home is the game's keys).
+pub use crate::qwop::effective_mask;
 
 /// One step of the prefix hash (collisions are harmless: a hit is confirmed
 /// by comparing the stored prefix itself).

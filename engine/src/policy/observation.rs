@@ -28,7 +28,7 @@ pub const OBS_DIM: usize = 85;
 /// Every observation entry lies in `[-OBS_CLIP, OBS_CLIP]`.
 pub const OBS_CLIP: f64 = 10.0;
 /// The track's y in world units (the game's floor level).
-pub const TRACK_Y: f64 = 10.74275;
+pub use crate::qwop::TRACK_Y;
 
 const POS_SCALE: f64 = 5.0;
 const VEL_SCALE: f64 = 10.0;

@@ -4,7 +4,7 @@
 mod layout;
 mod rules;
 
-pub use layout::{part_half_extents, JointId, PART_NAMES};
+pub use layout::{part_half_extents, JointId, PART_NAMES, TRACK_Y};
 pub use rules::{Game, Status, UpdateReport};
 
 /// Physics time of one update (seconds).
@@ -16,5 +16,21 @@ pub const KEY_Q: u8 = 8;
 pub const KEY_W: u8 = 4;
 pub const KEY_O: u8 = 2;
 pub const KEY_P: u8 = 1;
+/// The mask with the same effect as `mask`: the game gives Q priority over W
+/// and O over P (Q+W acts as Q, O+P as O), and ignores other bits. The one
+/// home of that rule: the keys (`rules.rs`), the prefix cache and Python's
+/// `EFFECTIVE_MASKS` all read it here.
+#[inline]
+pub fn effective_mask(mask: u8) -> u8 {
+    let mut m = mask & (KEY_Q | KEY_W | KEY_O | KEY_P);
+    if m & KEY_Q != 0 {
+        m &= !KEY_W;
+    }
+    if m & KEY_O != 0 {
+        m &= !KEY_P;
+    }
+    m
+}
+
 /// Version of the physics and rules; bumped whenever either changes.
 pub const GAME_VERSION: &str = "QWOP-v1";

@@ -133,11 +133,13 @@ impl Game {
     }
 
     fn apply_keys(&mut self, mask: u8) {
+        // Q beats W and O beats P (see `effective_mask`).
+        let m = super::effective_mask(mask);
         let (q, w, o, p) = (
-            mask & KEY_Q != 0,
-            mask & KEY_W != 0,
-            mask & KEY_O != 0,
-            mask & KEY_P != 0,
+            m & KEY_Q != 0,
+            m & KEY_W != 0,
+            m & KEY_O != 0,
+            m & KEY_P != 0,
         );
         let (hip, shoulder) = if q {
             (2.5, 2.0)
