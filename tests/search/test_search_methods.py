@@ -115,3 +115,27 @@ def test_a_search_can_start_from_given_keys(method, tmp_path):
 def test_start_keys_that_end_the_game_are_refused():
     with pytest.raises(ValueError, match="end the game"):
         make_search(SearchConfig(start_keys=(2,) * 60, params=TINY["beam"]))
+
+
+def test_the_beam_is_wider_at_the_start_and_keeps_few_children_per_game():
+    params = BeamConfig(
+        width=3, lookaheads=2, lookahead_updates=10, periods=(5,), early_width=7,
+        early_seconds=0.5, max_children=2,
+    )  # fmt: skip
+    search = make_search(SearchConfig(seed=1, params=params))
+    engine = LocalEngine()
+    sizes = []
+    for _ in range(5):
+        search.step(engine)
+        sizes.append((search.beam[0].updates, len(search.beam)))
+        parents = [n.keys[:-5].tobytes() for n in search.beam]
+        assert max(parents.count(p) for p in parents) <= 2
+    assert [n for u, n in sizes if u <= 15] == [2, 4, 7]  # one start game, then 2 of its kids
+    assert all(n == 3 for u, n in sizes if u > 15)
+
+
+def test_bad_early_settings_are_refused():
+    with pytest.raises(ValueError, match="early_seconds"):
+        BeamConfig(early_seconds=-1).validate()
+    with pytest.raises(ValueError, match="early_width"):
+        BeamConfig(early_width=0).validate()

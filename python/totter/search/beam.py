@@ -81,6 +81,9 @@ class BeamSearch(Search):
     def _select(self, alive, values, kids, histories) -> list[Node]:
         """The best children, one per distinct state, best first (ties: lower index)."""
         order = np.lexsort((np.arange(len(values)), -values))
+        p = self.params
+        early = self.beam[0].updates < p.early_seconds * 30
+        width = p.early_width if early else p.width
         chosen: list[Node] = []
         seen: set[bytes] = set()
         per_parent: dict[int, int] = {}
@@ -93,7 +96,7 @@ class BeamSearch(Search):
             seen.add(mark)
             per_parent[parent] = per_parent.get(parent, 0) + 1
             chosen.append(Node(kids.games[i], histories[i]))
-            if len(chosen) == self.params.width:
+            if len(chosen) == width:
                 break
         return chosen
 

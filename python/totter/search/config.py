@@ -67,6 +67,10 @@ class BeamConfig:
             past these are random.
         max_children: Children of one game kept at most per step (9 = no limit): a
             lower cap keeps several lineages in the beam instead of one.
+        early_width: Games kept per step during the first ``early_seconds`` of game
+            time: a wider start tries more ways of getting going before the beam
+            narrows to the fastest.
+        early_seconds: How long the start lasts, in game seconds (0: no wider start).
     """
 
     width: int = 32
@@ -74,6 +78,8 @@ class BeamConfig:
     lookahead_updates: int = 60
     periods: tuple[int, ...] = (20, 25, 30, 35, 40, 50)
     max_children: int = 9
+    early_width: int = 32
+    early_seconds: float = 0.0
 
     def validate(self) -> None:
         """Raises :class:`SearchConfigError` naming a bad value."""
@@ -85,8 +91,13 @@ class BeamConfig:
                 "lookahead_updates": 3000,
                 "periods": 3000,
                 "max_children": 9,
+                "early_width": 100_000,
             },
         )
+        if not (isinstance(self.early_seconds, (int, float)) and 0 <= self.early_seconds <= 1e4):
+            raise SearchConfigError(
+                f"early_seconds must be in [0, 10000], got {self.early_seconds!r}"
+            )
 
 
 @dataclass(frozen=True)
