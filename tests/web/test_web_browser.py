@@ -188,8 +188,10 @@ def test_index_lists_the_gaits(page, server):
     links = page.locator("a.gait-link")
     names = sorted(links.all_inner_texts())
     assert names == ["broken.json", "fall_o.json", "shuffle.json"]
-    page.locator("a.gait-link", has_text="fall_o.json").click()
-    page.wait_for_function("document.body.dataset.loaded === 'true'")
+    with page.expect_navigation():
+        page.locator("a.gait-link", has_text="fall_o.json").click()
+    # document.body is null for a moment while the new page loads.
+    page.wait_for_function("document.body && document.body.dataset.loaded === 'true'")
     assert page.locator("#o-status").inner_text() == "fallen"
 
 
