@@ -557,8 +557,9 @@ def evaluate(
         )
     runs: list[RunComparison | None] = [None] * len(ref)
     for indices, limit, loop in _batches(ref, max_updates):
-        for lo in range(0, len(indices), _chunk_runs(limit)):
-            chunk = indices[lo : lo + _chunk_runs(limit)]
+        per_call = _chunk_runs(limit)
+        for lo in range(0, len(indices), per_call):
+            chunk = indices[lo : lo + per_call]
             masks = ref.masks[chunk, : limit if not loop else ref.masks.shape[1]]
             res = rollout(masks, limit, loop=loop, trace=True, threads=threads)
             assert res.trace is not None

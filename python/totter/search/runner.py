@@ -239,7 +239,8 @@ def run_search(
                 account()
                 if on_step is not None:
                     on_step(search, counters.engine_updates, counters.wall_seconds)
-                if time.monotonic() - last_save >= checkpoint_seconds or search.done:
+                # (The final state is saved once, after the loop.)
+                if time.monotonic() - last_save >= checkpoint_seconds:
                     _save(root, config, search, counters)
                     last_save = time.monotonic()
             complete = search.done
