@@ -12,7 +12,7 @@ def test_quick_sprint_benchmark_reports_every_arm(bench):
     assert any("human world record" in line for line in lines)
     res = json.loads(lines[-1])
     methods = {r["method"] for r in res["rows"]}
-    assert {"beam", "archive", "horizon"} <= methods and len(methods) == 5
+    assert {"portfolio", "beam", "archive", "horizon"} <= methods and len(methods) == 6
     for r in res["rows"]:
         assert r["distance"] > 0 and r["wall_seconds"] > 0
         assert (r["finish_seconds"] is None) == (not r["finished"])

@@ -19,8 +19,9 @@ from totter.gaits import load_gait
 
 #: A beam small enough to take a few seconds, checkpointing often.
 ARGS = [
-    "--seed", "2", "--updates", "250000", "--param", "width=6", "--param", "lookaheads=2",
-    "--param", "lookahead_updates=20", "--param", "periods=[10]", "--no-progress",
+    "--method", "beam", "--seed", "2", "--updates", "250000", "--param", "width=6",
+    "--param", "lookaheads=2", "--param", "lookahead_updates=20", "--param", "periods=[10]",
+    "--no-progress",
     "--checkpoint-seconds", "0.2", "--json",
 ]  # fmt: skip
 
@@ -101,9 +102,12 @@ def _one_error_line(result, *needles: str) -> None:
         (["--method", "[/red]x"], ["unknown search method", "[/red]x"]),
         (["--segment", "1"], ["segment"]),
         (["--param", "width"], ["NAME=VALUE"]),
-        (["--param", "nope=3"], ["unknown beam setting", "nope"]),
-        (["--param", "width=-3"], ["width"]),
-        (["--param", "width=x"], ["not a number"]),
+        (["--method", "beam", "--param", "nope=3"], ["unknown beam setting", "nope"]),
+        (["--method", "beam", "--param", "width=-3"], ["width"]),
+        (["--method", "beam", "--param", "width=x"], ["not a number"]),
+        (["--param", "width=3"], ["unknown portfolio setting", "width"]),
+        (["--param", 'lanes=[{"width": 0}]'], ["lane 1: width"]),
+        (["--param", 'lanes=[{"wide": 2}]'], ["lane 1: unknown beam setting", "wide"]),
         (["--threads", "0"], ["threads"]),
         (["--checkpoint-seconds", "-1"], ["checkpoint-seconds"]),
     ],
@@ -115,21 +119,36 @@ def test_bad_settings_are_one_clear_error(tmp_path, args, needles):
 
 def test_a_checkpoint_of_other_settings_or_a_corrupt_one_is_left_as_it_is(tmp_path):
     d = tmp_path / "d"
-    ok = _invoke("--dir", str(d), "--updates", "3000", "--param", "width=3", "--no-progress")
+    beam = ("--method", "beam")
+    ok = _invoke("--dir", str(d), *beam, "--updates", "3000", "--param", "width=3", "--no-progress")
     assert ok.exit_code == 0, ok.output
     checkpoint = d / "checkpoint.npz"
     before = checkpoint.read_bytes()
     run_before = (d / "run.json").read_bytes()
-    other = _invoke("--dir", str(d), "--updates", "3000", "--param", "width=4")
+    other = _invoke("--dir", str(d), *beam, "--updates", "3000", "--param", "width=4")
     _one_error_line(other, "other settings", "width 3 there, 4 here")
-    seed = _invoke("--dir", str(d), "--updates", "3000", "--seed", "9", "--param", "width=3")
+    seed = _invoke("--dir", str(d), *beam, "--updates", "3000", "--seed", "9", "--param", "width=3")
     _one_error_line(seed, "seed 1 there, 9 here")
     assert checkpoint.read_bytes() == before and (d / "run.json").read_bytes() == run_before
     corrupt = before[:100] + b"\x00garbage\x00" * 50 + before[600:]
     checkpoint.write_bytes(corrupt)
-    bad = _invoke("--dir", str(d), "--updates", "3000", "--param", "width=3")
+    bad = _invoke("--dir", str(d), *beam, "--updates", "3000", "--param", "width=3")
     _one_error_line(bad, "corrupt")
     assert checkpoint.read_bytes() == corrupt and (d / "run.json").read_bytes() == run_before
     not_dir = tmp_path / "file"
     not_dir.write_text("x")
     _one_error_line(_invoke("--dir", str(not_dir)), "not a directory")
+
+
+def test_the_default_portfolio_takes_its_lanes_as_json(tmp_path):
+    lanes = '[{"width": 3, "lookaheads": 2, "periods": [10]}, {"width": 2, "max_children": 1}]'
+    ok = _invoke(
+        "--dir", str(tmp_path / "d"), "--updates", "20000", "--param", f"lanes={lanes}",
+        "--no-progress", "--json",
+    )  # fmt: skip
+    assert ok.exit_code == 0, ok.output
+    line = json.loads(ok.output.strip().splitlines()[-1])
+    saved = json.loads((tmp_path / "d" / "run.json").read_text())
+    assert saved["method"] == "portfolio" and len(saved["settings"]["params"]["lanes"]) == 2
+    assert saved["settings"]["params"]["lanes"][1]["max_children"] == 1
+    assert line["engine_updates"] >= 20_000 and line["distance"] > 0

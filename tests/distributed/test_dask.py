@@ -329,7 +329,9 @@ def test_a_search_on_dask_workers_finds_the_same_run(client):
     """The search's continuations split over the workers: the same run, the same count."""
     from totter.search import BeamConfig, DaskEngine, LocalEngine, SearchConfig, make_search
 
-    config = SearchConfig(seed=5, params=BeamConfig(width=8, lookaheads=2, lookahead_updates=20))
+    config = SearchConfig(
+        method="beam", seed=5, params=BeamConfig(width=8, lookaheads=2, lookahead_updates=20)
+    )
     results = []
     for engine in (LocalEngine(1), DaskEngine(client, rows_per_task=8)):
         search = make_search(config)

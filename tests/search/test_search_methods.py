@@ -13,16 +13,27 @@ from totter.search import (
     BeamConfig,
     HorizonConfig,
     LocalEngine,
+    PortfolioConfig,
     Run,
     SearchConfig,
     make_search,
     run_search,
 )
-from totter.search.objective import FINISH_VALUE, state_values
+from totter.search.objective import (
+    FINISH_VALUE,
+    LOW_TORSO_PENALTY,
+    LOW_TORSO_Y,
+    TORSO,
+    state_values,
+)
 
 #: Method -> settings small enough that a search step costs a few thousand updates.
 TINY = {
     "beam": BeamConfig(width=4, lookaheads=2, lookahead_updates=15, periods=(10,)),
+    "portfolio": PortfolioConfig(lanes=(
+        BeamConfig(width=4, lookaheads=2, lookahead_updates=15, periods=(10,)),
+        BeamConfig(width=3, lookaheads=2, lookahead_updates=15, periods=(10,), max_children=2),
+    )),
     "archive": ArchiveConfig(batch=6, explore_segments=2),
     "horizon": HorizonConfig(
         horizon_segments=4, population=12, elite=3, iterations=1, commit_segments=1,
@@ -71,14 +82,23 @@ def test_stopping_and_resuming_ends_with_the_same_run(method, tmp_path):
     assert rest.engine_updates == whole.engine_updates and rest.steps == whole.steps
 
 
-def test_a_beam_that_passes_a_finish_stops_at_the_first_finish():
+def test_a_finish_beats_any_distance_and_a_fall_costs_more_than_any():
+    features = np.zeros((3, 12, 6))
+    features[:, TORSO, 0] = [0.0, 50.0, 20.0]
     values = state_values(
-        np.array(["finished", "running", "fallen"]),
-        np.array([2000, 100, 50]),
-        np.zeros((3, 12, 6)) + np.array([0.0, 50.0, 20.0])[:, None, None],
+        np.array(["finished", "running", "fallen"]), np.array([2000, 100, 50]), features
     )
     assert values[0] == FINISH_VALUE - 2000
     assert values[1] == 50.0 and values[2] < 0
+
+
+def test_a_torso_down_on_the_track_costs_distance_in_proportion():
+    features = np.zeros((3, 12, 6))
+    features[:, TORSO, 0] = 500.0
+    features[:, TORSO, 1] = [-1.0, LOW_TORSO_Y, LOW_TORSO_Y + 2.5]  # y grows downward
+    values = state_values(np.array(["running"] * 3), np.array([900] * 3), features)
+    assert values[0] == values[1] == 500.0
+    assert values[2] == 500.0 - 2.5 * LOW_TORSO_PENALTY
 
 
 def test_runs_rank_finish_first_then_time_then_distance():
@@ -114,7 +134,7 @@ def test_a_search_can_start_from_given_keys(method, tmp_path):
 
 def test_start_keys_that_end_the_game_are_refused():
     with pytest.raises(ValueError, match="end the game"):
-        make_search(SearchConfig(start_keys=(2,) * 60, params=TINY["beam"]))
+        make_search(SearchConfig(method="beam", start_keys=(2,) * 60, params=TINY["beam"]))
 
 
 def test_the_beam_is_wider_at_the_start_and_keeps_few_children_per_game():
@@ -122,7 +142,7 @@ def test_the_beam_is_wider_at_the_start_and_keeps_few_children_per_game():
         width=3, lookaheads=2, lookahead_updates=10, periods=(5,), early_width=7,
         early_seconds=0.5, max_children=2,
     )  # fmt: skip
-    search = make_search(SearchConfig(seed=1, params=params))
+    search = make_search(SearchConfig(method="beam", seed=1, params=params))
     engine = LocalEngine()
     sizes = []
     for _ in range(5):

@@ -2,10 +2,11 @@
 
 Where :mod:`totter.ga` evolves looping gaits, a search holds game *states* (exact
 snapshots) and extends them with key segments, so its product is a *run*: a whole,
-non-looping key schedule from spawn to the finish. Three methods share one objective
+non-looping key schedule from spawn to the finish. Four methods share one objective
 (:mod:`totter.search.objective`), one budget and checkpoint loop (:mod:`.runner`) and one
 engine interface (:mod:`.engine`, native threads or Dask):
 
+- ``portfolio``: several beams with different settings side by side, in lockstep;
 - ``beam``: beam search over key segments with a survival look-ahead;
 - ``archive``: Go-Explore-style cells, each keeping the fastest way found to it;
 - ``horizon``: receding-horizon cross-entropy planning of the next keys.
@@ -26,11 +27,13 @@ from totter.search.config import (
     ArchiveConfig,
     BeamConfig,
     HorizonConfig,
+    PortfolioConfig,
     SearchConfig,
     SearchConfigError,
 )
 from totter.search.engine import DaskEngine, LocalEngine, SearchEngine
 from totter.search.horizon import HorizonSearch
+from totter.search.portfolio import PortfolioSearch
 from totter.search.registry import METHODS
 from totter.search.runner import CheckpointError, SearchResult, make_search, run_search
 
@@ -48,6 +51,8 @@ __all__ = [
     "HorizonSearch",
     "LocalEngine",
     "Node",
+    "PortfolioConfig",
+    "PortfolioSearch",
     "Run",
     "Search",
     "SearchConfig",

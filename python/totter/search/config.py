@@ -9,6 +9,7 @@ match to be resumed.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
@@ -71,6 +72,19 @@ class BeamConfig:
             time: a wider start tries more ways of getting going before the beam
             narrows to the fastest.
         early_seconds: How long the start lasts, in game seconds (0: no wider start).
+        screen: Children per kept game that play every look-ahead: the others play one,
+            their parent's best period (its stride), and only the ``screen * width``
+            best of those go on to the rest (0: every child plays every look-ahead).
+            Children of one game stride alike, so this keeps the beam's choices close
+            at well under half the cost.
+        stall_metres: Metres the lead must gain in every ``stall_seconds`` (after the
+            first 10 game seconds); short of that the beam has stalled, and it backs up
+            (0: never).
+        stall_seconds: The window of the stall test, in game seconds.
+        backtrack_metres: How far back a stalled beam returns: to its latest snapshot
+            (one per game second, over the last 30) this many metres behind its lead.
+        restarts: Most times the beam backs up. Each time it keeps fewer children per
+            game from then on (``max_children`` halved, at least 1): more lineages.
     """
 
     width: int = 32
@@ -80,6 +94,11 @@ class BeamConfig:
     max_children: int = 9
     early_width: int = 32
     early_seconds: float = 0.0
+    screen: int = 3
+    stall_metres: float = 6.0
+    stall_seconds: float = 5.0
+    backtrack_metres: float = 10.0
+    restarts: int = 4
 
     def validate(self) -> None:
         """Raises :class:`SearchConfigError` naming a bad value."""
@@ -98,6 +117,21 @@ class BeamConfig:
             raise SearchConfigError(
                 f"early_seconds must be in [0, 10000], got {self.early_seconds!r}"
             )
+        if isinstance(self.screen, bool) or not isinstance(self.screen, int):
+            raise SearchConfigError(f"screen must be a whole number, got {self.screen!r}")
+        if not 0 <= self.screen <= 1000:
+            raise SearchConfigError(f"screen must be in 0..1000, got {self.screen}")
+        _check_fields(self, floats={"stall_seconds": (0.0, 30.0), "backtrack_metres": (0.0, 100.0)})
+        for name, value, hi in (
+            ("stall_metres", self.stall_metres, 100.0),
+            ("restarts", self.restarts, 100),
+        ):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise SearchConfigError(f"{name} must be a number, got {value!r}")
+            if not (math.isfinite(value) and 0 <= value <= hi) or (
+                name == "restarts" and value != int(value)
+            ):
+                raise SearchConfigError(f"{name} must be in [0, {hi:g}], got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -184,14 +218,76 @@ class HorizonConfig:
             raise SearchConfigError(f"smoothing must be in [0, 1), got {self.smoothing!r}")
 
 
+#: The portfolio's default lanes: the plain beam, and one that starts three times as
+#: wide and keeps at most three children per game (more lineages through the hurdle).
+#: Each finishes some seeds well under 60 s where the other stalls (docs/search.md).
+DEFAULT_LANES: tuple[BeamConfig, ...] = (
+    BeamConfig(),
+    BeamConfig(max_children=3, early_width=96, early_seconds=10.0),
+)
+#: The most lanes a portfolio may run.
+MAX_LANES = 16
+
+
+@dataclass(frozen=True)
+class PortfolioConfig:
+    """Several beams side by side, in lockstep, each with its own settings.
+
+    A beam commits to one lineage early, and whether that lineage's gait gets past the
+    hurdle quickly is close to chance: beams that differ only in their settings stall
+    on different seeds. The lanes of a portfolio step together, so all stand at the
+    same update, and the first step in which any lane finishes gives the search's
+    finish (the earliest finish of that step): no lane could have finished sooner. Each
+    lane has its own random generator seeded with the search's seed, so a lane plays
+    exactly the run a ``beam`` search with its settings would.
+
+    Attributes:
+        lanes: Each lane's beam settings (on the command line, a JSON list of objects
+            of :class:`BeamConfig` fields; fields left out take their defaults).
+    """
+
+    lanes: tuple[BeamConfig, ...] = DEFAULT_LANES
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.lanes, (tuple, list)):
+            raise SearchConfigError(f"lanes must be a list of beam settings, got {self.lanes!r}")
+        lanes = []
+        for k, lane in enumerate(self.lanes, start=1):
+            if isinstance(lane, dict):
+                values = {n: tuple(v) if isinstance(v, list) else v for n, v in lane.items()}
+                known = {f.name for f in fields(BeamConfig)}
+                unknown = sorted(set(values) - known)
+                if unknown:
+                    raise SearchConfigError(
+                        f"lane {k}: unknown beam setting {unknown[0]!r} "
+                        f"(valid: {', '.join(sorted(known))})"
+                    )
+                lane = BeamConfig(**values)
+            if not isinstance(lane, BeamConfig):
+                raise SearchConfigError(f"lane {k} must be beam settings, got {lane!r}")
+            lanes.append(lane)
+        object.__setattr__(self, "lanes", tuple(lanes))
+
+    def validate(self) -> None:
+        """Raises :class:`SearchConfigError` naming a bad value."""
+        if not 1 <= len(self.lanes) <= MAX_LANES:
+            raise SearchConfigError(f"lanes must hold 1..{MAX_LANES} beams, got {len(self.lanes)}")
+        for k, lane in enumerate(self.lanes, start=1):
+            try:
+                lane.validate()
+            except SearchConfigError as exc:
+                raise SearchConfigError(f"lane {k}: {exc}") from None
+
+
 #: Method name -> its settings class.
 METHOD_CONFIGS: dict[str, type] = {
     "beam": BeamConfig,
     "archive": ArchiveConfig,
     "horizon": HorizonConfig,
+    "portfolio": PortfolioConfig,
 }
 #: The default method: the one that finishes fastest in ``benchmarks/sprint.py``.
-DEFAULT_METHOD = "beam"
+DEFAULT_METHOD = "portfolio"
 
 
 @dataclass(frozen=True)
@@ -199,7 +295,7 @@ class SearchConfig:
     """One search: the method, its settings, the seed and the budgets.
 
     Attributes:
-        method: ``beam``, ``archive`` or ``horizon``.
+        method: ``portfolio``, ``beam``, ``archive`` or ``horizon``.
         seed: Seed of the search's random generator.
         segment: Updates a key effect is held for (at least 2, so that a run is also a
             Bitmask-Duration genome, whose genes last at least 50 ms).
@@ -269,10 +365,9 @@ class SearchConfig:
 
     def identity(self) -> dict[str, Any]:
         """What decides the search's result: every setting but the budgets and threads."""
-        params = asdict(self.params)
-        for f in fields(self.params):
-            if isinstance(params[f.name], tuple):
-                params[f.name] = list(params[f.name])
+        # Through JSON, so that it equals what a checkpoint stored (tuples as lists,
+        # nested settings as objects).
+        params = json.loads(json.dumps(asdict(self.params)))
         return {
             "method": self.method,
             "seed": self.seed,

@@ -3,8 +3,9 @@
 A finished run (the left foot landing past 100 m after the 98.9 m jump rule, as the
 engine decides) is worth :data:`FINISH_VALUE` minus its finish update, so any finish beats
 any unfinished run and an earlier finish beats a later one. An unfinished run is worth how
-far its torso is (world units), less a penalty when it has fallen: a search compares
-states at the same game time, so distance then is speed.
+far its torso is (world units), less a penalty when it has fallen and less again when its
+torso is down on the track (posture): a search compares states at the same game time, so
+distance then is speed, and a runner on its knees is about to stall however far it got.
 """
 
 from __future__ import annotations
@@ -19,6 +20,12 @@ FINISH_VALUE = 1.0e6
 FALL_PENALTY = 1.0e3
 #: Index of the torso in a features array.
 TORSO = PARTS.index("torso")
+#: Torso height (world y, which grows downward) past which a runner is down on the
+#: track: in a run the torso stays above about y = 2; a runner that drops onto the
+#: fallen hurdle and slides it along sits near y = 6 and barely moves on.
+LOW_TORSO_Y = 3.0
+#: World units of distance a low torso costs per unit of y past :data:`LOW_TORSO_Y`.
+LOW_TORSO_PENALTY = 10.0
 
 
 def state_values(status: np.ndarray, updates: np.ndarray, features: np.ndarray) -> np.ndarray:
@@ -31,9 +38,11 @@ def state_values(status: np.ndarray, updates: np.ndarray, features: np.ndarray) 
 
     Returns:
         float64 (n,): ``FINISH_VALUE - updates`` when finished, else the torso's x, less
-        ``FALL_PENALTY`` when fallen.
+        ``LOW_TORSO_PENALTY`` per unit of y below ``LOW_TORSO_Y`` and ``FALL_PENALTY``
+        when fallen.
     """
-    x = np.asarray(features, dtype=np.float64)[:, TORSO, 0].copy()
+    torso = np.asarray(features, dtype=np.float64)[:, TORSO]
+    x = torso[:, 0] - LOW_TORSO_PENALTY * np.maximum(torso[:, 1] - LOW_TORSO_Y, 0.0)
     status = np.asarray(status)
     x[status == "fallen"] -= FALL_PENALTY
     done = status == "finished"

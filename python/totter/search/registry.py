@@ -6,10 +6,12 @@ from totter.search.archive import ArchiveSearch
 from totter.search.base import Search
 from totter.search.beam import BeamSearch
 from totter.search.horizon import HorizonSearch
+from totter.search.portfolio import PortfolioSearch
 
 #: Method name -> its search class (the same names as ``config.METHOD_CONFIGS``).
 METHODS: dict[str, type[Search]] = {
     BeamSearch.name: BeamSearch,
     ArchiveSearch.name: ArchiveSearch,
     HorizonSearch.name: HorizonSearch,
+    PortfolioSearch.name: PortfolioSearch,
 }
