@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/sprint.py [--seeds 1,2,3] [--methods portfolio,beam,archive,horizon]
+    python benchmarks/sprint.py [--seeds 1,2,3] [--methods beam,portfolio,archive,horizon]
                                 [--minutes 10] [--ga-evaluations 2000] [--no-ga] [--json]
                                 [--quick]
 
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     """Runs the comparison and prints it."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", default="1,2,3", help="comma-separated seeds")
-    ap.add_argument("--methods", default="portfolio,beam,archive,horizon", help="search methods")
+    ap.add_argument("--methods", default="beam,portfolio,archive,horizon", help="search methods")
     ap.add_argument("--minutes", type=float, default=10.0, help="wall budget per search")
     ap.add_argument("--ga-evaluations", type=int, default=2000, help="budget of a GA trial")
     ap.add_argument("--no-ga", action="store_true", help="skip the GA and controller arms")

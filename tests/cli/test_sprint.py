@@ -105,9 +105,9 @@ def _one_error_line(result, *needles: str) -> None:
         (["--method", "beam", "--param", "nope=3"], ["unknown beam setting", "nope"]),
         (["--method", "beam", "--param", "width=-3"], ["width"]),
         (["--method", "beam", "--param", "width=x"], ["not a number"]),
-        (["--param", "width=3"], ["unknown portfolio setting", "width"]),
-        (["--param", 'lanes=[{"width": 0}]'], ["lane 1: width"]),
-        (["--param", 'lanes=[{"wide": 2}]'], ["lane 1: unknown beam setting", "wide"]),
+        (["--method", "portfolio", "--param", "width=3"], ["unknown portfolio setting", "width"]),
+        (["--method", "portfolio", "--param", 'lanes=[{"width": 0}]'], ["lane 1: width"]),
+        (["--method", "portfolio", "--param", 'lanes=[{"wide": 2}]'], ["lane 1: unknown beam"]),
         (["--threads", "0"], ["threads"]),
         (["--checkpoint-seconds", "-1"], ["checkpoint-seconds"]),
     ],
@@ -140,10 +140,11 @@ def test_a_checkpoint_of_other_settings_or_a_corrupt_one_is_left_as_it_is(tmp_pa
     _one_error_line(_invoke("--dir", str(not_dir)), "not a directory")
 
 
-def test_the_default_portfolio_takes_its_lanes_as_json(tmp_path):
+def test_the_portfolio_takes_its_lanes_as_json(tmp_path):
     lanes = '[{"width": 3, "lookaheads": 2, "periods": [10]}, {"width": 2, "max_children": 1}]'
     ok = _invoke(
-        "--dir", str(tmp_path / "d"), "--updates", "20000", "--param", f"lanes={lanes}",
+        "--dir", str(tmp_path / "d"), "--method", "portfolio", "--updates", "20000",
+        "--param", f"lanes={lanes}",
         "--no-progress", "--json",
     )  # fmt: skip
     assert ok.exit_code == 0, ok.output

@@ -287,7 +287,7 @@ METHOD_CONFIGS: dict[str, type] = {
     "portfolio": PortfolioConfig,
 }
 #: The default method: the one that finishes fastest in ``benchmarks/sprint.py``.
-DEFAULT_METHOD = "portfolio"
+DEFAULT_METHOD = "beam"
 
 
 @dataclass(frozen=True)
@@ -295,7 +295,7 @@ class SearchConfig:
     """One search: the method, its settings, the seed and the budgets.
 
     Attributes:
-        method: ``portfolio``, ``beam``, ``archive`` or ``horizon``.
+        method: ``beam``, ``portfolio``, ``archive`` or ``horizon``.
         seed: Seed of the search's random generator.
         segment: Updates a key effect is held for (at least 2, so that a run is also a
             Bitmask-Duration genome, whose genes last at least 50 ms).
