@@ -219,8 +219,8 @@ class HorizonConfig:
 
 
 #: The portfolio's default lanes: the plain beam, and one that starts three times as
-#: wide and keeps at most three children per game (more lineages through the hurdle).
-#: Each finishes some seeds well under 60 s where the other stalls (docs/search.md).
+#: wide and keeps at most three children per game (more lineages). Each is the faster of
+#: the two on some seeds (docs/search.md).
 DEFAULT_LANES: tuple[BeamConfig, ...] = (
     BeamConfig(),
     BeamConfig(max_children=3, early_width=96, early_seconds=10.0),
