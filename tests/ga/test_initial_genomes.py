@@ -29,3 +29,17 @@ def test_bad_initial_genomes_are_refused():
         SteadyStateGA(config, 1, budget=4, initial_genomes=[[("Z", 10)]])
     with pytest.raises(GAConfigError, match="3 initial genomes"):
         SteadyStateGA(config, 1, budget=4, initial_genomes=[[("A", 100)]] * 3)
+
+
+def test_given_genomes_also_join_a_seeded_population(tmp_path):
+    run = np.repeat(np.array([9, 6, 0, 12, 3], np.uint8), [4, 5, 3, 7, 6])
+    genome = load_gait(save_run(tmp_path / "run.json", run)).genome
+    config = GAConfig(
+        representation="bitmask-duration", population=4, pool=8, init="seeded", replacement_k=2
+    )
+    ga = SteadyStateGA(config, 2, budget=20, initial_genomes=[genome])
+    pool = ga.ask()  # the seeding pool: the given genome is not part of it
+    ga.tell(pool, [float(i) for i in range(len(pool))])
+    initial = ga.ask()
+    assert len(initial) == 4 and initial[-1] == genome
+    assert all(g in pool for g in initial[:-1])  # the seeding's pick, but for the last place

@@ -105,6 +105,20 @@ MAX_VIDEO_BYTES = 4 * 1024**3
 # =========================================================================== evolve
 
 
+def _start_genome(path: Path, representation: str) -> str:
+    """The genome of a gait or run file as JSON text, if it is of ``representation``."""
+    from totter.experiments.recording import genome_json
+    from totter.gaits import get_representation, load_gait
+
+    gait = load_gait(path)
+    if gait.representation != representation:
+        raise UserError(
+            f"--start-from: {path} holds a {gait.representation} genome, but the trial's "
+            f"representation is {representation} (add --representation {gait.representation})"
+        )
+    return genome_json(get_representation(representation), gait.genome)
+
+
 @app.command(
     epilog=_epilog(
         "totter evolve --representation keystroke --evaluations 1000 --seed 7 --out best.json",
@@ -112,6 +126,8 @@ MAX_VIDEO_BYTES = 4 * 1024**3
         "totter evolve --config my-trial.toml --seed 3",
         "totter evolve --evaluator browser --init random --evaluations 200 --dir runs/web",
         "totter evolve --evaluator browser --page qwop --url URL --init random --dir runs/qwop",
+        "totter evolve --representation bitmask-duration --start-from runs/sprint1/run.json "
+        "--fitness finish-time --time-limit 100",
     )
 )
 def evolve(
@@ -173,6 +189,15 @@ def evolve(
             "browser: runs/evolve-TIMESTAMP.",
         ),
     ] = None,
+    start_from: Annotated[
+        Path | None,
+        typer.Option(
+            "--start-from",
+            help="Put this gait or run file's genome in the initial population (it must be "
+            "of the trial's representation: a run from `totter sprint` is a "
+            "bitmask-duration genome).",
+        ),
+    ] = None,
     json_out: Annotated[
         bool, typer.Option("--json", help="End the output with one JSON line of results.")
     ] = False,
@@ -209,6 +234,9 @@ def evolve(
         }
         if "population" in changes and "pool" not in changes and cfg.pool < changes["population"]:
             changes["pool"] = changes["population"]
+        if start_from is not None:
+            wanted = changes.get("representation", cfg.representation)
+            changes["start_genomes"] = (_start_genome(start_from, wanted),)
         cfg = cfg.replace(**changes)
         check_number("--threads", threads, low=1, high=MAX_THREADS)
         check_writable_file("--out", out_path)  # before the work, which it would lose

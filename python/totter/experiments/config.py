@@ -45,7 +45,7 @@ import numpy as np
 from totter.experiments.tomllines import Located
 from totter.fitness import FITNESS
 from totter.ga import ALGORITHMS, INITIALISATIONS, SEEDING_MAX_UPDATES, GAConfig
-from totter.gaits.registry import REPRESENTATIONS
+from totter.gaits.registry import REPRESENTATIONS, get_representation
 from totter.units import UPDATES_PER_SECOND
 
 #: Names accepted for ``TrialConfig.representation`` (the gait registry's).
@@ -152,6 +152,7 @@ class TrialConfig:
     evaluator: str = "engine"
     page: str = "totter"
     url: str | None = None
+    start_genomes: tuple[str, ...] = ()
     #: The trial's GA, made from the fields above and ``options`` (not a parameter).
     ga: GAConfig = field(init=False, repr=False, compare=False)
 
@@ -164,6 +165,7 @@ class TrialConfig:
         _choice("evaluator", self.evaluator, EVALUATOR_NAMES)
         _choice("page", self.page, PAGE_NAMES)
         self._check_page()
+        self._check_start_genomes()
         _int_at_least("population", self.population, 2, MAX_POPULATION)
         _int_at_least("pool", self.pool, 1, MAX_POOL)
         _int_at_least("evaluations", self.evaluations, 1, MAX_EVALUATIONS)
@@ -224,6 +226,30 @@ class TrialConfig:
                 "state every update, which only the engine gives"
             )
 
+    def _check_start_genomes(self) -> None:
+        given = self.start_genomes
+        if isinstance(given, str) or not isinstance(given, (tuple, list)):
+            raise ConfigError(
+                "start_genomes must be a list of genomes (JSON text)", "start_genomes"
+            )
+        if not all(isinstance(g, str) for g in given):
+            raise ConfigError("start_genomes must hold genomes as JSON text", "start_genomes")
+        object.__setattr__(self, "start_genomes", tuple(given))
+        if isinstance(self.population, int) and len(given) > self.population:
+            raise ConfigError(
+                f"{len(given)} start genomes for a population of {self.population}",
+                "start_genomes",
+            )
+        rep = get_representation(self.representation)
+        for i, text in enumerate(given, start=1):
+            try:
+                rep.from_json(json.loads(text))
+            except (ValueError, TypeError, KeyError, IndexError) as exc:
+                raise ConfigError(
+                    f"start genome {i} is not a {self.representation} genome ({exc})",
+                    "start_genomes",
+                ) from None
+
     @property
     def uses_browser(self) -> bool:
         """Whether the trial plays its genomes in a browser (one run at a time)."""
@@ -241,7 +267,14 @@ class TrialConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict of every parameter (the stored and TOML form)."""
-        return {name: copy.deepcopy(getattr(self, name)) for name in TRIAL_FIELDS}
+        out = {name: copy.deepcopy(getattr(self, name)) for name in TRIAL_FIELDS}
+        # Only when given, so that trials stored before the field existed keep their JSON
+        # (and resume).
+        if out["start_genomes"]:
+            out["start_genomes"] = list(out["start_genomes"])
+        else:
+            del out["start_genomes"]
+        return out
 
     def to_json(self) -> str:
         """Canonical JSON (sorted keys), as stored."""

@@ -17,6 +17,8 @@ Example:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from totter.ga.base import GeneticAlgorithm, as_generator, fitness_of
@@ -56,6 +58,7 @@ from totter.ga.schedules import (
     replacement_probabilities,
 )
 from totter.ga.steady_state import SteadyStateGA
+from totter.gaits.base import Genome
 
 #: Registry of GA algorithms, keyed by their config name.
 ALGORITHMS: dict[str, type[GeneticAlgorithm]] = {
@@ -65,7 +68,10 @@ assert tuple(ALGORITHMS) == ALGORITHM_NAMES
 
 
 def make_algorithm(
-    config: GAConfig, rng: np.random.Generator | int, budget: int | None = None
+    config: GAConfig,
+    rng: np.random.Generator | int,
+    budget: int | None = None,
+    initial_genomes: Sequence[Genome] | None = None,
 ) -> GeneticAlgorithm:
     """Build the GA ``config.algorithm`` names.
 
@@ -73,8 +79,9 @@ def make_algorithm(
         config: The configuration.
         rng: The generator (or an int seed).
         budget: Evaluations allowed (or give it to ``run``).
+        initial_genomes: Genomes that take the last places of the initial population.
     """
-    return ALGORITHMS[config.algorithm](config, rng, budget)
+    return ALGORITHMS[config.algorithm](config, rng, budget, initial_genomes=initial_genomes)
 
 
 __all__ = [

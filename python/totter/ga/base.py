@@ -232,11 +232,12 @@ class GeneticAlgorithm:
                 self.population = self.initialisation.pool(
                     self.rep, self.config.population, self.rng
                 )
-                # Given genomes (e.g. a search's run as Bitmask-Duration) take the last
-                # places, after the initialisation has drawn from the generator as usual.
-                given = self.initial_genomes
-                if given:
-                    self.population[len(self.population) - len(given) :] = given
+            # Given genomes (e.g. a search's run as Bitmask-Duration) take the last
+            # places, after the initialisation (random, or the seeding's pick) has drawn
+            # from the generator as usual.
+            given = self.initial_genomes
+            if given:
+                self.population[len(self.population) - len(given) :] = given
             batch = list(self.population)
         else:
             if self.done:
