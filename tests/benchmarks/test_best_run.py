@@ -23,4 +23,6 @@ def test_the_best_run_finishes_at_its_stated_time(threads):
     assert r.status[0] == "finished"
     assert r.updates[0] == len(gait.schedule)
     assert math.isclose(gait.extra["finish_seconds"], r.updates[0] / 30)
-    assert r.distance[0] >= 100.0
+    # The score freezes at the jump (98.9 m rule), with the torso behind the landing foot,
+    # so a finish may show under 100 m; it must show what the file says.
+    assert math.isclose(gait.extra["distance"], float(r.distance[0]), abs_tol=0.05)
