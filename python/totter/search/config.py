@@ -33,6 +33,18 @@ def _finite_in(name: str, value: object, lo: float, hi: float) -> None:
         raise SearchConfigError(f"{name} must be in ({lo:g}, {hi:g}], got {value!r}")
 
 
+def _whole_from_zero(name: str, value: object, upper: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= upper:
+        raise SearchConfigError(f"{name} must be a whole number in 0..{upper}, got {value!r}")
+
+
+def _number_from_zero(name: str, value: object, upper: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SearchConfigError(f"{name} must be a number, got {value!r}")
+    if not (math.isfinite(value) and 0 <= value <= upper):
+        raise SearchConfigError(f"{name} must be in [0, {upper:g}], got {value!r}")
+
+
 def _check_fields(
     obj: object,
     ints: dict[str, int | str] | None = None,
@@ -113,25 +125,12 @@ class BeamConfig:
                 "early_width": 100_000,
             },
         )
-        if not (isinstance(self.early_seconds, (int, float)) and 0 <= self.early_seconds <= 1e4):
-            raise SearchConfigError(
-                f"early_seconds must be in [0, 10000], got {self.early_seconds!r}"
-            )
-        if isinstance(self.screen, bool) or not isinstance(self.screen, int):
-            raise SearchConfigError(f"screen must be a whole number, got {self.screen!r}")
-        if not 0 <= self.screen <= 1000:
-            raise SearchConfigError(f"screen must be in 0..1000, got {self.screen}")
+        _whole_from_zero("screen", self.screen, 1000)
+        _whole_from_zero("restarts", self.restarts, 100)
+        _number_from_zero("early_seconds", self.early_seconds, 1e4)
+        _number_from_zero("stall_metres", self.stall_metres, 100.0)
+        # The trail keeps 30 game seconds: a longer stall window could never be tested.
         _check_fields(self, floats={"stall_seconds": (0.0, 30.0), "backtrack_metres": (0.0, 100.0)})
-        for name, value, hi in (
-            ("stall_metres", self.stall_metres, 100.0),
-            ("restarts", self.restarts, 100),
-        ):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise SearchConfigError(f"{name} must be a number, got {value!r}")
-            if not (math.isfinite(value) and 0 <= value <= hi) or (
-                name == "restarts" and value != int(value)
-            ):
-                raise SearchConfigError(f"{name} must be in [0, {hi:g}], got {value!r}")
 
 
 @dataclass(frozen=True)
