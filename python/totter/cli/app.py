@@ -127,7 +127,7 @@ def _start_genome(path: Path, representation: str) -> str:
         "totter evolve --evaluator browser --init random --evaluations 200 --dir runs/web",
         "totter evolve --evaluator browser --page qwop --url URL --init random --dir runs/qwop",
         "totter evolve --representation bitmask-duration --start-from runs/sprint1/run.json "
-        "--fitness finish-time --time-limit 100",
+        "--time-limit 100",
     )
 )
 def evolve(

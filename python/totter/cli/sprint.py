@@ -6,7 +6,6 @@ The options are :class:`totter.search.SearchConfig`'s fields; the method's own s
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import sys
@@ -18,7 +17,14 @@ import typer
 from rich.markup import escape
 
 from totter.cli.errors import err, fail
-from totter.search.config import DEFAULT_METHOD, METHOD_CONFIGS, SearchConfig, SearchConfigError
+from totter.search.config import (
+    DEFAULT_METHOD,
+    METHOD_CONFIGS,
+    SearchConfig,
+    SearchConfigError,
+    check_setting_names,
+    settings_from,
+)
 
 
 def parse_params(method: str, items: list[str]) -> Any:
@@ -31,28 +37,17 @@ def parse_params(method: str, items: list[str]) -> Any:
         raise SearchConfigError(
             f"unknown search method {method!r}; choose one of {sorted(METHOD_CONFIGS)}"
         )
-    cls = METHOD_CONFIGS[method]
-    known = {f.name: f for f in dataclasses.fields(cls)}
     values: dict[str, Any] = {}
     for item in items:
         name, sep, text = item.partition("=")
         if not sep:
             raise SearchConfigError(f"--param takes NAME=VALUE, got {item!r}")
-        if name not in known:
-            raise SearchConfigError(
-                f"unknown {method} setting {name!r} (valid: {', '.join(sorted(known))})"
-            )
+        check_setting_names(METHOD_CONFIGS[method], [name], method)
         try:
-            value = json.loads(text)
+            values[name] = json.loads(text)
         except json.JSONDecodeError:
             raise SearchConfigError(f"--param {name}: {text!r} is not a number or list") from None
-        if isinstance(value, list):
-            value = tuple(value)
-        values[name] = value
-    try:
-        return cls(**values)
-    except TypeError as exc:
-        raise SearchConfigError(str(exc)) from None
+    return settings_from(METHOD_CONFIGS[method], values, method)
 
 
 def _progress_line(search: Any, engine_updates: int, wall: float) -> str:

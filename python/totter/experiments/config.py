@@ -240,15 +240,19 @@ class TrialConfig:
                 f"{len(given)} start genomes for a population of {self.population}",
                 "start_genomes",
             )
-        rep = get_representation(self.representation)
-        for i, text in enumerate(given, start=1):
+        for i in range(len(given)):
             try:
-                rep.from_json(json.loads(text))
+                self.start_genome(i)
             except (ValueError, TypeError, KeyError, IndexError) as exc:
                 raise ConfigError(
-                    f"start genome {i} is not a {self.representation} genome ({exc})",
+                    f"start genome {i + 1} is not a {self.representation} genome ({exc})",
                     "start_genomes",
                 ) from None
+
+    def start_genome(self, index: int) -> Any:
+        """Start genome ``index`` (of ``start_genomes``), parsed by the representation."""
+        rep = get_representation(self.representation)
+        return rep.from_json(json.loads(self.start_genomes[index]))
 
     @property
     def uses_browser(self) -> bool:

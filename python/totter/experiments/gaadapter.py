@@ -9,7 +9,6 @@ evaluations): the main one (the trial's fitness and time limit) and the seeding 
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -48,11 +47,9 @@ def run_ga(cfg: TrialConfig, wrap: Callable[[Any, str], Any], threads: int | Non
     """
     from totter.evaluation import evaluator_for
     from totter.ga import make_algorithm
-    from totter.gaits import get_representation
 
     rng = np.random.default_rng(cfg.seed)
-    rep = get_representation(cfg.representation)
-    start = [rep.from_json(json.loads(text)) for text in cfg.start_genomes]
+    start = [cfg.start_genome(i) for i in range(len(cfg.start_genomes))]
     algo = make_algorithm(cfg.ga, rng, budget=cfg.evaluations, initial_genomes=start or None)
     if cfg.uses_browser:
         inner = browser_evaluator(cfg)

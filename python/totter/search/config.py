@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
@@ -21,28 +22,19 @@ class SearchConfigError(ValueError):
     """A search setting out of range, with a message naming it."""
 
 
-def _positive_int(name: str, value: object, upper: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= upper:
-        raise SearchConfigError(f"{name} must be a whole number in 1..{upper}, got {value!r}")
+def _whole_in(name: str, value: object, upper: int, lower: int = 1) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or not lower <= value <= upper:
+        raise SearchConfigError(f"{name} must be a whole number in {lower}..{upper}, got {value!r}")
 
 
-def _finite_in(name: str, value: object, lo: float, hi: float) -> None:
+def _finite_in(name: str, value: object, lo: float, hi: float, *, with_lo: bool = False) -> None:
+    """A finite number in (lo, hi], or in [lo, hi] ``with_lo``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise SearchConfigError(f"{name} must be a number, got {value!r}")
-    if not math.isfinite(value) or not lo < value <= hi:
-        raise SearchConfigError(f"{name} must be in ({lo:g}, {hi:g}], got {value!r}")
-
-
-def _whole_from_zero(name: str, value: object, upper: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= upper:
-        raise SearchConfigError(f"{name} must be a whole number in 0..{upper}, got {value!r}")
-
-
-def _number_from_zero(name: str, value: object, upper: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SearchConfigError(f"{name} must be a number, got {value!r}")
-    if not (math.isfinite(value) and 0 <= value <= upper):
-        raise SearchConfigError(f"{name} must be in [0, {upper:g}], got {value!r}")
+    above = lo <= value if with_lo else lo < value
+    if not math.isfinite(value) or not above or not value <= hi:
+        low = "[" if with_lo else "("
+        raise SearchConfigError(f"{name} must be in {low}{lo:g}, {hi:g}], got {value!r}")
 
 
 def _check_fields(
@@ -58,9 +50,32 @@ def _check_fields(
         value = getattr(obj, name)
         high = getattr(obj, upper) if isinstance(upper, str) else upper
         for v in value if isinstance(value, tuple) else (value,):
-            _positive_int(name, v, high)
+            _whole_in(name, v, high)
     for name, (lo, hi) in (floats or {}).items():
         _finite_in(name, getattr(obj, name), lo, hi)
+
+
+def check_setting_names(cls: type, names: Iterable[str], what: str) -> None:
+    """Raises :class:`SearchConfigError` for the first name ``cls`` has no field for."""
+    known = {f.name for f in fields(cls)}
+    for name in names:
+        if name not in known:
+            raise SearchConfigError(
+                f"unknown {what} setting {name!r} (valid: {', '.join(sorted(known))})"
+            )
+
+
+def settings_from(cls: type, values: dict[str, Any], what: str) -> Any:
+    """``cls`` (a method's settings dataclass) from JSON values: lists become tuples.
+
+    Raises:
+        SearchConfigError: For a name ``cls`` does not have, naming the ``what`` setting.
+    """
+    check_setting_names(cls, values, what)
+    try:
+        return cls(**{n: tuple(v) if isinstance(v, list) else v for n, v in values.items()})
+    except TypeError as exc:
+        raise SearchConfigError(str(exc)) from None
 
 
 @dataclass(frozen=True)
@@ -125,10 +140,10 @@ class BeamConfig:
                 "early_width": 100_000,
             },
         )
-        _whole_from_zero("screen", self.screen, 1000)
-        _whole_from_zero("restarts", self.restarts, 100)
-        _number_from_zero("early_seconds", self.early_seconds, 1e4)
-        _number_from_zero("stall_metres", self.stall_metres, 100.0)
+        _whole_in("screen", self.screen, 1000, lower=0)
+        _whole_in("restarts", self.restarts, 100, lower=0)
+        _finite_in("early_seconds", self.early_seconds, 0.0, 1e4, with_lo=True)
+        _finite_in("stall_metres", self.stall_metres, 0.0, 100.0, with_lo=True)
         # The trail keeps 30 game seconds: a longer stall window could never be tested.
         _check_fields(self, floats={"stall_seconds": (0.0, 30.0), "backtrack_metres": (0.0, 100.0)})
 
@@ -253,15 +268,10 @@ class PortfolioConfig:
         lanes = []
         for k, lane in enumerate(self.lanes, start=1):
             if isinstance(lane, dict):
-                values = {n: tuple(v) if isinstance(v, list) else v for n, v in lane.items()}
-                known = {f.name for f in fields(BeamConfig)}
-                unknown = sorted(set(values) - known)
-                if unknown:
-                    raise SearchConfigError(
-                        f"lane {k}: unknown beam setting {unknown[0]!r} "
-                        f"(valid: {', '.join(sorted(known))})"
-                    )
-                lane = BeamConfig(**values)
+                try:
+                    lane = settings_from(BeamConfig, lane, "beam")
+                except SearchConfigError as exc:
+                    raise SearchConfigError(f"lane {k}: {exc}") from None
             if not isinstance(lane, BeamConfig):
                 raise SearchConfigError(f"lane {k} must be beam settings, got {lane!r}")
             lanes.append(lane)
@@ -350,9 +360,9 @@ class SearchConfig:
         _finite_in("max_game_seconds", self.max_game_seconds, 0.0, 10_000.0)
         _finite_in("minutes", self.minutes, 0.0, 1e6)
         if self.max_engine_updates is not None:
-            _positive_int("max_engine_updates", self.max_engine_updates, 10**15)
+            _whole_in("max_engine_updates", self.max_engine_updates, 10**15)
         if self.threads is not None:
-            _positive_int("threads", self.threads, 1024)
+            _whole_in("threads", self.threads, 1024)
         if any(not 0 <= m <= 15 for m in self.start_keys):
             raise SearchConfigError("start_keys must be key masks in 0-15")
         if len(self.start_keys) >= self.max_updates:
@@ -364,16 +374,16 @@ class SearchConfig:
 
     def identity(self) -> dict[str, Any]:
         """What decides the search's result: every setting but the budgets and threads."""
-        # Through JSON, so that it equals what a checkpoint stored (tuples as lists,
-        # nested settings as objects).
-        params = json.loads(json.dumps(asdict(self.params)))
-        return {
+        identity = {
             "method": self.method,
             "seed": self.seed,
             "segment": self.segment,
             "max_game_seconds": self.max_game_seconds,
-            "params": params,
+            "params": asdict(self.params),
             "start_keys": hashlib.sha256(bytes(self.start_keys)).hexdigest()[:16]
             if self.start_keys
             else None,
         }
+        # Through JSON, so that it equals what a checkpoint stored (tuples as lists,
+        # nested settings as objects).
+        return json.loads(json.dumps(identity))

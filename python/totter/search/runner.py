@@ -128,7 +128,7 @@ def _load(run_dir: Path, config: SearchConfig) -> tuple[Search, _Counters] | Non
     except (KeyError, ValueError) as exc:
         raise CheckpointError(f"{path} is corrupt ({exc})") from None
     want = config.identity()
-    if saved != json.loads(json.dumps(want, sort_keys=True)):
+    if saved != want:
         diff = _differences(saved, want)
         raise CheckpointError(
             f"{run_dir} holds a checkpoint of other settings ({diff}); "
