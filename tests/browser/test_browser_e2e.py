@@ -77,7 +77,7 @@ def test_ocr_reads_our_page_exactly(player):
     import random
 
     from totter.browser.ocr import read_result
-    from totter.browser.page import _crop
+    from totter.browser.page import crop
     from totter.game import Game
 
     rng = random.Random(7)
@@ -105,8 +105,8 @@ def test_ocr_reads_our_page_exactly(player):
             state,
         )
         img = player.sample(box)
-        panel = read_result(_crop(img, player.profile.result_box))
-        hud = read_result(_crop(img, player.profile.hud_box))
+        panel = read_result(crop(img, player.profile.result_box))
+        hud = read_result(crop(img, player.profile.hud_box))
         assert panel.distance == d and hud.distance == d, (d, panel.text, hud.text)
         assert hud.seconds == t, (t, hud.text)
         if status == "finished":

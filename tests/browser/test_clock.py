@@ -1,5 +1,5 @@
 """The loop rule that places a QWOP page's updates on a paused browser clock, and the
-sideways-move test that tells the game's first update (no browser needed)."""
+sideways move of the track that tells the camera's first move (no browser needed)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,6 @@ from totter.browser.clock import (
     UpdateTimes,
     next_frame_ms,
 )
-from totter.browser.detect import shifted_sideways
 
 
 def test_frames_come_at_whole_multiples_of_16_ms():
@@ -87,46 +86,62 @@ def _hidden_page(loop_begins_ms: float | None, load_ms: float, first_frame: int,
     ("loop_begins_ms", "load_ms"),
     [(None, 1000.0), (None, 1003.5), (1100.0, 1000.0), (1233.0, 1000.0), (1500.0, 1007.0)],
 )
-def test_loop_candidates_find_where_the_loop_began(loop_begins_ms, load_ms):
-    """Told only the first stepped update's frame and, where they disagree, whether a
-    frame ran an update, the candidates predict every later frame as the page runs it."""
-    from totter.browser.clock import LoopCandidates
+def test_the_loop_window_follows_a_hidden_loop_through_frames_and_jumps(loop_begins_ms, load_ms):
+    """Told only one frame that ran an update, and where it cannot say whether a frame
+    runs one, what that frame did, the window predicts every later frame, and every jump
+    it chooses runs the updates asked for with none in the frame after."""
+    import random
 
-    first = 40  # the frame of the first update after the click (an update frame)
-    truth = _hidden_page(loop_begins_ms, load_ms, first, 5000)
-    while truth[first] == 0:
-        first += 1
-    loops = LoopCandidates(load_ms)
-    for _ in range(first):  # before the click: updates move nothing, so nothing is seen
-        loops.advance(starts_here=True)
-    assert loops.advance(observed=1) == 1
+    from totter.browser.clock import LoopWindow
+
+    truth = FixedStepLoop.started_at(load_ms)
+    t = load_ms
+    while True:  # the hidden page runs until its first update after a while
+        t = next_frame_ms(t)
+        if loop_begins_ms is not None and t < loop_begins_ms:
+            truth = FixedStepLoop.started_at(t)
+            continue
+        if truth.frame(t) and t > load_ms + 600:
+            break
+    window = LoopWindow.after_update_frame(t)
     looked = 0
-    for want in truth[first + 1 :]:
-        if len(loops.predict()) == 1:
-            assert loops.advance() == want
-        else:
+    while window.width > 0.010 or window.updates_at(window.next_frame(), window.MARGIN) != 0:
+        t = window.next_frame()
+        seen = truth.frame(t)
+        if window.updates_at(t) is None:
             looked += 1
-            assert loops.advance(observed=want) == want
-    # The start is pinned early; what is left differs by rounding only.
-    overflows = [loop.overflow for loop in loops.loops]
-    assert looked <= 40 and max(overflows) - min(overflows) < 1e-9
+            window.observe(t, seen)
+        else:
+            assert window.frame(t) == seen
+    assert looked <= 12
+    rng = random.Random(load_ms)
+    for _ in range(300):
+        intake = window.next_frame()
+        assert window.frame(intake) == 0 == truth.frame(intake)
+        n = rng.choice([1, 2, 3, 4, 5, 6])
+        jump = window.jump_for_updates(n)
+        assert jump is not None and jump == int(jump)
+        assert window.frame(jump) == n == truth.frame(jump)
 
 
-def test_a_late_loop_is_not_the_loop_that_began_at_load():
-    """Why the candidates exist: a loop that began at a later frame runs its updates in
-    other frames than one that began as the page loaded."""
-    at_load = _hidden_page(None, 1000.0, 0, 200)
-    late = _hidden_page(1100.0, 1000.0, 0, 200)
-    assert at_load[7:] != late[7:]
+def test_a_frame_no_loop_explains_is_refused():
+    from totter.browser.clock import LoopMismatchError, LoopWindow
+
+    window = LoopWindow.after_update_frame(1008.0)
+    with pytest.raises(LoopMismatchError, match="no state of QWOP's loop"):
+        window.observe(1024.0, 1)  # 16 ms after an update frame: never another update
+    window = LoopWindow.after_update_frame(1008.0)
+    assert window.updates_at(1024.0) == 0 and window.updates_at(1040.0) is None
+    with pytest.raises(LoopMismatchError, match="one update or another"):
+        window.frame(1040.0)
 
 
-def test_updates_that_fit_no_loop_are_refused():
-    from totter.browser.clock import LoopCandidates, LoopMismatchError
+def test_one_jump_runs_at_most_the_loops_cap():
+    from totter.browser.clock import LoopWindow
 
-    loops = LoopCandidates(1000.0)
-    loops.advance(starts_here=False)
-    with pytest.raises(LoopMismatchError, match="fit no start of QWOP's loop"):
-        loops.advance(observed=1)  # 16 ms after the load: no loop has run an update yet
+    window = LoopWindow(now_ms=1008.0, low=0.004, high=0.006)
+    assert window.jump_for_updates(7) is not None
+    assert window.jump_for_updates(8) is None  # 0.25 s of catch-up at most
 
 
 # --- the first update, seen on the canvas ----------------------------------------------
@@ -146,17 +161,17 @@ def _scene(shift: int = 0, seed: int = 4) -> Image.Image:
     return Image.fromarray(img).convert("RGB")
 
 
-def test_the_camera_jump_is_seen_and_nothing_else_is():
+def test_the_scene_shift_is_measured_and_nothing_else_is():
+    from totter.browser.detect import scene_shift
+
     before = _scene()
-    assert shifted_sideways(before, _scene(15), 15)
-    assert shifted_sideways(before, _scene(14), 15)  # within the slack
-    assert not shifted_sideways(before, _scene(-15), 15)  # moved the other way
-    assert not shifted_sideways(before, before, 15)  # nothing moved (before the click)
-    assert not shifted_sideways(before, _scene(seed=9), 15)  # another picture (a load)
+    assert scene_shift(before, _scene(15), 20) == (15, pytest.approx(1.0))
+    assert scene_shift(before, _scene(-7), 20)[0] == -7
+    assert scene_shift(before, before, 20) == (0, pytest.approx(1.0))  # nothing moved
     blank = Image.new("RGB", before.size)
-    assert not shifted_sideways(blank, before, 15)  # the scene appears
-    # A panel going away at the same time as the jump: still the jump.
-    with_panel = np.asarray(before).copy()
-    with_panel[60:140, 40:280] = 30
-    assert shifted_sideways(Image.fromarray(with_panel), _scene(15), 15)
-    assert not shifted_sideways(Image.fromarray(with_panel), before, 15)
+    assert scene_shift(blank, before, 20)[1] == 0.0  # the scene appears: nothing to match
+    # A panel and a dark overlay going away as the scene moves: still the move.
+    with_panel = np.asarray(before, dtype=np.float64) * 0.5
+    with_panel[60:140, 40:280] = 230
+    moved, correlation = scene_shift(Image.fromarray(with_panel.astype(np.uint8)), _scene(15), 20)
+    assert moved == 15 and correlation > 0.95

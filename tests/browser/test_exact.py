@@ -53,11 +53,14 @@ def test_the_pages_loop_runs_each_update_where_the_rule_says(exact_player, serve
         start = float(page.evaluate("performance.now()"))
         frames = UpdateTimes(start).frames()
         now = start
-        # Frames until the runner appears (after the update of its frame, if any).
+        # Frames until the game is loaded: the runner appears at the next frame, after
+        # its updates, and the page takes in the click at that frame's end (before any
+        # update of the runner's: none before the first click).
         for t, _ in frames:
             page.clock.run_for(t - now)
             now = t
-            if page.evaluate("document.body.dataset.updates") is not None:
+            ready = "document.body.dataset.loaded === '1' && !!document.querySelector('canvas')"
+            if page.evaluate(ready):
                 break
         page.locator("#gameContent canvas").first.click()
         seen, want = [], []
@@ -150,7 +153,7 @@ def test_a_late_click_is_another_game(exact_player, server):
     url = f"{server.url}/qwop-layout?load=0"
     context, page = open_paused_page(exact_player._browser_or_open(), url)
     try:
-        page.clock.run_for(200)  # the runner appears, and about 6 updates pass
+        page.clock.run_for(400)  # the canvas comes at 200 ms, the runner soon after; updates pass
         page.locator("#gameContent canvas").first.click()
         page.keyboard.down("q")
         page.clock.run_for(1000)

@@ -9,14 +9,15 @@ whole multiples of 16 ms of fake time (a frame asked for at time ``t`` runs at
 ``t + 16 - t % 16``). Both rules are deterministic, so the update times can be
 predicted exactly, in the same float64 arithmetic the page uses, and each key change
 placed between two updates. :class:`UpdateTimes` does that for a loop that started at a
-known fake time; :class:`LoopCandidates` for one whose start is known only to be the
-page's load or one of its animation frames, narrowed by what the canvas shows. Nothing
+known fake time; :class:`LoopWindow` for one whose state is known only from what the
+canvas has shown (one frame that ran an update pins it down to within a frame). Nothing
 here reads the page.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+import math
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 from totter.errors import TotterError
@@ -92,77 +93,118 @@ class LoopMismatchError(TotterError, RuntimeError):
     """What the page showed fits no start of QWOP's loop."""
 
 
-class LoopCandidates:
-    """The page's loop, when it is not known at which fake time it started.
+@dataclass
+class LoopWindow:
+    """What is known of the page's loop: its overflow, within a window, at a frame.
 
-    The loop's updates depend on the time its ``last`` was first read. A page may read it
-    while it loads (the clock is paused then, so at ``loop_start_ms``) or at one of its
-    animation frames (when its loop begins only after the assets load, which takes real
-    time while the player advances the fake clock). So every such start is kept as a
-    candidate :class:`FixedStepLoop`, run in the page's own arithmetic, and candidates
-    are dropped when the canvas shows an update they did not predict (or none where they
-    predicted one). Where all candidates agree on a frame, nothing needs looking at.
+    Where the page's loop began is not known, but one observation pins its state down
+    to within a frame: a frame that ran an update, 16 ms after the frame before it,
+    leaves an overflow of at least 0 and under 16 ms. From there every frame's updates
+    follow for the whole window at once, wherever a frame falls (the clock may jump:
+    one frame then runs several updates), and frames the window cannot tell about are
+    looked at (:meth:`observe`), which narrows it. Times are chosen so that every
+    overflow in the window gives the same updates, with a margin.
 
-    Args:
-        loop_start_ms: The fake time at which the page was loaded (the first
-            candidate's start).
+    Attributes:
+        now_ms: Fake time of the last frame.
+        low: Smallest overflow the loop may have had after it, in seconds.
+        high: Largest (exclusive).
     """
 
-    def __init__(self, loop_start_ms: float) -> None:
-        self.loops: list[FixedStepLoop] = [FixedStepLoop.started_at(loop_start_ms)]
-        self.now_ms = loop_start_ms
+    now_ms: float
+    low: float
+    high: float
+
+    #: Seconds by which the window is widened when a time is chosen (float safety).
+    MARGIN = 0.001
+
+    @classmethod
+    def after_update_frame(cls, t_ms: float) -> LoopWindow:
+        """The window after a frame at ``t_ms``, 16 ms after the last, that ran an update."""
+        return cls(now_ms=t_ms, low=0.0, high=FRAME_MS / 1000)
+
+    @property
+    def width(self) -> float:
+        """How wide the window is, in seconds."""
+        return self.high - self.low
 
     def next_frame(self) -> float:
-        """The fake time of the next animation frame."""
+        """The fake time of the next animation frame if the clock runs on."""
         return next_frame_ms(self.now_ms)
 
-    def predict(self) -> set[int]:
-        """The update counts the candidates give the next frame."""
-        t = self.next_frame()
-        return {replace(loop).frame(t) for loop in self.loops}
+    def _delta(self, t_ms: float) -> float:
+        return min((t_ms - self.now_ms) / 1000, MAX_FRAME_TIME)
 
-    def advance(self, *, observed: int | None = None, starts_here: bool = False) -> int | None:
-        """Run the next frame in every candidate; return its update count.
+    def updates_at(self, t_ms: float, margin: float = 0.0) -> int | None:
+        """The updates a frame at ``t_ms`` runs, if the same for the whole window."""
+        d = self._delta(t_ms)
+        lo = math.floor((self.low - margin + d) / UPDATE_TIME)
+        hi = math.floor((self.high + margin - 1e-12 + d) / UPDATE_TIME)
+        return lo if lo == hi and lo >= 0 else None
 
-        Args:
-            observed: The updates seen to run in that frame, when known: candidates
-                that disagree are dropped.
-            starts_here: Also add a candidate whose loop starts at this frame.
+    def frame(self, t_ms: float) -> int:
+        """Run a frame at ``t_ms``; its updates.
+
+        Raises:
+            LoopMismatchError: When the window does not say how many it runs.
+        """
+        n = self.updates_at(t_ms)
+        if n is None:
+            raise LoopMismatchError(
+                f"the page's loop may run one update or another at {t_ms:.0f} ms"
+            )
+        self._shift(t_ms, n)
+        return n
+
+    def observe(self, t_ms: float, n: int) -> None:
+        """Run a frame at ``t_ms`` that was seen to run ``n`` updates; narrows the window.
+
+        Raises:
+            LoopMismatchError: When no state in the window runs ``n`` updates there.
+        """
+        d = self._delta(t_ms)
+        low = max(self.low, n * UPDATE_TIME - d)
+        high = min(self.high, (n + 1) * UPDATE_TIME - d)
+        if low >= high:
+            raise LoopMismatchError(
+                f"the page ran {n} updates at {t_ms:.0f} ms, which no state of QWOP's loop "
+                "(animation frames, an overflow on performance.now(), 1/30 s updates) gives"
+            )
+        self.low, self.high = low, high
+        self._shift(t_ms, n)
+
+    def _shift(self, t_ms: float, n: int) -> None:
+        d = self._delta(t_ms) - n * UPDATE_TIME
+        self.low += d
+        self.high += d
+        self.now_ms = t_ms
+
+    def jump_for_updates(self, n: int) -> float | None:
+        """A whole fake millisecond at which one frame runs exactly ``n`` updates.
+
+        The clock jumps there at once (``page.clock.fast_forward``: the frames on the
+        way do not run, the next one runs once, late), so the page draws one frame for
+        ``n`` updates instead of about two an update; the updates are the same. The
+        frame after it (where keys pressed after the jump are taken in) must run none,
+        for the whole window widened by :attr:`MARGIN`. Of the times that work, the one
+        closest before a frame boundary is taken (the least time left over for the next
+        frame).
 
         Returns:
-            The frame's update count if all candidates agree on it (or ``observed``),
-            else None.
-
-        Raises:
-            LoopMismatchError: When no candidate fits ``observed``.
+            The time, or None where no time works.
         """
-        t = self.next_frame()
-        counts = [loop.frame(t) for loop in self.loops]
-        self.now_ms = t
-        if observed is not None:
-            self.keep(lambda n: n == observed, counts)
-        if starts_here:
-            fresh = FixedStepLoop.started_at(t)
-            self.loops.append(fresh)
-            counts.append(0)
-        distinct = set(counts)
-        return (
-            observed if observed is not None else (distinct.pop() if len(distinct) == 1 else None)
-        )
-
-    def keep(self, rule: Callable[[int], bool], counts: list[int]) -> None:
-        """Keep the candidates whose last frame's count satisfies ``rule``.
-
-        Raises:
-            LoopMismatchError: When none does.
-        """
-        kept = [loop for loop, n in zip(self.loops, counts, strict=True) if rule(n)]
-        if not kept:
-            raise LoopMismatchError(
-                f"the page's updates at {self.now_ms:.0f} ms fit no start of QWOP's loop "
-                "(animation frames, an overflow on performance.now(), 1/30 s updates)"
-            )
-        unique: dict[float, FixedStepLoop] = {}
-        for loop in kept:  # loops with the same overflow now run the same from here
-            unique.setdefault(loop.overflow, loop)
-        self.loops = list(unique.values())
+        start = math.ceil(self.next_frame())
+        best: tuple[float, int] | None = None
+        for t in range(start, start + int(MAX_FRAME_TIME * 1000)):
+            if self.updates_at(t, self.MARGIN) != n:
+                if best is not None:
+                    break
+                continue
+            probe = replace(self)
+            probe._shift(t, n)
+            gap = next_frame_ms(t) - t
+            if probe.updates_at(next_frame_ms(t), self.MARGIN) == 0 and (
+                best is None or gap < best[0]
+            ):
+                best = (gap, t)
+        return float(best[1]) if best is not None else None

@@ -9,6 +9,7 @@ another QWOP page).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -123,72 +124,61 @@ def _open(image: Image.Image | str | Path) -> Image.Image:
     return Image.open(image) if isinstance(image, (str, Path)) else image
 
 
-#: Share of the canvas's height at its top left out of the sideways comparison: where
-#: a page shows the running distance, which does not move with the scene.
-_HUD_SHARE = 0.15
+#: The band of the canvas (fractions of its height) where the scene's sideways moves are
+#: measured: the bottom of the track and the ground under it, below any panel and mostly
+#: below the runner's feet, with
+#: texture that moves with the camera.
+TRACK_BAND: tuple[float, float] = (0.9, 1.0)
 
 
-def _grey(image: Image.Image) -> np.ndarray:
-    return np.asarray(image.convert("L"), dtype=np.float32)
+def _band(image: Image.Image, band: tuple[float, float]) -> np.ndarray:
+    grey = np.asarray(image.convert("L"), dtype=np.float64)
+    h = grey.shape[0]
+    return grey[round(band[0] * h) : max(round(band[0] * h) + 1, round(band[1] * h))]
 
 
-def _explained(before: np.ndarray, after: np.ndarray, shift: int, tolerance: float) -> float:
-    """Of the pixels that changed, the share that ``before`` moved by ``shift`` explains.
-
-    A pixel changed when ``after(x)`` and ``before(x)`` differ by more than
-    ``tolerance`` grey levels; the move explains it when ``after(x)`` is within
-    ``tolerance`` of ``before(x - shift)``.
-    """
-    w = before.shape[1]
-    if abs(shift) >= w:
-        return 0.0
-    if shift >= 0:
-        now, was, moved = after[:, shift:], before[:, shift:], before[:, : w - shift]
-    else:
-        now, was, moved = after[:, : w + shift], before[:, : w + shift], before[:, -shift:]
-    changed = np.abs(now - was) > tolerance
-    if not changed.any():
-        return 0.0
-    return float((changed & (np.abs(now - moved) <= tolerance)).sum() / changed.sum())
-
-
-def shifted_sideways(
+def scene_shift(
     before: Image.Image,
     after: Image.Image,
-    shift: float,
+    max_shift: int,
     *,
-    slack: int = 2,
-    tolerance: float = 12.0,
-    min_share: float = 0.12,
-    contrast: float = 1.5,
-) -> bool:
-    """Whether ``after`` shows ``before``'s scene moved sideways by about ``shift`` px.
+    band: tuple[float, float] = TRACK_BAND,
+    around: int | None = None,
+) -> tuple[int, float]:
+    """How far the scene moved sideways from ``before`` to ``after``, and how surely.
 
-    How a QWOP page's first update shows: the camera jumps from its pre-click place to
-    follow the torso, so the track, the hurdle and the runner all move ``shift`` pixels
-    at once, while nothing moved before. A loading screen giving way to the scene, a
-    panel going away or the runner's small moves change the canvas, but moving
-    ``before`` by ``shift`` does not explain those changes much better than moving it
-    the other way.
+    Compares a band across the canvas (the track) at every whole-pixel shift up to
+    ``max_shift`` either way by normalised cross-correlation, which a change of
+    brightness (a dark overlay coming or going, a fade) does not disturb.
 
     Args:
-        before: The canvas at the previous frame.
-        after: The canvas now (the same size).
-        shift: The expected move, in pixels of these images (positive: to the right).
-        slack: Pixels either side of ``shift`` also tried.
-        tolerance: Grey levels within which two pixels count as the same.
-        min_share: Share of the changed pixels the move must explain.
-        contrast: How many times better than the opposite move it must explain them.
+        before: The canvas at one frame.
+        after: The canvas at a later frame (the same size).
+        max_shift: The largest move looked for, in pixels of these images.
+        band: The rows compared, as fractions of the height.
+        around: Only look at shifts within ``max_shift`` of this one (a track with a
+            repeating pattern matches itself at other shifts too).
+
+    Returns:
+        ``(shift, correlation)``: the move in pixels (positive: the scene moved right,
+        so the camera moved left) and its correlation, 0 where either band is flat
+        (a blank or loading canvas) and up to 1 for a perfect match.
     """
-    a, b = _grey(before), _grey(after)
-    if a.shape != b.shape or not shift:
-        return False
-    top = round(a.shape[0] * _HUD_SHARE)
-    a, b = a[top:], b[top:]
-    if (np.abs(b - a) > tolerance).mean() < 0.02:  # (almost) nothing changed
-        return False
-    centre = round(shift)
-    near = range(centre - slack, centre + slack + 1)
-    best = max(_explained(a, b, s, tolerance) for s in near)
-    mirror = max(_explained(a, b, -s, tolerance) for s in near)
-    return best >= min_share and best >= contrast * mirror
+    a, b = _band(before, band), _band(after, band)
+    if a.shape != b.shape:
+        return 0, 0.0
+    w = a.shape[1]
+    best = (0, 0.0)
+    centre = around or 0
+    for s in range(centre - max_shift, centre + max_shift + 1):
+        if abs(s) >= w - 8:
+            continue
+        x = a[:, : w - s] if s >= 0 else a[:, -s:]
+        y = b[:, s:] if s >= 0 else b[:, : w + s]
+        x = x - x.mean()
+        y = y - y.mean()
+        den = math.sqrt(float((x * x).sum()) * float((y * y).sum()))
+        r = float((x * y).sum()) / den if den > 1e-6 else 0.0
+        if r > best[1]:
+            best = (s, r)
+    return best

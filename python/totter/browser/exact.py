@@ -1,26 +1,32 @@
 """Exact play: a QWOP page's own loop, run update by update under a paused browser clock.
 
 The clock is installed and paused before the page loads, so the page's loop runs only
-when the player advances it, at 16 ms animation frames whose updates
-:class:`~totter.browser.clock.LoopCandidates` predicts (for each fake time at which the
-loop may have started, narrowed by looking at the canvas where they disagree). Nothing
+when the player advances it: at 16 ms animation frames, or at one late frame where the
+clock jumps, whose updates :class:`~totter.browser.clock.LoopWindow` predicts once one
+frame has shown an update (the camera's first move). Nothing
 is injected into the game's script or read from its objects; the player only presses
-keys, clicks and looks at the canvas:
+keys, clicks and looks at the canvas, and checks as it goes that the page follows our
+engine's path (:mod:`totter.browser.exact_checks`):
 
-1. **The start.** While the page loads, the canvas centre is clicked after every
-   1 ms of advanced time, so the first click that counts comes before the next game
-   update: no update runs between the runner's appearance and the click (0 updates
-   before the first click, as the engine's games). The first update's keys are held
-   from the start (before the click an update applies them again and again, to the
-   same effect, and they move nothing). The game has started when a frame that runs an
-   update shows the scene moved sideways by the camera's first move, which our engine
-   computes (about 30 px: the camera jumps from -200 px to follow the torso).
+1. **The start.** The page's canvas comes only after its clock has run a while, so the
+   clock is advanced 1 ms at a time until it is there. Then the canvas centre is
+   clicked after every 1 ms of advanced time, so the first click that counts comes
+   before the next game update: no update runs between the runner's appearance and the
+   click (0 updates before the first click, as the engine's games). A click changes
+   the picture by itself (a panel and its overlay go); the first update is the frame
+   whose track has moved sideways by the camera's first jump, which our engine
+   computes (about 30 px: the camera jumps from -200 px to follow the torso), measured
+   on the track band by a correlation that a change of brightness does not disturb.
 2. **The run.** Right after each update, the next update's keys are pressed and
-   released; then the clock is advanced frame by frame until that update has run.
-3. **The end.** Around the update where our engine says the game ends, and every so
-   often otherwise, the canvas is sampled for the game-over panel; the panel (a fall's
-   "<d> metres", a finish's "<d> metres in <s> seconds") or, at the time limit, the
-   running distance is read by OCR.
+   released; then the clock is run to the frame of that update, in one go where every
+   possible start of the loop agrees on the frames, else frame by frame, looking.
+3. **The checks.** Every so often the running distance is read and the track's move
+   over one update measured, against the engine's; near the predicted end, every update
+   is looked at, and the game-over panel must come at the engine's update and no other.
+   Where the page leaves the engine's path, play stops with
+   ``lost step with the page at update N: ...`` (:class:`LostStepError`).
+4. **The end.** The panel (a fall's "<d> metres", a finish's "<d> metres in <s>
+   seconds") or, at the time limit, the running distance is read by OCR.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ import contextlib
 import io
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,37 +43,61 @@ from typing import Any
 import numpy as np
 from PIL import Image
 
-from totter.browser.clock import LoopCandidates, LoopMismatchError
-from totter.browser.detect import shifted_sideways
-from totter.browser.page import KEY_NAMES, BrowserRun, read_hud, read_panel, screenshot
-from totter.errors import TotterError
+from totter.browser.clock import LoopMismatchError, LoopWindow, next_frame_ms
+from totter.browser.detect import scene_shift
+from totter.browser.exact_checks import (
+    ExactPlayError,
+    LostStepError,
+    check_hud,
+    check_no_panel,
+    check_track_move,
+    read_end_panel,
+)
+from totter.browser.page import KEY_NAMES, BrowserRun, read_hud, screenshot
 from totter.units import UPDATES_PER_SECOND
 
-#: Fake milliseconds to wait for the game-over panel after the game's end.
-PANEL_WAIT_MS = 3000.0
-#: Updates between two looks for the panel away from the predicted end.
-PANEL_CHECK_EVERY = 30
-#: Updates before and after the predicted end at which the panel is looked for.
+__all__ = [
+    "ExactPlayError",
+    "LostStepError",
+    "Prediction",
+    "engine_prediction",
+    "play_exact",
+    "shown_seconds",
+]
+
+#: The update at which the page's camera first moves: the first update steps the world
+#: with the camera still where it was before the click, the second jumps it to the torso
+#: (our engine's camera jumps at the first; the physics does not depend on it there).
+JUMP_UPDATE = 2
+#: Updates between two checks of the track's move against the engine's camera.
+CHECK_EVERY = 60
+#: Updates between two readings of the running distance against the engine's (OCR).
+HUD_EVERY = 150
+#: Updates before the predicted end from which every update is looked at.
 PANEL_WINDOW = 3
 #: The fake time the clock is set to before the page loads (2026-01-01, UTC).
 CLOCK_EPOCH_MS = 1_767_225_600_000
-
-
-class ExactPlayError(TotterError, RuntimeError):
-    """The page could not be played exactly; the text says why."""
+#: Fake milliseconds a page may take to show its canvas.
+CANVAS_WAIT_MS = 20_000.0
+#: Pixels (full size) by which the first update's move may differ from the engine's.
+START_SLACK_PX = 3
+#: Correlation the track's move must reach to count as the camera's first jump.
+START_CORRELATION = 0.9
 
 
 @dataclass(frozen=True)
 class Prediction:
-    """What our engine says the page will show for a schedule.
+    """What our engine says the page will show for a schedule, update by update.
 
     Attributes:
         status: ``"fallen"``, ``"finished"`` or ``"timeout"``.
         updates: The update at which the game ends (the limit on a time-out).
         distance: The score at the end, in metres.
         game_seconds: The game's timer at the end.
-        first_camera_px: How far the first update moves the camera, in pixels (the
-            scene moves the other way on the canvas).
+        first_camera_px: How far the page's camera first moves (at update
+            :data:`JUMP_UPDATE`), in pixels (the scene moves the other way on the canvas).
+        camera_px: The camera's x after each update (index k: after k updates).
+        score: The running distance the page shows after each update.
     """
 
     status: str
@@ -74,6 +105,8 @@ class Prediction:
     distance: float
     game_seconds: float
     first_camera_px: float
+    camera_px: np.ndarray = field(default_factory=lambda: np.zeros(1), repr=False)
+    score: np.ndarray = field(default_factory=lambda: np.zeros(1), repr=False)
 
     @property
     def shown_seconds(self) -> float | None:
@@ -92,32 +125,92 @@ def shown_seconds(status: str, game_seconds: float) -> float | None:
     return math.floor(game_seconds + 0.5) / 10
 
 
+def engine_prediction(masks: np.ndarray, limit: int) -> Prediction:
+    """Our engine's game for ``masks`` (one per update), clicked before any update.
+
+    Steps one game update by update to its end (or ``limit``), keeping the camera and
+    the running distance after each update, and checks it against a batch rollout.
+    """
+    from totter.game import Game, rollout
+
+    res = rollout([masks[:limit]], limit, loop=False)
+    g = Game()
+    camera = [g.camera_x]
+    score = [g.distance]
+    while g.updates < limit and not g.ended:
+        g.step(int(masks[g.updates]))
+        camera.append(g.camera_x)
+        score.append(g.distance)
+    if (g.status if g.ended else "timeout", g.updates, g.distance) != (
+        str(res.status[0]),
+        int(res.updates[0]),
+        float(res.distance[0]),
+    ):  # pragma: no cover - the engine's own contract
+        raise ExactPlayError("the engine's game stepped alone differs from its batch rollout")
+    return Prediction(
+        status=str(res.status[0]),
+        updates=int(res.updates[0]),
+        distance=float(res.distance[0]),
+        game_seconds=float(res.game_seconds[0]),
+        first_camera_px=float(camera[min(JUMP_UPDATE, len(camera) - 1)] - camera[0]),
+        camera_px=np.asarray(camera, dtype=np.float64),
+        score=np.asarray(score, dtype=np.float64),
+    )
+
+
 @dataclass
 class Play:
     """One exact play in progress: its page, clock and counters."""
 
     page: Any
     box: dict[str, float]
-    loops: LoopCandidates
     now_ms: float
+    loops: LoopWindow | None = None
     pace: float | None = None
     updates: int = 0
     key_events: int = 0
     samples: int = 0
+    checks: int = 0
+    inconclusive: int = 0
     held: int = 0
     cdp: Any = None
     wall0: float = field(default_factory=time.monotonic)
     fake0: float = 0.0
+    deadline: float = math.inf
+
+    def _check_deadline(self) -> None:
+        if time.monotonic() > self.deadline and self.loops is None:
+            raise ExactPlayError(
+                f"the game did not start within {self.deadline - self.wall0:.0f} s of loading "
+                "and clicking (no frame showed the track moved as the camera first moves): "
+                "is this a QWOP page, and does it load?"
+            )
+        if time.monotonic() > self.deadline:
+            raise ExactPlayError(
+                f"the play ran out of time at update {self.updates} (the page is too slow "
+                "or stopped answering)"
+            )
 
     def advance_to(self, t_ms: float) -> None:
         """Run the page's clock to ``t_ms`` (firing the frames on the way)."""
+        self._check_deadline()
         if t_ms > self.now_ms:
             self.page.clock.run_for(t_ms - self.now_ms)
             self.now_ms = t_ms
+        self._keep_pace()
+
+    def _keep_pace(self) -> None:
         if self.pace:
             ahead = (self.now_ms - self.fake0) / 1000 / self.pace - (time.monotonic() - self.wall0)
             if ahead > 0:
                 time.sleep(ahead)
+
+    def jump_to(self, t_ms: float) -> None:
+        """Jump the page's clock to ``t_ms``: one frame runs there, none on the way."""
+        self._check_deadline()
+        self.page.clock.fast_forward(t_ms - self.now_ms)
+        self.now_ms = t_ms
+        self._keep_pace()
 
     def set_keys(self, mask: int, *, again: bool = False) -> None:
         """Hold the keys of ``mask``; ``again`` releases and presses the held ones anew."""
@@ -138,6 +231,82 @@ class Play:
         return screenshot(self.page, self.box, scale, self.cdp)
 
 
+#: Most updates run in one jump of the clock (one rendered frame); the loop's 0.25 s cap
+#: allows 7.
+MAX_JUMP_UPDATES = 6
+
+
+#: The loop is followed frame by frame, looking, until its window is this narrow
+#: (seconds); then the clock can jump (:meth:`LoopWindow.jump_for_updates` always finds
+#: a time for a window this narrow).
+JUMP_WINDOW = 0.010
+
+
+def run_updates(play: Play, n: int) -> None:
+    """Run the page until ``n`` more updates have run, with the keys pressed just now.
+
+    The page takes in the keys pressed since its last frame at the end of its next
+    frame, after that frame's updates; the frame after one that ran an update never
+    runs one, so the keys are in before the next update. While the page's loop is known
+    only roughly (:class:`~totter.browser.clock.LoopWindow`), the page is run frame by
+    frame and the canvas looked at where the window does not say whether a frame runs
+    an update (an update changes the picture, and nothing else does); that narrows the
+    window. Once it is narrow, the clock jumps (``fast_forward``) instead: after a frame
+    that runs no update (to take the keys in), to a time at which one frame runs the
+    updates, as many as :data:`MAX_JUMP_UPDATES` at a time: the page draws one frame for
+    them, not about two an update.
+
+    Raises:
+        LostStepError: When what the page shows fits no state of QWOP's loop.
+    """
+    window = play.loops
+    assert window is not None, "the game has not started"
+    target = play.updates + n
+    try:
+        if window.width > JUMP_WINDOW:
+            _run_frames(play, window, target)
+        if play.updates < target:
+            _jump(play, window, target)
+    except LoopMismatchError as exc:
+        raise LostStepError(play.updates, str(exc)) from None
+
+
+def _run_frames(play: Play, window: LoopWindow, target: int) -> None:
+    """Run frame by frame, looking where needed, until ``target`` or a narrow window."""
+    before = play.canvas(0.5)
+    while play.updates < target and (
+        window.width > JUMP_WINDOW or window.updates_at(window.next_frame(), window.MARGIN) != 0
+    ):
+        t = window.next_frame()
+        predicted = window.updates_at(t)
+        play.advance_to(t)
+        after = play.canvas(0.5)
+        if predicted is None:
+            seen = int(changed(before, after))
+            window.observe(t, seen)
+            play.updates += seen
+        else:
+            window.frame(t)
+            play.updates += predicted
+        before = after
+
+
+def _jump(play: Play, window: LoopWindow, target: int) -> None:
+    intake = window.next_frame()
+    if window.updates_at(intake, window.MARGIN) != 0:  # pragma: no cover - never after an update
+        raise LostStepError(play.updates, "the page's next frame may run an update")
+    play.advance_to(intake)
+    window.frame(intake)
+    while play.updates < target:
+        step = min(target - play.updates, MAX_JUMP_UPDATES)
+        t = window.jump_for_updates(step)
+        if t is None:  # pragma: no cover - a narrow window always has a time
+            raise LostStepError(play.updates, f"no time runs {step} updates in one frame")
+        play.jump_to(t)
+        window.frame(t)
+        play.updates += step
+
+
 def changed(before: Image.Image, after: Image.Image) -> bool:
     """Whether two canvas images differ at all.
 
@@ -149,26 +318,21 @@ def changed(before: Image.Image, after: Image.Image) -> bool:
     return a.shape != b.shape or bool(np.any(a != b))
 
 
-def step_frame(play: Play) -> int:
-    """Run the page to its next animation frame; return the updates that frame ran.
+def wait_for_canvas(page: Any, selector: str, play: Play) -> None:
+    """Advance the clock 1 ms at a time until the page shows its canvas.
 
-    Where the possible starts of the page's loop disagree about the frame, the canvas
-    is looked at before and after it: a changed picture is an update.
-
-    Raises:
-        ExactPlayError: When what the page shows fits no start of QWOP's loop.
+    A page may draw its canvas only once its clock has run (the real page: after about
+    200 fake ms), so waiting with the clock paused would wait for ever.
     """
-    loops = play.loops
-    if len(loops.predict()) == 1:
-        play.advance_to(loops.next_frame())
-        return int(loops.advance() or 0)
-    before = play.canvas()
-    play.advance_to(loops.next_frame())
-    observed = int(changed(before, play.canvas()))
-    try:
-        return int(loops.advance(observed=observed) or 0)
-    except LoopMismatchError as exc:
-        raise ExactPlayError(f"{exc}: try real-time play") from None
+    locator = page.locator(selector)
+    limit = play.now_ms + CANVAS_WAIT_MS
+    while locator.count() == 0:
+        if play.now_ms >= limit:
+            raise ExactPlayError(
+                f"no canvas matching {selector!r} after {CANVAS_WAIT_MS / 1000:g} s of the "
+                "page's time: is this a QWOP page (--canvas selects another)?"
+            )
+        play.advance_to(play.now_ms + 1)
 
 
 def start(
@@ -176,56 +340,54 @@ def start(
     first_mask: int,
     prediction: Prediction,
     click: tuple[float, float],
-    timeout: float,
-) -> None:
-    """Click until the game starts; on return its first update has run.
+) -> Image.Image:
+    """Click until the game starts; on return its update :data:`JUMP_UPDATE` has run.
+
+    The canvas centre is clicked, and the first update's keys pressed again, after
+    every 1 ms of advanced time (a key pressed before the page listened is lost); at
+    every animation frame the track band is compared with the frame before. The frame
+    where it moved as the page's camera first moves ran update :data:`JUMP_UPDATE`, and
+    pins the page's loop down (:meth:`LoopWindow.after_update_frame`).
+
+    Returns:
+        The canvas (half size) after that update.
 
     Raises:
-        ExactPlayError: When the page does not start within the time allowed, or
-            starts at a frame where no start of QWOP's loop runs an update.
+        ExactPlayError: When the play runs out of time before the game starts.
     """
     cx = play.box["x"] + click[0] * play.box["width"]
     cy = play.box["y"] + click[1] * play.box["height"]
-    shift = -prediction.first_camera_px  # the scene moves against the camera
-    loops = play.loops
+    expected = -prediction.first_camera_px / 2  # the scene moves against the camera
     before: Image.Image | None = None
-    deadline = time.monotonic() + timeout
     play.set_keys(first_mask)
-    while time.monotonic() < deadline:
-        t_frame = loops.next_frame()
-        play.advance_to(play.now_ms + 1)
+    while True:
+        t_frame = next_frame_ms(play.now_ms)
         play.page.mouse.click(cx, cy)
+        if first_mask:
+            play.set_keys(first_mask, again=True)
+        play.advance_to(play.now_ms + 1)
         if play.now_ms < t_frame:
             continue
-        if first_mask:  # pressed again: a key pressed before the game listened was lost
-            play.set_keys(first_mask, again=True)
-        # A frame ran: did its update move the scene as the first update moves it?
         after = play.canvas(0.5)
-        if before is not None and shifted_sideways(before, after, shift * 0.5):
-            try:
-                loops.advance(observed=1)
-            except LoopMismatchError as exc:
-                raise ExactPlayError(
-                    f"the page's first update came at {t_frame:.0f} ms, where no start of "
-                    "QWOP's loop runs one: the page does not follow QWOP's loop "
-                    "(try real-time play)"
-                ) from exc
-            play.updates = 1
-            return
-        # Before the first update, the loop may also begin at this frame.
-        loops.advance(starts_here=True)
+        if before is not None:
+            moved, correlation = scene_shift(before, after, round(abs(expected)) + 8)
+            if correlation >= START_CORRELATION and abs(moved - expected) <= START_SLACK_PX / 2:
+                play.loops = LoopWindow.after_update_frame(t_frame)
+                play.updates = JUMP_UPDATE
+                return after
         before = after
-    raise ExactPlayError(
-        f"the game did not start within {timeout:g} s of clicking: "
-        "is this a QWOP page, and does it load?"
-    )
 
 
-def panel_checks(prediction: Prediction, limit: int) -> set[int]:
-    """The update counts after which the canvas is sampled for the game-over panel."""
+def check_points(prediction: Prediction, limit: int) -> tuple[set[int], set[int]]:
+    """The updates after which the page is checked: ``(path checks, end window)``."""
     end = prediction.updates
-    near = range(max(1, end - PANEL_WINDOW), end + PANEL_WINDOW + 1)
-    return {*near, *range(PANEL_CHECK_EVERY, limit + 1, PANEL_CHECK_EVERY), limit}
+    window = set(range(max(1, end - PANEL_WINDOW), end + 1))
+    path = {
+        k
+        for k in range(CHECK_EVERY, min(end - PANEL_WINDOW, limit))
+        if k % CHECK_EVERY == 0 or k % HUD_EVERY == 0
+    }
+    return path, window
 
 
 def save_shot(image: Image.Image, path: Path) -> Path:
@@ -242,21 +404,18 @@ def as_image(png: bytes) -> Image.Image:
     return Image.open(io.BytesIO(png)).convert("RGB")
 
 
-def engine_prediction(masks: np.ndarray, limit: int) -> Prediction:
-    """Our engine's outcome for ``masks`` (one per update), clicked before any update."""
-    from totter.game import Game, rollout
-
-    res = rollout([masks[:limit]], limit, loop=False)
-    g = Game()
-    cam0 = g.camera_x
-    g.step(int(masks[0]))
-    return Prediction(
-        status=str(res.status[0]),
-        updates=int(res.updates[0]),
-        distance=float(res.distance[0]),
-        game_seconds=float(res.game_seconds[0]),
-        first_camera_px=float(g.camera_x - cam0),
-    )
+def open_page(browser: Any, profile: Any, viewport: tuple[int, int], timeout: float) -> Any:
+    """A new context and page under a paused clock, loaded from the profile's URL."""
+    context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
+    context.set_default_timeout(timeout * 1000)
+    page = context.new_page()
+    page.clock.install(time=CLOCK_EPOCH_MS / 1000)
+    page.clock.pause_at(CLOCK_EPOCH_MS / 1000 + 1)
+    response = page.goto(profile.url, wait_until="load")
+    if response is not None and not response.ok:
+        context.close()
+        raise ExactPlayError(f"{profile.url} answered HTTP {response.status}: not a game page")
+    return context, page
 
 
 def play_exact(
@@ -269,9 +428,9 @@ def play_exact(
     pace: float | None = None,
     start_timeout: float = 60.0,
     shot: Path | None = None,
-    video: list[Image.Image] | None = None,
+    on_frame: Callable[[Image.Image], None] | None = None,
     video_stride: int = 1,
-) -> Any:
+) -> BrowserRun:
     """Play ``masks`` (one per update, at least ``limit``) exactly on a fresh page.
 
     Args:
@@ -282,113 +441,149 @@ def play_exact(
         viewport: The browser viewport.
         pace: Advance the page's clock at this many times wall speed (None: as fast as
             the page goes).
-        start_timeout: Real seconds of clicking before a page that has not started is
-            given up.
+        start_timeout: Real seconds allowed for loading and starting the game; the
+            whole play may take this plus one real second per 10 updates.
         shot: Save the final canvas here (PNG).
-        video: Append a canvas image every ``video_stride`` updates to this list.
+        on_frame: Called with the canvas every ``video_stride`` updates (a video).
         video_stride: Updates between two video frames.
 
     Returns:
         The :class:`~totter.browser.interface.BrowserRun`, ``mode="exact"``.
 
     Raises:
-        ExactPlayError: When the page cannot be played exactly (it does not start, or
-            not as QWOP's loop does).
+        ExactPlayError: When the page cannot be played exactly (it does not load or
+            start, or not as QWOP's loop does, or takes too long).
+        LostStepError: When the page leaves the engine's path: the page's game is not
+            the engine's, and no result is given for it.
     """
-    prediction = engine_prediction(masks, limit)
-    context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
-    try:
-        page = context.new_page()
-        page.clock.install(time=CLOCK_EPOCH_MS / 1000)
-        page.clock.pause_at(CLOCK_EPOCH_MS / 1000 + 1)
-        page.goto(profile.url, wait_until="load")
-        with contextlib.suppress(Exception):  # a page that keeps a connection open
-            page.wait_for_load_state("networkidle", timeout=30_000)
-        canvas = page.locator(profile.canvas).first
-        canvas.wait_for(state="visible", timeout=start_timeout * 1000)
-        box = canvas.bounding_box()
-        if box is None:
-            raise ExactPlayError(f"the canvas {profile.canvas!r} is not on screen")
-        loop_start = float(page.evaluate("performance.now()"))
-        play = Play(page, box, LoopCandidates(loop_start), loop_start, pace=pace, fake0=loop_start)
-        with contextlib.suppress(Exception):  # not Chromium: Playwright's screenshots
-            play.cdp = context.new_cdp_session(page)
-        wall0 = time.monotonic()
-        start(play, int(masks[0]), prediction, profile.click, start_timeout)
-        checks = panel_checks(prediction, limit)
-        ended_at: int | None = None
-        while True:
-            if video is not None and play.updates % video_stride == 0:
-                video.append(play.canvas())
-            if play.updates in checks:
-                small = play.canvas(0.25)
-                if profile.game_over.matches(small):
-                    ended_at = play.updates
-                    break
-            if play.updates >= limit:
-                break
-            play.set_keys(int(masks[play.updates]))
-            n = 0
-            while n == 0:  # the keys stay as they are until the next update has run
-                n = step_frame(play)
-            play.updates += n
-        play.set_keys(0)
-        image = play.canvas()  # at the limit: the running distance of a time-out
-        if ended_at is None and prediction.status != "timeout":
-            ended_at = _wait_for_panel(play, profile)
-            if ended_at is not None:
-                image = play.canvas()
-        if shot is not None:
-            save_shot(image, shot)
-        wall = time.monotonic() - wall0
-        if ended_at is None:
-            read = read_hud(profile, image)
-            status = "timeout" if read.distance is not None else "error"
-            updates = limit
-        else:
-            status, read = read_panel(profile, image)
-            updates = ended_at
-        seconds = updates / UPDATES_PER_SECOND if status != "error" else math.nan
-        if (
-            status != "error"
-            and status == prediction.status
-            and read.distance == prediction.distance
-        ):
-            # The page shows no update count: an end that reads as the engine's is the
-            # engine's update (the panel is looked for at every update around it).
-            updates, seconds = prediction.updates, prediction.game_seconds
-        return BrowserRun(
-            status=status,
-            distance=math.nan if read.distance is None else float(read.distance),
-            game_seconds=seconds,
-            updates=updates,
-            started_at=wall0,
-            detected_at=None,
-            key_events=play.key_events,
-            samples=play.samples,
-            ocr_text=read.text,
-            error=None if status != "error" else f"OCR found no distance in {read.text!r}",
-            mode="exact",
-            shown_seconds=read.seconds,
-            pre_click_updates=0,
-            wall_seconds=wall,
-            page_ms=play.now_ms - loop_start,
+    if limit > 1 and int(masks[0]) != int(masks[1]):
+        raise ExactPlayError(
+            "the run's first two updates have different keys: the page's first update "
+            "cannot be seen on its canvas (its camera first moves at the second), so the "
+            "second update's keys cannot be placed"
         )
+    prediction = engine_prediction(masks, limit)
+    wall0 = time.monotonic()
+    budget = start_timeout + limit / 10 / (pace or 10.0) * 10
+    context, page = open_page(browser, profile, viewport, start_timeout)
+    try:
+        loaded = float(page.evaluate("performance.now()"))
+        play = Play(page, {}, loaded, pace=pace, fake0=loaded, wall0=wall0)
+        play.deadline = wall0 + start_timeout
+        wait_for_canvas(page, profile.canvas, play)
+        box = page.locator(profile.canvas).first.bounding_box()
+        if box is None or box["width"] < 16 or box["height"] < 16:
+            raise ExactPlayError(f"the canvas {profile.canvas!r} is not on screen")
+        play.box = box
+        with contextlib.suppress(Exception):  # not Chromium: Playwright's screenshots
+            play.cdp = page.context.new_cdp_session(page)
+        first = start(play, int(masks[0]), prediction, profile.click)
+        play.deadline = wall0 + budget
+        started = time.monotonic()
+        return _play_from_start(
+            play, profile, masks, limit, prediction, first, shot, on_frame, video_stride, started
+        )
+    except LoopMismatchError as exc:
+        raise LostStepError(0, str(exc)) from None
     finally:
         close_quietly(context)
 
 
-def _wait_for_panel(play: Play, profile: Any) -> int | None:
-    """Run frames for up to :data:`PANEL_WAIT_MS` until the panel shows; the updates then."""
-    deadline = play.now_ms + PANEL_WAIT_MS
-    while play.now_ms < deadline:
-        n = step_frame(play)
-        if n == 0:
+def _play_from_start(
+    play: Play,
+    profile: Any,
+    masks: np.ndarray,
+    limit: int,
+    prediction: Prediction,
+    first: Image.Image,
+    shot: Path | None,
+    on_frame: Callable[[Image.Image], None] | None,
+    video_stride: int,
+    started: float,
+) -> BrowserRun:
+    end = prediction.updates
+    path_checks, window = check_points(prediction, limit)
+    ended = prediction.status != "timeout"
+    stops = sorted(path_checks | window | {end})
+    while True:
+        k = play.updates
+        if on_frame is not None and k % video_stride == 0:
+            on_frame(play.canvas())
+        if k in path_checks:
+            if k % HUD_EVERY == 0:
+                check_hud(play, profile, prediction, k)
+            check_no_panel(play, profile, k, end)
+            before = play.canvas(0.5)
+            play.set_keys(int(masks[k]))
+            run_updates(play, 1)
+            check_track_move(play, prediction, before, play.canvas(0.5), k)
             continue
-        play.updates += n
-        if profile.game_over.matches(play.canvas(0.25)):
-            return play.updates
-    return None
+        if k in window and k < end:
+            check_no_panel(play, profile, k, end)
+        if k >= end:
+            break
+        play.set_keys(int(masks[k]))
+        nxt = min(s for s in stops if s > k)
+        if on_frame is not None:
+            nxt = min(nxt, (k // video_stride + 1) * video_stride)
+        n = next_change(masks, k, nxt)
+        run_updates(play, n - k)
+    play.set_keys(0)
+    if ended:
+        status, read, image = read_end_panel(play, profile, prediction)
+    else:
+        image = play.canvas()
+        check_no_panel(play, profile, end, end, final=True)
+        read = read_hud(profile, image, agreed=True)
+        status = "timeout"
+        if read.distance is not None and round(read.distance * 10) != round(
+            prediction.distance * 10
+        ):
+            raise LostStepError(
+                end,
+                f"the page shows {read.distance} m at the time limit, the engine "
+                f"{prediction.distance} m",
+            )
+    if shot is not None:
+        save_shot(image, shot)
+    if read.distance is None:
+        return BrowserRun(
+            "error",
+            math.nan,
+            math.nan,
+            0,
+            started,
+            None,
+            play.key_events,
+            play.samples,
+            read.text,
+            f"OCR found no distance in {read.text!r}",
+            "exact",
+        )
+    return BrowserRun(
+        status=status,
+        distance=float(read.distance),
+        game_seconds=end / UPDATES_PER_SECOND,
+        updates=end,
+        started_at=started,
+        detected_at=None,
+        key_events=play.key_events,
+        samples=play.samples,
+        ocr_text=read.text,
+        mode="exact",
+        shown_seconds=read.seconds,
+        pre_click_updates=0,
+        wall_seconds=time.monotonic() - started,
+        page_ms=play.now_ms - play.fake0,
+        checks=play.checks,
+    )
+
+
+def next_change(masks: np.ndarray, k: int, stop: int) -> int:
+    """The first update index after ``k`` (at most ``stop``) whose keys differ from ``k``'s."""
+    seg = masks[k + 1 : stop]
+    diff = np.flatnonzero(seg != masks[k])
+    return k + 1 + int(diff[0]) if diff.size else stop
 
 
 def close_quietly(obj: Any) -> None:

@@ -341,7 +341,7 @@ class BrowserPlayer(Closing):
                 pace=self.pace,
                 start_timeout=self.start_timeout,
                 shot=Path(shot) if shot is not None else None,
-                video=frames,
+                on_frame=frames.append if frames is not None else None,
                 video_stride=video_stride,
             )
         except Exception as exc:  # the page or the browser failed: an error run, as ever

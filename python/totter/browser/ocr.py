@@ -79,7 +79,7 @@ def prepare(image: Image.Image, scale: int | None = None) -> Image.Image:
     return grey.point(lambda v: 255 if v > 150 else 0)
 
 
-def ocr_text(image: Image.Image, psm: int = 6) -> str:
+def ocr_text(image: Image.Image, psm: int = 6, scale: int | None = None) -> str:
     """Run Tesseract on an image (after :func:`prepare`).
 
     Raises:
@@ -95,7 +95,7 @@ def ocr_text(image: Image.Image, psm: int = 6) -> str:
         raise OcrUnavailableError(
             "reading the distance needs Tesseract: apt-get install tesseract-ocr"
         )
-    return pytesseract.image_to_string(prepare(image), config=f"--psm {psm} {_WHITELIST}")
+    return pytesseract.image_to_string(prepare(image, scale), config=f"--psm {psm} {_WHITELIST}")
 
 
 def _number(raw: str) -> float:
@@ -131,3 +131,29 @@ def parse_result(text: str) -> ReadResult:
 def read_result(image: Image.Image) -> ReadResult:
     """OCR an image and parse its distance and time."""
     return parse_result(ocr_text(image))
+
+
+def prepare_scaled_read(image: Image.Image, scale: int) -> ReadResult:
+    """OCR an image enlarged ``scale`` times (a second, independent reading)."""
+    return parse_result(ocr_text(image, scale=scale))
+
+
+#: Enlargements of the readings that must agree (:func:`read_agreed`).
+AGREE_SCALES = (1, 2, 3)
+
+
+def read_agreed(image: Image.Image) -> ReadResult:
+    """Read an image at several enlargements; the result most of them agree on.
+
+    A single reading of small text can take one digit for another ("0.6" as "0.5");
+    readings at :data:`AGREE_SCALES` are made until two agree on the distance and the
+    time. Where no two agree, the distance and time are None (unreadable, never a guess).
+    """
+    seen: list[ReadResult] = []
+    for scale in AGREE_SCALES:
+        read = prepare_scaled_read(image, scale)
+        for other in seen:
+            if (read.distance, read.seconds) == (other.distance, other.seconds):
+                return read
+        seen.append(read)
+    return ReadResult(text=" | ".join(r.text.strip() for r in seen), distance=None, seconds=None)

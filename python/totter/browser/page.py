@@ -19,7 +19,7 @@ import numpy as np
 from PIL import Image
 
 from totter.browser.detect import QWOP_PANEL_RGB, ColourSignature
-from totter.browser.ocr import ReadResult, read_result
+from totter.browser.ocr import ReadResult, ocr_text, read_agreed, read_result
 from totter.game import KEY_BITS
 
 #: Wait after loading the real QWOP page before the click (its assets load in 2-3 s).
@@ -45,6 +45,9 @@ class PageProfile:
         finish_box: Where a finish's panel shows its result, if not in ``result_box``
             (the real page: white on a dark bar, lower down; the bar is found inside).
         hud_box: Where the running distance is shown (read on a time-out).
+        panel_box: Where a panel (game over, intro, help) shows its words.
+        game_over_words: Words every game-over panel of the page shows (and no other
+            panel), in lower case; empty: none are looked for.
         ready: A JavaScript expression that is true once the page can be played, or
             None to wait only for the canvas.
         settle_seconds: Extra wait after the page is ready, before the click.
@@ -59,6 +62,8 @@ class PageProfile:
     result_box: Box = (0.0, 0.0, 1.0, 1.0)
     finish_box: Box | None = None
     hud_box: Box = (0.0, 0.0, 1.0, 0.2)
+    panel_box: Box = (0.15, 0.15, 0.85, 0.85)
+    game_over_words: tuple[str, ...] = ()
     ready: str | None = None
     settle_seconds: float = 0.0
     ocr_delay: float = 0.0
@@ -88,8 +93,10 @@ class PageProfile:
         237), covers about 24 % of the canvas (within a tolerance of 40; about 3 % during
         play), with the result ("N.N metres") in the middle; a finish's panel (NATIONAL
         HERO) shows "<d> metres in <s> seconds" in white on a dark bar at about 0.55-0.62
-        of the canvas height, ``s`` being the timer rounded to a second, over ten. The
-        server's ``/qwop-layout`` page draws our game the same way (for tests).
+        of the canvas height, ``s`` being the timer rounded to a second, over ten. Both
+        end panels say "press space to restart"; the intro ("click to begin") and help
+        ("click to resume") panels are light too, and say neither. The server's
+        ``/qwop-layout`` page draws our game the same way (for tests).
         """
         return cls(
             url=url,
@@ -99,6 +106,8 @@ class PageProfile:
             result_box=(0.325, 0.46, 0.666, 0.5475),
             finish_box=(0.1, 0.53, 0.9, 0.64),
             hud_box=(0.36, 0.05, 0.63, 0.13),
+            panel_box=(0.19, 0.15, 0.83, 0.83),
+            game_over_words=("restart",),
             ready=None,
             settle_seconds=QWOP_SETTLE_SECONDS,
         )
@@ -142,6 +151,7 @@ class BrowserRun:
             when the mode knows it (exact play: 0).
         wall_seconds: Wall-clock seconds of the play, from the click.
         page_ms: Fake milliseconds the page's clock ran (exact play).
+        checks: Checks of the page against the engine's path that passed (exact play).
     """
 
     status: str
@@ -159,6 +169,7 @@ class BrowserRun:
     pre_click_updates: int | None = None
     wall_seconds: float | None = None
     page_ms: float | None = None
+    checks: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields (NaN becomes None)."""
@@ -171,7 +182,13 @@ class BrowserRun:
             "samples": self.samples,
             "mode": self.mode,
         }
-        for name in ("shown_seconds", "pre_click_updates", "wall_seconds", "page_ms"):
+        for name in (
+            "shown_seconds",
+            "pre_click_updates",
+            "wall_seconds",
+            "page_ms",
+            "checks",
+        ):
             value = getattr(self, name)
             if value is not None:
                 out[name] = value
@@ -180,7 +197,8 @@ class BrowserRun:
         return out
 
 
-def _crop(image: Image.Image, box: Box) -> Image.Image:
+def crop(image: Image.Image, box: Box) -> Image.Image:
+    """The part of ``image`` inside ``box`` (fractions of its size)."""
     w, h = image.size
     return image.crop((round(box[0] * w), round(box[1] * h), round(box[2] * w), round(box[3] * h)))
 
@@ -225,22 +243,31 @@ def _dark_bar(image: Image.Image) -> Image.Image:
     return image.crop((int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1))
 
 
-def read_panel(profile: PageProfile, image: Image.Image) -> tuple[str, ReadResult]:
+def read_panel(
+    profile: PageProfile, image: Image.Image, *, agreed: bool = False
+) -> tuple[str, ReadResult]:
     """Read the game-over panel of ``image`` (the canvas): ``(status, what was read)``.
 
     A finish's panel shows a distance and a time (in :attr:`PageProfile.finish_box`, if
     the page puts it apart, else in the result box); a fall's shows a distance. A result
-    box with a time, or 100 m or more, is a finish too.
+    box with a time, or 100 m or more, is a finish too. With ``agreed``, each text is
+    read until two readings agree (:func:`~totter.browser.ocr.read_agreed`).
     """
+    read_text = read_agreed if agreed else read_result
     if profile.finish_box is not None:
-        finish = read_result(_dark_bar(_crop(image, profile.finish_box)))
+        finish = read_text(_dark_bar(crop(image, profile.finish_box)))
         if finish.distance is not None and finish.seconds is not None:
             return "finished", finish
-    read = read_result(_crop(image, profile.result_box))
+    read = read_text(crop(image, profile.result_box))
     done = read.seconds is not None or (read.distance or 0.0) >= 100.0
     return ("finished" if done else "fallen"), read
 
 
-def read_hud(profile: PageProfile, image: Image.Image) -> ReadResult:
-    """Read the running distance of ``image`` (the canvas)."""
-    return read_result(_crop(image, profile.hud_box))
+def read_hud(profile: PageProfile, image: Image.Image, *, agreed: bool = False) -> ReadResult:
+    """Read the running distance of ``image`` (the canvas), agreed as in :func:`read_panel`."""
+    return (read_agreed if agreed else read_result)(crop(image, profile.hud_box))
+
+
+def read_panel_words(profile: PageProfile, image: Image.Image) -> str:
+    """All the text of the panel area of ``image`` (to tell a game-over panel from others)."""
+    return ocr_text(crop(image, profile.panel_box))

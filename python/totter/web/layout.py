@@ -6,7 +6,9 @@ The test page has the same loop; each of its updates is one request here
 (``POST /api/layout/{id}/update`` with the keys held and whether the first click has
 come), answered with the frame to draw. As in the game, the updates that run after the
 runner appears and before the first click step nothing: they only add to the head's
-torque, so the game starts as ``Game(pre_click_updates=N)``.
+torque, so the game starts as ``Game(pre_click_updates=N)``; and the frame of the first
+world step shows the camera where it was before the click (the real page's camera
+first moves at the second).
 
 A session is dropped after :data:`IDLE_SECONDS` without a request, and at most
 :data:`MAX_LAYOUT_SESSIONS` live at once.
@@ -75,6 +77,7 @@ class LayoutSession(PlaySession):
         super().__init__()
         self.pre_click_updates = 0
         self.page_updates = 0
+        self._camera_before = self.game.camera_x
         self.touched = time.monotonic()
 
     def update(self, mask: int, clicked: bool) -> dict[str, Any]:
@@ -94,6 +97,7 @@ class LayoutSession(PlaySession):
                 return self.layout_frame()
             self.started = True
             self.game = Game(pre_click_updates=self.pre_click_updates)
+            self._camera_before = self.game.camera_x
         self.tick(1)
         return self.layout_frame()
 
@@ -104,6 +108,10 @@ class LayoutSession(PlaySession):
         assert frame is not None
         frame["pre"] = self.pre_click_updates
         frame["page_updates"] = self.page_updates
+        if self.started and self.game.updates == 1:
+            # As in the real page, the camera stays where it was for the first world step
+            # and jumps to the torso at the second (the physics does not depend on it).
+            frame["cam"] = self._camera_before
         return frame
 
 

@@ -1,26 +1,41 @@
 // Totter: our game drawn in the layout of the real HTML5 QWOP page, and run by the same
 // kind of loop, so that the browser interface's `qwop` profile can be tested without the
-// real game, in real time and exactly (under a paused browser clock).
+// real game, in real time and exactly (under a paused browser clock). It copies what the
+// players depend on in the real page (docs/browser.md lists it):
 //   - The loop: every animation frame adds the time since the last one
 //     (performance.now() / 1000, capped at 0.25 s) to an overflow; while the overflow is
 //     at least 1/30 s it runs one game update and subtracts 1/30 s. Each update is one
 //     request to the server (synchronous, so the frame drawn is that update's), with the
 //     keys held then and whether the first click has come.
+//   - A late canvas: the game's canvas is made only after ?canvas=MS of the page's own
+//     time (200 by default), as the real page makes it only once its clock has run.
+//   - Input taken in at the end of a frame: key presses and clicks since the last frame
+//     are taken in after the frame's updates (before it is drawn), so a key pressed just
+//     before a frame that runs an update is seen only by the update after. With
+//     ?click=early a click is taken in before the frame's updates instead (then the
+//     click's change and the first world step show in the same frame).
 //   - The start: the page "loads its assets" (a session the server answers after
 //     ?load=MS of real time, 2500 by default); clicks do nothing until then. The runner
-//     appears at the first frame after loading, after that frame's updates. Updates
-//     between its appearance and the first click only add to the head's torque, as in
-//     the game (the server counts them).
+//     appears at the first frame after loading, after that frame's updates, under an
+//     intro panel (light grey, like a game-over panel) and a dark overlay, which the
+//     click takes away at once, before the game's first world step. Updates between the
+//     runner's appearance and the first click only add to the head's torque, as in the
+//     game (the server counts them). The camera stays where it was before the click for
+//     the first world step and jumps to the torso at the second (the server says so).
+//   - A help panel: a click on the "?" at the top left shows it (light grey too) and
+//     pauses the game; a click anywhere takes it away.
+//   - ?intro=stuck: the intro panel stays drawn after the click while the game runs (a
+//     load of the real page once did that): no result may be read from such a page.
 //   - The layout: the game is the first canvas inside #gameContent, 640 x 400; the
 //     running distance "N.N metres" is in the box (0.36, 0.05, 0.63, 0.13); on a fall a
 //     light grey panel, RGB 237, 237, 237, covers about a quarter of the canvas with
 //     "<d> metres" in the box (0.325, 0.46, 0.666, 0.5475); on a finish the panel says
 //     NATIONAL HERO and shows "<d> metres in <s> seconds" in white on a dark bar at 0.55-
 //     0.62 of the height, s being the game time rounded to a whole second, over ten.
-//     Space restarts without a page load.
+//     Both end panels say "press space to restart". Space restarts without a page load.
 //   - ?loop=late starts the loop (its first clock reading) only at the first frame after
 //     loading, as another build of a page might: exact play must find that out itself.
-// Keep these in step with PageProfile.qwop in python/totter/browser/interface.py.
+// Keep these in step with PageProfile.qwop in python/totter/browser/page.py.
 // For tests only, document.body.dataset.updates is the game's update count, dataset.pre
 // the updates before its first click and dataset.status the game's state, and
 // window.qwopLayout.pin(frame) draws a made-up frame until pin(null); the players never
@@ -35,19 +50,26 @@
   const BAR = "rgb(40, 40, 46)";
   const FONT = '"Liberation Sans", Arimo, Arial, Helvetica, sans-serif';
   const SKY = ["#3d6f9e", "#7ea7c9"];
-  const canvas = document.querySelector("#gameContent canvas");
-  const ctx = canvas.getContext("2d");
-  const W = canvas.width, H = canvas.height;
   const KEYS = { KeyQ: 8, KeyW: 4, KeyO: 2, KeyP: 1 };
+  const HELP_ICON = 32; // the "?" at the top left: this many pixels square
   const data = document.body.dataset;
+  const canvasMs = Math.max(0, Number(params.get("canvas") || "200")) || 0;
+  const clickEarly = params.get("click") === "early";
+  const introStuck = params.get("intro") === "stuck";
+  let canvas = null;
+  let ctx = null;
+  let W = 640, H = 400;
   let session = null;
   let world = null;
   let frame = null;
   let loaded = false;
   let runner = false;
   let clicked = false;
+  let help = false;
   let mask = 0;
   let failed = "";
+  // Input since the last frame, taken in at the frame's end (or a click at its start).
+  const pending = [];
 
   const load = params.has("load") ? params.get("load") : "2500";
   fetch(`/api/layout?load=${encodeURIComponent(load)}`, { method: "POST" })
@@ -79,9 +101,9 @@
     data.status = next.s;
   }
 
-  /** One game update: the loop's fixed step. */
+  /** One game update: the loop's fixed step (the help panel pauses the game). */
   function update() {
-    if (!runner || failed) return;
+    if (!runner || failed || help) return;
     try {
       show(post("update", { mask, clicked }));
     } catch (e) {
@@ -90,27 +112,70 @@
   }
 
   const ended = () => frame && (frame.s === "fallen" || frame.s === "finished");
+
+  /** Take in one input event (at a frame's end, or a click at its start). */
+  function takeIn(ev) {
+    if (ev.kind === "down") mask |= ev.bit;
+    else if (ev.kind === "up") mask &= ~ev.bit;
+    else if (ev.kind === "blur") mask = 0;
+    else if (ev.kind === "space" && ended()) {
+      try { show(post("reset", {})); } catch (err) { failed = String(err); }
+    } else if (ev.kind === "click") {
+      if (!runner) return; // still loading: the click is lost, as in the game
+      if (help) help = false;
+      else if (ev.x < HELP_ICON && ev.y < HELP_ICON) help = true;
+      else clicked = true;
+      drawn = null;
+    }
+  }
+
+  function takeInPending(clicksOnly) {
+    const rest = [];
+    for (const ev of pending.splice(0)) {
+      if (!clicksOnly || ev.kind === "click") takeIn(ev);
+      else rest.push(ev);
+    }
+    pending.push(...rest);
+  }
+
   window.addEventListener("keydown", (e) => {
     if (KEYS[e.code] !== undefined) {
       e.preventDefault();
-      mask |= KEYS[e.code];
+      pending.push({ kind: "down", bit: KEYS[e.code] });
     } else if (e.code === "Space") e.preventDefault();
   });
   window.addEventListener("keyup", (e) => {
     if (KEYS[e.code] !== undefined) {
       e.preventDefault();
-      mask &= ~KEYS[e.code];
-    } else if (e.code === "Space" && ended()) {
+      pending.push({ kind: "up", bit: KEYS[e.code] });
+    } else if (e.code === "Space") {
       e.preventDefault();
-      try { show(post("reset", {})); } catch (err) { failed = String(err); }
+      pending.push({ kind: "space" });
     }
   });
-  window.addEventListener("blur", () => { mask = 0; });
-  canvas.addEventListener("mousedown", () => {
-    if (!runner) return; // still loading: the click is lost, as in the game
-    canvas.focus();
-    clicked = true;
-  });
+  window.addEventListener("blur", () => { pending.push({ kind: "blur" }); });
+
+  function makeCanvas() {
+    canvas = document.createElement("canvas");
+    canvas.width = W;
+    canvas.height = H;
+    canvas.tabIndex = 0;
+    canvas.setAttribute("aria-label", "QWOP game");
+    const box = document.querySelector("#gameContent");
+    box.prepend(canvas);
+    const aux = document.createElement("canvas"); // a page may have more than one canvas
+    aux.width = 64;
+    aux.height = 40;
+    aux.hidden = true;
+    box.append(aux);
+    ctx = canvas.getContext("2d");
+    canvas.addEventListener("mousedown", (e) => {
+      const r = canvas.getBoundingClientRect();
+      canvas.focus();
+      pending.push({ kind: "click", x: e.clientX - r.left, y: e.clientY - r.top });
+    });
+  }
+  setTimeout(makeCanvas, canvasMs);
 
   function text(str, x, y, size, colour, maxWidth) {
     let px = size;
@@ -125,29 +190,74 @@
   }
 
   function loading() {
+    if (!ctx) return;
     ctx.fillStyle = "#000";
     ctx.fillRect(0, 0, W, H);
     text(failed ? `error: ${failed}` : "Loading", W / 2, H * 0.5, 22, "#ddd");
   }
 
-  function panelBox() {
+  function panelBox(x0, y0, x1, y1) {
     ctx.fillStyle = GREY;
-    ctx.fillRect(0.2 * W, 0.3 * H, 0.6 * W, 0.4 * H);
+    ctx.fillRect(x0 * W, y0 * H, (x1 - x0) * W, (y1 - y0) * H);
     ctx.strokeStyle = "#8a8a8a";
     ctx.lineWidth = 2;
-    ctx.strokeRect(0.2 * W + 1, 0.3 * H + 1, 0.6 * W - 2, 0.4 * H - 2);
+    ctx.strokeRect(x0 * W + 1, y0 * H + 1, (x1 - x0) * W - 2, (y1 - y0) * H - 2);
+  }
+
+  function overlay() {
+    ctx.fillStyle = "rgba(0, 0, 0, 0.45)";
+    ctx.fillRect(0, 0, W, H);
+  }
+
+  /** The intro: a light panel like a game-over one, with a distance in its text. */
+  function introPanel() {
+    overlay();
+    panelBox(0.21, 0.26, 0.8, 0.77);
+    text("QWOP", W / 2, 0.35 * H, 30, "#223");
+    text("Run the 100 metres on the test track.", W / 2, 0.45 * H, 16, "#223");
+    text("Q W move the thighs, O P the calves.", W / 2, 0.52 * H, 16, "#223");
+    text("click to begin", W / 2, 0.72 * H, 20, "#4a6a8a");
+  }
+
+  /** The help: a light panel too, over a paused game. */
+  function helpPanel() {
+    panelBox(0.23, 0.17, 0.82, 0.82);
+    text("need a hand?", W / 2, 0.26 * H, 26, "#223");
+    text("Hold Q then W to swing the thighs.", W / 2, 0.38 * H, 15, "#223");
+    text("Hold O then P to swing the calves.", W / 2, 0.45 * H, 15, "#223");
+    text("A hurdle waits at 50 metres.", W / 2, 0.52 * H, 15, "#223");
+    text("click to resume", W / 2, 0.75 * H, 20, "#4a6a8a");
+  }
+
+  /** The ground under the track: dirt that moves with the camera, a different pattern
+   *  at every place (as the real page's), so how far the scene moved can be seen. */
+  function ground(cam) {
+    const top = Math.round(0.92 * H);
+    ctx.fillStyle = "#3b2a1e";
+    ctx.fillRect(0, top, W, H - top);
+    const first = Math.floor(cam / 6) - 1;
+    for (let k = first; k < first + W / 6 + 3; k++) {
+      const h = Math.imul(k ^ 0x9e3779b9, 0x85ebca6b) >>> 0; // a fixed hash of the place
+      const x = k * 6 - cam;
+      const y = top + (h % (H - top - 3));
+      const shade = 90 + ((h >>> 8) % 120);
+      ctx.fillStyle = `rgb(${shade}, ${Math.round(shade * 0.75)}, ${Math.round(shade * 0.5)})`;
+      ctx.fillRect(x, y, 2 + ((h >>> 16) % 4), 2 + ((h >>> 20) % 2));
+    }
   }
 
   /** Draw one frame (the server's frame fields) in the real page's layout. */
   function draw(st) {
     TotterDraw.drawScene(ctx, world, st, { panel: false, intro: false, hud: false, sky: SKY });
+    ground(st.cam);
     // The running distance, on a small light backing (about 3 % of the canvas).
     ctx.fillStyle = GREY;
     ctx.fillRect(0.34 * W, 0.035 * H, 0.31 * W, 0.11 * H);
     text(`${st.d.toFixed(1)} metres`, 0.495 * W, 0.11 * H, 24, "#222");
+    text("?", 14, 22, 20, "#ddd");
     const end = st.end || { d: st.d, t: st.t };
     if (st.s === "finished") {
-      panelBox();
+      panelBox(0.2, 0.3, 0.8, 0.7);
       text("NATIONAL HERO", W / 2, 0.39 * H, 28, "#333");
       text("You ran to the end of the track and jumped!", W / 2, 0.45 * H, 15, "#333");
       text("In the end, you went:", W / 2, 0.51 * H, 15, "#333");
@@ -156,17 +266,15 @@
       // The game shows its timer rounded to a whole second, over ten.
       const shown = Math.round(end.t) / 10;
       text(`${end.d} metres in ${shown} seconds`, W / 2, 0.605 * H, 22, "#fff", 0.52 * W);
+      text("press space to restart", W / 2, 0.675 * H, 14, "#555");
     } else if (st.s === "fallen") {
-      panelBox();
+      panelBox(0.2, 0.3, 0.8, 0.7);
       text("GAME OVER", W / 2, 0.4 * H, 28, "#333");
       text(`${end.d} metres`, 0.4955 * W, 0.528 * H, 24, "#111", 0.335 * W);
       text("press space to restart", W / 2, 0.64 * H, 14, "#555");
-    } else if (!st.started) {
-      ctx.fillStyle = "rgba(20, 20, 24, 0.8)";
-      ctx.fillRect(0.15 * W, 0.42 * H, 0.7 * W, 0.22 * H);
-      text("QWOP", W / 2, 0.51 * H, 30, "#fff");
-      text("click to begin", W / 2, 0.6 * H, 18, "#fff");
     }
+    if (introStuck || (!clicked && st !== pinned)) introPanel(); // a test's frame has none
+    if (help) helpPanel();
   }
 
   let pinned = null; // a test's frame, drawn instead of the game's
@@ -174,7 +282,7 @@
     pin(st) {
       pinned = st ? Object.assign({}, frame, st) : null;
       drawn = null;
-      if (pinned && world) draw(pinned);
+      if (pinned && world && ctx) draw(pinned);
     },
   };
 
@@ -186,7 +294,7 @@
   function loop() {
     const now = performance.now() / 1000;
     if (last === null) {
-      if (!loaded || failed) {
+      if (!loaded || failed || !ctx) {
         loading();
         requestAnimationFrame(loop);
         return;
@@ -197,15 +305,17 @@
     last = now;
     if (delta > MAX_FRAME_TIME) delta = MAX_FRAME_TIME;
     overflow += delta;
+    if (clickEarly) takeInPending(true);
     while (overflow >= FRAME_TIME) {
       update();
       overflow -= FRAME_TIME;
     }
-    if (loaded && !runner && !failed) {
+    if (loaded && ctx && !runner && !failed) {
       // The runner appears at this frame, after its updates.
       show(frame);
       runner = true;
     }
+    takeInPending(false);
     if (!runner || failed) loading();
     else if (drawn !== (pinned || frame)) {
       drawn = pinned || frame;

@@ -1,0 +1,171 @@
+"""What exact play checks as it goes: that the page follows the engine's path.
+
+A page that has left the engine's path (a key seen one update late, a lost click, a
+panel in the way, another game) must never be reported as a result: each check here
+either passes, is inconclusive (a reading that could not be made, counted and passed
+over), or raises :class:`LostStepError` naming the update and what differed.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from PIL import Image
+
+from totter.browser.detect import scene_shift
+from totter.browser.ocr import ReadResult, prepare_scaled_read
+from totter.browser.page import read_hud, read_panel, read_panel_words
+from totter.errors import TotterError
+
+if TYPE_CHECKING:
+    from totter.browser.exact import Play, Prediction
+
+#: Half-size pixels by which the track's move over one update may differ from the engine's.
+TRACK_SLACK = 1.5
+#: Correlation below which a track move is not read (the camera moved up, or nothing to see).
+TRACK_CORRELATION = 0.8
+#: How much better the track must match at another shift than near the engine's to count
+#: as having moved there.
+TRACK_CORRELATION_GAP = 0.05
+#: Updates after the engine's end for which a late panel is looked for (to name it).
+LATE_PANEL_UPDATES = 3
+#: Words of panels that are not a game-over panel (the intro's, the help's), lower case.
+NOT_GAME_OVER_WORDS = ("click to begin", "click to resume", "having trouble", "need a hand")
+#: Fake milliseconds the page draws its game-over panel before it is read.
+PANEL_SETTLE_MS = 400.0
+
+
+class ExactPlayError(TotterError, RuntimeError):
+    """The page could not be played exactly; the text says why."""
+
+
+class LostStepError(ExactPlayError):
+    """The page left the engine's path: its game is not the engine's from ``update`` on."""
+
+    def __init__(self, update: int, why: str) -> None:
+        super().__init__(f"lost step with the page at update {update}: {why}")
+        self.update = update
+
+
+def _metres(value: float) -> int:
+    return round(value * 10)
+
+
+def check_hud(play: Play, profile: Any, prediction: Prediction, k: int) -> None:
+    """The running distance the page shows after update ``k`` is the engine's.
+
+    A misread is not a lost step: the distance is read a second time, larger, and the
+    page is only said to differ when both readings agree on another distance.
+    """
+    play.checks += 1
+    image = play.canvas()
+    want = float(prediction.score[k])
+    first = read_hud(profile, image).distance
+    if first is not None and _metres(first) == _metres(want):
+        return
+    second = prepare_scaled_read(_hud_crop(profile, image), 3).distance
+    if second is not None and _metres(second) == _metres(want):
+        return
+    if first is not None and second is not None and _metres(first) == _metres(second):
+        raise LostStepError(k, f"the page shows {first} m, the engine {want} m")
+    play.inconclusive += 1
+
+
+def _hud_crop(profile: Any, image: Image.Image) -> Image.Image:
+    from totter.browser.page import crop
+
+    return crop(image, profile.hud_box)
+
+
+def check_no_panel(play: Play, profile: Any, k: int, end: int, *, final: bool = False) -> None:
+    """No panel covers the game after update ``k``, before the engine's end."""
+    small = play.canvas(0.25)
+    if profile.game_over.matches(small):
+        where = "at the time limit" if final else f"before the engine's end at update {end}"
+        raise LostStepError(k, f"the page shows a panel {where}, where the engine's game goes on")
+
+
+def check_track_move(
+    play: Play, prediction: Prediction, before: Image.Image, after: Image.Image, k: int
+) -> None:
+    """The track moved over update ``k + 1`` as the engine's camera did (half-size images)."""
+    expected = -float(prediction.camera_px[k + 1] - prediction.camera_px[k]) / 2
+    if abs(expected) < 1.0:
+        return  # too small a move to tell from none
+    play.checks += 1
+    anywhere, best = scene_shift(before, after, round(abs(expected)) + 8)
+    near, correlation = scene_shift(before, after, 6, around=round(expected))
+    flat = min(scene_shift(before, after, 1, around=s)[1] for s in (-40, 40))
+    if best < TRACK_CORRELATION or flat > best - TRACK_CORRELATION_GAP:
+        # Too little to see: the camera moved up, or a track with no marks along it.
+        play.inconclusive += 1
+        return
+    # A repeating track matches at other shifts as well as near the engine's.
+    moved = anywhere if correlation < best - TRACK_CORRELATION_GAP else near
+    if abs(moved - expected) > TRACK_SLACK:
+        raise LostStepError(
+            k + 1,
+            f"the track moved {-2 * moved:+.0f} px with the camera, the engine's camera "
+            f"{-2 * expected:+.0f} px",
+        )
+
+
+def is_game_over_panel(profile: Any, image: Image.Image) -> tuple[bool, str]:
+    """Whether the panel on ``image`` is a game-over panel: ``(verdict, its words)``.
+
+    It must say the profile's :attr:`~totter.browser.page.PageProfile.game_over_words`
+    (the real page: "press space to restart") and none of the intro's or the help's.
+    """
+    words = read_panel_words(profile, image)
+    low = " ".join(words.lower().split())
+    if any(word in low for word in NOT_GAME_OVER_WORDS):
+        return False, words
+    return all(word in low for word in profile.game_over_words), words
+
+
+def read_end_panel(
+    play: Play, profile: Any, prediction: Prediction
+) -> tuple[str, ReadResult, Image.Image]:
+    """Read the game-over panel at the engine's end: ``(status, read, canvas)``.
+
+    The panel must show at the engine's end update: the updates before it were looked
+    at (:func:`check_no_panel`), so a panel that comes later means the page's game ended
+    later, and is a lost step; a panel whose text is the intro's or the help's is too.
+
+    Raises:
+        LostStepError: When no game-over panel shows, or not at the engine's update, or
+            what it says is not the engine's end.
+    """
+    from totter.browser.exact import run_updates
+
+    end = prediction.updates
+    for late in range(LATE_PANEL_UPDATES + 1):
+        if profile.game_over.matches(play.canvas(0.25)):
+            if late:
+                why = f"the page's game ended at update {end + late}, the engine's at {end}"
+                raise LostStepError(end + late, why)
+            break
+        if late == LATE_PANEL_UPDATES:
+            why = "the page shows no game-over panel where the engine's game ends"
+            raise LostStepError(end, why)
+        run_updates(play, 1)
+    # The panel's text is read once the page has drawn it for a while.
+    play.advance_to(play.now_ms + PANEL_SETTLE_MS)  # the loop is not followed from here
+    image = play.canvas()
+    over, words = is_game_over_panel(profile, image)
+    if not over:
+        flat = " ".join(words.split())
+        raise LostStepError(end, f"the panel shown is not a game-over panel ({flat!r})")
+    status, read = read_panel(profile, image, agreed=True)
+    if read.distance is None:
+        raise ExactPlayError(f"the game-over panel could not be read ({read.text!r})")
+    if status != prediction.status:
+        raise LostStepError(end, f"the page's game is {status}, the engine's {prediction.status}")
+    if read.distance is not None and _metres(read.distance) != _metres(prediction.distance):
+        raise LostStepError(
+            end, f"the panel shows {read.distance} m, the engine {prediction.distance} m"
+        )
+    want = prediction.shown_seconds
+    if want is not None and read.seconds is not None and read.seconds != want:
+        raise LostStepError(end, f"the panel shows {read.seconds} s, the engine {want} s")
+    return status, read, image
