@@ -24,6 +24,7 @@ from totter.scene import (  # noqa: F401 (re-exported: the facts are read here)
     HURDLE_BOXES,
     HURDLE_X,
     PIXELS_PER_UNIT,
+    RUNNER_JOINTS,
     SCREEN,
     START_X,
     TRACK_END_X,

@@ -34,3 +34,20 @@ HURDLE_BOXES: tuple[tuple[float, float, float, float], ...] = (
 HURDLE_X = HURDLE_BOXES[0][0]
 #: The back wall ("block"): centre and half-extents.
 WALL: dict[str, float] = {"x": -39.99625, "y": 2.10625, "hw": 6.275, "hh": 7.475}
+#: The runner's 11 joints as the engine builds them (``engine/src/qwop/layout.rs``): the
+#: joint's name, the part it holds, the part that holds it, and where it sits at spawn
+#: (world units). A joint's point in each part's frame follows from the spawn poses
+#: (``totter.game.Game().bodies``); ``tests/test_scene.py`` checks the points stay joined.
+RUNNER_JOINTS: tuple[tuple[str, str, str, tuple[float, float]], ...] = (
+    ("neck", "head", "torso", (3.5885141908253755, -4.526224223627244)),
+    ("rightShoulder", "rightArm", "torso", (2.228476821818547, -4.086468732185028)),
+    ("leftShoulder", "leftArm", "torso", (3.6241979856895377, -3.5334881618011442)),
+    ("leftHip", "leftThigh", "torso", (2.0030339754142847, 0.23737160622781284)),
+    ("rightHip", "rightThigh", "torso", (1.2475900729227194, -0.011046642863645761)),
+    ("leftElbow", "leftForearm", "leftArm", (5.525375332758792, -1.63856204930891)),
+    ("rightElbow", "rightForearm", "rightArm", (-0.006090859076100963, -2.8004758838752157)),
+    ("leftKnee", "leftCalf", "leftThigh", (3.384323411985692, 3.5168931240916876)),
+    ("rightKnee", "rightCalf", "rightThigh", (1.4982369235492752, 4.175600306005656)),
+    ("leftAnkle", "leftFoot", "leftCalf", (3.312322507818897, 7.947704853895541)),
+    ("rightAnkle", "rightFoot", "rightCalf", (-1.6562855402197227, 6.961551452557676)),
+)

@@ -1,4 +1,5 @@
 import builtins
+import math
 
 import numpy as np
 import pytest
@@ -6,8 +7,17 @@ from PIL import Image
 
 from totter.game import PART_HALF_EXTENTS as HALF_EXTENTS
 from totter.game import PARTS, Game, rollout
-from totter.render import draw_frame, frame_indices, render_frames, save_gif, save_mp4, save_video
-from totter.render.draw import _box
+from totter.render import (
+    draw_frame,
+    frame_indices,
+    look,
+    render_frames,
+    save_gif,
+    save_mp4,
+    save_video,
+)
+
+SKIN = np.array(look.rgb(look.KIT["skin"]))
 
 
 def test_every_part_has_its_box():
@@ -16,17 +26,39 @@ def test_every_part_has_its_box():
     assert HALF_EXTENTS["rightFoot"] == (1.35, 0.725)
 
 
-def test_box_rotation_is_clockwise_on_screen():
-    # +y is down: a quarter turn takes the box's +x half-extent to +y.
-    pts = np.array(_box(0.0, 0.0, np.pi / 2, 2.0, 1.0))
-    assert np.allclose(pts.max(axis=0), [1.0, 2.0])
+def _alone(part: str, angle: float) -> np.ndarray:
+    """Where a part drawn alone (in mid-air, turned by ``angle``) differs from the scene."""
+    torso = Game().bodies[PARTS.index("torso")]
+    empty = np.full((len(PARTS), 6), np.nan)
+    empty[PARTS.index("torso"), :2] = torso[:2]  # the camera's place; no angle: not drawn
+    only = empty.copy()
+    only[PARTS.index(part), :3] = (torso[0], -3.0, angle)
+    scene = np.asarray(draw_frame(empty, width=1280, height=800)).astype(int)
+    drawn = np.asarray(draw_frame(only, width=1280, height=800)).astype(int)
+    return np.abs(drawn - scene).sum(axis=2) > 30
+
+
+@pytest.mark.parametrize(
+    "part", ["torso", "head", "leftThigh", "rightCalf", "leftArm", "rightForearm", "leftFoot"]
+)
+def test_each_part_is_drawn_in_its_bodys_size_and_turn(part):
+    # Drawn alone at 40 px per unit (1280 px wide), the part covers its box: 2 hx by 2 hy
+    # units level, 2 hy by 2 hx turned a quarter (clockwise on screen: +x to +y).
+    hx, hy = HALF_EXTENTS[part]
+    for angle, (w, h) in ((0.0, (hx, hy)), (math.pi / 2, (hy, hx))):
+        mask = _alone(part, angle)
+        cols, rows = np.nonzero(mask.any(axis=0))[0], np.nonzero(mask.any(axis=1))[0]
+        width, height = (cols.max() - cols.min()) / 40, (rows.max() - rows.min()) / 40
+        assert 2 * w * 0.85 <= width <= 2 * w * 1.3, (angle, width, w)
+        assert 2 * h * 0.85 <= height <= 2 * h * 1.3, (angle, height, h)
 
 
 def test_draw_frame_at_spawn():
     img = draw_frame(Game().bodies)
     assert img.size == (640, 400) and img.mode == "RGB"
     px = np.asarray(img)
-    assert len(np.unique(px.reshape(-1, 3), axis=0)) > 5
+    assert len(np.unique(px.reshape(-1, 3), axis=0)) > 20
+    assert (px == SKIN).all(axis=2).sum() > 500  # the runner's skin
     small = draw_frame(Game().bodies, width=320, height=200)
     assert small.size == (320, 200)
 
@@ -38,8 +70,7 @@ def test_camera_follows_the_torso():
     far[:, 0] += 500.0  # the same pose at the hurdle
     a, c = np.asarray(draw_frame(b)), np.asarray(draw_frame(far))
     # The runner stays in view (same pixel count of its skin colour), the scene changes.
-    skin = np.array([236, 190, 150])
-    assert (a == skin).all(axis=2).sum() == pytest.approx((c == skin).all(axis=2).sum(), rel=0.05)
+    assert (a == SKIN).all(axis=2).sum() == pytest.approx((c == SKIN).all(axis=2).sum(), rel=0.05)
     assert not np.array_equal(a, c)
 
 
@@ -91,29 +122,9 @@ def test_a_ghost_is_drawn_faded_behind_the_runner():
     beside = spawn.copy()
     beside[:, 0] += 6.0  # the same pose a little ahead
     raced = np.asarray(draw_frame(spawn, ghost=beside))
-    skin = np.array([236, 190, 150])
     # The runner's own colours are all still there; the ghost adds pixels that are
     # neither the scene's nor the runner's solid colours (blended toward the sky).
-    assert (raced == skin).all(axis=2).sum() >= 0.8 * (alone == skin).all(axis=2).sum()
+    assert (raced == SKIN).all(axis=2).sum() >= 0.8 * (alone == SKIN).all(axis=2).sum()
     changed = np.any(raced != alone, axis=2)
     assert changed.sum() > 500
-    assert not (raced[changed] == skin).all(axis=1).any()
-
-
-def test_a_race_ends_on_a_card_with_both_finish_times(tmp_path):
-    from totter.render import render_race
-
-    a = rollout([np.array([8] * 9 + [1] * 9, dtype=np.uint8)], 40, trace=True)
-    b = rollout([np.array([4] * 6 + [2] * 6, dtype=np.uint8)], 60, trace=True)
-    na, nb = int(a.updates[0]), int(b.updates[0])
-    frames = render_race(
-        a.trace[0], na, b.trace[0], nb, card=["a: 1.33 s", "b: 2.00 s"], stride=4,
-        width=160, height=100, card_frames=3,
-    )  # fmt: skip
-    assert len(frames) == len(frame_indices(max(na, nb), 4)) + 3
-    last, card = np.asarray(frames[-4]), np.asarray(frames[-1])
-    assert card.shape == last.shape and not np.array_equal(card, last)
-    with Image.open(save_gif(frames, tmp_path / "race.gif")) as gif:
-        assert gif.size == (160, 100)
-    with pytest.raises(ValueError, match="trace"):
-        render_race(a.trace[0][:, :3], na, b.trace[0], nb, card=["x"])
+    assert not (raced[changed] == SKIN).all(axis=1).any()

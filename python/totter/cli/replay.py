@@ -8,7 +8,6 @@ track, and the video ends on a card with each one's finish time.
 from __future__ import annotations
 
 import json
-import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -156,14 +155,15 @@ def replay(
     by default for its whole length; a gait loops, by default for the limit it was
     evolved with (its stored max_updates) or 45 game seconds.
 
-    The runner is drawn from the engine's trace as the game draws it: its 12 boxes, the
-    track, the hurdle at 50 m, the start and finish lines, and the distance. With
-    --ghost, the second run is drawn faded beside it (the camera follows the first) and
-    the video ends on a card with each one's finish time.
+    The video plays at game speed (30 updates a second, whatever --stride): the runner in
+    kit on the track with its metre marks, the hurdle, the start and the 100 m line, the
+    game's score and clock and the keys held; a finish or fall is stamped and held on
+    screen. With --ghost, the second run is drawn faded beside it (the camera follows the
+    first), each stops at its own end, and the video ends on a card with each one's time.
     """
     with _user_errors():
         from totter.fitness import get_fitness
-        from totter.game import MAX_THREADS, UPDATES_PER_SECOND
+        from totter.game import MAX_THREADS
 
         if seconds is not None:
             check_number("--seconds", seconds, low=0, low_open=True, high=MAX_REPLAY_SECONDS)
@@ -205,39 +205,38 @@ def replay(
             for (p, gf), label, n in zip(files, labels, lengths, strict=True)
         ]
         if want_video:
-            from totter.render import render_frames, render_race, save_gif, save_mp4
+            from totter.render import play_film, render_race, render_run, save_gif, save_mp4
 
-            first = played[0]
+            # The game itself, update by update: its score, camera and hurdle as shown.
+            films = [
+                play_film(
+                    gf.schedule.unrolled(n), n, pre_click_updates=gf.pre_click_updates, label=lab
+                )
+                for (_, gf), lab, n in zip(files, labels, lengths, strict=True)
+            ]
+            height = width * 5 // 8
             if ghost is None:
-                images = render_frames(
-                    first.trace,
-                    first.updates,
-                    stride=stride,
-                    width=width,
-                    height=width * 5 // 8,
-                    caption=f"{files[0][1].representation} gait" if files[0][1].loop else "run",
+                caption = f"{files[0][1].representation} gait" if files[0][1].loop else "run"
+                clip = render_run(
+                    films[0], stride=stride, width=width, height=height, caption=caption
                 )
             else:
-                second = played[1]
-                images = render_race(
-                    first.trace,
-                    first.updates,
-                    second.trace,
-                    second.updates,
-                    card=_race_card(first, second),
+                clip = render_race(
+                    films[0],
+                    films[1],
+                    card=_race_card(played[0], played[1]),
                     stride=stride,
                     width=width,
-                    height=width * 5 // 8,
-                    caption=f"{first.label} against the ghost {second.label}",
-                    card_frames=math.ceil(CARD_SECONDS * UPDATES_PER_SECOND / stride),
+                    height=height,
+                    caption=f"{played[0].label} against the ghost {played[1].label}",
+                    card_seconds=CARD_SECONDS,
                 )
-            fps = UPDATES_PER_SECOND / stride
             if gif is not None:
-                save_gif(images, gif, fps=fps)
-                err.print(f"wrote {plain(gif)} ({len(images)} frames, GIF)")
+                save_gif(clip, gif)
+                err.print(f"wrote {plain(gif)} ({len(clip)} frames, GIF)")
             if mp4 is not None:
-                save_mp4(images, mp4, fps=fps)
-                err.print(f"wrote {plain(mp4)} ({len(images)} frames, MP4)")
+                save_mp4(clip, mp4)
+                err.print(f"wrote {plain(mp4)} ({len(clip)} frames, MP4)")
     fits = [
         float(fit_fn(p.distance, p.game_seconds, finished=p.status == "finished")) for p in played
     ]

@@ -1,29 +1,48 @@
-"""Pictures and videos of runs, drawn from the engine's state arrays as the game draws them.
+"""Pictures and videos of runs, drawn as the game shows them.
 
-``draw_frame(bodies)`` draws one (12, 6) bodies array (parts in ``totter.game.PARTS``
-order) as a Pillow image: the 12 body parts as rotated boxes of their real sizes, the
-track, the hurdle at 50 m, the start and finish lines and the distance text, with the
-camera following the torso. ``render_frames(trace)`` draws a trace and ``render_race``
-two on one track (the second faded, a ghost) with a card of their finish times;
-``save_gif`` writes a GIF with Pillow and ``save_mp4`` an MP4 with imageio-ffmpeg
-(optional, imported lazily).
+A :class:`Film` is a game state by state with what the game showed (its score, camera,
+hurdle and keys): ``play_film`` records one on the engine, ``film_from_trace`` derives
+one from a bare trace. ``render_run`` draws a film as a :class:`Clip` at game speed (30
+updates a second whatever the stride), its end stamped and held; ``render_race`` draws two
+on one track (the second faded, a ghost), each stopping at its own end, and a card of
+their times. ``draw_frame`` draws one state. ``save_gif`` writes a GIF with Pillow and
+``save_mp4`` an MP4 with imageio-ffmpeg (optional, imported lazily). What is drawn, and
+how, is ``totter.render.look``, shared with the web pages.
 """
 
 from totter.render.draw import (
+    draw_film,
     draw_frame,
-    frame_indices,
+    draw_race,
+    race_line,
     render_frames,
     render_race,
+    render_run,
+)
+from totter.render.film import Film, film_from_trace, play_film
+from totter.render.video import (
+    Clip,
+    frame_indices,
+    gif_delays,
     save_gif,
     save_mp4,
     save_video,
 )
 
 __all__ = [
+    "Clip",
+    "Film",
+    "draw_film",
     "draw_frame",
+    "draw_race",
+    "film_from_trace",
     "frame_indices",
+    "gif_delays",
+    "play_film",
+    "race_line",
     "render_frames",
     "render_race",
+    "render_run",
     "save_gif",
     "save_mp4",
     "save_video",

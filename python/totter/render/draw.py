@@ -1,105 +1,281 @@
-"""Draw QWOP frames from body states, and write them as GIF or MP4.
+"""Draw QWOP frames from game states, as the browser pages draw them.
 
-Geometry follows the game (``totter.game``'s scene facts): 20 pixels per world unit, +y down,
-angles clockwise on screen, every body part a box with the half-extents of its sprite,
-the track's top surface at y = 9.14275, the hurdle at x = 500 (50 m), the start line
-sprite at x = 4.5 and the finish at x = 1000 (100 m). The camera follows the torso as the
-game's does: x = (torso x - 14) * 20 pixels, and it rises with the torso when the torso is
-high in the air (y < -5). The vertical framing (where the track sits on screen) is ours.
+Geometry follows the game (``totter.game``'s scene facts): 20 pixels per world unit, +y
+down, angles clockwise on screen, the track's top surface at y = 9.14275, the hurdle at
+x = 500 (50 m), the start line at x = 4.5 and the finish at x = 1000 (100 m); the camera
+is the game's (x = (torso x - 14) * 20 pixels while the runner is up). What is drawn and in
+which colours is :mod:`totter.render.look`, the rules the web pages' ``draw.js`` follows
+too: the runner in kit, the track with its metre marks, the HUD with the game's score, its
+clock and the keys held, and a stamp at the end of the game.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
-from pathlib import Path
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
-from totter.atomic import atomic_path
+import totter.render.look as look
 from totter.game import (
     FINISH_X,
     HURDLE_BOXES,
-    PART_HALF_EXTENTS,
     PARTS,
     PIXELS_PER_UNIT,
     START_X,
+    TRACK_END_X,
     TRACK_TOP_Y,
+    UNITS_PER_METRE,
+    UPDATES_PER_SECOND,
+    WALL,
 )
-from totter.units import UPDATES_PER_SECOND
+from totter.render.film import Film, film_from_trace, shown_score
+from totter.render.video import Clip, frame_indices
 
-# Far-side limbs first, then the torso and head, then the near side (as the game layers).
-_DRAW_ORDER = (
-    "rightArm",
-    "rightForearm",
-    "rightThigh",
-    "rightCalf",
-    "rightFoot",
-    "torso",
-    "head",
-    "leftThigh",
-    "leftCalf",
-    "leftFoot",
-    "leftArm",
-    "leftForearm",
-)
-_SKIN = (236, 190, 150)
-_SKIN_FAR = (205, 160, 125)
-_COLOURS: dict[str, tuple[int, int, int]] = {
-    "torso": (245, 245, 245),
-    "head": _SKIN,
-    "leftArm": _SKIN,
-    "leftForearm": _SKIN,
-    "rightArm": _SKIN_FAR,
-    "rightForearm": _SKIN_FAR,
-    "leftThigh": (40, 70, 160),
-    "rightThigh": (30, 52, 125),
-    "leftCalf": _SKIN,
-    "rightCalf": _SKIN_FAR,
-    "leftFoot": (250, 250, 250),
-    "rightFoot": (215, 215, 215),
-}
-_SKY = (226, 232, 240)
-_TRACK = (181, 83, 44)
-_LINE = (255, 255, 255)
-_OUTLINE = (40, 30, 30)
-
-_PART_INDEX = {name: i for i, name in enumerate(PARTS)}
-#: How much of the ghost runner shows over the scene behind it (0: none, 1: solid).
-GHOST_OPACITY = 0.35
+_TORSO = PARTS.index("torso")
+#: The hurdle at rest (the state rows of ``Game().hurdle``: x, y, angle).
+_HURDLE_AT_REST = np.array([[x, y, 0.0] for x, y, _, _ in HURDLE_BOXES])
+#: Game seconds the last frame of a single run stays on screen.
+END_HOLD_SECONDS = 2.0
+#: Kept for callers of the earlier module: see ``look.GHOST_OPACITY``.
+GHOST_OPACITY = look.GHOST_OPACITY
 
 
-def _box(cx: float, cy: float, angle: float, hx: float, hy: float) -> list[tuple[float, float]]:
-    c, s = math.cos(angle), math.sin(angle)
-    pts = []
-    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-        x, y = sx * hx, sy * hy
-        pts.append((cx + c * x - s * y, cy + s * x + c * y))
-    return pts
+@dataclass(frozen=True)
+class View:
+    """Where the camera is: screen = ((x * 20 - cam_x) * scale, (y * 20 + y0) * scale)."""
+
+    cam_x: float
+    y0: float
+    scale: float
+
+    def to_screen(self, x: float, y: float) -> tuple[float, float]:
+        """A world point on the image, in pixels."""
+        s = PIXELS_PER_UNIT
+        return ((x * s - self.cam_x) * self.scale, (y * s + self.y0) * self.scale)
 
 
-def _camera(bodies: np.ndarray, width: int, height: int, scale: float) -> tuple[float, float]:
-    """Top-left corner of the view in world pixels (before the output scale)."""
-    torso_x, torso_y = (
-        float(bodies[_PART_INDEX["torso"], 0]),
-        float(bodies[_PART_INDEX["torso"], 1]),
+def view_for(bodies: np.ndarray, camera_x: float | None, width: int, height: int) -> View:
+    """The view of a state: the game's camera x, and the track low on the screen.
+
+    The view rises with the torso when it is high in the air (``look.LAYOUT``).
+    """
+    scale = width / 640.0
+    torso_x, torso_y = float(bodies[_TORSO, 0]), float(bodies[_TORSO, 1])
+    if camera_x is None or not math.isfinite(camera_x):
+        camera_x = (torso_x - 14.0) * PIXELS_PER_UNIT if math.isfinite(torso_x) else -200.0
+    lay = look.LAYOUT
+    y0 = lay["world_y0"]
+    if math.isfinite(torso_y) and torso_y < lay["follow_y"]:
+        y0 = max(y0, lay["follow_at"] * height / scale - torso_y * PIXELS_PER_UNIT)
+    return View(float(camera_x), float(y0), scale)
+
+
+@cache
+def _font(size: int) -> object:
+    from PIL import ImageFont
+
+    return ImageFont.load_default(size)
+
+
+@cache
+def _sky(width: int, height: int) -> object:
+    from PIL import Image
+
+    top, bottom = (np.array(look.rgb(look.COLOURS[k]), float) for k in ("sky_top", "sky_bottom"))
+    t = np.linspace(0.0, 1.0, height)[:, None]
+    rows = np.round(top + (bottom - top) * t).astype(np.uint8)
+    return Image.fromarray(np.repeat(rows[:, None, :], width, axis=1), "RGB")
+
+
+def _c(name: str) -> tuple[int, int, int]:
+    return look.rgb(look.COLOURS[name])
+
+
+def _background(img: object, view: View, width: int, height: int) -> None:
+    """The sky and the stands behind the track (they scroll at half the track's speed)."""
+    from PIL import ImageDraw
+
+    img.paste(_sky(width, height))  # type: ignore[attr-defined]
+    d = ImageDraw.Draw(img)
+    s = view.scale
+    par = view.cam_x * 0.5
+    top = view.y0 + TRACK_TOP_Y * PIXELS_PER_UNIT - 120
+    first = math.floor(par / 120)
+    for i in range(-1, int(640 / 120) + 3):
+        x = first * 120 + i * 120 - par
+        y = top + (10 if (i + first) % 2 else 0)
+        d.rectangle([x * s, y * s, (x + 116) * s, (y + 120) * s], fill=_c("stands"))
+        d.rectangle([x * s, y * s, (x + 116) * s, (y + 6) * s], fill=_c("stands_top"))
+
+
+def _track(d: object, view: View, width: int, height: int) -> None:
+    """The track, its lines and metre marks, the start, the finish and the back wall."""
+    lay, s = look.LAYOUT, view.scale
+    _, top = view.to_screen(0.0, TRACK_TOP_Y)
+    x0 = max(0.0, view.to_screen(WALL["x"], 0.0)[0])
+    x1 = min(float(width), view.to_screen(TRACK_END_X, 0.0)[0])
+    if x1 > x0:
+        d.rectangle([x0, top, x1, height], fill=_c("track"))  # type: ignore[attr-defined]
+        sand = view.to_screen(FINISH_X - lay["sand_before_finish"], 0.0)[0]
+        if sand < x1:
+            d.rectangle([max(sand, x0), top, x1, height], fill=_c("sand"))  # type: ignore[attr-defined]
+        d.rectangle([x0, top, x1, top + 3 * s], fill=_c("track_line"))  # type: ignore[attr-defined]
+        d.rectangle([x0, top + 28 * s, x1, top + 30 * s], fill=_c("track_line"))  # type: ignore[attr-defined]
+    # A tick every metre, a long one with its label every 10 m.
+    marks = lay["marks"]
+    left = view.cam_x / PIXELS_PER_UNIT / UNITS_PER_METRE
+    right = (view.cam_x + width / s) / PIXELS_PER_UNIT / UNITS_PER_METRE
+    font = _font(max(6, round(marks["label_size"] * s)))
+    for metre in range(max(0, math.floor(left) - 1), min(int(right) + 2, 111)):
+        sx, _ = view.to_screen(metre * UNITS_PER_METRE, 0.0)
+        major = metre % 10 == 0
+        length = (marks["major"] if major else marks["minor"]) * s
+        d.rectangle([sx - 1 * s, top + 3 * s, sx + 1 * s, top + 3 * s + length], fill=_c("mark"))  # type: ignore[attr-defined]
+        if major:
+            d.text(
+                (sx + 16 * s, top + marks["label_y"] * s),
+                f"{metre}m",
+                fill=_c("mark"),
+                font=font,
+                anchor="ms",
+            )  # type: ignore[attr-defined]
+    start, _ = view.to_screen(START_X, 0.0)
+    d.rectangle([start - 3 * s, top, start + 3 * s, height], fill=_c("start"))  # type: ignore[attr-defined]
+    fin, _ = view.to_screen(FINISH_X, 0.0)
+    if -40 * s < fin < width + 40 * s:
+        for i in range(math.ceil((height - top) / (6 * s))):
+            for j in range(2):
+                colour = "finish_dark" if (i + j) % 2 else "finish_light"
+                y = top + i * 6 * s
+                d.rectangle(
+                    [fin - 6 * s + j * 6 * s, y, fin + j * 6 * s, y + 6 * s], fill=_c(colour)
+                )  # type: ignore[attr-defined]
+        banner = look.LAYOUT["finish_banner"]
+        d.rectangle(
+            [fin - 1 * s, top - banner["height"] * s, fin + 1 * s, top], fill=_c("finish_dark")
+        )  # type: ignore[attr-defined]
+        d.text(
+            (fin, top - (banner["height"] + 4) * s),
+            "FINISH",
+            fill=_c("finish_dark"),
+            font=_font(max(6, round(banner["size"] * s))),
+            anchor="ms",
+        )  # type: ignore[attr-defined]
+    wall = [
+        (WALL["x"] + sx * WALL["hw"], WALL["y"] + sy * WALL["hh"])
+        for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+    ]
+    d.polygon([view.to_screen(x, y) for x, y in wall], fill=_c("wall"), outline=_c("outline"))  # type: ignore[attr-defined]
+
+
+def _paint(d: object, shapes: Sequence[dict], states: np.ndarray, view: View) -> None:
+    """Each shape moved by its body's state (x, y, angle); bodies not finite are skipped."""
+    width = max(1, round(look.LAYOUT["line_width"] * view.scale))
+    for shape in shapes:
+        x, y, a = (float(v) for v in states[shape["part"], :3])
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(a)):
+            continue
+        c, s = math.cos(a), math.sin(a)
+        pts = [
+            view.to_screen(x + c * px - s * py, y + s * px + c * py) for px, py in shape["points"]
+        ]
+        outline = look.rgb(shape["outline"]) if shape["outline"] else None
+        d.polygon(pts, fill=look.rgb(shape["fill"]), outline=outline, width=width)  # type: ignore[attr-defined]
+
+
+def _key_caps(d: object, mask: int, scale: float) -> None:
+    """Q W O P, each lit while its key is held."""
+    k = look.LAYOUT["keys"]
+    font = _font(max(6, round(k["text_size"] * scale)))
+    for i, (letter, bit) in enumerate(look.HUD_KEYS):
+        x = (k["x"] + i * (k["size"] + k["gap"])) * scale
+        y = k["y"] * scale
+        box = [x, y, x + k["size"] * scale, y + k["size"] * scale]
+        lit = bool(mask & bit)
+        d.rounded_rectangle(
+            box,
+            radius=4 * scale,
+            fill=_c("key_on" if lit else "key_off"),
+            outline=_c("outline"),
+            width=max(1, round(1.5 * scale)),
+        )  # type: ignore[attr-defined]
+        centre = (x + k["size"] * scale / 2, y + k["size"] * scale / 2)
+        d.text(centre, letter, fill=_c("key_text"), font=font, anchor="mm")  # type: ignore[attr-defined]
+
+
+def _text(d: object, key: str, text: str, scale: float, anchor: str = "ms") -> None:
+    spot = look.LAYOUT[key]
+    font = _font(max(6, round(spot["size"] * scale)))
+    d.text(
+        (spot["x"] * scale, spot["y"] * scale),
+        text,
+        fill=_c("hud_text"),
+        font=font,
+        anchor=anchor,
+        stroke_width=0,
+    )  # type: ignore[attr-defined]
+
+
+def stamp_boxes(
+    lines: Sequence[tuple[str, str]], width: int
+) -> list[tuple[float, float, float, float]]:
+    """Where the stamps go: one box per line, stacked from ``look.LAYOUT["stamp"]["y"]``."""
+    st, scale = look.LAYOUT["stamp"], width / 640.0
+    font = _font(max(6, round(st["size"] * scale)))
+    boxes = []
+    y = st["y"] * scale
+    for text, _ in lines:
+        w = font.getlength(text)  # type: ignore[attr-defined]
+        h = st["size"] * scale + 2 * st["pad"] * scale
+        x0 = (width - w) / 2 - st["pad"] * scale
+        boxes.append((x0, y, x0 + w + 2 * st["pad"] * scale, y + h))
+        y += h + st["gap"] * scale
+    return boxes
+
+
+def _stamps(d: object, lines: Sequence[tuple[str, str]], width: int) -> None:
+    st, scale = look.LAYOUT["stamp"], width / 640.0
+    font = _font(max(6, round(st["size"] * scale)))
+    for (text, kind), box in zip(lines, stamp_boxes(lines, width), strict=True):
+        fill = _c("stamp_fell" if kind == "fallen" else "stamp")
+        d.rounded_rectangle(
+            box, radius=6 * scale, fill=fill, outline=_c("outline"), width=max(1, round(2 * scale))
+        )  # type: ignore[attr-defined]
+        centre = ((box[0] + box[2]) / 2, (box[1] + box[3]) / 2)
+        d.text(
+            centre,
+            text,
+            fill=_c("stamp_text"),
+            font=font,
+            anchor="mm",
+            stroke_width=max(0, round(0.6 * scale)),
+            stroke_fill=_c("stamp_text"),
+        )  # type: ignore[attr-defined]
+
+
+def _strip(d: object, runners: Sequence[tuple[float, bool, bool]], scale: float) -> None:
+    """A line for the 100 m with a dot per runner (hollow: the ghost; a bar: finished)."""
+    st = look.LAYOUT["strip"]
+    left, right, y, r = (
+        st["left"] * scale,
+        st["right"] * scale,
+        st["y"] * scale,
+        max(2.0, st["radius"] * scale),
     )
-    view_w, view_h = width / scale, height / scale
-    cam_x = (torso_x - 14.0) * PIXELS_PER_UNIT if math.isfinite(torso_x) else -280.0
-    cam_x = min(max(cam_x, -1200.0), 20933.0)
-    # Ground top at 90% of the view height; follow the torso up when it is high.
-    cam_y = TRACK_TOP_Y * PIXELS_PER_UNIT - 0.9 * view_h
-    if math.isfinite(torso_y) and torso_y < -5:
-        cam_y = min(cam_y, torso_y * PIXELS_PER_UNIT - 0.3 * view_h)
-    del view_w
-    return cam_x, cam_y
-
-
-def _check_bodies(bodies: np.ndarray) -> np.ndarray:
-    arr = np.asarray(bodies, dtype=np.float64)
-    if arr.shape != (len(PARTS), 6):
-        raise ValueError(f"bodies must have shape ({len(PARTS)}, 6), got {arr.shape}")
-    return arr
+    d.line([left, y, right, y], fill=_c("strip"), width=max(1, round(scale)))  # type: ignore[attr-defined]
+    d.line([right, y - 2 * r, right, y + 2 * r], fill=_c("strip"), width=max(1, round(2 * scale)))  # type: ignore[attr-defined]
+    for metres, solid, finished in runners:
+        x = left + min(max(metres / 100.0, 0.0), 1.0) * (right - left)
+        d.ellipse(
+            [x - r, y - r, x + r, y + r],
+            fill=_c("strip") if solid else _c("hud_back"),
+            outline=_c("strip"),
+        )  # type: ignore[attr-defined]
+        if finished:
+            d.rectangle([x - r, y - 3 * r, x + r, y - 2 * r], fill=_c("stamp"), outline=_c("strip"))  # type: ignore[attr-defined]
 
 
 def draw_frame(
@@ -111,19 +287,34 @@ def draw_frame(
     height: int = 400,
     caption: str | None = None,
     ghost: np.ndarray | None = None,
+    hurdle: np.ndarray | None = None,
+    ghost_hurdle: np.ndarray | None = None,
+    camera_x: float | None = None,
+    mask: int | None = None,
+    stamps: Sequence[tuple[str, str]] = (),
+    race: str | None = None,
+    strip: Sequence[tuple[float, bool, bool]] | None = None,
 ) -> object:
     """Draw one frame of the game.
 
     Args:
         bodies: Float array (12, 6): x, y, angle, vx, vy, omega per part in
             ``totter.game.PARTS`` order (world units, +y down).
-        distance: The distance to print (metres); default: torso x / 10.
-        game_seconds: If given, the game timer is printed too.
+        distance: The game's score to show (metres); default: the score the game shows
+            while running (torso x / 10, rounded as the game rounds).
+        game_seconds: If given, the game's clock is shown too.
         width: Image width in pixels (640 = the game's screen; the view scales with it).
         height: Image height in pixels.
-        caption: Extra text for the bottom-left corner.
+        caption: Extra text, under the keys.
         ghost: A second runner's bodies, drawn faded behind the first (the camera
-            follows the first); its lead or lag in metres is printed beside the distance.
+            follows the first).
+        hurdle: The hurdle's state (2, 3+): base and top; default: at rest.
+        ghost_hurdle: The ghost's hurdle, drawn faded (default: none).
+        camera_x: The game's camera x in pixels (default: from the torso).
+        mask: The keys held (Q = 8, W = 4, O = 2, P = 1); None: no keys shown.
+        stamps: ``(text, "finished" | "fallen")`` lines to stamp over the scene.
+        race: A line about the race (who leads, who finished first).
+        strip: ``(metres, solid, finished)`` per runner for a strip of the 100 m.
 
     Returns:
         A ``PIL.Image.Image`` in RGB mode.
@@ -135,109 +326,177 @@ def draw_frame(
 
     arr = _check_bodies(bodies)
     ghost_arr = None if ghost is None else _check_bodies(ghost)
-    scale = width / 640.0
-    cam_x, cam_y = _camera(arr, width, height, scale)
-
-    def to_screen(x: float, y: float) -> tuple[float, float]:
-        return ((x * PIXELS_PER_UNIT - cam_x) * scale, (y * PIXELS_PER_UNIT - cam_y) * scale)
-
-    img = Image.new("RGB", (width, height), _SKY)
+    view = view_for(arr, camera_x, width, height)
+    img = Image.new("RGB", (width, height))
+    _background(img, view, width, height)
     d = ImageDraw.Draw(img)
-    # Track.
-    _, ground = to_screen(0.0, TRACK_TOP_Y)
-    d.rectangle([0, ground, width, height], fill=_TRACK)
-    for frac in (0.35, 0.7):
-        y = ground + (height - ground) * frac
-        d.line([0, y, width, y], fill=(205, 120, 85), width=max(1, round(2 * scale)))
-    # A tick every metre (10 world units), labelled every 10 m; the start and finish lines.
-    left_x = cam_x / PIXELS_PER_UNIT
-    right_x = (cam_x + width / scale) / PIXELS_PER_UNIT
-    for mark in range(math.floor(left_x / 10.0) * 10, int(right_x) + 10, 10):
-        sx, _ = to_screen(float(mark), TRACK_TOP_Y)
-        big = mark % 100 == 0
-        d.line([sx, ground, sx, ground + (8 if big else 4) * scale], fill=_LINE, width=1)
-        if big:
-            d.text((sx + 2, ground + 9 * scale), f"{mark // 10}m", fill=_LINE)
-    for line_x in (START_X, FINISH_X):
-        sx, _ = to_screen(line_x, TRACK_TOP_Y)
-        if -10 <= sx <= width + 10:
-            d.rectangle([sx - 2 * scale, ground, sx + 2 * scale, height], fill=_LINE)
-    # Hurdle (drawn where the game places it; it is not in the bodies array).
-    for cx, cy, hx, hy in HURDLE_BOXES:
-        pts = [to_screen(x, y) for x, y in _box(cx, cy, 0.0, hx, hy)]
-        if max(p[0] for p in pts) >= 0 and min(p[0] for p in pts) <= width:
-            d.polygon(pts, fill=(250, 250, 250), outline=_OUTLINE)
-    # The ghost, faded: drawn on its own layer and blended in, behind the runner.
+    _track(d, view, width, height)
+    hurdle_state = _HURDLE_AT_REST if hurdle is None else np.asarray(hurdle, float)
     if ghost_arr is not None:
         layer = img.copy()
-        _draw_runner(ImageDraw.Draw(layer), ghost_arr, to_screen)
-        img = Image.blend(img, layer, GHOST_OPACITY)
+        ld = ImageDraw.Draw(layer)
+        if ghost_hurdle is not None:
+            _paint(ld, look.hurdle_shapes(), np.asarray(ghost_hurdle, float), view)
+        _paint(ld, look.runner_shapes(), ghost_arr, view)
+        img = Image.blend(img, layer, look.GHOST_OPACITY)
         d = ImageDraw.Draw(img)
-    _draw_runner(d, arr, to_screen)
-    # Text: the distance as the game shows it, centred at the top.
+    _paint(d, look.hurdle_shapes(), hurdle_state, view)
+    _paint(d, look.runner_shapes(), arr, view)
+    # The HUD: the keys, the game's score and its clock.
+    scale = view.scale
+    if mask is not None:
+        _key_caps(d, int(mask), scale)
     if distance is None:
-        distance = _torso_metres(arr)
-    text = f"{distance:.1f} metres"
+        distance = shown_score(float(arr[_TORSO, 0]))
+    _text(d, "score", look.score_text(distance), scale)
     if game_seconds is not None:
-        text += f"   {game_seconds:.1f} s"
-    if ghost_arr is not None:
-        text += f"   ghost {_torso_metres(ghost_arr) - _torso_metres(arr):+.1f} m"
-        _draw_track_strip(d, arr, ghost_arr, width, scale)
-    tw = d.textlength(text)
-    d.text(((width - tw) / 2, 12 * scale), text, fill=(20, 20, 20))
+        _text(d, "clock", look.clock_text(game_seconds), scale)
+    if race:
+        _text(d, "race", race, scale)
+    if strip:
+        _strip(d, strip, scale)
     if caption:
-        d.text((6, height - 14), caption, fill=_LINE)
+        _text(d, "caption", caption, scale, anchor="ls")
+    if stamps:
+        _stamps(d, stamps, width)
     return img
 
 
-def _torso_metres(bodies: np.ndarray) -> float:
-    torso_x = bodies[_PART_INDEX["torso"], 0]
-    return float(torso_x) / 10.0 if math.isfinite(torso_x) else 0.0
+def _check_bodies(bodies: np.ndarray) -> np.ndarray:
+    arr = np.asarray(bodies, dtype=np.float64)
+    if arr.shape != (len(PARTS), 6):
+        raise ValueError(f"bodies must have shape ({len(PARTS)}, 6), got {arr.shape}")
+    return arr
 
 
-def _draw_runner(d: object, bodies: np.ndarray, to_screen: Callable) -> None:
-    """The 12 parts as rotated boxes, far side first (parts with NaN state are skipped)."""
-    for name in _DRAW_ORDER:
-        x, y, angle = bodies[_PART_INDEX[name], :3]
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(angle)):
-            continue
-        hx, hy = PART_HALF_EXTENTS[name]
-        pts = [to_screen(px, py) for px, py in _box(x, y, angle, hx, hy)]
-        d.polygon(pts, fill=_COLOURS[name], outline=_OUTLINE)  # type: ignore[attr-defined]
+def end_stamp(film: Film, k: int, *, named: bool = False) -> tuple[str, str] | None:
+    """The film's stamp at update ``k``: from its finish (or fall) to the last frame."""
+    if not film.ended_by(k):
+        return None
+    n = film.updates
+    text = look.stamp_text(
+        film.status, film.seconds(n), float(film.score[n]), film.label if named else None
+    )
+    return (text, film.status)
 
 
-def _draw_track_strip(
-    d: object, bodies: np.ndarray, ghost: np.ndarray, width: int, scale: float
-) -> None:
-    """A line for the 100 m under the text, with a dot for each runner (the ghost's hollow).
+def draw_film(
+    film: Film, k: int, *, width: int = 640, height: int = 400, caption: str | None = None
+) -> object:
+    """The frame of ``film`` at update ``k``: its state, score, clock, keys and stamp."""
+    i = film.at(k)
+    stamp = end_stamp(film, k)
+    return draw_frame(
+        film.bodies[i],
+        distance=float(film.score[i]),
+        game_seconds=film.seconds(i),
+        width=width,
+        height=height,
+        caption=caption,
+        hurdle=None if film.hurdle is None else film.hurdle[i],
+        camera_x=float(film.camera_x[i]),
+        mask=int(film.masks[i]),
+        stamps=[stamp] if stamp else (),
+        strip=[(float(film.score[i]), True, film.finished_by(k))],
+    )
 
-    The camera follows the first runner, so a ghost metres ahead or behind is off the
-    view; the strip shows where it is.
+
+def race_line(a: Film, b: Film, k: int) -> tuple[Film | None, str]:
+    """Who leads the race at update ``k``, and the HUD's line saying so.
+
+    Once a runner has finished, the first to finish leads for good (a later runner may
+    lie or slide further on); until then the leader is the one the game scores further.
     """
-    left, right, y = 20 * scale, width - 20 * scale, 12 * scale + 20
-    r = max(2.0, 3 * scale)
-    d.line([left, y, right, y], fill=_OUTLINE, width=1)  # type: ignore[attr-defined]
-    for arr, fill in ((ghost, None), (bodies, _OUTLINE)):
-        frac = min(max(_torso_metres(arr) / 100.0, 0.0), 1.0)
-        x = left + frac * (right - left)
-        box = [x - r, y - r, x + r, y + r]
-        d.ellipse(box, fill=fill, outline=_OUTLINE)  # type: ignore[attr-defined]
+    fa, fb = a.finished_by(k), b.finished_by(k)
+    if fa or fb:
+        if fa and fb and a.updates == b.updates:
+            return None, "dead heat"
+        first = a if fa and (not fb or a.updates < b.updates) else b
+        return first, f"{first.label} finished first"
+    lead = float(a.score[a.at(k)]) - float(b.score[b.at(k)])
+    if abs(lead) < 0.05:
+        return None, "level"
+    leader = a if lead > 0 else b
+    return leader, f"{leader.label} leads by {abs(lead):.1f} m"
 
 
-def frame_indices(n_updates: int, stride: int = 1) -> list[int]:
-    """State indices drawn for a run of ``n_updates`` updates: 0, stride, ..., and the end.
+def draw_race(
+    a: Film, b: Film, k: int, *, width: int = 640, height: int = 400, caption: str | None = None
+) -> object:
+    """Update ``k`` of a race: ``a`` drawn solid (the camera follows it), ``b`` faded.
 
-    A trace holds ``n_updates + 1`` states (index 0 = spawn); the last state is always
-    included so the final pose is shown.
+    Each runner stops at its own end, stamped there; the stamps are listed in the order
+    the runners finished.
     """
-    if stride < 1:
-        raise ValueError(f"stride must be at least 1, got {stride}")
-    if n_updates < 0:
-        raise ValueError(f"n_updates must be at least 0, got {n_updates}")
-    idx = list(range(0, n_updates + 1, stride))
-    if idx[-1] != n_updates:
-        idx.append(n_updates)
-    return idx
+    i, j = a.at(k), b.at(k)
+    stamps = [s for s in (end_stamp(f, k, named=True) for f in sorted((a, b), key=_end_order)) if s]
+    _, line = race_line(a, b, k)
+    return draw_frame(
+        a.bodies[i],
+        distance=float(a.score[i]),
+        game_seconds=min(k, max(a.updates, b.updates)) / UPDATES_PER_SECOND,
+        width=width,
+        height=height,
+        caption=caption,
+        ghost=b.bodies[j],
+        hurdle=None if a.hurdle is None else a.hurdle[i],
+        ghost_hurdle=None if b.hurdle is None else b.hurdle[j],
+        camera_x=float(a.camera_x[i]),
+        mask=int(a.masks[i]),
+        stamps=stamps,
+        race=line,
+        strip=[
+            (float(b.score[j]), False, b.finished_by(k)),
+            (float(a.score[i]), True, a.finished_by(k)),
+        ],
+    )
+
+
+def _end_order(film: Film) -> tuple[int, int]:
+    """Finishers first, in the order they finished; then the others."""
+    return (0 if film.status == "finished" else 1, film.updates)
+
+
+def render_run(
+    film: Film,
+    *,
+    stride: int = 1,
+    width: int = 640,
+    height: int = 400,
+    caption: str | None = None,
+    hold: float = END_HOLD_SECONDS,
+) -> Clip:
+    """A run's video at game speed: every ``stride``-th update and the last, held at the end.
+
+    Each frame lasts until the next one's update (1/30 s per update); the last one lasts
+    ``hold`` game seconds, so a finish's stamp stays on screen.
+    """
+    idx = frame_indices(film.updates, stride)
+    frames = [draw_film(film, k, width=width, height=height, caption=caption) for k in idx]
+    return Clip.at_updates(frames, idx, hold=hold, stride=stride)
+
+
+def render_race(
+    a: Film,
+    b: Film,
+    *,
+    card: Sequence[str],
+    stride: int = 1,
+    width: int = 640,
+    height: int = 400,
+    caption: str | None = None,
+    card_seconds: float = 2.5,
+) -> Clip:
+    """Two runs on one track, the second (the ghost) faded, then a card over the last frame.
+
+    Both are drawn at the same update; each stops at its own end, stamped there, until the
+    other ends. The camera follows ``a``.
+    """
+    n = max(a.updates, b.updates)
+    idx = frame_indices(n, stride)
+    frames = [draw_race(a, b, k, width=width, height=height, caption=caption) for k in idx]
+    frames.append(_draw_card(frames[-1], card))
+    return Clip.at_updates(frames, idx, hold=[END_HOLD_SECONDS / 2, card_seconds], stride=stride)
 
 
 def render_frames(
@@ -249,169 +508,35 @@ def render_frames(
     height: int = 400,
     caption: str | None = None,
 ) -> list[object]:
-    """Draw the frames of one run's trace.
-
-    Args:
-        trace: Float array (T + 1, 12, 6) of states (index 0 = spawn; NaN after the end).
-        n_updates: Updates the run lasted (default: the last finite state).
-        stride: Draw every ``stride``-th state (see :func:`frame_indices`).
-        width: Image width.
-        height: Image height.
-        caption: Text for every frame's bottom-left corner.
+    """Draw the frames of one run's bare trace (see :func:`film_from_trace`).
 
     Returns:
         A list of ``PIL.Image.Image``, ``len(frame_indices(n_updates, stride))`` long.
     """
-    tr = np.asarray(trace, dtype=np.float64)
-    if tr.ndim != 3 or tr.shape[1:] != (len(PARTS), 6):
-        raise ValueError(f"a trace must have shape (T + 1, {len(PARTS)}, 6), got {tr.shape}")
-    if n_updates is None:
-        finite = np.isfinite(tr[:, 0, 0])
-        n_updates = int(np.nonzero(finite)[0][-1]) if finite.any() else 0
-    n_updates = min(int(n_updates), tr.shape[0] - 1)
-    return [
-        draw_frame(
-            tr[k], game_seconds=k / UPDATES_PER_SECOND, width=width, height=height, caption=caption
-        )
-        for k in frame_indices(n_updates, stride)
-    ]
-
-
-def render_race(
-    trace: np.ndarray,
-    n_updates: int,
-    ghost_trace: np.ndarray,
-    ghost_updates: int,
-    *,
-    card: Sequence[str],
-    stride: int = 1,
-    width: int = 640,
-    height: int = 400,
-    caption: str | None = None,
-    card_frames: int = 1,
-) -> list[object]:
-    """Two runs on one track, the ghost faded, then a card over the last frame.
-
-    Both runs are drawn at the same update; a run that has ended stays in its last
-    pose until the other ends. The camera follows the first run.
-
-    Args:
-        trace: The first run's trace, (T + 1, 12, 6).
-        n_updates: Updates the first run lasted.
-        ghost_trace: The ghost's trace.
-        ghost_updates: Updates the ghost lasted.
-        card: Lines of text for the card on the last frame (each run's finish time).
-        stride: Draw every ``stride``-th update (see :func:`frame_indices`).
-        width: Image width.
-        height: Image height.
-        caption: Text for every frame's bottom-left corner.
-        card_frames: Times the card frame is repeated (how long it shows).
-
-    Returns:
-        A list of ``PIL.Image.Image``: the race, then the card.
-    """
-    tr, gt = (np.asarray(t, dtype=np.float64) for t in (trace, ghost_trace))
-    for t in (tr, gt):
-        if t.ndim != 3 or t.shape[1:] != (len(PARTS), 6):
-            raise ValueError(f"a trace must have shape (T + 1, {len(PARTS)}, 6), got {t.shape}")
-    n = min(int(n_updates), tr.shape[0] - 1)
-    ng = min(int(ghost_updates), gt.shape[0] - 1)
-    frames = [
-        draw_frame(
-            tr[min(k, n)],
-            ghost=gt[min(k, ng)],
-            game_seconds=k / UPDATES_PER_SECOND,
-            width=width,
-            height=height,
-            caption=caption,
-        )
-        for k in frame_indices(max(n, ng), stride)
-    ]
-    last = _draw_card(frames[-1], card)
-    return frames + [last] * max(1, card_frames)
+    film = film_from_trace(trace, n_updates)
+    return render_run(film, stride=stride, width=width, height=height, caption=caption).frames
 
 
 def _draw_card(frame: object, lines: Sequence[str]) -> object:
-    """The frame, darkened under a centred box of text lines."""
+    """The frame under a box of text lines, low in the middle (clear of the stamps)."""
     from PIL import ImageDraw
 
     img = frame.copy()  # type: ignore[attr-defined]
     d = ImageDraw.Draw(img)
     w, h = img.size
-    line_h = 16
-    box_w = max([d.textlength(t) for t in lines] + [40.0]) + 24
-    box_h = line_h * len(lines) + 16
-    x0, y0 = (w - box_w) / 2, (h - box_h) / 2
-    d.rectangle([x0, y0, x0 + box_w, y0 + box_h], fill=(30, 30, 40), outline=_LINE)
+    scale = w / 640.0
+    font = _font(max(6, round(14 * scale)))
+    line_h = 20 * scale
+    box_w = max([font.getlength(t) for t in lines] + [40.0]) + 24 * scale  # type: ignore[attr-defined]
+    box_h = line_h * len(lines) + 16 * scale
+    x0, y0 = (w - box_w) / 2, 0.62 * h - box_h / 2
+    d.rectangle([x0, y0, x0 + box_w, y0 + box_h], fill=(30, 30, 40), outline=(255, 255, 255))
     for i, text in enumerate(lines):
-        tw = d.textlength(text)
-        d.text(((w - tw) / 2, y0 + 8 + i * line_h), text, fill=_LINE)
+        d.text(
+            (w / 2, y0 + 8 * scale + (i + 0.5) * line_h),
+            text,
+            fill=(255, 255, 255),
+            font=font,
+            anchor="mm",
+        )
     return img
-
-
-def save_gif(frames: Sequence[object], path: str | Path, fps: float = 15.0) -> Path:
-    """Write frames as a looping GIF with Pillow (a GIF whatever the file's suffix).
-
-    Written atomically: the file is complete or not there (an old one stays as it was).
-    """
-    if not frames:
-        raise ValueError("no frames to write")
-    path = Path(path)
-    duration = max(20, round(1000.0 / fps))
-    first, *rest = frames
-    with atomic_path(path) as tmp:
-        first.save(  # type: ignore[attr-defined]
-            tmp,
-            format="GIF",
-            save_all=True,
-            append_images=list(rest),
-            duration=duration,
-            loop=0,
-            optimize=False,
-        )
-    return path
-
-
-def save_mp4(frames: Iterable[object], path: str | Path, fps: float = 15.0) -> Path:
-    """Write frames as an H.264 MP4 with imageio-ffmpeg (an optional dependency).
-
-    The file is an MP4 whatever its suffix, written atomically (complete or not there).
-
-    Raises:
-        RuntimeError: If imageio-ffmpeg is not installed (naming the extra to install).
-    """
-    try:
-        import imageio_ffmpeg
-    except ImportError:
-        raise RuntimeError(
-            "MP4 output needs imageio-ffmpeg: pip install 'totter[video]' (or write a GIF instead)"
-        ) from None
-    frames = list(frames)
-    if not frames:
-        raise ValueError("no frames to write")
-    path = Path(path)
-    w, h = frames[0].size  # type: ignore[attr-defined]
-    with atomic_path(path) as tmp:
-        writer = imageio_ffmpeg.write_frames(
-            str(tmp),
-            (w, h),
-            fps=fps,
-            macro_block_size=1,
-            pix_fmt_in="rgb24",
-            output_params=["-f", "mp4"],  # the container from the flag, not the suffix
-        )
-        writer.send(None)
-        for f in frames:
-            writer.send(np.asarray(f.convert("RGB")).tobytes())  # type: ignore[attr-defined]
-        writer.close()
-    return path
-
-
-def save_video(frames: Sequence[object], path: str | Path, fps: float = 15.0) -> Path:
-    """Write a GIF or an MP4, chosen by the file suffix (``.gif`` or ``.mp4``)."""
-    suffix = Path(path).suffix.lower()
-    if suffix == ".gif":
-        return save_gif(frames, path, fps)
-    if suffix == ".mp4":
-        return save_mp4(frames, path, fps)
-    raise ValueError(f"unknown video format {suffix or '(none)'!r}: use .gif or .mp4")
