@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import io
 import json
 import time
@@ -11,13 +12,15 @@ import pytest
 from PIL import Image
 
 from totter.game import Game, rollout
+from totter.render import draw_film, look, play_film
 from totter.web.replay import load_gait_file
 
 pytestmark = pytest.mark.browser
 
 PANEL = np.array([28, 52, 104])  # static/draw.js PANEL_RGB
-SKIN = np.array([0xE8, 0xB4, 0x8E])
-SHORTS = np.array([0x2F, 0x4F, 0x8A])
+SKIN = np.array(look.rgb(look.KIT["skin"]))
+HAIR = np.array(look.rgb(look.KIT["hair"]))
+FELL = np.array(look.rgb(look.COLOURS["stamp_fell"]))
 
 
 def canvas_image(page) -> np.ndarray:
@@ -42,8 +45,8 @@ def test_play_page_loads_and_draws_the_runner(page, server):
     assert abs(img.shape[0] - 400) <= 1 and abs(img.shape[1] - 640) <= 1
     assert img.std() > 20, "the canvas is blank"
     assert len(np.unique(img.reshape(-1, 3), axis=0)) > 50
-    # The runner: skin and shorts pixels where the spawn pose puts them.
-    assert share(img, SKIN) > 0.01 and share(img, SHORTS) > 0.0005
+    # The runner: skin and hair pixels where the spawn pose puts them.
+    assert share(img, SKIN) > 0.01 and share(img, HAIR) > 0.0005
     g = Game()
     torso_x = g.bodies[0, 0] * 20 - g.camera_x
     cols = np.where(np.all(np.abs(img - SKIN) <= 12, axis=2))[1]
@@ -169,8 +172,8 @@ def test_replay_shows_the_rollout_outcome(page, server, gait_dir):
         page.click("#last")
         assert int(page.evaluate("document.body.dataset.frame")) == r.updates[0]
         img = canvas_image(page)
-        if r.status[0] == "fallen":
-            assert share(img, PANEL, tol=20) > 0.3
+        if r.status[0] == "fallen":  # stamped as in the videos, not the play page's panel
+            assert share(img, FELL, tol=20) > 0.005 and share(img, PANEL, tol=20) < 0.01
         page.click("#first")
         page.select_option("#speed", "8")
         page.click("#play")
@@ -200,3 +203,31 @@ def test_watch_opens_a_gait_file_from_disk(page, server, gait_dir):
     page.set_input_files("#file", str(gait_dir / "shuffle.json"))
     page.wait_for_function("document.body.dataset.loaded === 'true'")
     assert page.locator("#name").inner_text() == "shuffle.json"
+
+
+def test_watch_draws_what_the_pictures_draw(page, server):
+    # The page and the pictures follow one set of drawing rules: the watch page's canvas
+    # and totter.render's picture of the same update agree nearly pixel for pixel (text
+    # and edge smoothing aside), here the finish of a run and a moment mid-race.
+    from pathlib import Path
+
+    from totter.gaits import load_gait
+    from totter.gaits.files import replay_updates
+
+    path = Path(__file__).parents[1] / "data" / "finishing-run.json"
+    g = load_gait(path)
+    n = replay_updates(g.schedule, g.extra)
+    film = play_film(g.schedule.unrolled(n), n, pre_click_updates=g.pre_click_updates)
+    page.goto(server.url + "/watch")
+    page.set_input_files("#file", str(path))
+    page.wait_for_function("document.body.dataset.loaded === 'true'")
+    for k in (700, film.updates):
+        page.evaluate(f"window.totter.show({k})")
+        url = page.evaluate("document.getElementById('game').toDataURL('image/png')")
+        png = base64.b64decode(url.split(",", 1)[1])
+        web = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+        ours = np.asarray(draw_film(film, k).convert("RGB")).astype(int)
+        assert web.shape == ours.shape
+        close = np.all(np.abs(web - ours) <= 24, axis=2).mean()
+        assert close > 0.95, (k, close)
+    assert page.js_errors == []

@@ -59,6 +59,32 @@ def test_world_matches_the_engine(server):
     assert world["hurdle"] == [{"hw": 1.675, "hh": 0.3}, {"hw": 0.5375, "hh": 3.65}]
 
 
+def test_world_serves_the_look_the_pictures_use(server):
+    # One set of drawing rules: the page draws what totter.render.look says, as the
+    # pictures and videos do.
+    from totter.render import look
+
+    world = json.loads(get(server.url + "/api/world")[1])
+    assert world["look"] == json.loads(json.dumps(look.describe()))
+    assert {s["part"] for s in world["look"]["runner"]} == set(range(len(PARTS)))
+
+
+def test_the_page_takes_its_colours_from_the_look():
+    # draw.js names no colour of its own but the game-over panel's (which the browser
+    # interface samples): every other colour and size comes from the served look.
+    import re
+    from pathlib import Path
+
+    import totter.web
+
+    js = (Path(totter.web.__file__).parent / "static" / "draw.js").read_text()
+    code = "\n".join(line.split("//")[0] for line in js.splitlines())
+    assert re.findall(r"#[0-9a-fA-F]{3,8}\b", code) == []
+    assert re.findall(r"rgba?\(", code) == ["rgb("]  # PANEL, from PANEL_RGB
+    for key in ("look.runner", "look.hurdle", "look.colours", "look.layout", "look.keys"):
+        assert key in code, key
+
+
 def test_gait_listing(server):
     body = json.loads(get(server.url + "/api/gaits")[1])
     names = {g["name"]: g for g in body["gaits"]}

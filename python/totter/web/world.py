@@ -26,6 +26,7 @@ from totter.game import (
     UPDATES_PER_SECOND,
     WALL,
 )
+from totter.render import look
 
 
 def world_description() -> dict[str, Any]:
@@ -33,7 +34,9 @@ def world_description() -> dict[str, Any]:
 
     Returns:
         A dict with the parts in ``totter.game.PARTS`` order and their half-extents,
-        the hurdle sizes, the track and line positions and the clock.
+        the hurdle sizes, the track and line positions, the clock and the ``look``:
+        what to draw and how (:func:`totter.render.look.describe`, the rules the
+        pictures follow too).
     """
     missing = [p for p in PARTS if p not in PART_HALF_EXTENTS]
     if missing:  # pragma: no cover - guards against an engine rename
@@ -55,4 +58,5 @@ def world_description() -> dict[str, Any]:
         "track_end_x": TRACK_END_X,
         "wall": WALL,
         "screen": SCREEN,
+        "look": look.describe(),
     }

@@ -1,5 +1,8 @@
-// Totter: draws one state of our QWOP simulation on a 640x400 canvas, the way the
-// game looks. World units are 20 px; +y points down; angles turn clockwise on screen.
+// Totter: draws one state of our QWOP simulation on a canvas, the way the pictures and
+// videos (totter.render) draw it. What to draw and in which colours is not written here:
+// it is the server's /api/world "look" (totter.render.look), the one set of drawing rules
+// for the pictures and these pages. World units are 20 px; +y points down; angles turn
+// clockwise on screen.
 "use strict";
 
 const TotterDraw = (() => {
@@ -7,180 +10,242 @@ const TotterDraw = (() => {
   // game-over screen by sampling this colour, so keep the two in step.
   const PANEL_RGB = [28, 52, 104];
   const PANEL = `rgb(${PANEL_RGB.join(",")})`;
-  const Y_OFFSET = 170; // screen y of world y = 0
-  const SKIN = "#e8b48e";
-  const SKIN_BACK = "#c99270";
-  const STYLE = {
-    torso: { fill: "#f3f3f0", stroke: "#7a7a7a" },
-    head: { fill: SKIN, stroke: "#8a5a3c", hair: "#3b2a1e" },
-    rightArm: { fill: SKIN, stroke: "#8a5a3c" },
-    rightForearm: { fill: SKIN, stroke: "#8a5a3c" },
-    leftArm: { fill: SKIN_BACK, stroke: "#7a4a2c" },
-    leftForearm: { fill: SKIN_BACK, stroke: "#7a4a2c" },
-    rightThigh: { fill: "#2f4f8a", stroke: "#1c2f55" },
-    leftThigh: { fill: "#26406f", stroke: "#172744" },
-    rightCalf: { fill: SKIN, stroke: "#8a5a3c" },
-    leftCalf: { fill: SKIN_BACK, stroke: "#7a4a2c" },
-    rightFoot: { fill: "#d8d8d8", stroke: "#444" },
-    leftFoot: { fill: "#b5b5b5", stroke: "#333" },
-  };
-  // Back limbs first, then the torso and head, then the front limbs.
-  const ORDER = [
-    "leftArm", "leftForearm", "leftThigh", "leftCalf", "leftFoot",
-    "torso", "head",
-    "rightThigh", "rightCalf", "rightFoot", "rightArm", "rightForearm",
-  ];
 
-  function box(ctx, sx, sy, angle, hw, hh, fill, stroke) {
-    ctx.save();
-    ctx.translate(sx, sy);
-    ctx.rotate(angle);
-    ctx.fillStyle = fill;
-    ctx.fillRect(-hw, -hh, 2 * hw, 2 * hh);
-    if (stroke) {
-      ctx.strokeStyle = stroke;
-      ctx.lineWidth = 1.5;
-      ctx.strokeRect(-hw, -hh, 2 * hw, 2 * hh);
+  function font(size, scale) { return `${Math.max(6, Math.round(size * scale))}px sans-serif`; }
+
+  // The view: screen = ((x * 20 - cam) * scale, (y * 20 + y0) * scale), as
+  // totter.render.draw.view_for.
+  function viewFor(world, st, W, H) {
+    const lay = world.look.layout;
+    const scale = W / 640;
+    const torso = st.b[0];
+    let y0 = lay.world_y0;
+    if (torso && Number.isFinite(torso[1]) && torso[1] < lay.follow_y) {
+      y0 = Math.max(y0, (lay.follow_at * H) / scale - torso[1] * world.scale);
     }
-    ctx.restore();
+    return {
+      cam: st.cam, y0, scale,
+      x: (wx) => (wx * world.scale - st.cam) * scale,
+      y: (wy) => (wy * world.scale + y0) * scale,
+    };
   }
 
-  function background(ctx, world, cam, W, H, colours) {
+  function background(ctx, world, v, W, H) {
+    const c = world.look.colours;
     const sky = ctx.createLinearGradient(0, 0, 0, H);
-    sky.addColorStop(0, colours ? colours[0] : "#9fd3f0");
-    sky.addColorStop(1, colours ? colours[1] : "#e4f3fb");
+    sky.addColorStop(0, c.sky_top);
+    sky.addColorStop(1, c.sky_bottom);
     ctx.fillStyle = sky;
     ctx.fillRect(0, 0, W, H);
-    // Stands, scrolling slower than the track.
-    const par = cam * 0.5;
-    ctx.fillStyle = "#a9b7c2";
-    const standTop = Y_OFFSET + world.ground_top * world.scale - 120;
-    for (let i = -1; i < 8; i++) {
-      const x = Math.floor(par / 120) * 120 + i * 120 - par;
-      ctx.fillRect(x, standTop + ((i + Math.floor(par / 120)) % 2 ? 10 : 0), 116, 120);
+    // Stands, scrolling at half the track's speed.
+    const s = v.scale;
+    const par = v.cam * 0.5;
+    const top = v.y0 + world.ground_top * world.scale - 120;
+    const first = Math.floor(par / 120);
+    for (let i = -1; i < Math.floor(640 / 120) + 3; i++) {
+      const x = first * 120 + i * 120 - par;
+      const y = top + ((i + first) % 2 ? 10 : 0);
+      ctx.fillStyle = c.stands;
+      ctx.fillRect(x * s, y * s, 116 * s, 120 * s);
+      ctx.fillStyle = c.stands_top;
+      ctx.fillRect(x * s, y * s, 116 * s, 6 * s);
     }
   }
 
-  function track(ctx, world, cam, W, H) {
-    const s = world.scale;
-    const top = Y_OFFSET + world.ground_top * s;
-    const x0 = Math.max(-cam - 5000, world.wall.x * s - cam);
-    const x1 = Math.min(world.track_end_x * s - cam, W + 10);
-    ctx.fillStyle = "#b4533d";
-    ctx.fillRect(x0, top, x1 - x0, H - top);
-    ctx.fillStyle = "#d9d2c5";
-    ctx.fillRect(x0, top, x1 - x0, 3);
-    ctx.fillRect(x0, top + 28, x1 - x0, 2);
-    // Sand pit from just before the finish to the end of the ground.
-    const sand0 = world.finish_x * s - 84 - cam;
-    if (sand0 < W && x1 > sand0) {
-      ctx.fillStyle = "#e8d29a";
-      ctx.fillRect(sand0, top, x1 - sand0, H - top);
+  function track(ctx, world, v, W, H) {
+    const c = world.look.colours;
+    const lay = world.look.layout;
+    const s = v.scale;
+    const top = v.y(world.ground_top);
+    const x0 = Math.max(0, v.x(world.wall.x));
+    const x1 = Math.min(W, v.x(world.track_end_x));
+    if (x1 > x0) {
+      ctx.fillStyle = c.track;
+      ctx.fillRect(x0, top, x1 - x0, H - top);
+      const sand = v.x(world.finish_x - lay.sand_before_finish);
+      if (sand < x1) {
+        ctx.fillStyle = c.sand;
+        ctx.fillRect(Math.max(sand, x0), top, x1 - Math.max(sand, x0), H - top);
+      }
+      ctx.fillStyle = c.track_line;
+      ctx.fillRect(x0, top, x1 - x0, 3 * s);
+      ctx.fillRect(x0, top + 28 * s, x1 - x0, 2 * s);
     }
-    // Metre marks every 10 m.
-    ctx.font = "bold 12px sans-serif";
+    // A tick every metre, a long one with its label every 10 m.
+    const m = lay.marks;
+    const left = v.cam / world.scale / world.units_per_metre;
+    const right = (v.cam + W / s) / world.scale / world.units_per_metre;
+    ctx.font = font(m.label_size, s);
     ctx.textAlign = "center";
-    const step = 10 * world.units_per_metre * s;
-    const first = Math.floor(cam / step) - 1;
-    for (let k = first; k <= first + Math.ceil(W / step) + 2; k++) {
-      if (k < 0 || k > 11) continue;
-      const sx = k * step - cam;
-      ctx.fillStyle = "#f6efe2";
-      ctx.fillRect(sx - 1, top + 3, 2, 25);
-      ctx.fillText(`${k * 10}m`, sx + 16, top + 46);
+    ctx.textBaseline = "alphabetic";
+    for (let metre = Math.max(0, Math.floor(left) - 1); metre < Math.min(Math.floor(right) + 2, 111); metre++) {
+      const sx = v.x(metre * world.units_per_metre);
+      const major = metre % 10 === 0;
+      ctx.fillStyle = c.mark;
+      ctx.fillRect(sx - s, top + 3 * s, 2 * s, (major ? m.major : m.minor) * s);
+      if (major) ctx.fillText(`${metre}m`, sx + 16 * s, top + m.label_y * s);
     }
-    // Start and finish lines.
-    const start = world.start_x * s - cam;
-    ctx.fillStyle = "#ffffff";
-    ctx.fillRect(start - 3, top, 6, H - top);
-    const fin = world.finish_x * s - cam;
-    if (fin > -20 && fin < W + 20) {
-      for (let i = 0; i < 8; i++) {
-        ctx.fillStyle = i % 2 ? "#111" : "#fff";
-        ctx.fillRect(fin - 4, top + i * 6, 8, 6);
+    const start = v.x(world.start_x);
+    ctx.fillStyle = c.start;
+    ctx.fillRect(start - 3 * s, top, 6 * s, H - top);
+    const fin = v.x(world.finish_x);
+    if (fin > -40 * s && fin < W + 40 * s) {
+      const rows = Math.ceil((H - top) / (6 * s));
+      for (let i = 0; i < rows; i++) {
+        for (let j = 0; j < 2; j++) {
+          ctx.fillStyle = (i + j) % 2 ? c.finish_dark : c.finish_light;
+          ctx.fillRect(fin - 6 * s + j * 6 * s, top + i * 6 * s, 6 * s, 6 * s);
+        }
       }
-      ctx.fillStyle = "#111";
-      ctx.fillText("FINISH", fin, top - 120);
-      ctx.fillRect(fin - 1, top - 114, 2, 114);
+      const b = lay.finish_banner;
+      ctx.fillStyle = c.finish_dark;
+      ctx.fillRect(fin - s, top - b.height * s, 2 * s, b.height * s);
+      ctx.font = font(b.size, s);
+      ctx.fillText("FINISH", fin, top - (b.height + 4) * s);
     }
-    // The back wall.
     const w = world.wall;
-    box(ctx, w.x * s - cam, Y_OFFSET + w.y * s, 0, w.hw * s, w.hh * s, "#8c8c8c", "#555");
+    ctx.beginPath();
+    for (const [sx, sy] of [[-1, -1], [1, -1], [1, 1], [-1, 1]]) {
+      ctx.lineTo(v.x(w.x + sx * w.hw), v.y(w.y + sy * w.hh));
+    }
+    ctx.closePath();
+    ctx.fillStyle = c.wall;
+    ctx.fill();
+    ctx.strokeStyle = c.outline;
+    ctx.lineWidth = 1;
+    ctx.stroke();
   }
 
-  function hurdle(ctx, world, cam, h) {
-    if (!h) return;
-    const s = world.scale;
-    const [base, top] = h;
-    const hb = world.hurdle[0];
-    const ht = world.hurdle[1];
-    box(ctx, base[0] * s - cam, Y_OFFSET + base[1] * s, base[2], hb.hw * s, hb.hh * s, "#eeeeee", "#555");
-    box(ctx, top[0] * s - cam, Y_OFFSET + top[1] * s, top[2], ht.hw * s, ht.hh * s, "#e23b3b", "#7a1010");
-    // White stripes on the bar.
-    ctx.save();
-    ctx.translate(top[0] * s - cam, Y_OFFSET + top[1] * s);
-    ctx.rotate(top[2]);
-    ctx.fillStyle = "#ffffff";
-    for (let i = -3; i <= 3; i += 2) ctx.fillRect(-ht.hw * s, i * 9, 2 * ht.hw * s, 8);
-    ctx.restore();
-  }
-
-  function runner(ctx, world, cam, bodies) {
-    const s = world.scale;
-    const index = {};
-    world.parts.forEach((p, i) => { index[p.name] = i; });
-    for (const name of ORDER) {
-      const i = index[name];
-      if (i === undefined || !bodies[i]) continue;
-      const [x, y, a] = bodies[i];
-      if (!Number.isFinite(x)) continue;
-      const p = world.parts[i];
-      const st = STYLE[name] || { fill: SKIN, stroke: "#333" };
-      const sx = x * s - cam;
-      const sy = Y_OFFSET + y * s;
-      box(ctx, sx, sy, a, p.hw * s, p.hh * s, st.fill, st.stroke);
-      if (name === "head") {
-        ctx.save();
-        ctx.translate(sx, sy);
-        ctx.rotate(a);
-        ctx.fillStyle = st.hair;
-        ctx.fillRect(-p.hw * s, -p.hh * s, 2 * p.hw * s, p.hh * s * 0.55);
-        ctx.fillStyle = "#222";
-        ctx.fillRect(p.hw * s * 0.35, -p.hh * s * 0.15, 3, 3);
-        ctx.restore();
+  // Each shape moved by its body's state [x, y, angle] (totter.render.draw._paint).
+  function paint(ctx, world, v, shapes, states) {
+    ctx.lineWidth = Math.max(1, Math.round(world.look.layout.line_width * v.scale));
+    ctx.lineJoin = "round";
+    for (const shape of shapes) {
+      const st = states[shape.part];
+      if (!st) continue;
+      const [x, y, a] = st;
+      if (!Number.isFinite(x) || !Number.isFinite(y) || !Number.isFinite(a)) continue;
+      const c = Math.cos(a), s = Math.sin(a);
+      ctx.beginPath();
+      for (const [px, py] of shape.points) {
+        ctx.lineTo(v.x(x + c * px - s * py), v.y(y + s * px + c * py));
       }
-      if (name === "torso") {
-        ctx.save();
-        ctx.translate(sx, sy);
-        ctx.rotate(a);
-        ctx.fillStyle = "#d23c3c";
-        ctx.fillRect(-p.hw * s * 0.1, -p.hh * s, p.hw * s * 0.35, 2 * p.hh * s);
-        ctx.restore();
+      ctx.closePath();
+      ctx.fillStyle = shape.fill;
+      ctx.fill();
+      if (shape.outline) {
+        ctx.strokeStyle = shape.outline;
+        ctx.stroke();
       }
     }
   }
 
-  function hud(ctx, st) {
-    // Top left, on a light backing so it stays legible over the runner.
-    ctx.fillStyle = "rgba(255, 255, 255, 0.7)";
-    ctx.fillRect(6, 6, 176, 58);
-    ctx.textAlign = "left";
-    ctx.fillStyle = "#1e1e1e";
-    ctx.font = "bold 26px sans-serif";
-    ctx.fillText(`${st.d.toFixed(1)} metres`, 14, 34);
-    ctx.font = "16px sans-serif";
-    ctx.fillText(`time ${st.t.toFixed(1)} seconds`, 14, 56);
+  function roundRect(ctx, x, y, w, h, r) {
+    ctx.beginPath();
+    ctx.moveTo(x + r, y);
+    ctx.arcTo(x + w, y, x + w, y + h, r);
+    ctx.arcTo(x + w, y + h, x, y + h, r);
+    ctx.arcTo(x, y + h, x, y, r);
+    ctx.arcTo(x, y, x + w, y, r);
+    ctx.closePath();
+  }
+
+  function keyCaps(ctx, look, mask, s) {
+    const k = look.layout.keys;
+    const c = look.colours;
+    ctx.font = font(k.text_size, s);
+    ctx.textAlign = "center";
+    ctx.textBaseline = "middle";
+    look.keys.forEach(({ key, bit }, i) => {
+      const x = (k.x + i * (k.size + k.gap)) * s;
+      const y = k.y * s;
+      roundRect(ctx, x, y, k.size * s, k.size * s, 4 * s);
+      ctx.fillStyle = mask & bit ? c.key_on : c.key_off;
+      ctx.fill();
+      ctx.strokeStyle = c.outline;
+      ctx.lineWidth = Math.max(1, Math.round(1.5 * s));
+      ctx.stroke();
+      ctx.fillStyle = c.key_text;
+      ctx.fillText(key, x + (k.size * s) / 2, y + (k.size * s) / 2);
+    });
+  }
+
+  function text(ctx, look, key, value, s, align = "center") {
+    const spot = look.layout[key];
+    ctx.font = font(spot.size, s);
+    ctx.textAlign = align;
+    ctx.textBaseline = "alphabetic";
+    ctx.fillStyle = look.colours.hud_text;
+    ctx.fillText(value, spot.x * s, spot.y * s);
+  }
+
+  function strip(ctx, look, runners, s) {
+    const st = look.layout.strip;
+    const c = look.colours;
+    const left = st.left * s, right = st.right * s, y = st.y * s;
+    const r = Math.max(2, st.radius * s);
+    ctx.strokeStyle = c.strip;
+    ctx.lineWidth = Math.max(1, Math.round(s));
+    ctx.beginPath(); ctx.moveTo(left, y); ctx.lineTo(right, y); ctx.stroke();
+    ctx.lineWidth = Math.max(1, Math.round(2 * s));
+    ctx.beginPath(); ctx.moveTo(right, y - 2 * r); ctx.lineTo(right, y + 2 * r); ctx.stroke();
+    ctx.lineWidth = 1;
+    for (const [metres, solid, finished] of runners) {
+      const x = left + Math.min(Math.max(metres / 100, 0), 1) * (right - left);
+      ctx.beginPath();
+      ctx.arc(x, y, r, 0, 2 * Math.PI);
+      ctx.fillStyle = solid ? c.strip : c.hud_back;
+      ctx.fill();
+      ctx.strokeStyle = c.strip;
+      ctx.stroke();
+      if (finished) {
+        ctx.fillStyle = c.stamp;
+        ctx.fillRect(x - r, y - 3 * r, 2 * r, r);
+        ctx.strokeRect(x - r, y - 3 * r, 2 * r, r);
+      }
+    }
+  }
+
+  // The stamp at a game's end (totter.render.look.stamp_text), centred, stacked.
+  function stamps(ctx, look, lines, W) {
+    const st = look.layout.stamp;
+    const c = look.colours;
+    const s = W / 640;
+    ctx.font = `bold ${font(st.size, s)}`;
+    ctx.textAlign = "center";
+    ctx.textBaseline = "middle";
+    let y = st.y * s;
+    for (const [value, kind] of lines) {
+      const w = ctx.measureText(value).width + 2 * st.pad * s;
+      const h = st.size * s + 2 * st.pad * s;
+      roundRect(ctx, (W - w) / 2, y, w, h, 6 * s);
+      ctx.fillStyle = kind === "fallen" ? c.stamp_fell : c.stamp;
+      ctx.fill();
+      ctx.strokeStyle = c.outline;
+      ctx.lineWidth = Math.max(1, Math.round(2 * s));
+      ctx.stroke();
+      ctx.fillStyle = c.stamp_text;
+      ctx.fillText(value, W / 2, y + h / 2);
+      y += h + st.gap * s;
+    }
+  }
+
+  function stampText(look, status, seconds, metres) {
+    if (status === "finished") return `FINISHED ${seconds.toFixed(look.clock_decimals)} s`;
+    if (status === "fallen") return `FELL ${metres.toFixed(look.score_decimals)} m`;
+    return "";
   }
 
   function panel(ctx, st, W, H, hint) {
     const x = 60, y = 70, w = W - 120, h = H - 140;
     ctx.fillStyle = PANEL;
     ctx.fillRect(x, y, w, h);
-    ctx.strokeStyle = "#ffffff";
+    ctx.strokeStyle = "white";
     ctx.lineWidth = 4;
     ctx.strokeRect(x + 6, y + 6, w - 12, h - 12);
-    ctx.fillStyle = "#ffffff";
+    ctx.fillStyle = "white";
     ctx.textAlign = "center";
+    ctx.textBaseline = "alphabetic";
     ctx.font = "bold 26px sans-serif";
     const finished = st.s === "finished";
     // The panel shows the score at the end (the runner may slide on after a fall).
@@ -197,11 +262,14 @@ const TotterDraw = (() => {
     }
   }
 
-  function intro(ctx, W, H) {
-    ctx.fillStyle = "rgba(255, 255, 255, 0.75)";
+  function intro(ctx, world, W, H) {
+    ctx.globalAlpha = 0.75;
+    ctx.fillStyle = world.look.colours.hud_back;
     ctx.fillRect(0, H / 2 - 40, W, 80);
-    ctx.fillStyle = "#1e1e1e";
+    ctx.globalAlpha = 1;
+    ctx.fillStyle = world.look.colours.hud_text;
     ctx.textAlign = "center";
+    ctx.textBaseline = "alphabetic";
     ctx.font = "bold 26px sans-serif";
     ctx.fillText("Click to start", W / 2, H / 2 - 5);
     ctx.font = "16px sans-serif";
@@ -211,28 +279,38 @@ const TotterDraw = (() => {
   /**
    * Draw one state.
    * @param {CanvasRenderingContext2D} ctx
-   * @param {object} world  the server's /api/world description
+   * @param {object} world  the server's /api/world description (with its "look")
    * @param {object} st  {b: 12 x [x, y, angle], h: hurdle [[x, y, a], [x, y, a]],
-   *   cam: camera x in px, d: metres, t: game seconds, s: status, started: bool,
-   *   end: {d, t} at the game's end or null}
-   * @param {object} opts  {panel: draw the game-over panel when ended (default true),
-   *   intro: draw "click to start" before the start (default true),
-   *   hint: show how to restart on the panel (default true),
-   *   hud: draw the distance and timer at the top left (default true),
-   *   sky: [top, bottom] CSS colours of the sky gradient (default light blue)}
+   *   cam: camera x in px, d: the game's score in metres, t: game seconds, s: status,
+   *   started: bool, end: {d, t} at the game's end or null, mask: keys held (0-15)}
+   * @param {object} opts  {panel: draw the game-over panel when ended (default true;
+   *   without it the end is stamped as in the videos), intro: draw "click to start"
+   *   before the start (default true), hint: show how to restart on the panel
+   *   (default true), hud: draw the keys, score and clock (default true)}
    */
   function drawScene(ctx, world, st, opts = {}) {
     const W = ctx.canvas.width, H = ctx.canvas.height;
-    const cam = st.cam;
+    const look = world.look;
+    const v = viewFor(world, st, W, H);
     ctx.save();
-    background(ctx, world, cam, W, H, opts.sky);
-    track(ctx, world, cam, W, H);
-    hurdle(ctx, world, cam, st.h);
-    runner(ctx, world, cam, st.b);
-    if (opts.hud !== false) hud(ctx, st);
+    background(ctx, world, v, W, H);
+    track(ctx, world, v, W, H);
+    if (st.h) paint(ctx, world, v, look.hurdle, st.h);
+    paint(ctx, world, v, look.runner, st.b);
     const ended = st.s === "fallen" || st.s === "finished";
-    if (ended && opts.panel !== false) panel(ctx, st, W, H, opts.hint !== false);
-    if (!st.started && opts.intro !== false) intro(ctx, W, H);
+    if (opts.hud !== false) {
+      keyCaps(ctx, look, st.mask || 0, v.scale);
+      text(ctx, look, "score", `${st.d.toFixed(look.score_decimals)} metres`, v.scale);
+      text(ctx, look, "clock", `${st.t.toFixed(look.clock_decimals)} s`, v.scale);
+      strip(ctx, look, [[st.d, true, st.s === "finished"]], v.scale);
+    }
+    const showPanel = ended && opts.panel !== false;
+    if (ended && !showPanel) {
+      const end = st.end || { d: st.d, t: st.t };
+      stamps(ctx, look, [[stampText(look, st.s, end.t, end.d), st.s]], W);
+    }
+    if (showPanel) panel(ctx, st, W, H, opts.hint !== false);
+    if (!st.started && opts.intro !== false) intro(ctx, world, W, H);
     ctx.restore();
   }
 

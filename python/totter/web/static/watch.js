@@ -42,13 +42,14 @@
       s: end ? o.status : "running",
       started: true,
       end: end ? { d: o.distance, t: o.game_seconds } : null,
+      mask: i > 0 ? replay.masks[i - 1] : 0,
     };
   }
 
   function show(i) {
     if (!replay) return;
     index = Math.max(0, Math.min(last(), i));
-    TotterDraw.drawScene(ctx, world, stateAt(index), { intro: false, hint: false });
+    TotterDraw.drawScene(ctx, world, stateAt(index), { intro: false, panel: false });
     $("scrub").value = String(index);
     text($("pos"), `${index} / ${last()}`);
     const mask = index > 0 ? replay.masks[index - 1] : 0;
