@@ -219,17 +219,23 @@ def _text(d: object, key: str, text: str, scale: float, anchor: str = "ms") -> N
     )  # type: ignore[attr-defined]
 
 
+def _stamp_size(lines: Sequence[tuple[str, str]]) -> float:
+    """One stamp is large; a race's (two, each named) are smaller."""
+    st = look.LAYOUT["stamp"]
+    return st["size"] if len(lines) <= 1 else st["race_size"]
+
+
 def stamp_boxes(
     lines: Sequence[tuple[str, str]], width: int
 ) -> list[tuple[float, float, float, float]]:
     """Where the stamps go: one box per line, stacked from ``look.LAYOUT["stamp"]["y"]``."""
-    st, scale = look.LAYOUT["stamp"], width / 640.0
-    font = _font(max(6, round(st["size"] * scale)))
+    st, scale, size = look.LAYOUT["stamp"], width / 640.0, _stamp_size(lines)
+    font = _font(max(6, round(size * scale)))
     boxes = []
     y = st["y"] * scale
     for text, _ in lines:
         w = font.getlength(text)  # type: ignore[attr-defined]
-        h = st["size"] * scale + 2 * st["pad"] * scale
+        h = size * scale + 2 * st["pad"] * scale
         x0 = (width - w) / 2 - st["pad"] * scale
         boxes.append((x0, y, x0 + w + 2 * st["pad"] * scale, y + h))
         y += h + st["gap"] * scale
@@ -237,8 +243,8 @@ def stamp_boxes(
 
 
 def _stamps(d: object, lines: Sequence[tuple[str, str]], width: int) -> None:
-    st, scale = look.LAYOUT["stamp"], width / 640.0
-    font = _font(max(6, round(st["size"] * scale)))
+    scale = width / 640.0
+    font = _font(max(6, round(_stamp_size(lines) * scale)))
     for (text, kind), box in zip(lines, stamp_boxes(lines, width), strict=True):
         fill = _c("stamp_fell" if kind == "fallen" else "stamp")
         d.rounded_rectangle(
@@ -529,7 +535,7 @@ def _draw_card(frame: object, lines: Sequence[str]) -> object:
     line_h = 20 * scale
     box_w = max([font.getlength(t) for t in lines] + [40.0]) + 24 * scale  # type: ignore[attr-defined]
     box_h = line_h * len(lines) + 16 * scale
-    x0, y0 = (w - box_w) / 2, 0.62 * h - box_h / 2
+    x0, y0 = (w - box_w) / 2, 0.7 * h - box_h / 2
     d.rectangle([x0, y0, x0 + box_w, y0 + box_h], fill=(30, 30, 40), outline=(255, 255, 255))
     for i, text in enumerate(lines):
         d.text(

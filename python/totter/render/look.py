@@ -82,7 +82,7 @@ LAYOUT: dict[str, Any] = {
     "clock": {"x": 480.0, "y": 56.0, "size": 16},
     "race": {"x": 480.0, "y": 78.0, "size": 14},
     "keys": {"x": 12.0, "y": 10.0, "size": 28.0, "gap": 5.0, "text_size": 17},
-    "stamp": {"y": 128.0, "size": 28, "pad": 9.0, "gap": 8.0},
+    "stamp": {"y": 128.0, "size": 28, "pad": 9.0, "gap": 8.0, "race_size": 18},
     "caption": {"x": 12.0, "y": 84.0, "size": 11},
     "strip": {"left": 14.0, "right": 137.0, "y": 60.0, "radius": 3.5},
     "marks": {"minor": 6.0, "major": 22.0, "label_size": 13, "label_y": 40.0},
