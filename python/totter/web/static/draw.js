@@ -30,11 +30,11 @@ const TotterDraw = (() => {
     };
   }
 
-  function background(ctx, world, v, W, H) {
+  function background(ctx, world, v, W, H, colours) {
     const c = world.look.colours;
     const sky = ctx.createLinearGradient(0, 0, 0, H);
-    sky.addColorStop(0, c.sky_top);
-    sky.addColorStop(1, c.sky_bottom);
+    sky.addColorStop(0, colours ? colours[0] : c.sky_top);
+    sky.addColorStop(1, colours ? colours[1] : c.sky_bottom);
     ctx.fillStyle = sky;
     ctx.fillRect(0, 0, W, H);
     // Stands, scrolling at half the track's speed.
@@ -286,14 +286,15 @@ const TotterDraw = (() => {
    * @param {object} opts  {panel: draw the game-over panel when ended (default true;
    *   without it the end is stamped as in the videos), intro: draw "click to start"
    *   before the start (default true), hint: show how to restart on the panel
-   *   (default true), hud: draw the keys, score and clock (default true)}
+   *   (default true), hud: draw the keys, score, clock and end stamp (default true),
+   *   sky: [top, bottom] CSS colours of the sky instead of the look's}
    */
   function drawScene(ctx, world, st, opts = {}) {
     const W = ctx.canvas.width, H = ctx.canvas.height;
     const look = world.look;
     const v = viewFor(world, st, W, H);
     ctx.save();
-    background(ctx, world, v, W, H);
+    background(ctx, world, v, W, H, opts.sky);
     track(ctx, world, v, W, H);
     if (st.h) paint(ctx, world, v, look.hurdle, st.h);
     paint(ctx, world, v, look.runner, st.b);
@@ -305,7 +306,7 @@ const TotterDraw = (() => {
       strip(ctx, look, [[st.d, true, st.s === "finished"]], v.scale);
     }
     const showPanel = ended && opts.panel !== false;
-    if (ended && !showPanel) {
+    if (ended && !showPanel && opts.hud !== false) {
       const end = st.end || { d: st.d, t: st.t };
       stamps(ctx, look, [[stampText(look, st.s, end.t, end.d), st.s]], W);
     }
