@@ -76,3 +76,32 @@ def test_the_last_frame_of_a_finishing_run_shows_the_stamp(
     assert _share(before, gold, box) < 0.05
     # The frame one update before the finish has no stamp either.
     assert _share(draw_film(film, film.updates - 1), gold, box) < 0.05
+
+
+def test_an_mp4_repeats_frames_to_keep_game_time(films, tmp_path, monkeypatch):
+    # imageio-ffmpeg is optional: a stand-in counts the frames the writer is sent.
+    import sys
+    import types
+    from pathlib import Path
+
+    from totter.render import save_mp4
+
+    seen: dict = {"frames": 0}
+
+    def write_frames(path, size, fps, **kwargs):
+        seen.update(fps=fps, size=size)
+        Path(path).write_bytes(b"")
+        while True:
+            data = yield
+            if data is not None:
+                seen["frames"] += 1
+
+    monkeypatch.setitem(
+        sys.modules, "imageio_ffmpeg", types.SimpleNamespace(write_frames=write_frames)
+    )
+    film = films["finishing-run"]
+    clip = render_run(film, stride=2, width=64, height=40)
+    save_mp4(clip, tmp_path / "run.mp4")
+    assert seen["fps"] == UPDATES_PER_SECOND / 2 and seen["size"] == (64, 40)
+    # 15 frames a second for the run's 52.90 game seconds and the 2 s hold.
+    assert seen["frames"] == round((film.updates / UPDATES_PER_SECOND + END_HOLD_SECONDS) * 15)

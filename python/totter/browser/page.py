@@ -66,6 +66,8 @@ class PageProfile:
     @classmethod
     def totter(cls, base_url: str) -> PageProfile:
         """The ``totter serve`` play page at ``base_url`` (e.g. http://127.0.0.1:8000)."""
+        from totter.render.look import hud_text_box
+
         return cls(
             url=base_url.rstrip("/") + "/play",
             canvas="#game",
@@ -73,7 +75,7 @@ class PageProfile:
             game_over=ColourSignature(),
             # Inside the panel's white frame (static/draw.js: 60..580 x 70..330 px).
             result_box=(75 / 640, 85 / 400, 565 / 640, 290 / 400),
-            hud_box=(0.0, 0.0, 190 / 640, 70 / 400),
+            hud_box=hud_text_box(),  # the score and clock (static/draw.js, from the look)
             ready="document.body.dataset.drawn !== undefined && "
             "document.body.dataset.session !== undefined",
         )

@@ -113,14 +113,24 @@ DRAW_ORDER: tuple[str, ...] = (
 _CAP_POINTS = 7
 
 
+#: The HUD's and the stamps' texts: "{}" is the number, with the decimals above (the
+#: browser interface reads the score and the "time" label back by OCR).
+TEXTS: dict[str, str] = {
+    "score": "{} metres",
+    "clock": "time {} s",
+    "finished": "FINISHED {} s",
+    "fallen": "FELL {} m",
+}
+
+
 def score_text(score: float) -> str:
     """The HUD's distance: the game's score, in metres."""
-    return f"{score:.{SCORE_DECIMALS}f} metres"
+    return TEXTS["score"].replace("{}", f"{score:.{SCORE_DECIMALS}f}")
 
 
 def clock_text(seconds: float) -> str:
     """The HUD's clock, in game seconds."""
-    return f"{seconds:.{CLOCK_DECIMALS}f} s"
+    return TEXTS["clock"].replace("{}", f"{seconds:.{CLOCK_DECIMALS}f}")
 
 
 def stamp_text(status: str, seconds: float, distance: float, label: str | None = None) -> str:
@@ -133,12 +143,23 @@ def stamp_text(status: str, seconds: float, distance: float, label: str | None =
         label: A name to put first (in a race).
     """
     if status == "finished":
-        text = f"FINISHED {seconds:.{CLOCK_DECIMALS}f} s"
+        text = TEXTS["finished"].replace("{}", f"{seconds:.{CLOCK_DECIMALS}f}")
     elif status == "fallen":
-        text = f"FELL {distance:.{SCORE_DECIMALS}f} m"
+        text = TEXTS["fallen"].replace("{}", f"{distance:.{SCORE_DECIMALS}f}")
     else:
         return ""
     return f"{label} {text}" if label else text
+
+
+def hud_text_box() -> tuple[float, float, float, float]:
+    """Where the HUD's score and clock are, as fractions of the screen (x0, y0, x1, y1).
+
+    The browser interface reads the play page's running distance and timer there (OCR).
+    """
+    score, clock = LAYOUT["score"], LAYOUT["clock"]
+    half = 4.0 * score["size"]  # room for "100.0 metres" either side of the centre
+    bottom = clock["y"] + 0.5 * clock["size"]
+    return ((score["x"] - half) / 640, 0.0, (score["x"] + half) / 640, bottom / 400)
 
 
 def shade(colour: str, factor: float) -> str:
@@ -431,5 +452,6 @@ def describe() -> dict[str, Any]:
         "ghost_opacity": GHOST_OPACITY,
         "score_decimals": SCORE_DECIMALS,
         "clock_decimals": CLOCK_DECIMALS,
+        "texts": dict(TEXTS),
         "keys": [{"key": k, "bit": b} for k, b in HUD_KEYS],
     }

@@ -230,9 +230,14 @@ const TotterDraw = (() => {
     }
   }
 
+  // The look's texts: "{}" is the number (totter.render.look.TEXTS).
+  function say(look, key, value, decimals) {
+    return look.texts[key].replace("{}", value.toFixed(decimals));
+  }
+
   function stampText(look, status, seconds, metres) {
-    if (status === "finished") return `FINISHED ${seconds.toFixed(look.clock_decimals)} s`;
-    if (status === "fallen") return `FELL ${metres.toFixed(look.score_decimals)} m`;
+    if (status === "finished") return say(look, "finished", seconds, look.clock_decimals);
+    if (status === "fallen") return say(look, "fallen", metres, look.score_decimals);
     return "";
   }
 
@@ -301,8 +306,8 @@ const TotterDraw = (() => {
     const ended = st.s === "fallen" || st.s === "finished";
     if (opts.hud !== false) {
       keyCaps(ctx, look, st.mask || 0, v.scale);
-      text(ctx, look, "score", `${st.d.toFixed(look.score_decimals)} metres`, v.scale);
-      text(ctx, look, "clock", `${st.t.toFixed(look.clock_decimals)} s`, v.scale);
+      text(ctx, look, "score", say(look, "score", st.d, look.score_decimals), v.scale);
+      text(ctx, look, "clock", say(look, "clock", st.t, look.clock_decimals), v.scale);
       strip(ctx, look, [[st.d, true, st.s === "finished"]], v.scale);
     }
     const showPanel = ended && opts.panel !== false;
