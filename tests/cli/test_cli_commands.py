@@ -113,6 +113,12 @@ def test_replay_matches_evolve_and_renders_a_gif(gait, tmp_path):
     with Image.open(gif) as img:
         assert img.n_frames == len(frame_indices(out["updates"], 10))
         assert img.size == (160, 100)
+        delays = []
+        for i in range(img.n_frames):
+            img.seek(i)
+            delays.append(img.info["duration"])
+    # At game speed (30 updates a second at any stride), then the last frame held.
+    assert abs(sum(delays[:-1]) - out["updates"] * 1000 / 30) <= 10
 
 
 def test_replay_races_a_ghost_and_ends_on_a_card(tmp_path):

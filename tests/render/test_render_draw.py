@@ -128,3 +128,15 @@ def test_a_ghost_is_drawn_faded_behind_the_runner():
     changed = np.any(raced != alone, axis=2)
     assert changed.sum() > 500
     assert not (raced[changed] == SKIN).all(axis=1).any()
+
+
+@pytest.mark.parametrize("mask", [0b1000, 0b0110, 0b0001, 0])
+def test_the_hud_lights_the_keys_held(mask):
+    img = np.asarray(draw_frame(Game().bodies, mask=mask)).astype(int)
+    k = look.LAYOUT["keys"]
+    on, off = (np.array(look.rgb(look.COLOURS[c])) for c in ("key_on", "key_off"))
+    for i, (_, bit) in enumerate(look.HUD_KEYS):
+        x = round(k["x"] + i * (k["size"] + k["gap"]) + 4)
+        y = round(k["y"] + 4)
+        corner = img[y : y + 4, x : x + 4]  # inside the cap, clear of its letter
+        assert np.all(corner == (on if mask & bit else off)), (mask, bit)

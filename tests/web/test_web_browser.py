@@ -13,6 +13,7 @@ from PIL import Image
 
 from totter.game import Game, rollout
 from totter.render import draw_film, look, play_film
+from totter.render.draw import stamp_boxes
 from totter.web.replay import load_gait_file
 
 pytestmark = pytest.mark.browser
@@ -228,6 +229,12 @@ def test_watch_draws_what_the_pictures_draw(page, server):
         web = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
         ours = np.asarray(draw_film(film, k).convert("RGB")).astype(int)
         assert web.shape == ours.shape
-        close = np.all(np.abs(web - ours) <= 24, axis=2).mean()
+        if k == film.updates:  # the finish is stamped where the pictures stamp it
+            ((x0, y0, x1, y1),) = stamp_boxes([("FINISHED 52.90 s", "finished")], 640)
+            inside = web[round(y0) + 3 : round(y1) - 3, round(x0) + 3 : round(x1) - 3]
+            assert share(inside, np.array(look.rgb(look.COLOURS["stamp"]))) > 0.4
+        # Compared in 8 x 8 blocks: the canvas smooths edges, Pillow does not.
+        web, ours = (a.reshape(50, 8, 80, 8, 3).mean(axis=(1, 3)) for a in (web, ours))
+        close = np.all(np.abs(web - ours) <= 20, axis=2).mean()
         assert close > 0.95, (k, close)
     assert page.js_errors == []

@@ -109,6 +109,23 @@ def _background(img: object, view: View, width: int, height: int) -> None:
         y = top + (10 if (i + first) % 2 else 0)
         d.rectangle([x * s, y * s, (x + 116) * s, (y + 120) * s], fill=_c("stands"))
         d.rectangle([x * s, y * s, (x + 116) * s, (y + 6) * s], fill=_c("stands_top"))
+        _crowd(d, x, y, first + i, s)
+
+
+def _crowd(d: object, x: float, y: float, block: int, s: float) -> None:
+    """Heads and shoulders in rows in one stand, coloured in turn by place."""
+    c = look.CROWD_LAYOUT
+    skin = _c("stands_top")
+    for row in range(int(c["rows"])):
+        for col in range(int(c["columns"])):
+            cx = x + c["x0"] + col * c["dx"] + (c["dx"] / 2 if row % 2 else 0)
+            cy = y + c["y0"] + row * c["dy"]
+            shirt = look.rgb(look.CROWD[(col * 7 + row * 3 + block * 5) % len(look.CROWD)])
+            r = c["head"]
+            d.rectangle(
+                [(cx - 1.6 * r) * s, (cy + r) * s, (cx + 1.6 * r) * s, (cy + 3 * r) * s], fill=shirt
+            )  # type: ignore[attr-defined]
+            d.ellipse([(cx - r) * s, (cy - r) * s, (cx + r) * s, (cy + r) * s], fill=skin)  # type: ignore[attr-defined]
 
 
 def _track(d: object, view: View, width: int, height: int) -> None:

@@ -51,6 +51,18 @@ COLOURS: dict[str, str] = {
     "stamp_text": "#1e1e1e",
     "strip": "#2a1e1e",
 }
+#: The crowd in the stands: shirt colours, taken in turn (CSS hex).
+CROWD: tuple[str, ...] = ("#b17376", "#6d90b9", "#c9b77e", "#cfd4d9", "#8a7fa9", "#74a587")
+#: The crowd's layout in a stand (pixels of the 640 x 400 screen): heads in rows.
+CROWD_LAYOUT: dict[str, float] = {
+    "rows": 5,
+    "columns": 6,
+    "dx": 19.0,
+    "dy": 20.0,
+    "x0": 11.0,
+    "y0": 20.0,
+    "head": 4.0,
+}
 #: The kit (CSS hex): near-side colours; the far side is these darkened by FAR_SHADE.
 KIT: dict[str, str] = {
     "skin": "#d49a6a",
@@ -453,5 +465,7 @@ def describe() -> dict[str, Any]:
         "score_decimals": SCORE_DECIMALS,
         "clock_decimals": CLOCK_DECIMALS,
         "texts": dict(TEXTS),
+        "crowd": list(CROWD),
+        "crowd_layout": dict(CROWD_LAYOUT),
         "keys": [{"key": k, "bit": b} for k, b in HUD_KEYS],
     }

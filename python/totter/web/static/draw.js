@@ -49,6 +49,27 @@ const TotterDraw = (() => {
       ctx.fillRect(x * s, y * s, 116 * s, 120 * s);
       ctx.fillStyle = c.stands_top;
       ctx.fillRect(x * s, y * s, 116 * s, 6 * s);
+      crowd(ctx, world.look, x, y, first + i, s);
+    }
+  }
+
+  // Heads and shoulders in rows in one stand, coloured in turn by place
+  // (totter.render.draw._crowd).
+  function crowd(ctx, look, x, y, block, s) {
+    const c = look.crowd_layout;
+    const n = look.crowd.length;
+    const r = c.head;
+    for (let row = 0; row < c.rows; row++) {
+      for (let col = 0; col < c.columns; col++) {
+        const cx = x + c.x0 + col * c.dx + (row % 2 ? c.dx / 2 : 0);
+        const cy = y + c.y0 + row * c.dy;
+        ctx.fillStyle = look.crowd[(((col * 7 + row * 3 + block * 5) % n) + n) % n];
+        ctx.fillRect((cx - 1.6 * r) * s, (cy + r) * s, 3.2 * r * s, 2 * r * s);
+        ctx.fillStyle = look.colours.stands_top;
+        ctx.beginPath();
+        ctx.arc(cx * s, cy * s, r * s, 0, 2 * Math.PI);
+        ctx.fill();
+      }
     }
   }
 
