@@ -115,7 +115,7 @@ def _background(img: object, view: View, width: int, height: int) -> None:
 def _crowd(d: object, x: float, y: float, block: int, s: float) -> None:
     """Heads and shoulders in rows in one stand, coloured in turn by place."""
     c = look.CROWD_LAYOUT
-    skin = _c("stands_top")
+    head = _c("stands_top")  # heads in silhouette
     for row in range(int(c["rows"])):
         for col in range(int(c["columns"])):
             cx = x + c["x0"] + col * c["dx"] + (c["dx"] / 2 if row % 2 else 0)
@@ -125,7 +125,7 @@ def _crowd(d: object, x: float, y: float, block: int, s: float) -> None:
             d.rectangle(
                 [(cx - 1.6 * r) * s, (cy + r) * s, (cx + 1.6 * r) * s, (cy + 3 * r) * s], fill=shirt
             )  # type: ignore[attr-defined]
-            d.ellipse([(cx - r) * s, (cy - r) * s, (cx + r) * s, (cy + r) * s], fill=skin)  # type: ignore[attr-defined]
+            d.ellipse([(cx - r) * s, (cy - r) * s, (cx + r) * s, (cy + r) * s], fill=head)  # type: ignore[attr-defined]
 
 
 def _track(d: object, view: View, width: int, height: int) -> None:
