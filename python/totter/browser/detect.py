@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
+from PIL import Image, ImageFilter
 
 #: The game-over panel colour of the ``totter serve`` play page (static/draw.js).
 TOTTER_PANEL_RGB: tuple[int, int, int] = (28, 52, 104)
@@ -125,14 +125,18 @@ def _open(image: Image.Image | str | Path) -> Image.Image:
 
 
 #: The band of the canvas (fractions of its height) where the scene's sideways moves are
-#: measured: the bottom of the track and the ground under it, below any panel and mostly
-#: below the runner's feet, with
-#: texture that moves with the camera.
-TRACK_BAND: tuple[float, float] = (0.9, 1.0)
+#: measured: the textured ground at the very bottom, below the track's lines (which are
+#: the same all along) and below the runner's feet, moving with the camera.
+TRACK_BAND: tuple[float, float] = (0.96, 1.0)
+#: A wider band: the track's lower part and the ground, where the runner's feet may be.
+LOWER_BAND: tuple[float, float] = (0.9, 1.0)
+#: The bands a move is measured in (each sees what the other may miss).
+MOVE_BANDS: tuple[tuple[float, float], ...] = (TRACK_BAND, LOWER_BAND)
 
 
 def _band(image: Image.Image, band: tuple[float, float]) -> np.ndarray:
-    grey = np.asarray(image.convert("L"), dtype=np.float64)
+    # A slight blur: the page draws the ground's fine texture at fractions of a pixel.
+    grey = np.asarray(image.convert("L").filter(ImageFilter.GaussianBlur(1)), dtype=np.float64)
     h = grey.shape[0]
     return grey[round(band[0] * h) : max(round(band[0] * h) + 1, round(band[1] * h))]
 
@@ -182,3 +186,17 @@ def scene_shift(
         if r > best[1]:
             best = (s, r)
     return best
+
+
+def moved_as_expected(
+    before: Image.Image, after: Image.Image, expected: float, slack: float, correlation: float
+) -> bool:
+    """Whether the scene moved ``expected`` pixels (within ``slack``) in a band.
+
+    Any of the :data:`MOVE_BANDS` will do, with at least ``correlation``.
+    """
+    for band in MOVE_BANDS:
+        moved, r = scene_shift(before, after, round(abs(expected)) + 8, band=band)
+        if r >= correlation and abs(moved - expected) <= slack:
+            return True
+    return False

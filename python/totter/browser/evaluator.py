@@ -28,6 +28,9 @@ class BrowserFailedError(TotterError, RuntimeError):
     """The browser or the page failed run after run (a trial stops; what is stored stays)."""
 
 
+#: Most pages played at once.
+MAX_PAGES = 16
+
 #: Page layouts the evaluator knows by name.
 PAGES = ("totter", "qwop")
 
@@ -72,6 +75,7 @@ class BrowserEvaluator(Closing, Variants):
         headless: bool = True,
         executable_path: str | None = None,
         exact: bool = False,
+        pages: int = 1,
     ) -> None:
         from totter.evaluation.base import check_settings
         from totter.fitness import get_fitness
@@ -93,6 +97,10 @@ class BrowserEvaluator(Closing, Variants):
                 "exact play needs a page that runs the game in its own loop: page='qwop' "
                 "with the url of the real page or of our /qwop-layout"
             )
+        if isinstance(pages, bool) or not isinstance(pages, int) or not 1 <= pages <= MAX_PAGES:
+            raise ValueError(f"pages must be an integer in 1..{MAX_PAGES}, got {pages!r}")
+        self.pages = pages
+        self._pool: Any = None
         self.headless = headless
         self.executable_path = executable_path
         self.exact = bool(exact)
@@ -114,6 +122,19 @@ class BrowserEvaluator(Closing, Variants):
             return self._parent._ensure_player()
         if self._player is not None:
             return self._player
+        player = self._new_player()
+        try:
+            player.open()
+        except Exception:
+            if self._server is not None:  # do not leave a server behind
+                self._server.stop()
+                self._server = None
+            raise
+        self._player = player
+        return player
+
+    def _new_player(self) -> BrowserPlayer:
+        """A player (not opened) for this evaluator's page."""
         profile = self._profile
         if profile is None and self.page == "qwop":
             profile = PageProfile.qwop(str(self.url))
@@ -131,18 +152,18 @@ class BrowserEvaluator(Closing, Variants):
                 profile = PageProfile.totter_at(self.url)
         elif self.url is not None:
             profile = profile.with_url(self.url)
-        player = BrowserPlayer(
+        return BrowserPlayer(
             profile, headless=self.headless, executable_path=self.executable_path, exact=self.exact
         )
-        try:
-            player.open()
-        except Exception:
-            if self._server is not None:  # do not leave a server behind
-                self._server.stop()
-                self._server = None
-            raise
-        self._player = player
-        return player
+
+    def _ensure_pool(self) -> Any:
+        root = self._root()
+        if root._pool is None:
+            from totter.browser.pages import PagePool
+
+            root._new_player()  # starts the server, where one is needed, in this thread
+            root._pool = PagePool(root._new_player, root.pages)
+        return root._pool
 
     def close(self) -> None:
         """Close the browser and any server this evaluator started."""
@@ -151,6 +172,9 @@ class BrowserEvaluator(Closing, Variants):
         if self._player is not None:
             self._player.close()
             self._player = None
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
         if self._server is not None:
             self._server.stop()
             self._server = None
@@ -163,6 +187,7 @@ class BrowserEvaluator(Closing, Variants):
             "headless": self.headless,
             "executable_path": self.executable_path,
             "exact": self.exact,
+            "pages": self.pages,
         }
 
     def variant(
@@ -180,29 +205,57 @@ class BrowserEvaluator(Closing, Variants):
     # ------------------------------------------------------------ evaluation
 
     def evaluate(self, genomes: Sequence[Any]) -> list[Any]:
-        """Play every genome, one after another; results are in the same order."""
+        """Play every genome (on :attr:`pages` pages at once); results in the same order.
+
+        :attr:`on_evaluation` is called with each evaluation in genome order as soon as
+        it and all before it are played.
+        """
         from totter.evaluation import Evaluation
 
-        out = []
+        schedules: list[Any] = []
         for i, genome in enumerate(genomes):
             try:
-                schedule = self.representation.decode(genome)
+                schedules.append(self.representation.decode(genome))
             except (ValueError, TypeError, KeyError, IndexError) as exc:
                 log.warning("genome %d does not decode: %s", i, exc)
-                ev = Evaluation.failure(f"decode: {exc}")
-            else:
-                ev = self._play(Evaluation, i, schedule)
-            out.append(ev)
-            if self.on_evaluation is not None:
-                self.on_evaluation(ev)
+                schedules.append(Evaluation.failure(f"decode: {exc}"))
+        if self._root().pages == 1:
+            out = []
+            for i, item in enumerate(schedules):
+                ev = item if isinstance(item, Evaluation) else self._play(Evaluation, i, item)
+                out.append(ev)
+                self._counted(ev)
+        else:
+            jobs = [self._job(Evaluation, i, item) for i, item in enumerate(schedules)]
+            out = self._ensure_pool().run(jobs, lambda _, ev: self._counted(ev))
         self.count += len(genomes)
         return out
 
-    def _play(self, evaluation: Any, i: int, schedule: Any) -> Any:
+    def _job(self, evaluation: Any, i: int, item: Any) -> Callable[[Any], Any]:
+        if isinstance(item, evaluation):
+            return lambda seat: item
+        return lambda seat: self._play(evaluation, i, item, seat)
+
+    def _counted(self, ev: Any) -> None:
+        """One more evaluation played: the failure rule, then the caller's callback."""
+        root = self._root()
+        if ev.status == "error" and not ev.error.startswith("decode"):
+            root._failures += 1
+            if root._failures >= MAX_FAILURES_IN_A_ROW:
+                raise BrowserFailedError(
+                    f"{root._failures} genomes in a row could not be played or read "
+                    f"({ev.error}); stopping rather than storing more errors"
+                )
+        elif ev.status != "error":
+            root._failures = 0
+        if self.on_evaluation is not None:
+            self.on_evaluation(ev)
+
+    def _play(self, evaluation: Any, i: int, schedule: Any, seat: Any = None) -> Any:
         """Play one schedule; a failed run is retried once on a fresh browser."""
         for attempt in (1, 2):
             try:
-                player = self._ensure_player()
+                player = seat.player() if seat is not None else self._ensure_player()
                 run = player.play(schedule, self.max_updates)
             except Exception as exc:  # failure is data: no browser, no page, no server
                 log.warning("genome %d could not be played: %s", i, exc)
@@ -211,17 +264,12 @@ class BrowserEvaluator(Closing, Variants):
                 self.runs.append(run)
                 ev = self._score(evaluation, run)
                 if run.status != "error":
-                    self._root()._failures = 0
                     return ev
             if attempt == 1:
-                self._restart()
-        root = self._root()
-        root._failures += 1
-        if root._failures >= MAX_FAILURES_IN_A_ROW:
-            raise BrowserFailedError(
-                f"{root._failures} genomes in a row could not be played or read "
-                f"({ev.error}); stopping rather than storing more errors"
-            )
+                if seat is not None:
+                    seat.restart()
+                else:
+                    self._restart()
         return ev
 
     def _root(self) -> BrowserEvaluator:
@@ -264,9 +312,8 @@ def from_settings(settings: Any, threads: int | None = 1) -> BrowserEvaluator:
     Args:
         settings: ``representation``, ``fitness``, ``max_updates``, ``url``, ``page``
             and ``exact``, as a :class:`~totter.experiments.config.TrialConfig` has them.
-        threads: Ignored: a browser plays one run at a time.
+        threads: Pages played at once (each its own browser, in a thread of its own).
     """
-    del threads
     return BrowserEvaluator(
         settings.representation,
         fitness=settings.fitness,
@@ -274,4 +321,5 @@ def from_settings(settings: Any, threads: int | None = 1) -> BrowserEvaluator:
         url=settings.url,
         page=settings.page,
         exact=settings.exact,
+        pages=threads or 1,
     )

@@ -44,7 +44,7 @@ import numpy as np
 from PIL import Image
 
 from totter.browser.clock import LoopMismatchError, LoopWindow, next_frame_ms
-from totter.browser.detect import scene_shift
+from totter.browser.detect import moved_as_expected
 from totter.browser.exact_checks import (
     ExactPlayError,
     LostStepError,
@@ -369,12 +369,12 @@ def start(
         if play.now_ms < t_frame:
             continue
         after = play.canvas(0.5)
-        if before is not None:
-            moved, correlation = scene_shift(before, after, round(abs(expected)) + 8)
-            if correlation >= START_CORRELATION and abs(moved - expected) <= START_SLACK_PX / 2:
-                play.loops = LoopWindow.after_update_frame(t_frame)
-                play.updates = JUMP_UPDATE
-                return after
+        if before is not None and moved_as_expected(
+            before, after, expected, START_SLACK_PX / 2, START_CORRELATION
+        ):
+            play.loops = LoopWindow.after_update_frame(t_frame)
+            play.updates = JUMP_UPDATE
+            return after
         before = after
 
 

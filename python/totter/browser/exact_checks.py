@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 from PIL import Image
 
-from totter.browser.detect import scene_shift
+from totter.browser.detect import MOVE_BANDS, scene_shift
 from totter.browser.ocr import ReadResult, prepare_scaled_read
 from totter.browser.page import read_hud, read_panel, read_panel_words
 from totter.errors import TotterError
@@ -93,21 +93,34 @@ def check_track_move(
     if abs(expected) < 1.0:
         return  # too small a move to tell from none
     play.checks += 1
-    anywhere, best = scene_shift(before, after, round(abs(expected)) + 8)
-    near, correlation = scene_shift(before, after, 6, around=round(expected))
-    flat = min(scene_shift(before, after, 1, around=s)[1] for s in (-40, 40))
-    if best < TRACK_CORRELATION or flat > best - TRACK_CORRELATION_GAP:
-        # Too little to see: the camera moved up, or a track with no marks along it.
-        play.inconclusive += 1
+    verdicts = [_band_move(before, after, expected, band) for band in MOVE_BANDS]
+    if any(v is None for v in verdicts):
+        return  # seen to move as the engine's camera did
+    seen = [v for v in verdicts if v is not _UNSEEN]
+    if len(seen) < len(verdicts):
+        play.inconclusive += 1  # a band with too little to see: not a verdict
         return
+    moved = seen[0]
+    raise LostStepError(
+        k + 1,
+        f"the track moved {-2 * moved:+.0f} px with the camera, the engine's camera "
+        f"{-2 * expected:+.0f} px",
+    )
+
+
+_UNSEEN = object()
+
+
+def _band_move(before: Image.Image, after: Image.Image, expected: float, band: Any) -> Any:
+    """In one band: None if the track moved as expected, else the move seen, or _UNSEEN."""
+    anywhere, best = scene_shift(before, after, round(abs(expected)) + 8, band=band)
+    near, correlation = scene_shift(before, after, 6, around=round(expected), band=band)
+    flat = min(scene_shift(before, after, 1, around=s, band=band)[1] for s in (-40, 40))
+    if best < TRACK_CORRELATION or flat > best - TRACK_CORRELATION_GAP:
+        return _UNSEEN  # too little to see: the camera moved up, or no marks along it
     # A repeating track matches at other shifts as well as near the engine's.
     moved = anywhere if correlation < best - TRACK_CORRELATION_GAP else near
-    if abs(moved - expected) > TRACK_SLACK:
-        raise LostStepError(
-            k + 1,
-            f"the track moved {-2 * moved:+.0f} px with the camera, the engine's camera "
-            f"{-2 * expected:+.0f} px",
-        )
+    return None if abs(moved - expected) <= TRACK_SLACK else moved
 
 
 def is_game_over_panel(profile: Any, image: Image.Image) -> tuple[bool, str]:

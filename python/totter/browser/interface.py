@@ -31,7 +31,9 @@ from totter.browser.page import (
     read_panel,
     screenshot,
 )
+from totter.browser.watchdog import Watchdog, kill_marked, marker_switch, new_marker
 from totter.closing import Closing
+from totter.errors import MissingDependencyError
 from totter.gaits.base import MIN_PRESS_GAP_MS, KeySchedule
 from totter.game import DEFAULT_MAX_UPDATES, UPDATES_PER_SECOND
 
@@ -47,10 +49,18 @@ CHROMIUM_ARGS: tuple[str, ...] = (
     "--disable-component-update",
     "--disable-sync",
 )
+#: Milliseconds Chromium may take to start.
+LAUNCH_TIMEOUT_MS = 60_000
+#: Seconds closing a browser may take before it is killed.
+CLOSE_TIMEOUT_S = 20.0
 #: The paper's sampling period for the game-over screen, in seconds.
 SAMPLE_INTERVAL = 0.25
 #: The paper's shortest gap between key presses, in seconds.
 MIN_KEY_GAP = MIN_PRESS_GAP_MS / 1000
+
+
+class BrowserStartError(MissingDependencyError, RuntimeError):
+    """Chromium could not be started; the text says why and what to do."""
 
 
 def chromium_path() -> str:
@@ -167,6 +177,7 @@ class BrowserPlayer(Closing):
         self._page: Any = None
         self._cdp: Any = None
         self._max_updates = DEFAULT_MAX_UPDATES
+        self._watchdog = Watchdog(new_marker())
 
     # ------------------------------------------------------------ lifecycle
 
@@ -181,37 +192,50 @@ class BrowserPlayer(Closing):
                 "the browser interface needs Playwright: pip install 'totter[web]'"
             ) from exc
         if not Path(self.executable_path).exists():
-            raise RuntimeError(
+            raise BrowserStartError(
                 f"no Chromium at {self.executable_path} (apt-get install chromium, or set "
                 "TOTTER_CHROMIUM); Playwright's own browser download is not used"
+            )
+        if not self.headless and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        ):
+            raise BrowserStartError(
+                "a browser window (--headed) needs a display, and DISPLAY is not set: play "
+                "headless, or run under xvfb-run"
             )
         self._pw = sync_playwright().start()
         try:
             self._browser = self._pw.chromium.launch(
                 executable_path=self.executable_path,
                 headless=self.headless,
-                args=list(CHROMIUM_ARGS),
+                args=[*CHROMIUM_ARGS, marker_switch(self._watchdog.marker)],
+                timeout=LAUNCH_TIMEOUT_MS,
             )
             ctx = self._browser.new_context(
                 viewport={"width": self.viewport[0], "height": self.viewport[1]}
             )
             self._page = ctx.new_page()
-        except Exception:
+        except Exception as exc:
             self.close()
-            raise
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else repr(exc)
+            raise BrowserStartError(f"Chromium could not start: {first}") from None
         return self
 
     def close(self) -> None:
-        """Close the browser and Playwright."""
+        """Close the browser and Playwright (a browser that went away is let go)."""
         if self._browser is not None:
             try:
-                self._browser.close()
+                with self._watchdog.armed(CLOSE_TIMEOUT_S):
+                    self._browser.close()
+            except Exception:  # already gone (killed by the watchdog, or crashed)
+                kill_marked(self._watchdog.marker)
             finally:
                 self._browser = None
                 self._page = None
                 self._cdp = None
         if self._pw is not None:
-            self._pw.stop()
+            with contextlib.suppress(Exception):
+                self._pw.stop()
             self._pw = None
 
     def _open(self) -> BrowserPlayer:
@@ -315,9 +339,36 @@ class BrowserPlayer(Closing):
         if not isinstance(schedule, KeySchedule):
             schedule = KeySchedule(np.asarray(schedule))
         masks = schedule.unrolled(int(max_updates))
-        if self.exact:
-            return self._play_exact(masks, int(max_updates), shot, video, video_stride)
-        return self._play_real_time(masks, int(max_updates), shot)
+        budget = self.play_budget(int(max_updates))
+        t0 = time.monotonic()
+        with self._watchdog.armed(budget) as dog:
+            if self.exact:
+                run = self._play_exact(masks, int(max_updates), shot, video, video_stride)
+            else:
+                run = self._play_real_time(masks, int(max_updates), shot)
+        if dog.fired:  # the browser was killed: it must start anew for the next play
+            self._browser = self._page = self._cdp = None
+            self.close()
+            mode = "exact" if self.exact else "real-time"
+            why = (
+                f"the page did not answer within {budget:.0f} s (a play of {max_updates} "
+                "updates), so its browser was stopped"
+            )
+            return BrowserRun("error", math.nan, math.nan, 0, t0, None, 0, 0, "", why, mode)
+        return run
+
+    def play_budget(self, max_updates: int) -> float:
+        """Real seconds a play of ``max_updates`` may take before its browser is stopped.
+
+        Loading and starting (``start_timeout``), then the run: in real time its game
+        time; exactly, at ``pace`` or else a tenth of a second an update (the real page
+        plays about 40 a second on a loaded 2-core machine), and a minute for the end.
+        """
+        game_seconds = max_updates / UPDATES_PER_SECOND
+        if not self.exact:
+            return self.start_timeout + game_seconds + 60.0
+        run = game_seconds / self.pace if self.pace else max_updates * 0.1
+        return self.start_timeout + run + 60.0
 
     def _play_exact(
         self,

@@ -101,7 +101,16 @@ def evolve(
             "--exact/--real-time",
             help="With --evaluator browser: play each genome exactly (the page's own loop "
             "under a paused browser clock: every evaluation is the engine's, faster than real "
-            "time) instead of in real time as the paper did (the default).",
+            "time; the default with --page qwop) or in real time as the paper did (the "
+            "default on our own play page, which runs its game on the server; on the real "
+            "page it misreads: keys land between updates).",
+        ),
+    ] = None,
+    pages: Annotated[
+        int | None,
+        typer.Option(
+            help="With --evaluator browser: play this many genomes at once, each on a page "
+            "of its own (its own browser); the stored evaluations are the same (1).",
         ),
     ] = None,
     run_dir: Annotated[
@@ -162,10 +171,19 @@ def evolve(
         if start_from is not None:
             wanted = changes.get("representation", cfg.representation)
             changes["start_genomes"] = (_start_genome(start_from, wanted),)
+        if exact is None and page == "qwop":  # exact where it is exact
+            changes["exact"] = True
         cfg = cfg.replace(**changes)
         from totter.game import MAX_THREADS
 
         check_number("--threads", threads, low=1, high=MAX_THREADS)
+        if pages is not None:
+            from totter.browser.evaluator import MAX_PAGES
+
+            check_number("--pages", pages, low=1, high=MAX_PAGES)
+            if not cfg.uses_browser:
+                raise UserError("--pages is for --evaluator browser (the engine uses --threads)")
+            threads = pages  # a browser evaluator's threads are its pages
         check_writable_file("--out", out_path)  # before the work, which it would lose
         counter = EvaluationCounter()
         log: list = []

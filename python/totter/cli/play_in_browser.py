@@ -95,13 +95,18 @@ def play_in_browser(
     ] = None,
     fitness: Annotated[str, typer.Option(help="Fitness function to score the run.")] = "paper",
     exact: Annotated[
-        bool,
+        bool | None,
         typer.Option(
             "--exact/--real-time",
-            help="Exact: run the page's own loop under a paused browser clock, keys between "
-            "updates (the engine's run, bit for bit); real time: as the paper did.",
+            help="Exact (the default with --page qwop): run the page's own loop under a "
+            "paused browser clock, keys between updates, checked against the engine as it "
+            "goes (the engine's run, bit for bit, or an error naming the update where the "
+            "page left it). Real time (the default on our own play page, which runs its game "
+            "on the server and cannot be paused): keys at wall-clock moments, as the paper "
+            "did; on the real page it misreads (keys land between updates: an evolved gait "
+            "the engine scores 30.4 m read 'fallen 1.5 m').",
         ),
-    ] = False,
+    ] = None,
     pace: Annotated[
         float | None,
         typer.Option(
@@ -140,6 +145,8 @@ def play_in_browser(
 
     if page not in PAGE_NAMES:
         raise fail(f"--page must be one of {', '.join(PAGE_NAMES)}, got {page!r}")
+    if exact is None:  # exact where it is exact: the real page's layout runs its own loop
+        exact = page == "qwop"
     _check_numbers(max_updates, over_fraction, settle)
     _check_exact_options(exact, pace, shot, video, page, url)
     try:
