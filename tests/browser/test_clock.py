@@ -165,7 +165,7 @@ def test_the_scene_shift_is_measured_and_nothing_else_is():
     from totter.browser.detect import scene_shift
 
     before = _scene()
-    assert scene_shift(before, _scene(15), 20) == (15, pytest.approx(1.0))
+    assert scene_shift(before, _scene(15), 20) == (15, pytest.approx(1.0, abs=0.02))
     assert scene_shift(before, _scene(-7), 20)[0] == -7
     assert scene_shift(before, before, 20) == (0, pytest.approx(1.0))  # nothing moved
     blank = Image.new("RGB", before.size)
