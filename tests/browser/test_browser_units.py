@@ -84,6 +84,8 @@ def test_key_names_follow_the_mask_bits():
         ("0.7 metres\ntime 5.1 s\n", 0.7, 5.1),
         ("1.1 metres\ntime 2.2 5s\n", 1.1, 2.2),
         ("4,5 meters", 4.5, None),
+        ("O metres\n", 0.0, None),  # the real page writes a zero distance as "0"
+        ("QWOP metres", None, None),
         ("nothing here", None, None),
     ],
 )

@@ -104,6 +104,8 @@ def _number(raw: str) -> float:
 
 def _fix_digits(match: re.Match[str]) -> str:
     word = match.group(1)
+    if word in ("O", "o", "D"):  # the page writes a zero distance as a bare "0"
+        return "0" + match.group(2)
     if not any(c.isdigit() for c in word):
         return match.group(0)
     if "." not in word and "," not in word:

@@ -8,7 +8,8 @@
 //     request to the server (synchronous, so the frame drawn is that update's), with the
 //     keys held then and whether the first click has come.
 //   - A late canvas: the game's canvas is made only after ?canvas=MS of the page's own
-//     time (200 by default), as the real page makes it only once its clock has run.
+//     time (200 by default), as the real page makes it only once its clock has run
+//     (?canvas=-1: as the script runs).
 //   - Input taken in at the end of a frame: key presses and clicks since the last frame
 //     are taken in after the frame's updates (before it is drawn), so a key pressed just
 //     before a frame that runs an update is seen only by the update after. With
@@ -53,9 +54,11 @@
   const KEYS = { KeyQ: 8, KeyW: 4, KeyO: 2, KeyP: 1 };
   const HELP_ICON = 32; // the "?" at the top left: this many pixels square
   const data = document.body.dataset;
-  const canvasMs = Math.max(0, Number(params.get("canvas") || "200")) || 0;
+  const canvasMs = Number(params.get("canvas") || "200") || 0; // below 0: at once
   const clickEarly = params.get("click") === "early";
   const introStuck = params.get("intro") === "stuck";
+  const helpAt = Number(params.get("help") || "0") || 0;
+  let helpShown = false;
   let canvas = null;
   let ctx = null;
   let W = 640, H = 400;
@@ -108,6 +111,10 @@
       show(post("update", { mask, clicked }));
     } catch (e) {
       failed = String(e);
+    }
+    if (helpAt && !helpShown && frame.u >= helpAt) {
+      help = helpShown = true;
+      drawn = null;
     }
   }
 
@@ -175,7 +182,8 @@
       pending.push({ kind: "click", x: e.clientX - r.left, y: e.clientY - r.top });
     });
   }
-  setTimeout(makeCanvas, canvasMs);
+  if (canvasMs < 0) makeCanvas();
+  else setTimeout(makeCanvas, canvasMs);
 
   function text(str, x, y, size, colour, maxWidth) {
     let px = size;

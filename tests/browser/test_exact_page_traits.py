@@ -1,0 +1,75 @@
+"""Exact play against what the real QWOP page does, copied by the ``/qwop-layout`` test
+page (docs/browser.md): a canvas that comes only once the page's clock runs, input taken
+in at the end of a frame, a click whose change shows before the first world step, a
+camera that first moves at the second update, and intro and help panels as light as a
+game-over panel. Each test here failed on the player before it knew of them."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+@pytest.fixture(scope="module")
+def play(server):
+    """``play(query, masks, limit)``: one exact play on the test page with ``query``."""
+    from totter.browser.interface import BrowserPlayer, PageProfile, missing_requirement
+
+    if (reason := missing_requirement()) is not None:
+        pytest.skip(reason)
+    with BrowserPlayer(PageProfile.qwop(server.url), exact=True, start_timeout=20) as player:
+
+        def run(query: str, masks, limit: int):
+            player.profile = player.profile.with_url(f"{server.url}/qwop-layout?{query}")
+            return player.play(masks, limit)
+
+        yield run
+
+
+def finishing(limit: int):
+    from totter.gaits.files import load_gait
+
+    return load_gait(DATA / "finishing-run.json").schedule.unrolled(limit)
+
+
+def test_a_late_canvas_is_waited_for_on_a_running_clock(play):
+    run = play("load=200&canvas=300", [2] * 300, 300)  # hold O: falls at update 48, 0.6 m
+    assert (run.status, run.distance, run.updates) == ("fallen", 0.6, 48), run
+
+
+@pytest.mark.parametrize("click", ["end", "early"])
+def test_every_update_gets_its_keys_whichever_frame_takes_the_click(play, server, click):
+    """The click's change shows a frame before the first world step (input taken in at a
+    frame's end) or in the same frame (?click=early); the camera first moves at the
+    second update either way. Every key change must still land on its update."""
+    from totter.browser.exact import engine_prediction
+
+    masks = finishing(360)
+    run = play(f"load=200&click={click}", masks, 360)
+    want = engine_prediction(masks, 360)
+    assert (run.status, run.distance, run.updates) == (want.status, want.distance, 360), run
+    (*_, session) = server.app.state.layout_sessions
+    assert session.pre_click_updates == 0
+    assert session.applied[:360] == [int(m) for m in masks]
+
+
+def test_a_stuck_intro_is_never_read_as_a_result(play):
+    """A load that keeps drawing its intro panel (it says "100 metres") while the game
+    runs: a lost step, never a finish read off the intro."""
+    run = play("load=200&intro=stuck", finishing(400), 400)
+    assert run.status == "error" and math.isnan(run.distance), run
+    assert run.error.startswith("lost step with the page at update"), run.error
+
+
+def test_a_help_panel_mid_run_is_a_lost_step(play):
+    """The help panel (light, and it says "50 metres") pauses the game mid-run: the page
+    has left the engine's path, and no result is read off the panel."""
+    run = play("load=200&help=100", finishing(400), 400)
+    assert run.status == "error" and math.isnan(run.distance), run
+    assert run.error.startswith("lost step with the page at update"), run.error
