@@ -1,6 +1,6 @@
 """Exact play against what the real QWOP page does, copied by the ``/qwop-layout`` test
-page (docs/browser.md): a canvas that comes only once the page's clock runs, input taken
-in at the end of a frame, a click whose change shows before the first world step, a
+page (docs/browser.md): a canvas that comes only once the page's clock runs, a click whose
+change shows a frame before the first world step or with it, a
 camera that first moves at the second update, and intro and help panels as light as a
 game-over panel. Each test here failed on the player before it knew of them."""
 
@@ -43,11 +43,12 @@ def test_a_late_canvas_is_waited_for_on_a_running_clock(play):
     assert (run.status, run.distance, run.updates) == ("fallen", 0.6, 48), run
 
 
-@pytest.mark.parametrize("click", ["end", "early"])
+@pytest.mark.parametrize("click", ["now", "late"])
 def test_every_update_gets_its_keys_whichever_frame_takes_the_click(play, server, click):
-    """The click's change shows a frame before the first world step (input taken in at a
-    frame's end) or in the same frame (?click=early); the camera first moves at the
-    second update either way. Every key change must still land on its update."""
+    """The click's change shows with the first world step or a frame before it (a click
+    taken in at once), or two frames before (?click=late: at the end of the next frame);
+    the camera first moves at the second update either way. Every key change must still
+    land on its update."""
     from totter.browser.exact import engine_prediction
 
     masks = finishing(360)

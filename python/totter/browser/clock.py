@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from totter.errors import TotterError
 from totter.units import UPDATES_PER_SECOND
@@ -184,27 +184,15 @@ class LoopWindow:
 
         The clock jumps there at once (``page.clock.fast_forward``: the frames on the
         way do not run, the next one runs once, late), so the page draws one frame for
-        ``n`` updates instead of about two an update; the updates are the same. The
-        frame after it (where keys pressed after the jump are taken in) must run none,
-        for the whole window widened by :attr:`MARGIN`. Of the times that work, the one
-        closest before a frame boundary is taken (the least time left over for the next
-        frame).
+        ``n`` updates instead of about two an update; the updates are the same. The time
+        works for the whole window widened by :attr:`MARGIN` on each side.
 
         Returns:
-            The time, or None where no time works.
+            The time, or None where no time works (``n`` above the loop's 0.25 s cap,
+            or a window more than an update wide).
         """
         start = math.ceil(self.next_frame())
-        best: tuple[float, int] | None = None
-        for t in range(start, start + int(MAX_FRAME_TIME * 1000)):
-            if self.updates_at(t, self.MARGIN) != n:
-                if best is not None:
-                    break
-                continue
-            probe = replace(self)
-            probe._shift(t, n)
-            gap = next_frame_ms(t) - t
-            if probe.updates_at(next_frame_ms(t), self.MARGIN) == 0 and (
-                best is None or gap < best[0]
-            ):
-                best = (gap, t)
-        return float(best[1]) if best is not None else None
+        for t in range(start, start + int(MAX_FRAME_TIME * 1000) + 1):
+            if self.updates_at(t, self.MARGIN) == n:
+                return float(t)
+        return None

@@ -77,6 +77,9 @@ HUD_EVERY = 150
 PANEL_WINDOW = 3
 #: The fake time the clock is set to before the page loads (2026-01-01, UTC).
 CLOCK_EPOCH_MS = 1_767_225_600_000
+#: Fake milliseconds the clock advances at a time while the canvas is waited for (nothing
+#: can be clicked before it is there, so a frame at a time).
+CANVAS_TICK_MS = 16
 #: Fake milliseconds a page may take to show its canvas.
 CANVAS_WAIT_MS = 20_000.0
 #: Pixels (full size) by which the first update's move may differ from the engine's.
@@ -243,18 +246,16 @@ JUMP_WINDOW = 0.010
 
 
 def run_updates(play: Play, n: int) -> None:
-    """Run the page until ``n`` more updates have run, with the keys pressed just now.
+    """Run the page until ``n`` more updates have run with the keys held now.
 
-    The page takes in the keys pressed since its last frame at the end of its next
-    frame, after that frame's updates; the frame after one that ran an update never
-    runs one, so the keys are in before the next update. While the page's loop is known
-    only roughly (:class:`~totter.browser.clock.LoopWindow`), the page is run frame by
-    frame and the canvas looked at where the window does not say whether a frame runs
-    an update (an update changes the picture, and nothing else does); that narrows the
-    window. Once it is narrow, the clock jumps (``fast_forward``) instead: after a frame
-    that runs no update (to take the keys in), to a time at which one frame runs the
-    updates, as many as :data:`MAX_JUMP_UPDATES` at a time: the page draws one frame for
-    them, not about two an update.
+    The page takes in a key as it is pressed, so keys pressed right after the frame of
+    an update are the next update's. While the page's loop is known only roughly
+    (:class:`~totter.browser.clock.LoopWindow`), the page is run frame by frame and the
+    canvas looked at where the window does not say whether a frame runs an update (an
+    update changes the picture, and nothing else does); that narrows the window. Once
+    it is narrow, the clock jumps (``fast_forward``) to a time at which one frame runs
+    the updates, as many as :data:`MAX_JUMP_UPDATES` at a time: the page draws one frame
+    for them, not about two an update.
 
     Raises:
         LostStepError: When what the page shows fits no state of QWOP's loop.
@@ -265,8 +266,14 @@ def run_updates(play: Play, n: int) -> None:
     try:
         if window.width > JUMP_WINDOW:
             _run_frames(play, window, target)
-        if play.updates < target:
-            _jump(play, window, target)
+        while play.updates < target:
+            step = min(target - play.updates, MAX_JUMP_UPDATES)
+            t = window.jump_for_updates(step)
+            if t is None:  # pragma: no cover - a narrow window always has a time
+                raise LostStepError(play.updates, f"no time runs {step} updates in one frame")
+            play.jump_to(t)
+            window.frame(t)
+            play.updates += step
     except LoopMismatchError as exc:
         raise LostStepError(play.updates, str(exc)) from None
 
@@ -274,9 +281,7 @@ def run_updates(play: Play, n: int) -> None:
 def _run_frames(play: Play, window: LoopWindow, target: int) -> None:
     """Run frame by frame, looking where needed, until ``target`` or a narrow window."""
     before = play.canvas(0.5)
-    while play.updates < target and (
-        window.width > JUMP_WINDOW or window.updates_at(window.next_frame(), window.MARGIN) != 0
-    ):
+    while play.updates < target and window.width > JUMP_WINDOW:
         t = window.next_frame()
         predicted = window.updates_at(t)
         play.advance_to(t)
@@ -289,22 +294,6 @@ def _run_frames(play: Play, window: LoopWindow, target: int) -> None:
             window.frame(t)
             play.updates += predicted
         before = after
-
-
-def _jump(play: Play, window: LoopWindow, target: int) -> None:
-    intake = window.next_frame()
-    if window.updates_at(intake, window.MARGIN) != 0:  # pragma: no cover - never after an update
-        raise LostStepError(play.updates, "the page's next frame may run an update")
-    play.advance_to(intake)
-    window.frame(intake)
-    while play.updates < target:
-        step = min(target - play.updates, MAX_JUMP_UPDATES)
-        t = window.jump_for_updates(step)
-        if t is None:  # pragma: no cover - a narrow window always has a time
-            raise LostStepError(play.updates, f"no time runs {step} updates in one frame")
-        play.jump_to(t)
-        window.frame(t)
-        play.updates += step
 
 
 def changed(before: Image.Image, after: Image.Image) -> bool:
@@ -332,7 +321,7 @@ def wait_for_canvas(page: Any, selector: str, play: Play) -> None:
                 f"no canvas matching {selector!r} after {CANVAS_WAIT_MS / 1000:g} s of the "
                 "page's time: is this a QWOP page (--canvas selects another)?"
             )
-        play.advance_to(play.now_ms + 1)
+        play.advance_to(play.now_ms + CANVAS_TICK_MS)
 
 
 def start(
@@ -388,6 +377,25 @@ def check_points(prediction: Prediction, limit: int) -> tuple[set[int], set[int]
         if k % CHECK_EVERY == 0 or k % HUD_EVERY == 0
     }
     return path, window
+
+
+#: The largest canvas side the player looks at, in pixels (QWOP's is 640 x 400).
+MAX_CANVAS_PX = 4096
+
+
+def check_canvas_size(box: dict[str, float], selector: str) -> None:
+    """Refuse a canvas too large to look at (every screenshot of it is held in memory).
+
+    Raises:
+        ExactPlayError: When a side is over :data:`MAX_CANVAS_PX`.
+    """
+    w, h = box["width"], box["height"]
+    if max(w, h) > MAX_CANVAS_PX:
+        raise ExactPlayError(
+            f"the canvas {selector!r} is {w:.0f} x {h:.0f} px: the player looks at canvases "
+            f"of at most {MAX_CANVAS_PX} px a side (QWOP's is 640 x 400; its screenshots "
+            f"would take {w * h * 3 / 2**20:.0f} MiB each)"
+        )
 
 
 def save_shot(image: Image.Image, path: Path) -> Path:
@@ -474,6 +482,7 @@ def play_exact(
         box = page.locator(profile.canvas).first.bounding_box()
         if box is None or box["width"] < 16 or box["height"] < 16:
             raise ExactPlayError(f"the canvas {profile.canvas!r} is not on screen")
+        check_canvas_size(box, profile.canvas)
         play.box = box
         with contextlib.suppress(Exception):  # not Chromium: Playwright's screenshots
             play.cdp = page.context.new_cdp_session(page)

@@ -10,11 +10,12 @@
 //   - A late canvas: the game's canvas is made only after ?canvas=MS of the page's own
 //     time (200 by default), as the real page makes it only once its clock has run
 //     (?canvas=-1: as the script runs).
-//   - Input taken in at the end of a frame: key presses and clicks since the last frame
-//     are taken in after the frame's updates (before it is drawn), so a key pressed just
-//     before a frame that runs an update is seen only by the update after. With
-//     ?click=early a click is taken in before the frame's updates instead (then the
-//     click's change and the first world step show in the same frame).
+//   - Input taken in as it comes: a key pressed between two frames is the next update's;
+//     a click's change (the intro and its overlay going) is drawn at the next frame,
+//     which is also the first world step's where that frame runs an update, else a
+//     frame before it. With ?click=late a click is taken in only at the end of the next
+//     frame, after its updates (one more frame between the click's change and the first
+//     world step).
 //   - The start: the page "loads its assets" (a session the server answers after
 //     ?load=MS of real time, 2500 by default); clicks do nothing until then. The runner
 //     appears at the first frame after loading, after that frame's updates, under an
@@ -55,7 +56,7 @@
   const HELP_ICON = 32; // the "?" at the top left: this many pixels square
   const data = document.body.dataset;
   const canvasMs = Number(params.get("canvas") || "200") || 0; // below 0: at once
-  const clickEarly = params.get("click") === "early";
+  const clickLate = params.get("click") === "late";
   const introStuck = params.get("intro") === "stuck";
   const helpAt = Number(params.get("help") || "0") || 0;
   let helpShown = false;
@@ -71,7 +72,7 @@
   let help = false;
   let mask = 0;
   let failed = "";
-  // Input since the last frame, taken in at the frame's end (or a click at its start).
+  // Clicks waiting for the end of the next frame (?click=late).
   const pending = [];
 
   const load = params.has("load") ? params.get("load") : "2500";
@@ -120,7 +121,7 @@
 
   const ended = () => frame && (frame.s === "fallen" || frame.s === "finished");
 
-  /** Take in one input event (at a frame's end, or a click at its start). */
+  /** Take in one input event. */
   function takeIn(ev) {
     if (ev.kind === "down") mask |= ev.bit;
     else if (ev.kind === "up") mask &= ~ev.bit;
@@ -136,31 +137,26 @@
     }
   }
 
-  function takeInPending(clicksOnly) {
-    const rest = [];
-    for (const ev of pending.splice(0)) {
-      if (!clicksOnly || ev.kind === "click") takeIn(ev);
-      else rest.push(ev);
-    }
-    pending.push(...rest);
+  function takeInPending() {
+    for (const ev of pending.splice(0)) takeIn(ev);
   }
 
   window.addEventListener("keydown", (e) => {
     if (KEYS[e.code] !== undefined) {
       e.preventDefault();
-      pending.push({ kind: "down", bit: KEYS[e.code] });
+      takeIn({ kind: "down", bit: KEYS[e.code] });
     } else if (e.code === "Space") e.preventDefault();
   });
   window.addEventListener("keyup", (e) => {
     if (KEYS[e.code] !== undefined) {
       e.preventDefault();
-      pending.push({ kind: "up", bit: KEYS[e.code] });
+      takeIn({ kind: "up", bit: KEYS[e.code] });
     } else if (e.code === "Space") {
       e.preventDefault();
-      pending.push({ kind: "space" });
+      takeIn({ kind: "space" });
     }
   });
-  window.addEventListener("blur", () => { pending.push({ kind: "blur" }); });
+  window.addEventListener("blur", () => { takeIn({ kind: "blur" }); });
 
   function makeCanvas() {
     canvas = document.createElement("canvas");
@@ -179,7 +175,9 @@
     canvas.addEventListener("mousedown", (e) => {
       const r = canvas.getBoundingClientRect();
       canvas.focus();
-      pending.push({ kind: "click", x: e.clientX - r.left, y: e.clientY - r.top });
+      const ev = { kind: "click", x: e.clientX - r.left, y: e.clientY - r.top };
+      if (clickLate) pending.push(ev);
+      else takeIn(ev);
     });
   }
   if (canvasMs < 0) makeCanvas();
@@ -313,7 +311,6 @@
     last = now;
     if (delta > MAX_FRAME_TIME) delta = MAX_FRAME_TIME;
     overflow += delta;
-    if (clickEarly) takeInPending(true);
     while (overflow >= FRAME_TIME) {
       update();
       overflow -= FRAME_TIME;
@@ -323,7 +320,7 @@
       show(frame);
       runner = true;
     }
-    takeInPending(false);
+    takeInPending();
     if (!runner || failed) loading();
     else if (drawn !== (pinned || frame)) {
       drawn = pinned || frame;
