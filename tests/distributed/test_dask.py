@@ -193,11 +193,11 @@ TINY = {"trials": 1, "evaluations": 100, "pool_scale": 0.1, "experiments": ["1"]
 TOTAL = 100 + 50  # evaluations per trial, seeding pool included
 
 
-def _tiny_run(path):
+def _tiny_run(path, **overrides):
     from totter.experiments.config import load_study
     from totter.experiments.runner import create_run
 
-    return create_run(load_study("paper").with_overrides(**TINY), path)
+    return create_run(load_study("paper").with_overrides(**{**TINY, **overrides}), path)
 
 
 def _dump(path):
@@ -242,16 +242,38 @@ def test_experiment_on_dask_equals_local(client, reference, tmp_path):
         outcome = execute_run_dask(path, client=client, progress=False, seed_split=20)
     names = {rec["key"].split("-")[1] for rec in stream.data if isinstance(rec["key"], str)}
     assert {"trial", "evaluate"} <= names
+    # The 4 trials ran side by side in one task per worker thread (2), batches shared.
+    trial_tasks = {rec["key"] for rec in stream.data if str(rec["key"]).startswith("totter-trial-")}
+    assert len(trial_tasks) == 2
     assert (outcome.done, outcome.total, outcome.interrupted) == (4, 4, False)
     assert outcome.evaluations == 4 * TOTAL
     assert _dump(path) == reference
 
 
-def test_sigkilled_worker_during_experiment(client, reference, tmp_path):
+def test_trials_are_dealt_into_groups_of_equal_work():
+    from types import SimpleNamespace
+
+    from totter.distributed.executor import _groups
+
+    def trial(i, evaluations):
+        return SimpleNamespace(id=i, config={"evaluations": evaluations, "init": "random"})
+
+    pending = [trial(0, 90), trial(1, 50), trial(2, 40), trial(3, 30), trial(4, 20)]
+    groups = _groups(pending, 2)
+    assert [[t.id for t in g] for g in groups] == [[0, 3], [1, 2, 4]]
+    assert [[t.id for t in g] for g in _groups(pending[:1], 4)] == [[0]]
+
+
+def test_sigkilled_worker_during_experiment(client, tmp_path):
     from totter.distributed.executor import execute_run_dask
     from totter.evaluation.engine import reset_shared_prefix_cache
+    from totter.experiments.runner import execute_run
 
-    path = _tiny_run(tmp_path / "run")
+    # Long enough to be killed part-way now that a worker's trials share their batches.
+    longer = {"evaluations": 600}
+    expected = _tiny_run(tmp_path / "local", **longer)
+    execute_run(expected, workers=1, progress=False)
+    path = _tiny_run(tmp_path / "run", **longer)
     client.wait_for_workers(2, timeout=30)
     # Earlier tests ran the same genomes on these workers: without this their caches
     # could answer the whole run before the kill.
@@ -274,8 +296,8 @@ def test_sigkilled_worker_during_experiment(client, reference, tmp_path):
     killer.join(timeout=60)
     assert killed.is_set()
     assert outcome.done == outcome.total == 4
-    assert rows_at_kill[0] < 4 * TOTAL  # killed mid-run, not after it
-    assert _dump(path) == reference
+    assert rows_at_kill[0] < 4 * (600 + 50)  # killed mid-run, not after it
+    assert _dump(path) == _dump(expected)
     client.wait_for_workers(2, timeout=30)
     assert victim not in client.run(os.getpid).values()
 

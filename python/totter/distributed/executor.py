@@ -1,6 +1,9 @@
 """The Dask executor: run a stored study's trials on a cluster; the store stays on the client.
 
-Each pending trial is one Dask task: the worker runs the trial's GA with
+The pending trials are dealt into one group per worker thread of the cluster (about
+equal work each), and each group is one Dask task: the worker runs the group's trials side
+by side (:class:`~totter.experiments.interleave.TrialPool`: their batches are evaluated
+together, which changes no result), each trial's GA with
 :func:`~totter.experiments.trial.run_trial` against a stand-in store
 (:class:`_WorkerStore`) that holds the evaluations already stored for that trial (they
 are replayed, exactly as a local resume replays them) and streams every new evaluation
@@ -142,43 +145,78 @@ def _supports_hook() -> bool:
     return "evaluator_hook" in inspect.signature(run_trial).parameters
 
 
-def _dask_trial(
-    trial_id: int,
-    config: dict[str, Any],
-    stored: list[tuple],
+def _dask_trials(
+    group: list[tuple[int, dict[str, Any], list[tuple]]],
     topic: str | None,
     seed_split: int,
     threads: int | None,
     game_version: str | None = None,
-) -> dict[str, Any]:
-    """The task: run one trial on this worker; new rows go to ``topic`` as they come."""
+) -> list[dict[str, Any]]:
+    """The task: run a group of trials side by side on this worker.
+
+    The trials' batches are evaluated together (:class:`TrialPool`), which changes none of
+    their results; new rows go to ``topic`` as they come. Returns one result per trial.
+    """
     from totter.distributed.evaluator import check_game_version
+    from totter.experiments.interleave import TrialPool
 
     check_game_version(game_version)
-    emit = None
+    emit_for = None
     if topic is not None:
         import distributed
 
         worker = distributed.get_worker()
 
-        def emit(rows: list[tuple]) -> None:
-            worker.log_event(topic, {"trial": trial_id, "rows": rows})
+        def emit_for(trial_id: int) -> Callable[[list[tuple]], None]:
+            def emit(rows: list[tuple]) -> None:
+                worker.log_event(topic, {"trial": trial_id, "rows": rows})
 
+            return emit
+
+    def job_for(trial_id: int, config: dict[str, Any], stored: list[tuple]) -> Any:
+        def job(pool_hook: Any, pool_stopped: Any) -> dict[str, Any]:
+            emit = emit_for(trial_id) if emit_for is not None else None
+            return _run_dask_trial(
+                trial_id, config, stored, emit, seed_split, threads, pool_hook, pool_stopped
+            )
+
+        return job
+
+    return TrialPool(slots=max(1, len(group))).run([job_for(*member) for member in group])
+
+
+def _run_dask_trial(
+    trial_id: int,
+    config: dict[str, Any],
+    stored: list[tuple],
+    emit: Callable[[list[tuple]], None] | None,
+    seed_split: int,
+    threads: int | None,
+    pool_hook: Any,
+    pool_stopped: Any,
+) -> dict[str, Any]:
+    """Run one trial of a group on this worker; its rows and summary."""
     cfg = TrialConfig.from_dict(config)
     proxy = _WorkerStore(trial_id, [row_from_tuple(r) for r in stored], emit)
-    kwargs: dict[str, Any] = {}
-    if cfg.init == "seeded" and cfg.pool >= seed_split and _supports_hook():
+    spread = cfg.init == "seeded" and cfg.pool >= seed_split and _supports_hook()
+
+    def hook(inner: Any, phase: str) -> Any:
         from totter.evaluation import EngineEvaluator
 
-        def hook(inner: Any, phase: str) -> Any:
-            # Only the plain engine evaluator is spread (controllers etc. run in the task).
-            if phase == "seed" and type(inner) is EngineEvaluator:
-                return _SpreadEvaluator(inner)
-            return inner
+        # Only the plain engine evaluator is spread (controllers etc. run in the task).
+        if spread and phase == "seed" and type(inner) is EngineEvaluator:
+            inner = _SpreadEvaluator(inner)
+        return pool_hook(inner, phase)
 
-        kwargs["evaluator_hook"] = hook
     start = time.perf_counter()
-    result = run_trial(cfg, store=proxy, trial_id=trial_id, threads=threads, **kwargs)  # type: ignore[arg-type]
+    result = run_trial(
+        cfg,
+        store=proxy,  # type: ignore[arg-type]
+        trial_id=trial_id,
+        threads=threads,
+        evaluator_hook=hook,
+        stop=pool_stopped,
+    )
     proxy.flush()
     return {
         "trial_id": trial_id,
@@ -188,6 +226,25 @@ def _dask_trial(
         "summary": result.summary(),
         "wall_seconds": time.perf_counter() - start,
     }
+
+
+def _groups(pending: Sequence[Any], n: int) -> list[list[Any]]:
+    """``pending`` (longest first) dealt into at most ``n`` groups of about equal work."""
+    groups: list[list[Any]] = [[] for _ in range(max(1, min(n, len(pending))))]
+    work = [0] * len(groups)
+    for t in pending:
+        k = work.index(min(work))
+        groups[k].append(t)
+        work[k] += expected_evaluations(t.config)
+    return [g for g in groups if g]
+
+
+def _task_slots(client: Any) -> int:
+    """Tasks the cluster runs at once (its worker threads; at least 1)."""
+    try:
+        return max(1, sum(client.nthreads().values()))
+    except Exception:  # an old or unusual client: one group per trial is still correct
+        return 1
 
 
 # --------------------------------------------------------------------------- client side
@@ -290,7 +347,7 @@ def run_trials_on_dask(
     token = uuid.uuid4().hex
     topic = f"totter-rows-{token}"
     client.subscribe_topic(topic, lambda event: events.put(event[1]))
-    futures: dict[Any, int] = {}
+    futures: dict[Any, list[int]] = {}
     finished = 0
 
     def drain() -> None:
@@ -302,40 +359,47 @@ def run_trials_on_dask(
             writer.write(int(msg["trial"]), [row_from_tuple(r) for r in msg["rows"]])
 
     try:
-        for t in pending:
-            stored = [row_to_tuple(r) for r in _prefix(writer.stored(t.id))]
+        for group in _groups(pending, _task_slots(client)):
+            members = [
+                (t.id, t.config, [row_to_tuple(r) for r in _prefix(writer.stored(t.id))])
+                for t in group
+            ]
             fut = client.submit(
-                _dask_trial,
-                t.id,
-                t.config,
-                stored,
+                _dask_trials,
+                members,
                 topic,
                 seed_split,
                 threads,
                 store.game_version,
-                key=f"totter-trial-{token}-{t.id}",
+                key=f"totter-trial-{token}-{group[0].id}",
                 pure=False,
             )
-            futures[fut] = t.id
+            futures[fut] = [t.id for t in group]
         while futures:
             drain()
             for fut in [f for f in futures if f.done()]:
-                tid = futures.pop(fut)
+                tids = futures.pop(fut)
                 if fut.status != "finished":
                     exc = fut.exception() if fut.status == "error" else None
                     raise DaskRunError(
-                        f"trial {tid} failed on the cluster: "
+                        f"trial {tids[0] if len(tids) == 1 else tids} failed on the cluster: "
                         f"{type(exc).__name__ + ': ' + str(exc) if exc else fut.status}"
                     ) from exc
-                out = fut.result()
+                outs = fut.result()
                 drain()
-                writer.write(tid, [row_from_tuple(r) for r in out["rows"]])
-                store.finish_trial(
-                    tid, out["best_curve"], out["mean_curve"], out["summary"], out["wall_seconds"]
-                )
+                for out in outs:
+                    tid = int(out["trial_id"])
+                    writer.write(tid, [row_from_tuple(r) for r in out["rows"]])
+                    store.finish_trial(
+                        tid,
+                        out["best_curve"],
+                        out["mean_curve"],
+                        out["summary"],
+                        out["wall_seconds"],
+                    )
+                    done += 1
+                    finished += 1
                 fut.release()
-                done += 1
-                finished += 1
             if on_progress is not None:
                 on_progress(done, total, writer.written, writer.best)
             if futures:

@@ -8,7 +8,7 @@ which would run the engine twice.
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from typing import Any
 
 from totter.evaluation.base import Evaluation
@@ -58,8 +58,59 @@ class ControllerEvaluator(EngineEvaluator):
     def _kept_settings(self) -> dict[str, Any]:
         return {"threads": self.threads}
 
+    def batch_key(self) -> Hashable | None:
+        """Controller evaluators with equal keys share one native call.
+
+        The controllers must be the same (kind, hidden units, decision interval), as must
+        the time limit and the threads; a subclass that evaluates in its own way gives
+        ``None``.
+        """
+        if type(self).evaluate is not ControllerEvaluator.evaluate:
+            return None
+        rep = self.representation
+        return ("controller", type(rep), repr(rep), self.max_updates, self.threads)
+
     def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
         """Evaluate every genome; the result list is in the same order."""
+        return self.evaluate_batches([(self, genomes)])[0]
+
+    @classmethod
+    def evaluate_batches(  # type: ignore[override]
+        cls, requests: Sequence[tuple[ControllerEvaluator, Sequence[Genome]]]
+    ) -> list[list[Evaluation]]:
+        """Evaluate the batches of evaluators with one :meth:`batch_key` in one native call.
+
+        Each result list is what that evaluator's :meth:`evaluate` gives.
+        """
+        if len({ev.batch_key() for ev, _ in requests}) > 1:
+            raise ValueError("evaluate_batches needs evaluators with one batch_key")
+        plans = [ev._validate_batch(genomes) for ev, genomes in requests]
+        ok = [g for _, batch_ok, _ in plans for g in batch_ok]
+        first = requests[0][0]
+        if ok:
+            status, updates, distance, seconds, _ = first.representation.run(  # type: ignore[attr-defined]
+                ok, first.max_updates, threads=first.threads
+            )
+        offset = 0
+        answers: list[list[Evaluation]] = []
+        for (ev, genomes), (results, batch_ok, where) in zip(requests, plans, strict=True):
+            for j, i in enumerate(where):
+                k = offset + j
+                results[i] = ev._score(
+                    str(RUN_STATUS[int(status[k])]),
+                    float(distance[k]),
+                    float(seconds[k]),
+                    int(updates[k]),
+                )
+            offset += len(batch_ok)
+            ev.count += len(genomes)
+            answers.append(results)  # type: ignore[arg-type]
+        return answers
+
+    def _validate_batch(
+        self, genomes: Sequence[Genome]
+    ) -> tuple[list[Evaluation | None], list[Genome], list[int]]:
+        """(results with the invalid genomes filled in, the valid genomes, their positions)."""
         rep = self.representation
         results: list[Evaluation | None] = [None] * len(genomes)
         ok: list[Genome] = []
@@ -73,19 +124,7 @@ class ControllerEvaluator(EngineEvaluator):
                 continue
             ok.append(list(genome))
             where.append(i)
-        if ok:
-            status, updates, distance, seconds, _ = rep.run(  # type: ignore[attr-defined]
-                ok, self.max_updates, threads=self.threads
-            )
-            for j, i in enumerate(where):
-                results[i] = self._score(
-                    str(RUN_STATUS[int(status[j])]),
-                    float(distance[j]),
-                    float(seconds[j]),
-                    int(updates[j]),
-                )
-        self.count += len(genomes)
-        return results  # type: ignore[return-value]
+        return results, ok, where
 
     def __repr__(self) -> str:
         return (

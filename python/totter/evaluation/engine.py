@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from typing import Any
 
 import numpy as np
@@ -154,8 +154,62 @@ class EngineEvaluator(Variants):
             return known[1]
         return self.representation.decode(genome).for_rollout(self.max_updates)
 
+    def batch_key(self) -> Hashable | None:
+        """Evaluators with equal keys can share one ``rollout`` (see :meth:`evaluate_batches`).
+
+        Rows are decoded by each evaluator's own representation and scored by its own
+        fitness, so only the time limit, the threads and the prefix cache must agree. A
+        subclass that evaluates in its own way gives ``None``.
+        """
+        if type(self).evaluate is not EngineEvaluator.evaluate:
+            return None
+        cache = id(self.prefix_cache) if self.prefix_cache is not None else None
+        return ("engine-rollout", self.max_updates, self.threads, cache)
+
     def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
         """Evaluate every genome; the result list is in the same order."""
+        return self.evaluate_batches([(self, genomes)])[0]
+
+    @classmethod
+    def evaluate_batches(
+        cls, requests: Sequence[tuple[EngineEvaluator, Sequence[Genome]]]
+    ) -> list[list[Evaluation]]:
+        """Evaluate the batches of evaluators with one :meth:`batch_key` in one ``rollout``.
+
+        Each result list is what that evaluator's :meth:`evaluate` gives: a run's bits do
+        not depend on the other runs of its batch.
+        """
+        if len({ev.batch_key() for ev, _ in requests}) > 1:
+            raise ValueError("evaluate_batches needs evaluators with one batch_key")
+        plans = [ev._decode_batch(genomes) for ev, genomes in requests]
+        rows = [row for _, batch_rows, _ in plans for row in batch_rows]
+        out = None
+        if rows:
+            first = requests[0][0]
+            out = rollout(
+                rows, first.max_updates, loop=True, threads=first.threads, cache=first.prefix_cache
+            )
+        offset = 0
+        answers: list[list[Evaluation]] = []
+        for (ev, genomes), (results, batch_rows, where) in zip(requests, plans, strict=True):
+            assert out is not None or not where
+            for j, i in enumerate(where):
+                k = offset + j
+                results[i] = ev._score(
+                    str(out.status[k]),  # type: ignore[union-attr]
+                    float(out.distance[k]),  # type: ignore[union-attr]
+                    float(out.game_seconds[k]),  # type: ignore[union-attr]
+                    int(out.updates[k]),  # type: ignore[union-attr]
+                )
+            offset += len(batch_rows)
+            ev.count += len(genomes)
+            answers.append(results)  # type: ignore[arg-type]
+        return answers
+
+    def _decode_batch(
+        self, genomes: Sequence[Genome]
+    ) -> tuple[list[Evaluation | None], list[np.ndarray], list[int]]:
+        """(results with the failures filled in, the rollout rows, their batch positions)."""
         results: list[Evaluation | None] = [None] * len(genomes)
         rows: list[np.ndarray] = []
         where: list[int] = []
@@ -168,19 +222,7 @@ class EngineEvaluator(Variants):
                 continue
             where.append(i)
         self._decoded.clear()
-        if rows:
-            out = rollout(
-                rows, self.max_updates, loop=True, threads=self.threads, cache=self.prefix_cache
-            )
-            for j, i in enumerate(where):
-                results[i] = self._score(
-                    str(out.status[j]),
-                    float(out.distance[j]),
-                    float(out.game_seconds[j]),
-                    int(out.updates[j]),
-                )
-        self.count += len(genomes)
-        return results  # type: ignore[return-value]
+        return results, rows, where
 
     def _score(self, status: str, distance: float, seconds: float, updates: int) -> Evaluation:
         if not (math.isfinite(distance) and math.isfinite(seconds)):

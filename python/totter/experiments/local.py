@@ -1,8 +1,10 @@
 """The local executor: create a stored run, and run its trials in processes here.
 
 Trials run in worker processes (:mod:`~totter.experiments.workers`), or in this process
-with ``workers=1``; every evaluation goes to the store as it happens, so Ctrl-C, a crash
-or ``kill -9`` loses at most the batches in flight and ``resume`` finishes the run.
+with ``workers=1``; each process runs several trials side by side and evaluates their
+batches together (:mod:`~totter.experiments.interleave`), which changes no result. Every
+evaluation goes to the store as it happens, so Ctrl-C, a crash or ``kill -9`` loses at
+most the batches in flight and ``resume`` finishes the run.
 """
 
 from __future__ import annotations
@@ -17,11 +19,12 @@ from pathlib import Path
 from typing import Any
 
 from totter.experiments.config import ConfigError, Study, TrialConfig
+from totter.experiments.interleave import DEFAULT_SLOTS, TrialPool
 from totter.experiments.progress import RunOutcome, RunProgress, expected_evaluations
-from totter.experiments.recording import EvaluationCounter
+from totter.experiments.recording import EvaluationCounter, TrialInterruptedError
 from totter.experiments.store import Store, TrialRow, run_lock
 from totter.experiments.trial import run_stored_trial
-from totter.experiments.workers import single_threaded_libraries, trial_task, worker_init
+from totter.experiments.workers import queued_trials_task, single_threaded_libraries, worker_init
 
 
 def create_run(study: Study, run_dir: str | Path) -> Path:
@@ -80,6 +83,7 @@ def execute_run(
     progress: bool = True,
     console: Any = None,
     check_integrity: bool = True,
+    trials_at_once: int = DEFAULT_SLOTS,
 ) -> RunOutcome:
     """Run (or finish) every pending trial of a stored run.
 
@@ -90,6 +94,9 @@ def execute_run(
         console: A ``rich.console.Console`` to draw on (default: stderr).
         check_integrity: Check every page of the store before starting (a read of the
             whole file; skip it only when the caller just did).
+        trials_at_once: Trials each process runs side by side, their batches evaluated
+            together so that the engine's lanes fill (1: one after another). Results
+            are the same for any value.
 
     Returns:
         A :class:`RunOutcome`; ``interrupted`` is True after Ctrl-C (the run can be resumed).
@@ -105,6 +112,10 @@ def execute_run(
     run_dir = Path(run_dir)
     console = console or Console(stderr=True)
     workers = workers or default_workers()
+    if isinstance(trials_at_once, bool) or not isinstance(trials_at_once, int):
+        raise ConfigError(f"trials_at_once must be a positive integer, got {trials_at_once!r}")
+    if trials_at_once < 1:
+        raise ConfigError(f"trials_at_once must be at least 1, got {trials_at_once}")
     # A clear error for a missing or damaged store first, with the file left as it is.
     Store.open(run_dir, check_integrity=check_integrity).close()
     with run_lock(run_dir), Store.open(run_dir, game_version=GAME_VERSION) as reader:
@@ -115,42 +126,75 @@ def execute_run(
                 "its trials run one at a time"
             )
             workers = 1
+            trials_at_once = 1  # one browser at a time
         # Longest trials first: better load balance; the order never changes any result.
         pending.sort(key=lambda t: -expected_evaluations(t.config))
         tracker = RunProgress(run_dir, reader, console, enabled=progress)
         with tracker.display:
             if workers == 1:
-                interrupted = _run_here(run_dir, pending, reader, tracker)
+                interrupted = _run_here(run_dir, pending, reader, tracker, trials_at_once)
             else:
-                interrupted = _run_in_pool(reader, pending, workers, tracker, console)
+                interrupted = _run_in_pool(
+                    reader, pending, workers, tracker, console, trials_at_once
+                )
             tracker.show_store(reader, force=True)
         return tracker.outcome(reader, interrupted)
 
 
-def _run_here(run_dir: Path, pending: list[TrialRow], reader: Store, tracker: RunProgress) -> bool:
-    """Run the trials one after another in this process; whether Ctrl-C stopped them."""
+def _run_here(
+    run_dir: Path, pending: list[TrialRow], reader: Store, tracker: RunProgress, slots: int
+) -> bool:
+    """Run the trials in this process, ``slots`` at a time; whether Ctrl-C stopped them."""
     counter = EvaluationCounter()
+    interrupted = False
 
     def tick() -> bool:
         tracker.show_store(reader)
         return False
 
-    try:
-        for t in pending:
+    def job_for(t: TrialRow) -> Any:
+        def job(hook: Any, pool_stopped: Any) -> None:
             with Store.open(run_dir) as store:
                 cfg = TrialConfig.from_dict(t.config)
-                run_stored_trial(store, t.id, cfg, counter=counter, threads=None, stop=tick)
+                run_stored_trial(
+                    store,
+                    t.id,
+                    cfg,
+                    counter=counter,
+                    threads=None,
+                    stop=pool_stopped,
+                    evaluator_hook=hook,
+                )
+
+        return job
+
+    def on_done(index: int, result: Any, error: BaseException | None) -> None:
+        nonlocal interrupted
+        if error is None:
             tracker.done += 1
             tracker.show_store(reader, force=True)
+        elif isinstance(error, TrialInterruptedError):
+            interrupted = True
+
+    try:
+        TrialPool(slots=slots, stop=tick).run([job_for(t) for t in pending], on_done=on_done)
     except KeyboardInterrupt:
         return True
-    return False
+    return interrupted
 
 
 def _run_in_pool(
-    reader: Store, pending: list[TrialRow], workers: int, tracker: RunProgress, console: Any
+    reader: Store,
+    pending: list[TrialRow],
+    workers: int,
+    tracker: RunProgress,
+    console: Any,
+    slots: int,
 ) -> bool:
     """Run the trials in worker processes; whether they were stopped (Ctrl-C, SIGTERM).
+
+    The workers take trial ids from one queue (longest first), each running up to
+    ``slots`` trials side by side.
 
     Raises:
         Exception: The first error of a trial, once the other workers have stopped.
@@ -158,15 +202,24 @@ def _run_in_pool(
     interrupted = False
     ctx = multiprocessing.get_context("spawn")
     stop_event = ctx.Event()
+    trial_queue = ctx.Queue()
+    for t in pending:
+        trial_queue.put(t.id)
+    # Spread the trials over the workers: no worker takes more than its share at first.
+    n_workers = min(workers, max(1, len(pending)))
+    slots = max(1, min(slots, -(-len(pending) // n_workers)))
     pool = cf.ProcessPoolExecutor(
-        max_workers=min(workers, max(1, len(pending))),
+        max_workers=n_workers,
         mp_context=ctx,
         initializer=worker_init,
-        initargs=(stop_event, os.getpid()),
+        initargs=(stop_event, os.getpid(), trial_queue),
     )
     with single_threaded_libraries():
-        futures = {pool.submit(trial_task, str(reader.path), t.id, 1) for t in pending}
+        futures = {
+            pool.submit(queued_trials_task, str(reader.path), 1, slots) for _ in range(n_workers)
+        }
     error: BaseException | None = None
+    done0 = tracker.done
     try:
         while futures:
             finished, futures = cf.wait(futures, timeout=0.5, return_when=cf.FIRST_COMPLETED)
@@ -175,16 +228,15 @@ def _run_in_pool(
                 if exc is not None:
                     error = exc
                     break
-                if fut.result()[1] == "done":
-                    tracker.done += 1
-                else:  # a worker was stopped (SIGTERM): resume finishes it
-                    interrupted = True
+                if any(status != "done" for _, status in fut.result()):
+                    interrupted = True  # a worker was stopped (SIGTERM): resume finishes it
             if error is not None:
                 stop_event.set()
                 for f in futures:
                     f.cancel()
                 cf.wait(futures)
                 break
+            tracker.done = done0 + _done_since(reader, pending)
             tracker.show_store(reader, force=True)
     except KeyboardInterrupt:
         interrupted = True
@@ -196,6 +248,14 @@ def _run_in_pool(
             cf.wait(futures)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+        trial_queue.close()
+        trial_queue.cancel_join_thread()
     if error is not None:
         raise error
     return interrupted
+
+
+def _done_since(reader: Store, pending: list[TrialRow]) -> int:
+    """How many of the ``pending`` trials the store now says are done."""
+    ids = {t.id for t in pending}
+    return sum(1 for t in reader.trials() if t.id in ids and t.status == "done")

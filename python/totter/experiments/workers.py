@@ -16,6 +16,7 @@ import time
 from typing import Any
 
 from totter.experiments.config import TrialConfig
+from totter.experiments.interleave import Job, TrialPool
 from totter.experiments.recording import TrialInterruptedError
 from totter.experiments.store import Store
 from totter.experiments.trial import run_stored_trial
@@ -45,6 +46,7 @@ def single_threaded_libraries() -> Any:
 
 
 _STOP_EVENT: Any = None
+_TRIAL_QUEUE: Any = None
 _PARENT_PID: int | None = None
 _TERMINATED = False
 #: How often a worker checks that its parent is alive (where the OS cannot tell it).
@@ -53,7 +55,7 @@ PARENT_WATCH_SECONDS = 0.5
 _PR_SET_PDEATHSIG = 1
 
 
-def worker_init(stop_event: Any, parent_pid: int) -> None:
+def worker_init(stop_event: Any, parent_pid: int, trial_queue: Any = None) -> None:
     """Pool initializer: the parent handles Ctrl-C and SIGTERM; die with the parent.
 
     SIGINT is ignored (Ctrl-C reaches the whole process group; the parent tells the
@@ -63,10 +65,11 @@ def worker_init(stop_event: Any, parent_pid: int) -> None:
     :data:`PARENT_WATCH_SECONDS` (a thread watching the parent's pid): an idle worker
     waits on the pool's pipe and would otherwise never notice.
     """
-    global _STOP_EVENT, _PARENT_PID
+    global _STOP_EVENT, _PARENT_PID, _TRIAL_QUEUE
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_terminate)
     _STOP_EVENT = stop_event
+    _TRIAL_QUEUE = trial_queue
     _PARENT_PID = parent_pid
     _die_with_parent(parent_pid)
 
@@ -112,16 +115,60 @@ def stopped() -> bool:
     return _STOP_EVENT is not None and _STOP_EVENT.is_set()
 
 
-def trial_task(store_path: str, trial_id: int, threads: int | None) -> tuple[int, str]:
-    """Run one stored trial to the end; returns (trial id, "done" or "interrupted")."""
-    with Store.open(store_path) as store:
-        row = store.trial(trial_id)
-        if row.status == "done":
-            return trial_id, "done"
+def trial_job(store_path: str, trial_id: int, threads: int | None) -> Job:
+    """A :class:`TrialPool` job: run one stored trial to the end.
+
+    The job returns ``"done"`` or ``"interrupted"`` (stopped by the pool, the parent or
+    SIGTERM; everything so far is stored).
+    """
+
+    def job(hook: Any, pool_stopped: Any) -> str:
+        with Store.open(store_path) as store:
+            row = store.trial(trial_id)
+            if row.status == "done":
+                return "done"
+            try:
+                run_stored_trial(
+                    store,
+                    trial_id,
+                    TrialConfig.from_dict(row.config),
+                    stop=lambda: pool_stopped() or stopped(),
+                    threads=threads,
+                    evaluator_hook=hook,
+                )
+            except TrialInterruptedError:
+                return "interrupted"
+        return "done"
+
+    return job
+
+
+def _queued_ids() -> Any:
+    """The trial ids left in this worker's queue, taken one at a time as asked for."""
+    import queue
+
+    while not stopped():
         try:
-            run_stored_trial(
-                store, trial_id, TrialConfig.from_dict(row.config), stop=stopped, threads=threads
-            )
-        except TrialInterruptedError:
-            return trial_id, "interrupted"
-    return trial_id, "done"
+            yield int(_TRIAL_QUEUE.get_nowait())
+        except queue.Empty:
+            return
+
+
+def queued_trials_task(store_path: str, threads: int | None, slots: int) -> list[tuple[int, str]]:
+    """Run trials from the worker's queue, ``slots`` side by side, until it is empty.
+
+    The trials' batches are evaluated together (:class:`TrialPool`). Returns (trial id,
+    "done" or "interrupted") per trial taken, in the order they were taken.
+
+    Raises:
+        Exception: A trial's error, once the worker's other trials have stopped.
+    """
+    taken: list[int] = []
+
+    def jobs() -> Any:
+        for trial_id in _queued_ids():
+            taken.append(trial_id)
+            yield trial_job(store_path, trial_id, threads)
+
+    statuses = TrialPool(slots=slots, stop=stopped).run(jobs())
+    return list(zip(taken, statuses, strict=True))
