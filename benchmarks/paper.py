@@ -2,12 +2,16 @@
 
 Usage::
 
-    python benchmarks/paper.py [--dir DIR] [--workers N] [--quick] [--sample N] [--json]
+    python benchmarks/paper.py [--dir DIR] [--workers N] [--trials-at-once K] [--quick]
+        [--sample N] [--json]
 
 Runs ``totter experiment run paper`` (15 distinct arms x 5 trials, 1000 evaluations each,
 plus the seeding pools) into DIR (default: a temporary directory), then prints:
 
-- the wall time and evaluations per second of the study (every stored evaluation, budget
+- the wall time, and beside it how full the engine's lock-step lanes were: the mean games
+  stepped per lock-step update (each worker runs up to ``--trials-at-once`` trials side
+  by side, their batches in one engine call; 1 runs them one after another);
+- the evaluations per second of the study (every stored evaluation, budget
   and seeding, over the wall time; a trial answers a genome it has already evaluated from
   memory and trials share results through the store's memo, so the genomes distinct
   within their trials and the distinct runs in the memo are printed too);
@@ -106,6 +110,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dir", type=Path, default=None, help="run directory (default: temporary)")
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: all)")
+    ap.add_argument(
+        "--trials-at-once",
+        type=int,
+        default=None,
+        help="trials each worker runs side by side (default: the executor's)",
+    )
     ap.add_argument("--quick", action="store_true", help="tiny smoke-test version")
     ap.add_argument("--sample", type=int, default=3000, help="genomes re-run for the engine rate")
     ap.add_argument("--json", action="store_true", help="end with one JSON line")
@@ -114,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     from totter.experiments.config import load_study
     from totter.experiments.runner import create_run, default_workers, execute_run
     from totter.experiments.store import Store
+    from totter.game import default_lanes
 
     study = load_study("paper")
     if args.quick:
@@ -129,7 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     machine0 = machine_times()
     t0 = time.perf_counter()
-    outcome = execute_run(run_dir, workers=workers, progress=sys.stderr.isatty())
+    at_once = {} if args.trials_at_once is None else {"trials_at_once": args.trials_at_once}
+    outcome = execute_run(run_dir, workers=workers, progress=sys.stderr.isatty(), **at_once)
     wall = time.perf_counter() - t0
     stolen = stolen_share(machine0, machine_times())
     cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -151,7 +163,14 @@ def main(argv: list[str] | None = None) -> int:
         f"paper study: {len(study.experiments)} experiments, {len(study.used_arms())} distinct "
         f"arms x {study.trials} trials = {outcome.total} trials on {workers} workers"
     )
-    print(f"wall time: {wall:.1f} s ({outcome.done}/{outcome.total} trials done)")
+    lanes = outcome.lanes
+    width = default_lanes()
+    print(
+        f"wall time: {wall:.1f} s ({outcome.done}/{outcome.total} trials done); lane occupancy: "
+        f"{lanes.games_per_step:.2f} games per lock-step update of up to {width} lanes "
+        f"({100 * lanes.games_per_step / width:.0f}% full; {100 * lanes.occupancy:.0f}% of "
+        "the lanes computed)"
+    )
     if stolen is not None:
         print(
             f"CPU time stolen by the hypervisor meanwhile: {100 * stolen:.0f}% of the machine's "
@@ -194,6 +213,10 @@ def main(argv: list[str] | None = None) -> int:
                     "engine_evaluations_per_cpu_second": round(eng_cpu_rate, 1),
                     "cpu_ratio": round(cpu_ratio, 3),
                     "workers": workers,
+                    "lanes": width,
+                    "games_per_lane_step": round(lanes.games_per_step, 3),
+                    "lane_occupancy": round(lanes.games_per_step / width, 4),
+                    "lanes_computed_busy": round(lanes.occupancy, 4),
                     "quick": bool(args.quick),
                 }
             )

@@ -132,3 +132,21 @@ def test_a_lane_width_not_compiled_is_refused(bad):
 def test_a_lane_width_that_is_no_integer_is_refused(bad):
     with pytest.raises(TypeError, match="lanes must be an integer"):
         rollout(_schedules()[:1, :10], 10, lanes=bad)
+
+
+def test_lane_counters_count_the_games_each_lock_step_update_holds():
+    from totter.game import LaneCounters, lane_counters
+
+    keys = np.full((10, 300), 8, np.uint8)  # ten runs that stand for all 300 updates
+    before = lane_counters()
+    rollout(keys, 300, threads=1, lanes=8)
+    got = lane_counters() - before
+    # Eight lanes for 300 updates, then the last two runs narrowed to two lanes.
+    assert got == LaneCounters(steps=600, games=3000, lanes=3000)
+    assert got.games_per_step == 5.0 and got.occupancy == 1.0
+    before = lane_counters()
+    rollout(keys[:3], 300, threads=1, lanes=4)  # three runs in four lanes: one place idle
+    got = lane_counters() - before
+    assert got == LaneCounters(steps=300, games=900, lanes=1200)
+    assert got.occupancy == 0.75
+    assert np.isnan(LaneCounters().games_per_step)

@@ -4,6 +4,41 @@
 //! grouping of runs into lanes change nothing but the speed.
 
 use crate::qwop::Game;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// How full the lanes were: counted by every [`play`] of this process.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LaneCounters {
+    /// Lock-step updates (one update of every busy lane; a game stepped
+    /// alone counts one).
+    pub steps: u64,
+    /// Games stepped in them (busy lanes summed over the steps).
+    pub games: u64,
+    /// Lanes the steps had (the driver's width at each step; busy or not).
+    pub lanes: u64,
+}
+
+static STEPS: AtomicU64 = AtomicU64::new(0);
+static GAMES: AtomicU64 = AtomicU64::new(0);
+static LANES: AtomicU64 = AtomicU64::new(0);
+
+/// The lane counters of this process so far (they only grow; callers
+/// measure a stretch of work as the difference of two readings).
+pub fn lane_counters() -> LaneCounters {
+    LaneCounters {
+        steps: STEPS.load(Ordering::Relaxed),
+        games: GAMES.load(Ordering::Relaxed),
+        lanes: LANES.load(Ordering::Relaxed),
+    }
+}
+
+/// Adds a driver's counts to the process's, once per [`play`] (not per
+/// step: threads would contend for the counters' cache line).
+fn count(local: &LaneCounters) {
+    STEPS.fetch_add(local.steps, Ordering::Relaxed);
+    GAMES.fetch_add(local.games, Ordering::Relaxed);
+    LANES.fetch_add(local.lanes, Ordering::Relaxed);
+}
 
 /// One run the lock-step driver plays one update at a time.
 pub trait LaneRun {
@@ -59,27 +94,48 @@ pub fn chunk_size(n: usize, threads: usize, lanes: usize) -> usize {
 /// to take a free lane and at most half the lanes are busy, the runs left go
 /// on in half as many lanes (no lane computes for nothing).
 pub fn play<R: LaneRun>(runs: impl IntoIterator<Item = R>, lanes: usize, done: impl FnMut(R)) {
+    let mut counts = LaneCounters::default();
+    play_counted(runs, lanes, done, &mut counts);
+    count(&counts);
+}
+
+fn play_counted<R: LaneRun>(
+    runs: impl IntoIterator<Item = R>,
+    lanes: usize,
+    done: impl FnMut(R),
+    counts: &mut LaneCounters,
+) {
     match lanes {
-        2 => play_in_lanes::<R, 2>(runs, done),
-        4 => play_in_lanes::<R, 4>(runs, done),
-        8 => play_in_lanes::<R, 8>(runs, done),
-        _ => play_alone(runs, done),
+        2 => play_in_lanes::<R, 2>(runs, done, counts),
+        4 => play_in_lanes::<R, 4>(runs, done, counts),
+        8 => play_in_lanes::<R, 8>(runs, done, counts),
+        _ => play_alone(runs, done, counts),
     }
 }
 
-fn play_alone<R: LaneRun>(runs: impl IntoIterator<Item = R>, mut done: impl FnMut(R)) {
+fn play_alone<R: LaneRun>(
+    runs: impl IntoIterator<Item = R>,
+    mut done: impl FnMut(R),
+    counts: &mut LaneCounters,
+) {
+    let mut updates = 0u64;
     for mut r in runs {
         while let Some(mask) = r.next_mask() {
             r.game().update(mask);
             r.after_update(mask);
+            updates += 1;
         }
         done(r);
     }
+    counts.steps += updates;
+    counts.games += updates;
+    counts.lanes += updates;
 }
 
 fn play_in_lanes<R: LaneRun, const L: usize>(
     runs: impl IntoIterator<Item = R>,
     mut done: impl FnMut(R),
+    counts: &mut LaneCounters,
 ) {
     let mut queue = runs.into_iter();
     let mut lane: [Option<R>; L] = std::array::from_fn(|_| None);
@@ -110,8 +166,11 @@ fn play_in_lanes<R: LaneRun, const L: usize>(
         if drained && L > 2 && busy <= L / 2 {
             // Each run asks for the same mask again in the narrower lanes.
             let left: Vec<R> = lane.into_iter().flatten().collect();
-            return play(left, L / 2, done);
+            return play_counted(left, L / 2, done, counts);
         }
+        counts.steps += 1;
+        counts.games += busy as u64;
+        counts.lanes += L as u64;
         if busy == 1 {
             // One run left: no lanes to share.
             let i = lane_index(&lane);

@@ -587,6 +587,14 @@ fn lane_widths() -> (usize, Vec<usize>) {
     (default_lanes(), LANE_WIDTHS.to_vec())
 }
 
+/// The lock-step driver's counters of this process so far: (lock-step
+/// updates, games stepped in them, lanes they had).
+#[pyfunction]
+fn lane_counters() -> (u64, u64, u64) {
+    let c = crate::lockstep::lane_counters();
+    (c.steps, c.games, c.lanes)
+}
+
 type SinesCosines<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// The engine's sine and cosine (`trig.rs`, the game's `Math.sin` and
@@ -623,6 +631,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add_function(wrap_pyfunction!(sin_cos, m)?)?;
     m.add_function(wrap_pyfunction!(lane_widths, m)?)?;
+    m.add_function(wrap_pyfunction!(lane_counters, m)?)?;
     m.add("GAME_VERSION", GAME_VERSION)?;
     m.add("PART_NAMES", PART_NAMES.to_vec())?;
     m.add("PART_HALF_EXTENTS", part_half_extents().to_vec())?;

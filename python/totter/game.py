@@ -382,6 +382,50 @@ def default_lanes() -> int:
     return int(_engine.lane_widths()[0])
 
 
+@dataclass(frozen=True)
+class LaneCounters:
+    """How full the engine's lock-step lanes were (see :func:`lane_counters`).
+
+    Attributes:
+        steps: Lock-step updates (one update of every busy lane; a game stepped alone
+            counts one).
+        games: Games stepped in them.
+        lanes: Lanes those updates had, busy or not.
+    """
+
+    steps: int = 0
+    games: int = 0
+    lanes: int = 0
+
+    def __add__(self, other: LaneCounters) -> LaneCounters:
+        return LaneCounters(
+            self.steps + other.steps, self.games + other.games, self.lanes + other.lanes
+        )
+
+    def __sub__(self, other: LaneCounters) -> LaneCounters:
+        return LaneCounters(
+            self.steps - other.steps, self.games - other.games, self.lanes - other.lanes
+        )
+
+    @property
+    def games_per_step(self) -> float:
+        """Mean games stepped per lock-step update (NaN when nothing was stepped)."""
+        return self.games / self.steps if self.steps else float("nan")
+
+    @property
+    def occupancy(self) -> float:
+        """Share of the lanes' places that held a game (NaN when nothing was stepped)."""
+        return self.games / self.lanes if self.lanes else float("nan")
+
+
+def lane_counters() -> LaneCounters:
+    """The lock-step counters of this process so far (every batch of every thread).
+
+    They only grow: measure a stretch of work by the difference of two readings.
+    """
+    return LaneCounters(*(int(x) for x in _engine.lane_counters()))
+
+
 #: The lane widths ``rollout`` and ``continue_games`` accept.
 LANE_WIDTHS: tuple[int, ...] = tuple(int(w) for w in _engine.lane_widths()[1])
 

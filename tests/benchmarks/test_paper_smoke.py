@@ -11,3 +11,7 @@ def test_paper_benchmark_quick(bench, tmp_path):
     assert res["done"] == res["trials"] == 15 and res["quick"]
     assert res["evaluations_per_second"] > 0 and res["engine_evaluations_per_second"] > 0
     assert res["ratio"] > 0
+    # The lanes' fill is printed beside the wall time (trials share their batches).
+    wall = next(line for line in lines if line.startswith("wall time:"))
+    assert "games per lock-step update" in wall
+    assert 1 <= res["games_per_lane_step"] <= res["lanes"]

@@ -7,6 +7,7 @@ import pytest
 from totter.evaluation import EngineEvaluator
 from totter.evaluation import batches as batches_module
 from totter.evaluation.batches import evaluate_batches
+from totter.evaluation.engine import reset_shared_prefix_cache
 from totter.experiments import interleave
 from totter.experiments.config import TrialConfig, parse_study
 from totter.experiments.interleave import TrialPool
@@ -14,6 +15,7 @@ from totter.experiments.local import create_run, execute_run
 from totter.experiments.recording import TrialInterruptedError
 from totter.experiments.runner import run_trial
 from totter.experiments.store import Store
+from totter.game import default_lanes
 
 STUDY = """\
 [study]
@@ -249,14 +251,20 @@ def test_pool_order_errors_and_stop():
 
 def test_the_executor_stores_the_same_with_any_trials_at_once(tmp_path):
     st = parse_study(STUDY, "side-by-side.toml")
-    dumps = []
+    dumps, outcomes = [], {}
     for name, workers, at_once in (("one", 1, 1), ("four", 1, 4), ("pool", 2, 32)):
         create_run(st, tmp_path / name)
+        reset_shared_prefix_cache()  # else the second run here is answered from the first's
         out = execute_run(tmp_path / name, workers=workers, progress=False, trials_at_once=at_once)
+        outcomes[name] = out
         assert out.done == 8 and not out.interrupted
         with Store.open(tmp_path / name) as s:
             dumps.append(comparable(s))
     assert dumps[0] == dumps[1] == dumps[2]
+    assert outcomes["pool"].lanes.games > 0 and outcomes["one"].lanes.games > 0
+    # Side by side, the lock-step updates hold more games than one trial at a time.
+    if default_lanes() > 1:
+        assert outcomes["four"].lanes.games_per_step > outcomes["one"].lanes.games_per_step
     create_run(st, tmp_path / "bad")
     with pytest.raises(Exception, match="trials_at_once"):
         execute_run(tmp_path / "bad", workers=1, progress=False, trials_at_once=0)

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import dataclasses
 import multiprocessing
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from totter.experiments.config import ConfigError, Study, TrialConfig
 from totter.experiments.interleave import DEFAULT_SLOTS, TrialPool
@@ -25,6 +26,9 @@ from totter.experiments.recording import EvaluationCounter, TrialInterruptedErro
 from totter.experiments.store import Store, TrialRow, run_lock
 from totter.experiments.trial import run_stored_trial
 from totter.experiments.workers import queued_trials_task, single_threaded_libraries, worker_init
+
+if TYPE_CHECKING:
+    from totter.game import LaneCounters
 
 
 def create_run(study: Study, run_dir: str | Path) -> Path:
@@ -107,7 +111,7 @@ def execute_run(
     """
     from rich.console import Console
 
-    from totter.game import GAME_VERSION
+    from totter.game import GAME_VERSION, lane_counters
 
     run_dir = Path(run_dir)
     console = console or Console(stderr=True)
@@ -132,13 +136,15 @@ def execute_run(
         tracker = RunProgress(run_dir, reader, console, enabled=progress)
         with tracker.display:
             if workers == 1:
+                before = lane_counters()
                 interrupted = _run_here(run_dir, pending, reader, tracker, trials_at_once)
+                lanes = lane_counters() - before
             else:
-                interrupted = _run_in_pool(
+                interrupted, lanes = _run_in_pool(
                     reader, pending, workers, tracker, console, trials_at_once
                 )
             tracker.show_store(reader, force=True)
-        return tracker.outcome(reader, interrupted)
+        return dataclasses.replace(tracker.outcome(reader, interrupted), lanes=lanes)
 
 
 def _run_here(
@@ -190,10 +196,11 @@ def _run_in_pool(
     tracker: RunProgress,
     console: Any,
     slots: int,
-) -> bool:
-    """Run the trials in worker processes; whether they were stopped (Ctrl-C, SIGTERM).
+) -> tuple[bool, LaneCounters]:
+    """Run the trials in worker processes; (whether they were stopped, lane counters).
 
-    The workers take trial ids from one queue (longest first), each running up to
+    Stopped means by Ctrl-C or SIGTERM; the lane counters are the workers' engines'. The
+    workers take trial ids from one queue (longest first), each running up to
     ``slots`` trials side by side.
 
     Raises:
@@ -218,8 +225,11 @@ def _run_in_pool(
         futures = {
             pool.submit(queued_trials_task, str(reader.path), 1, slots) for _ in range(n_workers)
         }
+    from totter.game import LaneCounters
+
     error: BaseException | None = None
     done0 = tracker.done
+    lanes = LaneCounters()
     try:
         while futures:
             finished, futures = cf.wait(futures, timeout=0.5, return_when=cf.FIRST_COMPLETED)
@@ -228,7 +238,9 @@ def _run_in_pool(
                 if exc is not None:
                     error = exc
                     break
-                if any(status != "done" for _, status in fut.result()):
+                statuses, counters = fut.result()
+                lanes = lanes + counters
+                if any(status != "done" for _, status in statuses):
                     interrupted = True  # a worker was stopped (SIGTERM): resume finishes it
             if error is not None:
                 stop_event.set()
@@ -252,7 +264,7 @@ def _run_in_pool(
         trial_queue.cancel_join_thread()
     if error is not None:
         raise error
-    return interrupted
+    return interrupted, lanes
 
 
 def _done_since(reader: Store, pending: list[TrialRow]) -> int:

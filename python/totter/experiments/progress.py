@@ -80,6 +80,9 @@ class RunOutcome:
         interrupted: Whether the user stopped it.
         wall_seconds: Wall time of this invocation.
         evaluations: Evaluations (both phases) computed or replayed in this invocation.
+        lanes: The engine's lane counters over the run's processes
+            (:class:`totter.game.LaneCounters`; ``None`` where they are not gathered,
+            as on Dask).
     """
 
     run_dir: Path
@@ -88,6 +91,7 @@ class RunOutcome:
     interrupted: bool
     wall_seconds: float
     evaluations: int
+    lanes: Any = None
 
 
 class RunProgress:

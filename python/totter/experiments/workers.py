@@ -13,13 +13,16 @@ import signal
 import sys
 import threading
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from totter.experiments.config import TrialConfig
 from totter.experiments.interleave import Job, TrialPool
 from totter.experiments.recording import TrialInterruptedError
 from totter.experiments.store import Store
 from totter.experiments.trial import run_stored_trial
+
+if TYPE_CHECKING:
+    from totter.game import LaneCounters
 
 #: Thread-count variables of the numerical libraries numpy may load.
 _LIBRARY_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -154,15 +157,22 @@ def _queued_ids() -> Any:
             return
 
 
-def queued_trials_task(store_path: str, threads: int | None, slots: int) -> list[tuple[int, str]]:
+def queued_trials_task(
+    store_path: str, threads: int | None, slots: int
+) -> tuple[list[tuple[int, str]], LaneCounters]:
     """Run trials from the worker's queue, ``slots`` side by side, until it is empty.
 
-    The trials' batches are evaluated together (:class:`TrialPool`). Returns (trial id,
-    "done" or "interrupted") per trial taken, in the order they were taken.
+    The trials' batches are evaluated together (:class:`TrialPool`).
+
+    Returns:
+        (trial id, "done" or "interrupted") per trial taken, in the order they were
+        taken, and the engine's lane counters over the task.
 
     Raises:
         Exception: A trial's error, once the worker's other trials have stopped.
     """
+    from totter.game import lane_counters
+
     taken: list[int] = []
 
     def jobs() -> Any:
@@ -170,5 +180,6 @@ def queued_trials_task(store_path: str, threads: int | None, slots: int) -> list
             taken.append(trial_id)
             yield trial_job(store_path, trial_id, threads)
 
+    before = lane_counters()
     statuses = TrialPool(slots=slots, stop=stopped).run(jobs())
-    return list(zip(taken, statuses, strict=True))
+    return list(zip(taken, statuses, strict=True)), lane_counters() - before
