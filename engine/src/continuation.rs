@@ -3,9 +3,10 @@
 //! stepping from spawn would have reached, bit for bit, because a copy of a
 //! game is the whole game (the step's scratch space is rebuilt every step).
 
-use crate::lockstep::{self, LaneRun};
+use crate::lockstep::LaneRun;
 use crate::qwop::{Game, Status};
-use crate::rollout::run_parallel;
+use crate::rollout::play_shared;
+use std::sync::Mutex;
 
 /// Where one continued game stands after its keys (or at its end).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,8 +43,9 @@ pub fn continue_many(
     continue_many_in_lanes(starts, rows, threads, keep, features, 1)
 }
 
-/// [`continue_many`] with the rows of each chunk played `lanes` at a time
-/// in lock-step ([`lockstep::play`]); the same bits for any `lanes`.
+/// [`continue_many`] with the rows played `lanes` at a time in lock-step
+/// ([`crate::lockstep::play`]), every thread's lanes taking the next row of
+/// one shared queue; the same bits for any `lanes`.
 pub fn continue_many_in_lanes(
     starts: &[Game],
     rows: &[Row<'_>],
@@ -52,24 +54,31 @@ pub fn continue_many_in_lanes(
     features: Option<&mut [f64]>,
     lanes: usize,
 ) -> Vec<(Continued, Option<Game>)> {
-    let chunk = lockstep::chunk_size(rows.len(), threads, lanes);
-    let chunks = rows.len().div_ceil(chunk);
-    let per = FEATURES_PER_ROW * chunk;
-    let done = run_parallel(chunks, threads, features, per, |c, out| {
-        let first = c * chunk;
-        let these = &rows[first..(first + chunk).min(rows.len())];
-        let runs = these.iter().enumerate().map(|(i, row)| Pressing {
+    // Each row's part of the features, for whichever thread takes the row.
+    let outs: Vec<Mutex<Option<&mut [f64]>>> = match features {
+        Some(f) => f
+            .chunks_mut(FEATURES_PER_ROW)
+            .take(rows.len())
+            .map(|c| Mutex::new(Some(c)))
+            .collect(),
+        None => Vec::new(),
+    };
+    play_shared(
+        rows.len(),
+        threads,
+        lanes,
+        |i| Pressing {
             index: i,
-            game: starts[row.start].clone(),
-            keys: row.keys,
+            game: starts[rows[i].start].clone(),
+            keys: rows[i].keys,
             next: 0,
-        });
-        let mut results: Vec<Option<(Continued, Option<Game>)>> = vec![None; these.len()];
-        let mut out = out;
-        lockstep::play(runs, lanes, |r| {
+        },
+        |r| {
             let game = r.game;
-            if let Some(out) = out.as_deref_mut() {
-                let out = &mut out[r.index * FEATURES_PER_ROW..(r.index + 1) * FEATURES_PER_ROW];
+            let out = outs
+                .get(r.index)
+                .and_then(|m| m.lock().expect("a features slot is never poisoned").take());
+            if let Some(out) = out {
                 for (p, state) in game.state().iter().enumerate() {
                     out[p * 6..p * 6 + 6].copy_from_slice(state);
                 }
@@ -80,14 +89,9 @@ pub fn continue_many_in_lanes(
                 score: game.score,
                 score_time: game.score_time,
             };
-            results[r.index] = Some((continued, keep.then_some(game)));
-        });
-        results
-    });
-    done.into_iter()
-        .flatten()
-        .map(|r| r.expect("every row is continued"))
-        .collect()
+            (r.index, (continued, keep.then_some(game)))
+        },
+    )
 }
 
 /// One row being continued: its game presses its keys in turn, stopping

@@ -76,18 +76,6 @@ pub fn default_lanes() -> usize {
     })
 }
 
-/// Runs a thread takes at a time when `n` runs are played `lanes` at a time
-/// on `threads` threads: at most 32 (so that threads share the work evenly),
-/// as many chunks for every thread, and at least `lanes` runs a chunk.
-pub fn chunk_size(n: usize, threads: usize, lanes: usize) -> usize {
-    if lanes <= 1 {
-        return 1;
-    }
-    let threads = threads.max(1);
-    let per_thread = n.div_ceil(threads * 32).max(1);
-    n.div_ceil(threads * per_thread).max(lanes).max(1)
-}
-
 /// Plays every run of `runs` until it is done, `lanes` at a time (one of
 /// [`LANE_WIDTHS`]; 1 plays each alone with [`Game::update`]), handing each
 /// to `done` when it is done, in the order they finish. Once no run is left

@@ -224,8 +224,9 @@ impl Batch<'_> {
     }
 }
 
-/// [`run_many`] with the schedules of each chunk played `lanes` at a time in
-/// lock-step ([`lockstep::play`]); the same results for any `lanes` (with a
+/// [`run_many`] with the schedules played `lanes` at a time in lock-step
+/// ([`play_shared`]: every thread's lanes take the next schedule of one
+/// shared queue); the same results for any `lanes` (with a
 /// cache, a run may find fewer snapshots of the runs played beside it, so
 /// the cache's counters may differ, never a result).
 pub fn run_many_in_lanes(
@@ -248,56 +249,108 @@ pub fn run_many_in_lanes(
         looped,
         ..
     } = *batch;
-    let per = (max_updates + 1) * 72;
-    let chunk = lockstep::chunk_size(schedules.len(), threads, lanes);
-    let chunks = schedules.len().div_ceil(chunk);
-    let cache = cache.filter(|_| trace.is_none());
-    let done = run_parallel(chunks, threads, trace, per * chunk, |c, out| {
-        let first = c * chunk;
-        let these = &schedules[first..(first + chunk).min(schedules.len())];
-        let mut results: Vec<Option<RunResult>> = vec![None; these.len()];
-        match cache {
-            Some(cache) => {
-                let runs = these.iter().enumerate().map(|(i, s)| {
-                    CachedRun::new(i, s, max_updates, looped, batch.pre(first + i), cache)
-                });
-                lockstep::play(runs, lanes, |r| {
-                    let i = r.index;
-                    results[i] = Some(r.finish());
-                });
-            }
-            None => {
-                let mut traces: Vec<Option<&mut [f64]>> = match out {
-                    Some(o) => o.chunks_mut(per).map(Some).collect(),
-                    None => Vec::new(),
-                };
-                traces.resize_with(these.len(), || None);
-                let runs = these.iter().zip(traces).enumerate().map(|(i, (s, t))| {
-                    let game = spawn_game_after(batch.pre(first + i));
-                    let mut t = t;
+    let n = schedules.len();
+    match cache.filter(|_| trace.is_none()) {
+        Some(cache) => play_shared(
+            n,
+            threads,
+            lanes,
+            |i| CachedRun::new(i, schedules[i], max_updates, looped, batch.pre(i), cache),
+            |r| (r.index, r.finish()),
+        ),
+        None => {
+            let per = (max_updates + 1) * 72;
+            // Each run's part of the trace, for whichever thread takes the run.
+            let traces: Vec<Mutex<Option<&mut [f64]>>> = match trace {
+                Some(t) => t
+                    .chunks_mut(per)
+                    .take(n)
+                    .map(|c| Mutex::new(Some(c)))
+                    .collect(),
+                None => Vec::new(),
+            };
+            play_shared(
+                n,
+                threads,
+                lanes,
+                |i| {
+                    let game = spawn_game_after(batch.pre(i));
+                    let mut t = traces
+                        .get(i)
+                        .and_then(|m| m.lock().expect("a trace slot is never poisoned").take());
                     if let Some(t) = t.as_deref_mut() {
                         write_state(&game, &mut t[0..72]);
                     }
                     Scheduled {
                         index: i,
                         game,
-                        schedule: s,
+                        schedule: schedules[i],
                         looped,
                         next: 0,
                         max_updates,
                         trace: t,
                     }
-                });
-                lockstep::play(runs, lanes, |r| {
-                    results[r.index] = Some(result_of(&r.game, r.next, max_updates));
-                });
-            }
+                },
+                |r| (r.index, result_of(&r.game, r.next, max_updates)),
+            )
         }
-        results
-    });
-    done.into_iter()
-        .flatten()
-        .map(|r| r.expect("every schedule is run"))
+    }
+}
+
+/// Plays runs `0..n` in lock-step lanes ([`lockstep::play`], `lanes` wide)
+/// on up to `threads` threads, all of whose lanes take the next run from one
+/// queue: a thread's lanes stay full until the whole batch runs out (no
+/// share of the batch leaves a half-empty tail of its own), and the threads
+/// end together. `make(i)` builds run `i` on the thread that takes it;
+/// `finish` gives a done run's index and result. Returns the results in run
+/// order: the same for any thread count, lane width or order of play, as
+/// each run's bits are its own. Under an interrupt request (see
+/// [`crate::interrupt`]) no run starts once it is set, the runs in the lanes
+/// finish, and the batch unwinds instead of returning.
+pub(crate) fn play_shared<R: LaneRun, O: Send>(
+    n: usize,
+    threads: usize,
+    lanes: usize,
+    make: impl Fn(usize) -> R + Sync,
+    finish: impl Fn(R) -> (usize, O) + Sync,
+) -> Vec<O> {
+    let threads = threads.max(1).min(n.max(1));
+    let request = interrupt::current();
+    let next = AtomicUsize::new(0);
+    let worker = || {
+        let mut done: Vec<(usize, O)> = Vec::new();
+        let runs = std::iter::from_fn(|| {
+            if interrupt::requested(&request) {
+                return None;
+            }
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            (i < n).then(|| make(i))
+        });
+        lockstep::play(runs, lanes, |r| done.push(finish(r)));
+        done
+    };
+    let parts: Vec<Vec<(usize, O)>> = if threads == 1 {
+        // One thread: run here, without spawning one.
+        vec![worker()]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads).map(|_| scope.spawn(worker)).collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        })
+    };
+    if interrupt::requested(&request) {
+        interrupt::stop();
+    }
+    let mut results: Vec<Option<O>> = (0..n).map(|_| None).collect();
+    for (i, o) in parts.into_iter().flatten() {
+        results[i] = Some(o);
+    }
+    results
+        .into_iter()
+        .map(|o| o.expect("every run is played"))
         .collect()
 }
 
@@ -494,6 +547,95 @@ impl LaneRun for CachedRun<'_> {
             if !game.ended {
                 lock(cache).insert(&self.effective, &self.hashes, k, game, is_final);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bits(rs: &[RunResult]) -> Vec<(Outcome, u32, u64, u64)> {
+        rs.iter()
+            .map(|r| {
+                (
+                    r.outcome,
+                    r.updates,
+                    r.distance.to_bits(),
+                    r.game_seconds.to_bits(),
+                )
+            })
+            .collect()
+    }
+
+    fn gaits(n: usize) -> Vec<Vec<u8>> {
+        (0..n)
+            .map(|r| {
+                (0..400)
+                    .map(|k| [9u8, 6, 12, 3, 0, 8][(k / (4 + r % 5) + r) % 6])
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn shared_lanes_give_every_run_its_own_result_in_run_order() {
+        let schedules = gaits(23);
+        let refs: Vec<&[u8]> = schedules.iter().map(|s| &s[..]).collect();
+        let batch = Batch {
+            max_updates: 400,
+            looped: true,
+            pre_click: &[0],
+        };
+        let alone: Vec<RunResult> = refs
+            .iter()
+            .map(|s| run_one(s, 400, true, 0, None))
+            .collect();
+        for threads in [1, 2, 3, 40] {
+            for lanes in [2, 4, 8] {
+                let got = run_many_in_lanes(&refs, &batch, threads, None, None, lanes);
+                assert_eq!(bits(&got), bits(&alone), "{threads} threads, {lanes} lanes");
+            }
+        }
+        // Traces: each run's part of the buffer, whichever thread played it.
+        let per = 401 * 72;
+        let mut one = vec![0.0; per * refs.len()];
+        let mut three = vec![0.0; per * refs.len()];
+        run_many_in_lanes(&refs, &batch, 1, Some(&mut one), None, 1);
+        run_many_in_lanes(&refs, &batch, 3, Some(&mut three), None, 4);
+        assert!(one
+            .iter()
+            .zip(&three)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(run_many_in_lanes(&[], &batch, 2, None, None, 4).is_empty());
+    }
+
+    #[test]
+    fn shared_lanes_play_each_run_once_and_end_when_the_queue_is_empty() {
+        let played = std::sync::atomic::AtomicUsize::new(0);
+        let schedules = gaits(9);
+        let out = play_shared(
+            schedules.len(),
+            4,
+            4,
+            |i| {
+                played.fetch_add(1, Ordering::Relaxed);
+                Scheduled {
+                    index: i,
+                    game: spawn_game(),
+                    schedule: &schedules[i],
+                    looped: true,
+                    next: 0,
+                    max_updates: 30 + i,
+                    trace: None,
+                }
+            },
+            |r| (r.index, r.next),
+        );
+        assert_eq!(played.load(Ordering::Relaxed), 9);
+        // Each run stopped at its own limit (or its fall), in run order.
+        for (i, &n) in out.iter().enumerate() {
+            assert!(n <= 30 + i && n > 0);
         }
     }
 }
