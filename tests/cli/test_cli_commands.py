@@ -7,7 +7,7 @@ from tests.cli.studies import two_arm_study
 from typer.testing import CliRunner
 
 from totter.cli import app
-from totter.experiments.store import STORE_NAME
+from totter.experiments.store import STORE_NAME, Store
 from totter.gaits import load_gait
 from totter.render import frame_indices
 
@@ -172,8 +172,15 @@ def test_experiment_run_report_resume_and_list(tmp_path):
     assert result.exit_code == 0 and "## Experiment 1: Small" in result.stdout
     assert (run / "report" / "experiment-1.png").exists()
     # Resume of a finished run does nothing; a second run into the same dir is refused.
-    result = invoke("experiment", "resume", run, "--workers", "1")
+    result = invoke("experiment", "resume", run, "--workers", "1", "--trials-at-once", "2")
     assert result.exit_code == 0, result.output
+    # The same study with its trials one after another stores the same rows.
+    again = tmp_path / "again"
+    result = invoke("experiment", "run", study, "--dir", again, "--workers", "1",
+                    "--trials-at-once", "1", "--no-progress")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    with Store.open(run) as a, Store.open(again) as b:
+        assert a.dump()["evaluations"] == b.dump()["evaluations"]
     before = (run / STORE_NAME).read_bytes()
     assert "already holds a run" in one_line_error(invoke("experiment", "run", study, "--dir", run))
     assert (run / STORE_NAME).read_bytes() == before

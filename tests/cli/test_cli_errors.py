@@ -141,6 +141,8 @@ def bad_inputs(w):
         (["experiment", "run", study, "--dir", new, "--seed", "-1"], "seed"),
         (["experiment", "run", study, "--dir", new, "--workers", "0"], "--workers"),
         (["experiment", "run", study, "--dir", new, "--workers", "1000000"], "--workers"),
+        (["experiment", "run", study, "--dir", new, "--trials-at-once", "0"], "--trials-at-once"),
+        (["experiment", "run", study, "--dir", new, "--trials-at-once", "1e9"], "--trials-at-once"),
         (["experiment", "run", study, "--dir", study], "not a folder"),
         (["experiment", "run", study, "--dir", run], "already holds a run"),
         (["experiment", "run", "no-such-preset", "--dir", new], "unknown study"),
@@ -148,6 +150,7 @@ def bad_inputs(w):
         # experiment resume / list
         (["experiment", "resume", run, "--workers", "0"], "--workers"),
         (["experiment", "resume", run, "--workers", "nan"], "--workers"),
+        (["experiment", "resume", run, "--trials-at-once", "-3"], "--trials-at-once"),
         (["experiment", "resume", root / "nothing"], "no Totter run"),
         (["experiment", "list", "[/nope]"], "[/nope]"),
         # report

@@ -48,6 +48,15 @@ MAX_BENCH_GAITS = 1_000_000
 WorkersOption = Annotated[
     int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
 ]
+#: Most trials a worker may run side by side (a slip guard, like MAX_WORKERS).
+MAX_TRIALS_AT_ONCE = 4096
+TrialsAtOnceOption = Annotated[
+    int | None,
+    typer.Option(
+        help="Trials each local worker runs side by side, their batches in one engine call "
+        "(default 32; 1: one after another). Results do not depend on it.",
+    ),
+]
 SchedulerOption = Annotated[
     str | None,
     typer.Option(

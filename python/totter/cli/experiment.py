@@ -10,10 +10,12 @@ import typer
 
 from totter.cli.common import (
     MAX_POOL_SCALE,
+    MAX_TRIALS_AT_ONCE,
     MAX_WORKERS,
     JsonOption,
     ProgressOption,
     SchedulerOption,
+    TrialsAtOnceOption,
     WorkersOption,
     out,
     print_json,
@@ -51,6 +53,7 @@ def experiment_run(
     ] = None,
     seed: Annotated[int | None, typer.Option(help="Study seed (override).")] = None,
     workers: WorkersOption = None,
+    trials_at_once: TrialsAtOnceOption = None,
     scheduler: SchedulerOption = None,
     progress: ProgressOption = True,
     json_out: JsonOption = False,
@@ -69,6 +72,7 @@ def experiment_run(
     with _user_errors():
         check_number("--pool-scale", pool_scale, low=0, low_open=True, high=MAX_POOL_SCALE)
         check_number("--workers", workers, low=1, high=MAX_WORKERS)
+        check_number("--trials-at-once", trials_at_once, low=1, high=MAX_TRIALS_AT_ONCE)
         keys = None
         if experiments is not None:
             keys = [k.strip() for k in experiments.split(",") if k.strip()]
@@ -98,7 +102,7 @@ def experiment_run(
             f"{len(st.used_arms())} distinct arms x {st.trials} trials = {n_trials} trials "
             f"-> {plain(run_dir)}"
         )
-    _execute(run_dir, workers, progress, json_out, scheduler)
+    _execute(run_dir, workers, progress, json_out, scheduler, trials_at_once=trials_at_once)
 
 
 def _execute(
@@ -108,17 +112,20 @@ def _execute(
     json_out: bool,
     scheduler: str | None,
     checked: bool = False,
+    trials_at_once: int | None = None,
 ) -> None:
     from totter.experiments.local import execute_run
 
     with _user_errors(), terminate_as_interrupt() as caught:
         if scheduler is None:
+            at_once = {} if trials_at_once is None else {"trials_at_once": trials_at_once}
             outcome = execute_run(
                 run_dir,
                 workers=workers,
                 progress=progress,
                 console=err,
                 check_integrity=not checked,
+                **at_once,
             )
         else:
             from totter.distributed import DaskNotInstalledError
@@ -161,6 +168,7 @@ def _execute(
 def experiment_resume(
     run_dir: Annotated[Path, typer.Argument(help="The run directory to finish.")],
     workers: WorkersOption = None,
+    trials_at_once: TrialsAtOnceOption = None,
     scheduler: SchedulerOption = None,
     progress: ProgressOption = True,
     json_out: JsonOption = False,
@@ -175,13 +183,16 @@ def experiment_resume(
         from totter.game import GAME_VERSION
 
         check_number("--workers", workers, low=1, high=MAX_WORKERS)
+        check_number("--trials-at-once", trials_at_once, low=1, high=MAX_TRIALS_AT_ONCE)
         with Store.open(run_dir, game_version=GAME_VERSION, check_integrity=True) as store:
             trials = store.trials()
         left = sum(1 for t in trials if t.status != "done")
         err.print(
             f"{plain(run_dir)}: {len(trials) - left}/{len(trials)} trials done, {left} to finish"
         )
-    _execute(run_dir, workers, progress, json_out, scheduler, checked=True)
+    _execute(
+        run_dir, workers, progress, json_out, scheduler, checked=True, trials_at_once=trials_at_once
+    )
 
 
 def experiment_list(
