@@ -212,8 +212,12 @@ def test_pool_order_errors_and_stop():
         representation = None
         max_updates = 1
 
-        def evaluate(self, genomes):
-            return [g * 10 for g in genomes]
+        def batch_key(self):
+            return "toy"
+
+        @classmethod
+        def evaluate_batches(cls, requests):
+            return [[g * 10 for g in genomes] for _, genomes in requests]
 
     def job_for(k, fail_at=None):
         def job(hook, stopped):
@@ -268,3 +272,38 @@ def test_the_executor_stores_the_same_with_any_trials_at_once(tmp_path):
     create_run(st, tmp_path / "bad")
     with pytest.raises(Exception, match="trials_at_once"):
         execute_run(tmp_path / "bad", workers=1, progress=False, trials_at_once=0)
+
+
+def test_an_evaluator_that_cannot_share_a_call_runs_in_its_trials_thread():
+    """A browser (Playwright) must be driven from the thread that started it."""
+
+    class ThreadBound:
+        representation = None
+        max_updates = 1
+
+        def __init__(self):
+            self.threads = set()
+
+        def evaluate(self, genomes):
+            self.threads.add(threading.get_ident())
+            return [0.0 for _ in genomes]
+
+    class Forwarding:  # forwards attributes, as the Dask spread evaluator does
+        def __init__(self, inner):
+            self.inner = inner
+
+        def __getattr__(self, name):
+            return getattr(self.inner, name)
+
+    assert batches_module.batch_key(Forwarding(EngineEvaluator("bitmask"))) is None
+    seen = []
+
+    def job(hook, stopped):
+        ev = ThreadBound()
+        wrapped = hook(ev, "budget")
+        for _ in range(3):
+            wrapped.evaluate([1, 2])
+        seen.append((ev.threads, threading.get_ident()))
+
+    TrialPool(slots=2).run([job, job])
+    assert [threads for threads, _ in seen] == [{tid} for _, tid in seen]

@@ -20,9 +20,17 @@ Request = tuple[Any, Sequence[Genome]]
 
 
 def batch_key(evaluator: Any) -> Hashable | None:
-    """What decides whether ``evaluator`` may share an engine call (``None``: never)."""
-    key = getattr(evaluator, "batch_key", None)
-    return key() if callable(key) else None
+    """What decides whether ``evaluator`` may share an engine call (``None``: never).
+
+    Only a class that defines both ``batch_key`` and ``evaluate_batches`` takes part: a
+    wrapper that forwards unknown attributes to another evaluator (and evaluates in its
+    own way, such as on a cluster) is evaluated alone.
+    """
+    cls = type(evaluator)
+    key = getattr(cls, "batch_key", None)
+    if not callable(key) or not callable(getattr(cls, "evaluate_batches", None)):
+        return None
+    return key(evaluator)
 
 
 def evaluate_batches(requests: Sequence[Request]) -> list[list[Any]]:

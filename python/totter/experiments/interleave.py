@@ -5,7 +5,8 @@ the engine's lock-step lanes empty. :class:`TrialPool` runs up to ``slots`` tria
 by side and interleaves their ask/tell steps: every trial runs until it asks for a batch,
 then all the batches asked for go to the engine together
 (:func:`~totter.evaluation.batches.evaluate_batches`: one ``rollout`` holds the children
-of many trials), and each trial gets its own results back.
+of many trials), and each trial gets its own results back. An evaluator that cannot share
+a call (a browser, a cluster) evaluates in its trial's own thread.
 
 Each trial runs in a thread of its own, but only one at a time holds the turn: a trial
 runs its Python code (GA, store writes) until it asks for a batch or ends, then hands the
@@ -21,7 +22,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from totter.evaluation.batches import evaluate_batches
+from totter.evaluation.batches import batch_key, evaluate_batches
 from totter.experiments.recording import TrialInterruptedError
 
 #: Trials a worker runs side by side by default. Enough for the children of a round to
@@ -110,9 +111,16 @@ class TrialPool:
 
     # ----------------------------------------------------------- trial side
     def _ask(self, turn: _Turn, inner: Any, genomes: list[Any]) -> list[Any]:
-        """Called in a trial's thread: give the turn back until the batch is evaluated."""
+        """Called in a trial's thread: give the turn back until the batch is evaluated.
+
+        An evaluator that cannot share an engine call (no ``batch_key``: a browser, a
+        cluster) evaluates here, in the trial's own thread, keeping the turn: some (a
+        browser driven through Playwright) must stay in the thread that made them.
+        """
         if self._stopping:
             raise TrialInterruptedError
+        if batch_key(inner) is None:
+            return list(inner.evaluate(genomes))
         turn.request = (inner, genomes)
         self._yielded.release()
         turn.wake.acquire()
