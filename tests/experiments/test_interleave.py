@@ -274,7 +274,7 @@ def test_the_executor_stores_the_same_with_any_trials_at_once(tmp_path):
         execute_run(tmp_path / "bad", workers=1, progress=False, trials_at_once=0)
 
 
-def test_an_evaluator_that_cannot_share_a_call_runs_in_its_trials_thread():
+def test_one_slot_runs_trials_in_the_callers_thread_with_their_own_evaluators():
     """A browser (Playwright) must be driven from the thread that started it."""
 
     class ThreadBound:
@@ -296,14 +296,33 @@ def test_an_evaluator_that_cannot_share_a_call_runs_in_its_trials_thread():
             return getattr(self.inner, name)
 
     assert batches_module.batch_key(Forwarding(EngineEvaluator("bitmask"))) is None
-    seen = []
+    made = []
 
     def job(hook, stopped):
         ev = ThreadBound()
         wrapped = hook(ev, "budget")
+        assert wrapped is ev  # no stand-in
         for _ in range(3):
             wrapped.evaluate([1, 2])
-        seen.append((ev.threads, threading.get_ident()))
+        made.append(ev)
+        return threading.get_ident()
 
-    TrialPool(slots=2).run([job, job])
-    assert [threads for threads, _ in seen] == [{tid} for _, tid in seen]
+    here = threading.get_ident()
+    assert TrialPool(slots=1).run([job, job]) == [here, here]
+    assert [ev.threads for ev in made] == [{here}, {here}]
+    # Side by side, an evaluator that cannot share a call runs in the pool's thread.
+    made.clear()
+
+    def side(hook, stopped):
+        ev = ThreadBound()
+        hook(ev, "budget").evaluate([1])
+        made.append(ev)
+
+    TrialPool(slots=2).run([side, side])
+    assert [ev.threads for ev in made] == [{here}, {here}]
+    # One slot: a stop ends the trial at its next batch and no further trial starts.
+    calls = []
+    stopped = TrialPool(slots=1, stop=lambda: len(calls) >= 1).run(
+        [lambda h, s: calls.append(s()), lambda h, s: calls.append(s())]
+    )
+    assert calls == [False] and stopped == [None]

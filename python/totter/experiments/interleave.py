@@ -5,8 +5,12 @@ the engine's lock-step lanes empty. :class:`TrialPool` runs up to ``slots`` tria
 by side and interleaves their ask/tell steps: every trial runs until it asks for a batch,
 then all the batches asked for go to the engine together
 (:func:`~totter.evaluation.batches.evaluate_batches`: one ``rollout`` holds the children
-of many trials), and each trial gets its own results back. An evaluator that cannot share
-a call (a browser, a cluster) evaluates in its trial's own thread.
+of many trials), and each trial gets its own results back. Every batch is evaluated in
+the pool's thread (the caller's): an evaluator that cannot share a call (the Dask
+executor's, which spreads a pool over the cluster from the task's thread) runs there too.
+With one slot the trials run one after another in the caller's thread, with no thread of
+their own, so an evaluator bound to the thread that made it (a browser driven through
+Playwright) works as it does alone.
 
 Each trial runs in a thread of its own, but only one at a time holds the turn: a trial
 runs its Python code (GA, store writes) until it asks for a batch or ends, then hands the
@@ -22,7 +26,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from totter.evaluation.batches import batch_key, evaluate_batches
+from totter.evaluation.batches import evaluate_batches
 from totter.experiments.recording import TrialInterruptedError
 
 #: Trials a worker runs side by side by default. Enough for the children of a round to
@@ -111,16 +115,9 @@ class TrialPool:
 
     # ----------------------------------------------------------- trial side
     def _ask(self, turn: _Turn, inner: Any, genomes: list[Any]) -> list[Any]:
-        """Called in a trial's thread: give the turn back until the batch is evaluated.
-
-        An evaluator that cannot share an engine call (no ``batch_key``: a browser, a
-        cluster) evaluates here, in the trial's own thread, keeping the turn: some (a
-        browser driven through Playwright) must stay in the thread that made them.
-        """
+        """Called in a trial's thread: give the turn back until the batch is evaluated."""
         if self._stopping:
             raise TrialInterruptedError
-        if batch_key(inner) is None:
-            return list(inner.evaluate(genomes))
         turn.request = (inner, genomes)
         self._yielded.release()
         turn.wake.acquire()
@@ -173,6 +170,8 @@ class TrialPool:
             BaseException: The first trial's error (a stop's TrialInterruptedError
                 excepted), once every other trial has stopped at its next batch.
         """
+        if self.slots == 1:
+            return self._run_here(jobs, on_done)
         source = iter(jobs)
         results: dict[int, Any] = {}
         active: list[_Turn] = []
@@ -223,6 +222,39 @@ class TrialPool:
             raise error
         return [results[i] for i in range(taken)]
 
+    def _stopped_here(self) -> bool:
+        """A trial's ``stop`` when trials run in the caller's thread."""
+        if not self._stopping and self._outer_stop is not None and self._outer_stop():
+            self._stopping = True
+        return self._stopping
+
+    def _run_here(
+        self,
+        jobs: Sequence[Job] | Iterator[Job],
+        on_done: Callable[[int, Any, BaseException | None], None] | None,
+    ) -> list[Any]:
+        """One slot: every job in turn in this thread, its evaluators as they are."""
+        results: list[Any] = []
+        for index, job in enumerate(jobs):
+            if self._stopped_here():
+                break
+            try:
+                result = job(_unchanged, self._stopped_here)
+            except TrialInterruptedError as exc:
+                self._stopping = True
+                results.append(exc)
+                if on_done is not None:
+                    on_done(index, None, exc)
+                continue
+            except Exception as exc:
+                if on_done is not None:
+                    on_done(index, None, exc)
+                raise
+            results.append(result)
+            if on_done is not None:
+                on_done(index, result, None)
+        return results
+
     def _finish(
         self,
         turn: _Turn,
@@ -263,6 +295,11 @@ class TrialPool:
                 self._resume(turn)  # it raises TrialInterruptedError and ends
             if turn.thread is not None:
                 turn.thread.join()
+
+
+def _unchanged(inner: Any, phase: str) -> Any:
+    """The hook of a trial run in the caller's thread: its evaluator as it is."""
+    return inner
 
 
 def _evaluate(requests: list[tuple[Any, list[Any]]]) -> list[Any]:
