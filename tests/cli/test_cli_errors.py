@@ -233,9 +233,10 @@ def test_evolve_checks_out_before_the_work(tmp_path):
 def test_evolve_replaces_the_gait_file_whole(work, tmp_path):
     out = tmp_path / "g.json"
     out.write_text("old")
-    result = invoke(
-        "evolve", "--population", "9", "--pool", "9", "--evaluations", "10", "--out", out
-    )
+    args = ("evolve", "--population", "9", "--pool", "9", "--evaluations", "10", "--out", out)
+    assert "--force" in one_line_error(invoke(*args))  # a file it did not write
+    assert out.read_text() == "old"
+    result = invoke(*args, "--force")
     assert result.exit_code == 0, result.output
     assert json.loads(out.read_text())["format"] == "totter-gait"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json"]  # no temporary left

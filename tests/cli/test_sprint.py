@@ -325,6 +325,6 @@ def test_a_polish_will_not_write_over_the_run_it_polishes(tmp_path):
     inside = d / "run.json"
     inside.write_bytes(FINISHING_RUN.read_bytes())
     result = _invoke("--dir", str(d), *POLISH, "--start-from", str(inside))
-    _one_error_line(result, "is the run file this polish would write")
+    _one_error_line(result, "this command reads")
     assert inside.read_bytes() == FINISHING_RUN.read_bytes()
     assert sorted(p.name for p in d.iterdir()) == ["run.json"]

@@ -32,6 +32,7 @@ from totter.browser.page import (
     screenshot,
 )
 from totter.closing import Closing
+from totter.errors import TotterError
 from totter.gaits.base import MIN_PRESS_GAP_MS, KeySchedule
 from totter.game import DEFAULT_MAX_UPDATES, UPDATES_PER_SECOND
 
@@ -109,6 +110,14 @@ def key_plan(
         held = m
         last_t = t
     return plan
+
+
+class VideoNotSavedError(TotterError, OSError):
+    """The run was played, but its video could not be saved; ``run`` holds the result."""
+
+    def __init__(self, run: BrowserRun, path: os.PathLike[str] | str, cause: BaseException):
+        super().__init__(f"the video {path} was not saved: {cause}")
+        self.run = run
 
 
 class BrowserPlayer(Closing):
@@ -350,7 +359,10 @@ class BrowserPlayer(Closing):
         if frames:
             from totter.render import save_video
 
-            save_video(frames, Path(video), fps=UPDATES_PER_SECOND / video_stride)  # type: ignore[arg-type]
+            try:  # a full disk loses the video, never the result
+                save_video(frames, Path(video), fps=UPDATES_PER_SECOND / video_stride)  # type: ignore[arg-type]
+            except (OSError, ValueError, RuntimeError) as exc:
+                raise VideoNotSavedError(run, video, exc) from exc  # type: ignore[arg-type]
         return run
 
     def _browser_or_open(self) -> Any:

@@ -57,3 +57,11 @@ SchedulerOption = Annotated[
 ]
 ProgressOption = Annotated[bool, typer.Option(help="Show the progress display.")]
 JsonOption = Annotated[bool, typer.Option("--json", help="End the output with one JSON line.")]
+ForceOption = Annotated[
+    bool,
+    typer.Option(
+        "--force",
+        help="Replace output files that exist and that this command did not write (an "
+        "output that is one of the command's inputs is refused even so).",
+    ),
+]

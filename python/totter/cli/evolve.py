@@ -10,6 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from totter.cli.common import (
+    ForceOption,
     finite,
     print_json,
 )
@@ -125,6 +126,7 @@ def evolve(
     json_out: Annotated[
         bool, typer.Option("--json", help="End the output with one JSON line of results.")
     ] = False,
+    force: ForceOption = False,
 ) -> None:
     """Run one GA trial, print the best gait and write it as a gait file.
 
@@ -132,6 +134,9 @@ def evolve(
     Bitmask GA, population 25, Seeding(500, 25), 1000 evaluations of 45 game seconds).
     With --evaluator browser every genome is played on a page in real time, as the paper
     did: slow by nature, so every evaluation is stored (--dir) and the run can be resumed.
+
+    --out never replaces the --config or --start-from file (through any link), nor a
+    file that is there already unless --force is given.
     """
     from totter.experiments.progress import rate_text
     from totter.experiments.recording import EvaluationCounter
@@ -167,6 +172,7 @@ def evolve(
 
         check_number("--threads", threads, low=1, high=MAX_THREADS)
         check_writable_file("--out", out_path)  # before the work, which it would lose
+        _check_outputs(out_path, run_dir, config, start_from, force)
         counter = EvaluationCounter()
         log: list = []
         start = time.perf_counter()
@@ -231,6 +237,19 @@ def evolve(
                 "wall_seconds": round(wall, 3),
             }
         )
+
+
+def _check_outputs(
+    out_path: Path, run_dir: Path | None, config: Path | None, start: Path | None, force: bool
+) -> None:
+    """The rule for outputs: --out is no input, not the run's store, no stranger's file."""
+    from totter.experiments.store import STORE_NAME
+    from totter.outputs import Output, check_outputs
+
+    outputs = [Output("--out", out_path)]
+    if run_dir is not None:  # the store a resume goes on writing is the command's own
+        outputs.append(Output("--dir", run_dir / STORE_NAME, own=True))
+    check_outputs(outputs, [("--config", config), ("--start-from", start)], force=force)
 
 
 def _evolve_stored(

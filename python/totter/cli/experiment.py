@@ -91,6 +91,7 @@ def experiment_run(
         if run_dir is None:
             run_dir = Path("runs") / f"{st.name}-{time.strftime('%Y%m%d-%H%M%S')}"
         check_writable_dir("--dir", run_dir)
+        _check_store_is_no_input(study, run_dir)
         create_run(st, run_dir)
         n_trials = len(st.trial_configs())
         err.print(
@@ -99,6 +100,18 @@ def experiment_run(
             f"-> {plain(run_dir)}"
         )
     _execute(run_dir, workers, progress, json_out, scheduler)
+
+
+def _check_store_is_no_input(study: str, run_dir: Path) -> None:
+    """The rule for outputs: the store is not the study file.
+
+    A store is never replaced: ``create_run`` refuses a directory that holds one.
+    """
+    from totter.experiments.store import STORE_NAME
+    from totter.outputs import Output, check_outputs
+
+    if Path(study).is_file():
+        check_outputs([Output("--dir", run_dir / STORE_NAME, own=True)], [("study", study)])
 
 
 def _execute(

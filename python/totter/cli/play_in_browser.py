@@ -11,7 +11,9 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from totter.browser.detect import ColourSignature
+from totter.cli.common import ForceOption
 from totter.cli.errors import UserError, check_number, check_writable_file, fail
+from totter.gaits.files import MAX_FILE_UPDATES
 
 if TYPE_CHECKING:
     from totter.browser.page import BrowserRun
@@ -20,10 +22,14 @@ if TYPE_CHECKING:
 PAGE_NAMES = ("totter", "qwop", "other")
 
 
-#: Longest run played in a browser (real time): one game hour.
-MAX_BROWSER_UPDATES = 108_000
+#: Longest run played in a browser (real time): one game hour, the bound of a file's own.
+MAX_BROWSER_UPDATES = MAX_FILE_UPDATES
 #: Longest wait before the click, in seconds.
 MAX_SETTLE_SECONDS = 600.0
+#: --pace bounds: slower than a hundredth of wall speed is a stall (a 45 s run would take
+#: 75 minutes), faster than a thousand times is more than any page goes.
+MIN_PACE = 0.01
+MAX_PACE = 1000.0
 
 
 def _floats(text: str | None, n: int, name: str, high: float = 1.0) -> tuple[float, ...] | None:
@@ -105,8 +111,9 @@ def play_in_browser(
     pace: Annotated[
         float | None,
         typer.Option(
-            help="With --exact: advance the page at this many times wall speed (1: "
-            "watch it with --headed); default: as fast as the page goes."
+            help=f"With --exact: advance the page at this many times wall speed, "
+            f"{MIN_PACE:g} to {MAX_PACE:g} (1: watch it with --headed); default: as fast as "
+            "the page goes."
         ),
     ] = None,
     shot: Annotated[
@@ -116,11 +123,13 @@ def play_in_browser(
         Path | None,
         typer.Option(
             help="With --exact: save a video of the whole run here (.gif, or .mp4 "
-            "with totter[video])."
+            "with totter[video], checked before the play). A video that cannot be saved "
+            "(a full disk) is said after the result, with exit status 2."
         ),
     ] = None,
     headed: Annotated[bool, typer.Option(help="Show the browser window.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON line.")] = False,
+    force: ForceOption = False,
 ) -> None:
     """Play GAIT on a QWOP page, in real time as the paper did, or exactly.
 
@@ -132,9 +141,12 @@ def play_in_browser(
     panel is read by OCR and a verdict line compares it with the engine. Both report
     outcome, distance and time (the fields of a simulated evaluation) beside what our
     engine predicts for the same schedule.
+
+    --shot and --video never replace GAIT or a reference screenshot (through any link),
+    nor a file that is there already unless --force is given.
     """
-    from totter.browser.interface import BrowserPlayer, PageProfile
-    from totter.gaits.files import replay_updates
+    from totter.browser.interface import BrowserPlayer, PageProfile, VideoNotSavedError
+    from totter.gaits.files import play_updates
     from totter.game import rollout
     from totter.web.replay import GaitError, load_gait_file
 
@@ -142,6 +154,7 @@ def play_in_browser(
         raise fail(f"--page must be one of {', '.join(PAGE_NAMES)}, got {page!r}")
     _check_numbers(max_updates, over_fraction, settle)
     _check_exact_options(exact, pace, shot, video, page, url)
+    _check_outputs(gait, shot, video, (over_reference, normal_reference), force)
     try:
         from totter.fitness import get_fitness
 
@@ -154,9 +167,13 @@ def play_in_browser(
         g = load_gait_file(gait)
     except GaitError as exc:
         raise fail(str(exc)) from None
-    limit = max_updates if max_updates is not None else replay_updates(g.schedule, g.extra)
+    try:
+        limit = play_updates(gait, g.schedule, g.extra, max_updates, option="--max-updates")
+    except ValueError as exc:
+        raise fail(exc) from None
 
     server = None
+    video_error: VideoNotSavedError | None = None
     try:
         if url is None:
             if page != "totter":
@@ -200,7 +217,10 @@ def play_in_browser(
 
         with BrowserPlayer(profile, headless=not headed, exact=exact, pace=pace) as player:
             # A run is played once (no keys after it); a gait loops after its intro.
-            run = player.play(g.schedule, limit, shot=shot, video=video)
+            try:
+                run = player.play(g.schedule, limit, shot=shot, video=video)
+            except VideoNotSavedError as exc:  # said after the result, which it never hides
+                run, video_error = exc.run, exc
     except typer.Exit:
         raise
     except (RuntimeError, ValueError, OSError) as exc:  # no Chromium, bad option or image
@@ -262,6 +282,8 @@ def play_in_browser(
             )
         if run.error:
             typer.echo(f"error:         {run.error}")
+    if video_error is not None:
+        raise fail(video_error)
     if run.status == "error":
         raise typer.Exit(1)
 
@@ -278,13 +300,15 @@ def _check_exact_options(
         if pace is not None:
             if not exact:
                 raise UserError("--pace is for --exact play (real time runs at wall speed)")
-            check_number("--pace", pace, low=0, low_open=True, high=1000)
+            check_number("--pace", pace, low=MIN_PACE, high=MAX_PACE)
         if video is not None:
             if not exact:
                 raise UserError("--video needs --exact (a run played update by update)")
             if video.suffix.lower() not in (".gif", ".mp4"):
                 raise UserError(f"--video {video}: give a .gif or .mp4 file")
             check_writable_file("--video", video)
+            if video.suffix.lower() == ".mp4":
+                _check_mp4_writer()
         if shot is not None:
             check_writable_file("--shot", shot)
         if exact and page == "totter" and url is None:
@@ -293,6 +317,40 @@ def _check_exact_options(
                 "or our /qwop-layout (--page qwop --url URL); our /play page runs it on the server"
             )
     except UserError as exc:
+        raise fail(str(exc)) from None
+
+
+def _check_mp4_writer() -> None:
+    """An MP4 needs imageio-ffmpeg: refused before the play, never after it."""
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        raise UserError(
+            "--video: an MP4 needs imageio-ffmpeg: pip install 'totter[video]' (or give a .gif)"
+        ) from None
+
+
+def _check_outputs(
+    gait: Path,
+    shot: Path | None,
+    video: Path | None,
+    references: tuple[Path | None, Path | None],
+    force: bool,
+) -> None:
+    """The rule for outputs (:mod:`totter.outputs`): no input overwritten, no stranger's file."""
+    from totter.outputs import OutputError, check_outputs
+
+    try:
+        check_outputs(
+            [("--shot", shot), ("--video", video)],
+            [
+                ("gait file", gait),
+                ("--over-reference", references[0]),
+                ("--normal-reference", references[1]),
+            ],
+            force=force,
+        )
+    except OutputError as exc:
         raise fail(str(exc)) from None
 
 

@@ -17,11 +17,13 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
+from totter.cli.common import ForceOption
 from totter.cli.errors import UserError, check_number, check_writable_file, err, plain
 from totter.cli.errors import user_errors as _user_errors
 from totter.units import UPDATES_PER_SECOND
 
 #: Upper bounds of options (far above any real use: they catch slips, not choices).
+#: --seconds: one game hour, the bound of a file's own length (MAX_FILE_UPDATES).
 MAX_REPLAY_SECONDS = 3600.0
 MAX_VIDEO_WIDTH = 3840
 #: Frames of a video are drawn in memory: refuse one that would need more than this.
@@ -59,18 +61,17 @@ class _Played:
         }
 
 
-def _updates_for(gf: Any, seconds: float | None) -> int:
+def _updates_for(path: Path, gf: Any, seconds: float | None) -> int:
     """Updates to play: ``seconds``, else the file's own length.
 
     That is its stored limit, a run's length or the 45 s default
-    (:func:`~totter.gaits.files.replay_updates`, the rule of every player).
+    (:func:`~totter.gaits.files.play_updates`, the rule and the bound of every player).
     """
-    from totter.gaits.files import replay_updates
+    from totter.gaits.files import play_updates
     from totter.game import UPDATES_PER_SECOND
 
-    if seconds is None:
-        return replay_updates(gf.schedule, gf.extra)
-    return max(1, round(seconds * UPDATES_PER_SECOND))
+    requested = None if seconds is None else max(1, round(seconds * UPDATES_PER_SECOND))
+    return play_updates(path, gf.schedule, gf.extra, requested, option="--seconds")
 
 
 def _load(path: Path) -> Any:
@@ -149,6 +150,7 @@ def replay(
     threads: Annotated[
         int | None, typer.Option(help="Native threads (the outcome is the same for any).")
     ] = None,
+    force: ForceOption = False,
 ) -> None:
     """Replay a gait or a run on the engine: print the outcome, optionally render a video.
 
@@ -160,10 +162,14 @@ def replay(
     track, the hurdle at 50 m, the start and finish lines, and the distance. With
     --ghost, the second run is drawn faded beside it (the camera follows the first) and
     the video ends on a card with each one's finish time.
+
+    A video never replaces the gait or the ghost it plays (through any link), nor a file
+    that is there already unless --force is given.
     """
     with _user_errors():
         from totter.fitness import get_fitness
         from totter.game import MAX_THREADS, UPDATES_PER_SECOND
+        from totter.outputs import check_outputs
 
         if seconds is not None:
             check_number("--seconds", seconds, low=0, low_open=True, high=MAX_REPLAY_SECONDS)
@@ -174,6 +180,11 @@ def replay(
         for option, target in (("--gif", gif), ("--mp4", mp4)):
             if target is not None:
                 check_writable_file(option, target)
+        check_outputs(
+            [("--gif", gif), ("--mp4", mp4)],
+            [("gait file", gait), ("--ghost", ghost)],
+            force=force,
+        )
         if mp4 is not None:
             try:
                 import imageio_ffmpeg  # noqa: F401
@@ -185,7 +196,7 @@ def replay(
         files = [(gait, _load(gait))]
         if ghost is not None:
             files.append((ghost, _load(ghost)))
-        lengths = [_updates_for(gf, seconds) for _, gf in files]
+        lengths = [_updates_for(p, gf, seconds) for p, gf in files]
         check_number("--stride", stride, low=1, high=max(max(lengths), 1))
         want_video = gif is not None or mp4 is not None
         if want_video:

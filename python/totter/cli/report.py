@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from totter.cli.common import (
+    ForceOption,
     print_json,
 )
 from totter.cli.errors import (
@@ -30,17 +31,20 @@ def report(
             "--json", help='Print only {"experiments": {KEY: {ARM: {MBF, MAF, sigma_MBF}}}}.'
         ),
     ] = False,
+    force: ForceOption = False,
 ) -> None:
     """Tables (Markdown, CSV), figures (PNG, SVG) and the findings checklist of a run.
 
     Everything is computed from the run's store, so it works after the run and on a copy.
+    A report is made again over an earlier one (the files its report.json lists); any
+    other file of the same name in --out is replaced only with --force.
     """
     from totter.experiments.report import write_report
 
     with _user_errors():
         if out_dir is not None:
             check_writable_dir("--out", out_dir)
-        rep, where = write_report(run_dir, out_dir)
+        rep, where = write_report(run_dir, out_dir, force=force)
     if json_out:
         print_json(rep.table_json())
         return

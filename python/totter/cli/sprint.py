@@ -16,6 +16,7 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
+from totter.cli.common import ForceOption
 from totter.cli.errors import UserError, check_writable_dir, err, fail
 from totter.nesting import MAX_NESTING, nesting_depth
 from totter.search.config import (
@@ -144,6 +145,7 @@ def sprint(
     json_out: Annotated[
         bool, typer.Option("--json", help="End the output with one JSON line.")
     ] = False,
+    force: ForceOption = False,
 ) -> None:
     """Search the exact game for the fastest run to the finish line.
 
@@ -159,14 +161,16 @@ def sprint(
     Resumes when DIR holds a checkpoint of the same settings (after Ctrl-C, SIGTERM or
     kill -9) and ends with the same run as an uninterrupted search. Replay a run with
     `totter replay DIR/run.json`, or race it against another with --ghost.
+
+    DIR/run.json is the search's own only beside its checkpoint: a run file put in DIR
+    by hand (or left by another search) is never replaced without --force, and a
+    --start-from that is DIR/run.json (through any link) is refused.
     """
     try:
+        from totter.search.runner import check_run_dir_outputs
+
+        check_run_dir_outputs(run_dir, [("--start-from", start_from)], force=force)
         start_keys, start_run = _starts(method, start_from, start_seconds, pre_click)
-        if start_run and start_from is not None and _same_file(start_from, run_dir / "run.json"):
-            raise SearchConfigError(
-                f"--start-from {start_from} is the run file this polish would write; "
-                "copy it elsewhere or polish into another --dir"
-            )
         config = SearchConfig(
             method=method,
             seed=seed,
@@ -190,7 +194,7 @@ def sprint(
         if run_dir.exists() and not run_dir.is_dir():
             raise SearchConfigError(f"--dir {run_dir} exists and is not a directory")
         check_writable_dir("--dir", run_dir)
-        result = _run(config, run_dir, scheduler, workers, progress, checkpoint_seconds)
+        result = _run(config, run_dir, scheduler, workers, progress, checkpoint_seconds, force)
     except KeyboardInterrupt as exc:
         from totter.search.runner import SearchTerminated
 
@@ -231,14 +235,6 @@ def _summary(result: Any, start_from: Path | None) -> str:
         head = f"not finished: {run.distance:.1f} m after {seconds:.1f} game s"
     wrote = f"wrote {result.out}" if result.out is not None else "no run to write yet"
     return f"{head}; {spent}; {wrote}"
-
-
-def _same_file(a: Path, b: Path) -> bool:
-    """Whether ``a`` and ``b`` name one file (b may not exist yet)."""
-    try:
-        return a.resolve() == b.resolve() or (b.exists() and a.samefile(b))
-    except OSError:
-        return False
 
 
 def _starts(
@@ -324,6 +320,7 @@ def _run(
     workers: int | None,
     progress: bool,
     checkpoint_seconds: float,
+    force: bool,
 ) -> Any:
     from totter.experiments.progress import make_progress
     from totter.search.runner import run_search
@@ -344,7 +341,11 @@ def _run(
     with prog:
         if scheduler is None:
             return run_search(
-                config, run_dir, on_step=on_step, checkpoint_seconds=checkpoint_seconds
+                config,
+                run_dir,
+                on_step=on_step,
+                checkpoint_seconds=checkpoint_seconds,
+                force=force,
             )
         from totter.distributed.cluster import check_address, dask_client
         from totter.distributed.search_engine import DaskEngine
@@ -358,4 +359,5 @@ def _run(
                 engine=DaskEngine(client),
                 on_step=on_step,
                 checkpoint_seconds=checkpoint_seconds,
+                force=force,
             )

@@ -126,38 +126,77 @@ def build_report(run: str | Path, check_integrity: bool = False) -> RunReport:
     )
 
 
-def write_report(run: str | Path, out_dir: str | Path | None = None) -> tuple[RunReport, Path]:
+def write_report(
+    run: str | Path, out_dir: str | Path | None = None, *, force: bool = False
+) -> tuple[RunReport, Path]:
     """Compute the report of a run and write it (Markdown, CSV, JSON, PNG and SVG figures).
+
+    The rule for outputs (:mod:`totter.outputs`) holds: no file written is the run's
+    store, and a file that exists in ``out_dir`` is replaced only when it is the
+    report's own (the default ``RUN/report`` folder, or a file that the ``report.json``
+    there lists among the files a report wrote) or with ``force``.
 
     Args:
         run: The run directory (or its store file).
         out_dir: Where to write (default: ``RUN/report``).
+        force: Replace files in ``out_dir`` that no report wrote.
 
     Returns:
         The report and the directory written.
 
     Raises:
         StoreError: For a missing, corrupt or incompatible store (nothing is written).
+        OutputError: For a file the report would write that is its input or not its own
+            (nothing is written).
     """
+    from totter.outputs import Output, check_outputs
+
     report = build_report(run, check_integrity=True)
     run_path = Path(run)
     base = run_path if run_path.is_dir() else run_path.parent
     out = Path(out_dir) if out_dir is not None else base / "report"
+    best = _best_trials(run)
+    stems = {exp.key: f"experiment-{slug(exp.key)}" for exp in report.experiments}
+    files = [f"{stem}{ext}" for stem in stems.values() for ext in (".png", ".svg", ".csv")]
+    files += [_gait_name(arm) for arm in best]
+    files += ["report.md", "tables.csv", REPORT_JSON]
+    own = _report_files(out) if out_dir is not None else set(files)
+    check_outputs(
+        [Output("--out", out / name, own=name in own) for name in files],
+        [("run store", Store.locate(run))],
+        force=force,
+    )
     out.mkdir(parents=True, exist_ok=True)
     figures = {}
     for exp in report.experiments:
-        stem = out / f"experiment-{slug(exp.key)}"
+        stem = out / stems[exp.key]
         plot_experiment(exp, stem)
         figures[exp.key] = stem.with_suffix(".png").name
         rows = table_rows(exp, report.study.get("name") == "paper")
         write_text(stem.with_suffix(".csv"), csv_table(rows))
-    gaits = export_best_gaits(run, out)
+    gaits = _export_gaits(best, out)
     write_text(out / "report.md", markdown(report, figures, gaits))
     write_text(out / "tables.csv", csv_text(report))
     full = report.table_json()
     full["findings"] = [f.__dict__ for f in report.findings]
-    write_text(out / "report.json", json.dumps(full, indent=1) + "\n")
+    full["files"] = sorted(files)
+    write_text(out / REPORT_JSON, json.dumps(full, indent=1) + "\n")
     return report, out
+
+
+#: The report's JSON file; its ``files`` lists every file the report wrote beside it.
+REPORT_JSON = "report.json"
+
+
+def _report_files(out: Path) -> set[str]:
+    """The files an earlier report wrote in ``out`` (by its ``report.json``), if any."""
+    try:
+        listed = json.loads((out / REPORT_JSON).read_text(encoding="utf-8")).get("files")
+    except (OSError, ValueError, AttributeError):
+        return set()
+    if not isinstance(listed, list) or not all(isinstance(n, str) for n in listed):
+        return set()
+    return {*listed, REPORT_JSON}
 
 
 def export_best_gaits(run: str | Path, out_dir: Path) -> dict[str, str]:
@@ -166,8 +205,15 @@ def export_best_gaits(run: str | Path, out_dir: Path) -> dict[str, str]:
     Returns:
         Arm name -> file name written (arms without a finished trial are left out).
     """
-    from totter.gaits import get_representation, save_gait
+    return _export_gaits(_best_trials(run), out_dir)
 
+
+def _gait_name(arm: str) -> str:
+    return f"best-{slug(arm)}.json"
+
+
+def _best_trials(run: str | Path) -> dict[str, Any]:
+    """Each arm's best finished trial."""
     with Store.open(run) as store:
         trials = [t for t in store.trials() if t.status == "done" and t.summary]
     best: dict[str, Any] = {}
@@ -175,6 +221,13 @@ def export_best_gaits(run: str | Path, out_dir: Path) -> dict[str, str]:
         cur = best.get(t.arm)
         if cur is None or t.summary["best_fitness"] > cur.summary["best_fitness"]:
             best[t.arm] = t
+    return best
+
+
+def _export_gaits(best: dict[str, Any], out_dir: Path) -> dict[str, str]:
+    """Write the best trials' gaits; arm name -> file name written."""
+    from totter.gaits import get_representation, save_gait
+
     written = {}
     for arm, t in best.items():
         s = t.summary
@@ -183,7 +236,7 @@ def export_best_gaits(run: str | Path, out_dir: Path) -> dict[str, str]:
             genome = rep.from_json(json.loads(s["best_genome"]))
         except (ValueError, KeyError, TypeError):
             continue
-        name = f"best-{slug(arm)}.json"
+        name = _gait_name(arm)
         save_gait(
             out_dir / name,
             rep.name,

@@ -79,6 +79,61 @@ class GaitFile:
         return self.schedule.for_rollout(max_updates)
 
 
+#: Longest play of a gait or run file, in updates (one game hour): the bound of a file's
+#: ``max_updates``, of a run's length when it is played whole, and of every player's own
+#: option (``replay --seconds``, ``play-in-browser --max-updates``), and the longest time
+#: limit a trial may have.
+MAX_FILE_UPDATES = 108_000
+
+
+def stored_max_updates(obj: dict[str, Any]) -> int | None:
+    """A parsed file's ``max_updates`` (None when absent), checked.
+
+    Raises:
+        ValueError: Naming the field, unless it is a whole number in
+            1..:data:`MAX_FILE_UPDATES`.
+    """
+    value = obj.get("max_updates")
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_FILE_UPDATES:
+        shown = repr(value) if len(repr(value)) <= 40 else f"{repr(value)[:40]}..."
+        raise ValueError(
+            f"field max_updates must be a whole number of updates in 1..{MAX_FILE_UPDATES} "
+            f"(one game hour), got {shown}"
+        )
+    return value
+
+
+def play_updates(
+    path: str | os.PathLike[str],
+    schedule: KeySchedule,
+    extra: dict[str, Any],
+    requested: int | None = None,
+    *,
+    option: str,
+) -> int:
+    """How many updates a player plays a file for, within :data:`MAX_FILE_UPDATES`.
+
+    ``requested`` (the player's own option, checked against the same bound by the
+    caller) wins; else :func:`replay_updates`.
+
+    Raises:
+        ValueError: Naming the file and the field when the file's own length is over
+            the bound (a run of more updates than a player plays), and ``option``.
+    """
+    if requested is not None:
+        return requested
+    n = replay_updates(schedule, extra)
+    if n > MAX_FILE_UPDATES:
+        field_name = "max_updates" if "max_updates" in extra else "schedule"
+        raise ValueError(
+            f"{path}: field {field_name} makes a play of {n} updates, over the "
+            f"{MAX_FILE_UPDATES} (one game hour) a player plays; give {option} to play less"
+        )
+    return n
+
+
 def replay_updates(schedule: KeySchedule, extra: dict[str, Any]) -> int:
     """How many updates a gait or run file plays when no limit is given.
 
@@ -328,6 +383,7 @@ def load_gait(path: str | os.PathLike[str]) -> GaitFile:
             schedule = stored  # the run itself, played once
     try:
         pre_click = stored_pre_click_updates(obj)
+        stored_max_updates(obj)
     except ValueError as exc:
         raise ValueError(f"{p}: {exc}") from None
     return GaitFile(

@@ -16,7 +16,7 @@ import math
 import os
 import signal
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,6 +26,7 @@ from totter.atomic import atomic_path
 from totter.errors import InputError
 from totter.game import UPDATES_PER_SECOND
 from totter.locking import exclusive
+from totter.outputs import Output, check_outputs
 from totter.search.base import Run, Search
 from totter.search.config import FIRST_FINISH_METHODS, SearchConfig
 from totter.search.engine import LocalEngine, SearchEngine
@@ -330,6 +331,34 @@ _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 ProgressCallback = Callable[[Search, int, float], None]
 
 
+def check_run_dir_outputs(
+    run_dir: str | os.PathLike[str],
+    inputs: Iterable[tuple[str, str | os.PathLike[str] | None]] = (),
+    *,
+    force: bool = False,
+) -> None:
+    """The rule for outputs (:mod:`totter.outputs`) applied to a run directory.
+
+    ``run.json`` is the search's own only beside its checkpoint (a search resumed);
+    otherwise one that is there (put by hand, or left by a search whose checkpoint was
+    removed) is replaced only with ``force``. An input that is one of the directory's
+    files is refused whatever ``force`` says.
+
+    Raises:
+        OutputError: Naming the file and the way out.
+    """
+    root = Path(run_dir)
+    resumed = (root / CHECKPOINT).is_file()
+    check_outputs(
+        [
+            Output("--dir", root / RUN_FILE, own=resumed),
+            Output("--dir", root / CHECKPOINT, own=True),
+        ],
+        inputs,
+        force=force,
+    )
+
+
 def run_search(
     config: SearchConfig,
     run_dir: str | os.PathLike[str],
@@ -337,6 +366,7 @@ def run_search(
     engine: SearchEngine | None = None,
     on_step: ProgressCallback | None = None,
     checkpoint_seconds: float = CHECKPOINT_SECONDS,
+    force: bool = False,
 ) -> SearchResult:
     """Runs (or resumes) a search in ``run_dir`` until it ends or a budget runs out.
 
@@ -347,6 +377,8 @@ def run_search(
         engine: Where continuations run (default: native threads of this process).
         on_step: Called after each step with (search, engine updates, wall seconds).
         checkpoint_seconds: Wall seconds between checkpoints (they never change the run).
+        force: Replace a ``run.json`` that is not the search's own (no checkpoint beside
+            it: see :func:`check_run_dir_outputs`).
 
     Returns:
         The :class:`SearchResult`; the run is also written to ``run_dir/run.json``.
@@ -358,10 +390,12 @@ def run_search(
             (:class:`SearchTerminated`, a subclass, on SIGTERM); on a second one, at
             once, keeping the last checkpoint.
         OSError: When the directory cannot take a checkpoint (checked before any work).
+        OutputError: For a ``run.json`` that is not the search's own, without ``force``.
     """
     root = Path(run_dir)
     if root.exists() and not root.is_dir():
         raise CheckpointError(f"{root} exists and is not a directory")
+    check_run_dir_outputs(root, force=force)
     created = not root.exists()
     root.mkdir(parents=True, exist_ok=True)
     try:

@@ -22,6 +22,7 @@ from totter.gaits import KeySchedule, load_gait
 from totter.gaits.files import (
     file_extras,
     replay_updates,
+    stored_max_updates,
     stored_pre_click_updates,
     stored_schedule,
 )
@@ -99,6 +100,7 @@ def gait_from_json(obj: object, name: str) -> GaitData:
     try:
         schedule = stored_schedule(obj, max_length=MAX_UPDATES_LIMIT_SCHEDULE)
         pre_click = stored_pre_click_updates(obj)
+        stored_max_updates(obj)
     except ValueError as exc:
         raise GaitError(str(exc)) from None
     rep = obj.get("representation")

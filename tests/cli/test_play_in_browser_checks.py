@@ -1,0 +1,104 @@
+"""``play-in-browser``'s option checks (no browser needed): an MP4 without its writer is
+refused before the play, a video that cannot be saved never hides the result, --pace is
+bounded, and a gait file's ``max_updates`` is checked against the option's bound."""
+
+from __future__ import annotations
+
+import errno
+import json
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+pytest.importorskip("playwright")
+
+from totter.browser import interface
+from totter.cli import app
+
+RUN = Path(__file__).parents[1] / "data" / "finishing-run.json"
+EXACT = ("--page", "qwop", "--url", "http://127.0.0.1:9/qwop-layout", "--exact")
+
+
+def invoke(*args):
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+def one_error(result, *parts):
+    assert result.exit_code == 2, result.output
+    lines = [ln for ln in result.stderr.strip().splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
+    for part in parts:
+        assert part in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.fixture
+def no_browser(monkeypatch):
+    """Any attempt to start a player fails the test."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a browser was started")
+
+    monkeypatch.setattr(interface.BrowserPlayer, "__init__", refuse)
+
+
+def test_an_mp4_without_imageio_ffmpeg_is_refused_before_the_play(
+    tmp_path, monkeypatch, no_browser
+):
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # import fails
+    video = tmp_path / "x.mp4"
+    one_error(invoke("play-in-browser", RUN, *EXACT, "--video", video), "imageio-ffmpeg")
+    assert not video.exists()
+
+
+@pytest.mark.parametrize("pace", ["1e-300", "1e-9", "0.001", "1001", "nan"])
+def test_pace_is_bounded(pace, no_browser):
+    one_error(invoke("play-in-browser", RUN, *EXACT, "--pace", pace), "--pace", "[0.01, 1000]")
+
+
+def test_a_video_that_cannot_be_saved_never_hides_the_result(tmp_path, monkeypatch):
+    """The play ends, the result is printed, then the video's error (exit 2)."""
+    from totter.browser import exact
+    from totter.browser.page import BrowserRun
+
+    def played(browser, profile, masks, max_updates, *, video=None, **kwargs):
+        video.append(object())  # one frame (never drawn: the save fails)
+        return BrowserRun("finished", 100.0, 52.9, 1587, 0.0, None, 10, 0, "", None, "exact")
+
+    def full_disk(frames, path, fps):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    import totter.render
+
+    monkeypatch.setattr(exact, "play_exact", played)
+    monkeypatch.setattr(interface.BrowserPlayer, "_browser_or_open", lambda self: None)
+    monkeypatch.setattr(totter.render, "save_video", full_disk)
+    video = tmp_path / "v.gif"
+    for extra in ((), ("--json",)):
+        result = invoke("play-in-browser", RUN, *EXACT, "--video", video, "--force", *extra)
+        one_error(result, "v.gif was not saved", "No space left on device")
+        if extra:
+            line = json.loads(result.stdout.strip().splitlines()[-1])
+            assert (line["status"], line["distance"], line["updates"]) == ("finished", 100.0, 1587)
+        else:
+            assert "outcome:       finished" in result.stdout
+            assert "distance:      100.0 m" in result.stdout
+
+
+@pytest.mark.parametrize("stored", [400_000, 250_000, 108_001, 1e12, 0, "45"])
+def test_a_gait_files_max_updates_is_one_error_naming_file_and_field(tmp_path, stored, no_browser):
+    gait = tmp_path / "g.json"
+    obj = json.loads(RUN.read_text())
+    obj["max_updates"] = stored
+    gait.write_text(json.dumps(obj))
+    one_error(invoke("play-in-browser", gait, *EXACT), "g.json", "max_updates")
+
+
+def test_the_option_and_the_file_share_one_bound(no_browser):
+    from totter.cli.play_in_browser import MAX_BROWSER_UPDATES
+    from totter.gaits.files import MAX_FILE_UPDATES
+
+    assert MAX_BROWSER_UPDATES == MAX_FILE_UPDATES
+    one_error(invoke("play-in-browser", RUN, *EXACT, "--max-updates", "108001"), "--max-updates")
