@@ -52,6 +52,7 @@ from totter.web.layout import (
 )
 from totter.web.replay import (
     MAX_GAIT_BYTES,
+    MAX_REPLAY_UPDATES,
     GaitError,
     GaitNotFoundError,
     compute_replay,
@@ -124,13 +125,41 @@ async def api_gaits(request: Request) -> Response:
     return JSONResponse(body, headers=_SECURITY_HEADERS)
 
 
-def _max_updates(request: Request) -> int | None:
-    raw = request.query_params.get("max_updates")
-    if raw is None:
+class ParameterError(ValueError):
+    """A request parameter that is not what it must be (answered with HTTP 400)."""
+
+
+#: Largest trial id a request may name (SQLite's rowid is 64-bit signed).
+MAX_TRIAL_ID = 2**63 - 1
+
+
+def whole_number(text: str, name: str, low: int, high: int) -> int:
+    """The one parser of every integer a request carries: ASCII digits only, in range.
+
+    ``str.isdigit`` accepts characters ``int`` refuses (superscripts, circled digits)
+    and ``int`` accepts what a URL should not carry (signs, spaces, underscores, other
+    scripts' digits), so only ``0-9`` are taken, at most as many as ``high`` has.
+
+    Raises:
+        ParameterError: Naming the parameter, its range and what was sent.
+    """
+    ok = 0 < len(text) <= len(str(high)) and all("0" <= c <= "9" for c in text)
+    if not ok or not low <= int(text) <= high:
+        shown = text if len(text) <= 20 else f"{text[:20]}..."
+        raise ParameterError(f"{name} must be a whole number in {low}..{high}, got {shown!r}")
+    return int(text)
+
+
+def query_int(request: Request, name: str, low: int, high: int) -> int | None:
+    """A query parameter read by :func:`whole_number`; None when absent or empty."""
+    raw = request.query_params.get(name)
+    if not raw:
         return None
-    if not raw.isdigit() or len(raw) > 7:
-        raise GaitError("max_updates must be a positive integer")
-    return int(raw)
+    return whole_number(raw, name, low, high)
+
+
+def _max_updates(request: Request) -> int | None:
+    return query_int(request, "max_updates", 1, MAX_REPLAY_UPDATES)
 
 
 async def _replay_response(request: Request, load: Any) -> Response:
@@ -140,6 +169,8 @@ async def _replay_response(request: Request, load: Any) -> Response:
         async with state.replay_slots:
             gait = await run_in_threadpool(load)
             data = await run_in_threadpool(compute_replay, gait, max_updates)
+    except ParameterError as exc:
+        return _error(400, str(exc))
     except (GaitError, StoreUnavailableError) as exc:
         return _error(
             404 if isinstance(exc, (GaitNotFoundError, TrialNotFoundError)) else 400, str(exc)
@@ -156,10 +187,14 @@ async def api_replay_get(request: Request) -> Response:
         return await _replay_response(
             request, lambda: load_gait_file(resolve_gait_file(state.gaits_dir, key))
         )
-    if kind == "trial" and key.isdigit() and len(key) < 12:
+    if kind == "trial":
+        try:
+            trial = whole_number(key, "the trial id of id=trial:ID", 0, MAX_TRIAL_ID)
+        except ParameterError as exc:
+            return _error(400, str(exc))
         if state.store_dir is None:
             return _error(404, "the server was started without an experiment store (--store)")
-        return await _replay_response(request, lambda: load_trial_gait(state.store_dir, int(key)))
+        return await _replay_response(request, lambda: load_trial_gait(state.store_dir, trial))
     return _error(400, "id must be file:NAME or trial:ID")
 
 
@@ -195,11 +230,12 @@ async def api_layout_new(request: Request) -> Response:
     ``?load=MS`` answers after MS milliseconds (at most a minute): the page's asset
     loading, which takes real time whatever the page's clock says.
     """
-    raw = request.query_params.get("load", "")
-    if raw:
-        if not raw.isdigit() or int(raw) > MAX_LOAD_MS:
-            return _error(400, f"load must be a whole number of milliseconds, 0..{MAX_LOAD_MS}")
-        await asyncio.sleep(int(raw) / 1000)
+    try:
+        load_ms = query_int(request, "load", 0, MAX_LOAD_MS)
+    except ParameterError as exc:
+        return _error(400, f"{exc} (milliseconds)")
+    if load_ms:
+        await asyncio.sleep(load_ms / 1000)
     session = request.app.state.layout_sessions.new()
     body = {"session": session.id, "world": world_description(), "frame": session.layout_frame()}
     return JSONResponse(body, headers=_SECURITY_HEADERS)
