@@ -179,8 +179,20 @@ class BrowserEvaluator(Closing, Variants):
 
     # ------------------------------------------------------------ evaluation
 
-    def evaluate(self, genomes: Sequence[Any]) -> list[Any]:
-        """Play every genome, one after another; results are in the same order."""
+    #: Each evaluation is reported as it ends (``on_each``), so a store commits it then.
+    reports_each = True
+
+    def evaluate(
+        self, genomes: Sequence[Any], on_each: Callable[[int, Any], None] | None = None
+    ) -> list[Any]:
+        """Play every genome, one after another; results are in the same order.
+
+        Args:
+            genomes: The batch.
+            on_each: Called with (position, Evaluation) as each run ends, before the next
+                starts (a run takes up to the time limit of wall time: a store commits
+                each one as it comes).
+        """
         from totter.evaluation import Evaluation
 
         out = []
@@ -193,6 +205,8 @@ class BrowserEvaluator(Closing, Variants):
             else:
                 ev = self._play(Evaluation, i, schedule)
             out.append(ev)
+            if on_each is not None:
+                on_each(i, ev)
             if self.on_evaluation is not None:
                 self.on_evaluation(ev)
         self.count += len(genomes)

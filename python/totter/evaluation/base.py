@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol, Self, runtime_checkable
 
@@ -83,6 +83,28 @@ class Evaluator(Protocol):
 
     def evaluate(self, genomes: Sequence[Genome]) -> list[Evaluation]:
         """One :class:`Evaluation` per genome, in the same order."""
+        ...
+
+
+@runtime_checkable
+class ReportsEach(Evaluator, Protocol):
+    """An evaluator that reports each evaluation as it ends (a slow one: a browser).
+
+    It says ``reports_each = True`` and calls ``on_each(position, evaluation)`` as each
+    genome's evaluation ends, in any order, each position once; it still returns the
+    whole batch. A store then commits every evaluation as it comes, so a kill in the
+    middle of a batch loses at most the evaluations in flight. Evaluators that answer a
+    batch at once (the engine) need not: their batch is stored in one transaction.
+    """
+
+    reports_each: bool
+
+    def evaluate(
+        self,
+        genomes: Sequence[Genome],
+        on_each: Callable[[int, Evaluation], None] | None = None,
+    ) -> list[Evaluation]:
+        """One :class:`Evaluation` per genome, in the same order; ``on_each`` as each ends."""
         ...
 
 

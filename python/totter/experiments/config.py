@@ -157,7 +157,7 @@ class TrialConfig:
         _choice("algorithm", self.algorithm, ALGORITHM_NAMES)
         _choice("init", self.init, INIT_NAMES)
         _choice("fitness", self.fitness, FITNESS_NAMES)
-        _choice("evaluator", self.evaluator, EVALUATOR_NAMES)
+        _choice("evaluator", self.evaluator, tuple(EVALUATORS))  # kinds registered since too
         _choice("page", self.page, PAGE_NAMES)
         self._check_page()
         # The population before the start genomes, which are counted against it: a bad

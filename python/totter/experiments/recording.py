@@ -67,6 +67,16 @@ def memoisable(ev: Any) -> bool:
     return not any(x == 0.0 and math.copysign(1.0, x) < 0 for x in values)
 
 
+def reports_each(evaluator: Any) -> bool:
+    """Whether ``evaluator`` reports each evaluation as it ends.
+
+    Such an evaluator says ``reports_each = True`` and takes
+    ``evaluate(genomes, on_each=None)``, calling ``on_each(position, evaluation)`` as each
+    genome's evaluation ends (see :class:`totter.evaluation.base.ReportsEach`).
+    """
+    return getattr(evaluator, "reports_each", False) is True
+
+
 class RecordingEvaluator:
     """Wrap an evaluator: store every evaluation, and answer stored ones on resume.
 
@@ -172,7 +182,13 @@ class RecordingEvaluator:
         return records.to_evaluation(row)
 
     def _run(self, todo: list[int], genomes: list[Any], texts: list[str]) -> None:
-        """Evaluate (cache, memo, then ``inner``) and store the batch positions ``todo``."""
+        """Evaluate (cache, memo, then ``inner``) and store the batch positions ``todo``.
+
+        An ``inner`` that reports each evaluation as it ends (:func:`reports_each`, a
+        browser playing one run after another) has each one committed to the store at
+        once, with every position before it, so a kill mid-batch loses at most the run
+        in flight. Any other ``inner`` is stored once a batch, in one transaction.
+        """
         # Identical genomes give identical runs (the engine is deterministic), so a
         # genome already evaluated in this phase is answered from memory; it still
         # counts as an evaluation and is stored like any other.
@@ -182,19 +198,46 @@ class RecordingEvaluator:
                 fresh[texts[k]] = k
         keys = self._recall(fresh, genomes)
         memo: list[MemoEntry] = []
+        pending = list(todo)  # positions not stored yet, in index order
+
+        def learn(text: str, ev: Any) -> None:
+            self.cache[text] = ev
+            if text in keys and memoisable(ev):
+                memo.append(records.to_memo(ev, keys[text]))
+
+        def commit(upto_known: bool) -> None:
+            """Store the pending positions (only the leading known ones if ``upto_known``)."""
+            n = len(pending)
+            if upto_known:
+                n = 0
+                while n < len(pending) and texts[pending[n]] in self.cache:
+                    n += 1
+            rows = [
+                records.to_row(self.cache[texts[k]], self.phase, self.next_index + k, texts[k])
+                for k in pending[:n]
+            ]
+            if self.store is not None and rows:
+                self.store.add_evaluations(self.trial_id, rows, memo=list(memo))
+                memo.clear()
+            del pending[:n]
+
         if fresh:
-            results = self.inner.evaluate([genomes[k] for k in fresh.values()])
-            for text, ev in zip(fresh, results, strict=True):
-                self.cache[text] = ev
-                if text in keys and memoisable(ev):
-                    memo.append(records.to_memo(ev, keys[text]))
+            order = list(fresh)
+            batch = [genomes[k] for k in fresh.values()]
+            if self.store is not None and reports_each(self.inner):
+
+                def on_each(i: int, ev: Any) -> None:
+                    learn(order[i], ev)
+                    commit(upto_known=True)
+
+                results = self.inner.evaluate(batch, on_each=on_each)
+            else:
+                results = self.inner.evaluate(batch)
+            for text, ev in zip(order, results, strict=True):
+                if text not in self.cache:  # not reported one by one
+                    learn(text, ev)
             self.engine_runs += len(fresh)
-        rows = [
-            records.to_row(self.cache[texts[k]], self.phase, self.next_index + k, texts[k])
-            for k in todo
-        ]
-        if self.store is not None:
-            self.store.add_evaluations(self.trial_id, rows, memo=memo)
+        commit(upto_known=False)
 
     def evaluate(self, genomes: Sequence[Any]) -> list[Any]:
         """Evaluate a batch (same order), from the store where possible."""
