@@ -161,3 +161,49 @@ def test_the_reader_bounds_a_deflated_member(tmp_path):
         np.lib.format.write_array(f, np.array([{"a": 1}], object), allow_pickle=True)
     with pytest.raises(ArchiveError, match="objects"):
         read_arrays(path)
+
+
+# --------------------------------------------------------------------- a polish's own fields
+
+FINISHING_RUN = Path(__file__).parents[1] / "data" / "finishing-run.json"
+POLISH = ["--method", "polish", "--start-from", str(FINISHING_RUN), "--param", "batch=24",
+          "--updates", "20000", "--no-progress"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def polished(tmp_path_factory) -> Path:
+    """A real checkpoint of a short polish."""
+    d = tmp_path_factory.mktemp("polish") / "d"
+    result = runner.invoke(app, ["sprint", "--dir", str(d), *POLISH])
+    assert result.exit_code == 0, result.output
+    return d
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("cursor", -5),
+        ("cursor", 1.5),
+        ("cursor", 1e30),
+        ("cursor", 10**9),
+        ("cursor", True),
+        ("attempt", 1e30),
+        ("attempt", -1),
+        ("attempt", 10**9),
+        ("kept", {"edit": 1e30, "research": 0}),
+    ],
+)
+def test_a_crafted_polish_checkpoint_names_its_field(tmp_path, polished, field, value):
+    arrays = _arrays(polished)
+    meta = json.loads(arrays["polish_meta"].tobytes())
+    assert meta["cursor"] is not None  # (the sweep of local edits is under way)
+    arrays["polish_meta"] = _text(dict(meta, **{field: value}))
+    d = tmp_path / "d"
+    d.mkdir()
+    data = _npz(arrays, tmp_path / "c.npz")
+    (d / "checkpoint.npz").write_bytes(data)
+    result = runner.invoke(app, ["sprint", "--dir", str(d), *POLISH])
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert result.exit_code == 2 and len(lines) == 1, result.output
+    assert lines[0].startswith("error:") and f"polish {field}" in lines[0], lines[0]
+    assert (d / "checkpoint.npz").read_bytes() == data

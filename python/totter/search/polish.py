@@ -220,9 +220,16 @@ class PolishSearch(Search):
         if not run.better_than(self.start) and run.updates != self.start.updates:
             raise ValueError("the polished run is slower than the run it started from")
         self._adopt(run)
-        self.attempt = int(meta["attempt"])
-        self.cursor = None if meta["cursor"] is None else int(meta["cursor"])
-        self.kept = {EDIT: int(meta["kept"][EDIT]), RESEARCH: int(meta["kept"][RESEARCH])}
+        if not isinstance(meta, dict) or not isinstance(meta.get("kept"), dict):
+            raise ValueError("its polish meta is not a table with kept")
+        # Each step begins at most one re-search or keeps at most one change.
+        self.attempt = _count(meta["attempt"], "polish attempt", self.steps)
+        cursor = meta["cursor"]
+        self.cursor = None if cursor is None else _count(cursor, "polish cursor", len(self.edits))
+        self.kept = {
+            kind: _count(meta["kept"][kind], f"polish kept {kind}", self.steps)
+            for kind in (EDIT, RESEARCH)
+        }
         self.research = None
         if meta["research"]:
             if self.attempt < 1:
@@ -231,6 +238,13 @@ class PolishSearch(Search):
             own = {n[len(prefix) :]: a for n, a in arrays.items() if n.startswith(prefix)}
             self.research = self._research(self.attempt - 1)
             self.research.load_state_arrays(own)
+
+
+def _count(value: object, name: str, high: int) -> int:
+    """A stored count: a whole number in 0..high (not a bool, not a float)."""
+    if type(value) is not int or not 0 <= value <= high:
+        raise ValueError(f"{name} must be a whole number in 0..{high}, got {str(value)[:40]}")
+    return value
 
 
 def _first_change(run: np.ndarray, keys: np.ndarray, edit: Edit) -> int:
