@@ -249,6 +249,22 @@ def terminate_as_interrupt() -> Iterator[StopSignal]:
         signal.signal(signal.SIGTERM, previous)
 
 
+@contextlib.contextmanager
+def stopped_cleanly(said: str) -> Iterator[None]:
+    """Within the block, Ctrl-C and SIGTERM end the command cleanly.
+
+    The interrupt unwinds the block (so a half-written file's temporary is removed, as
+    :func:`totter.atomic.atomic_path` does on any error), then ``interrupted: SAID`` is
+    printed and the command exits 130 (Ctrl-C) or 143 (SIGTERM).
+    """
+    with terminate_as_interrupt() as caught:
+        try:
+            yield
+        except KeyboardInterrupt:
+            err.print(f"[yellow]interrupted[/yellow]: {plain(said)}")
+            raise typer.Exit(caught.exit_code) from None
+
+
 class OneLineErrorGroup(TyperGroup):
     """A Typer group whose usage errors (bad option values, ...) are one ``error:`` line.
 

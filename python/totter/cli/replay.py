@@ -18,7 +18,14 @@ import numpy as np
 import typer
 
 from totter.cli.common import ForceOption
-from totter.cli.errors import UserError, check_number, check_writable_file, err, plain
+from totter.cli.errors import (
+    UserError,
+    check_number,
+    check_writable_file,
+    err,
+    plain,
+    stopped_cleanly,
+)
 from totter.cli.errors import user_errors as _user_errors
 from totter.units import UPDATES_PER_SECOND
 
@@ -28,6 +35,8 @@ MAX_REPLAY_SECONDS = 3600.0
 MAX_VIDEO_WIDTH = 3840
 #: Frames of a video are drawn in memory: refuse one that would need more than this.
 MAX_VIDEO_BYTES = 4 * 1024**3
+#: Bytes of a play's trace per update (12 parts x 6 float64 values).
+TRACE_BYTES_PER_UPDATE = 12 * 6 * 8
 #: Game seconds the card at the end of a race shows for.
 CARD_SECONDS = 2.5
 
@@ -111,6 +120,87 @@ def _play(path: Path, gf: Any, label: str, max_updates: int, trace: bool, thread
     )
 
 
+def _frame_count(lengths: list[int], stride: int) -> int:
+    """Frames of the video of plays of these lengths (a race adds its card's)."""
+    from totter.render import frame_indices, race_frames
+
+    if len(lengths) == 1:
+        return len(frame_indices(lengths[0], stride))
+    return race_frames(lengths[0], lengths[1], stride, _card_frames(stride))
+
+
+def _card_frames(stride: int) -> int:
+    return math.ceil(CARD_SECONDS * UPDATES_PER_SECOND / stride)
+
+
+def _check_video_memory(lengths: list[int], stride: int, width: int, *, gif: bool) -> None:
+    """Refuse, before any work, a video whose drawing would need over MAX_VIDEO_BYTES.
+
+    Frames are streamed to the writer; a GIF's writer keeps each (a byte a pixel), an
+    MP4's none (:func:`totter.render.video_memory_bytes`, tested against measured peaks).
+    """
+    from totter.render import video_memory_bytes
+
+    frames = _frame_count(lengths, stride)
+    traces = sum((n + 1) * TRACE_BYTES_PER_UPDATE for n in lengths)
+    need = video_memory_bytes(frames, width, width * 5 // 8, gif=gif) + traces
+    if need > MAX_VIDEO_BYTES:
+        raise UserError(
+            f"the GIF would need about {need / 1024**3:.1f} GiB of memory ({frames} frames "
+            f"of {width} px, over the {MAX_VIDEO_BYTES // 1024**3} GiB limit): raise "
+            "--stride or lower --seconds or --width, or write an --mp4 (streamed)"
+        )
+
+
+def _write_videos(
+    played: list[_Played],
+    files: list[tuple[Path, Any]],
+    ghost: Path | None,
+    gif: Path | None,
+    mp4: Path | None,
+    stride: int,
+    width: int,
+) -> None:
+    """Draw the run (or the race) and stream it to each video asked for."""
+    from totter.render import iter_frames, iter_race, save_gif, save_mp4
+
+    first = played[0]
+
+    def frames() -> Any:
+        if ghost is None:
+            caption = f"{files[0][1].representation} gait" if files[0][1].loop else "run"
+            return iter_frames(
+                first.trace,
+                first.updates,
+                stride=stride,
+                width=width,
+                height=width * 5 // 8,
+                caption=caption,
+            )
+        second = played[1]
+        return iter_race(
+            first.trace,
+            first.updates,
+            second.trace,
+            second.updates,
+            card=_race_card(first, second),
+            stride=stride,
+            width=width,
+            height=width * 5 // 8,
+            caption=f"{first.label} against the ghost {second.label}",
+            card_frames=_card_frames(stride),
+        )
+
+    count = _frame_count([p.updates for p in played], stride)
+    fps = UPDATES_PER_SECOND / stride
+    if gif is not None:
+        save_gif(frames(), gif, fps=fps)
+        err.print(f"wrote {plain(gif)} ({count} frames, GIF)")
+    if mp4 is not None:
+        save_mp4(frames(), mp4, fps=fps)
+        err.print(f"wrote {plain(mp4)} ({count} frames, MP4)")
+
+
 def _race_card(run: _Played, ghost: _Played) -> list[str]:
     """Each run's finish time, and by how much the faster finished first."""
     lines = [run.card_line(), ghost.card_line()]
@@ -164,11 +254,12 @@ def replay(
     the video ends on a card with each one's finish time.
 
     A video never replaces the gait or the ghost it plays (through any link), nor a file
-    that is there already unless --force is given.
+    that is there already unless --force is given. Ctrl-C or SIGTERM leaves no partial
+    video (exit 130 or 143).
     """
-    with _user_errors():
+    with stopped_cleanly("no video was written"), _user_errors():
         from totter.fitness import get_fitness
-        from totter.game import MAX_THREADS, UPDATES_PER_SECOND
+        from totter.game import MAX_THREADS
         from totter.outputs import check_outputs
 
         if seconds is not None:
@@ -200,14 +291,7 @@ def replay(
         check_number("--stride", stride, low=1, high=max(max(lengths), 1))
         want_video = gif is not None or mp4 is not None
         if want_video:
-            frames = max(lengths) // stride + 2
-            need = frames * width * (width * 5 // 8) * 3 * (2 if mp4 is not None else 1)
-            if need > MAX_VIDEO_BYTES:
-                raise UserError(
-                    f"the video would need about {need / 1024**3:.0f} GiB of memory "
-                    f"({frames} frames of {width} px): raise --stride or lower --seconds "
-                    "or --width"
-                )
+            _check_video_memory(lengths, stride, width, gif=gif is not None)
         labels = [p.name for p, _ in files]
         if len(labels) == 2 and labels[0] == labels[1]:
             labels = ["run", "ghost"]
@@ -216,39 +300,7 @@ def replay(
             for (p, gf), label, n in zip(files, labels, lengths, strict=True)
         ]
         if want_video:
-            from totter.render import render_frames, render_race, save_gif, save_mp4
-
-            first = played[0]
-            if ghost is None:
-                images = render_frames(
-                    first.trace,
-                    first.updates,
-                    stride=stride,
-                    width=width,
-                    height=width * 5 // 8,
-                    caption=f"{files[0][1].representation} gait" if files[0][1].loop else "run",
-                )
-            else:
-                second = played[1]
-                images = render_race(
-                    first.trace,
-                    first.updates,
-                    second.trace,
-                    second.updates,
-                    card=_race_card(first, second),
-                    stride=stride,
-                    width=width,
-                    height=width * 5 // 8,
-                    caption=f"{first.label} against the ghost {second.label}",
-                    card_frames=math.ceil(CARD_SECONDS * UPDATES_PER_SECOND / stride),
-                )
-            fps = UPDATES_PER_SECOND / stride
-            if gif is not None:
-                save_gif(images, gif, fps=fps)
-                err.print(f"wrote {plain(gif)} ({len(images)} frames, GIF)")
-            if mp4 is not None:
-                save_mp4(images, mp4, fps=fps)
-                err.print(f"wrote {plain(mp4)} ({len(images)} frames, MP4)")
+            _write_videos(played, files, ghost, gif, mp4, stride, width)
     fits = [
         float(fit_fn(p.distance, p.game_seconds, finished=p.status == "finished")) for p in played
     ]

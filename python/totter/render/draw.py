@@ -10,8 +10,9 @@ high in the air (y < -5). The vertical framing (where the track sits on screen) 
 
 from __future__ import annotations
 
+import itertools
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -260,7 +261,26 @@ def render_frames(
         caption: Text for every frame's bottom-left corner.
 
     Returns:
-        A list of ``PIL.Image.Image``, ``len(frame_indices(n_updates, stride))`` long.
+        A list of ``PIL.Image.Image``, ``len(frame_indices(n_updates, stride))`` long
+        (:func:`iter_frames` draws them one at a time instead).
+    """
+    return list(
+        iter_frames(trace, n_updates, stride=stride, width=width, height=height, caption=caption)
+    )
+
+
+def iter_frames(
+    trace: np.ndarray,
+    n_updates: int | None = None,
+    *,
+    stride: int = 1,
+    width: int = 640,
+    height: int = 400,
+    caption: str | None = None,
+) -> Iterator[object]:
+    """The frames of :func:`render_frames`, drawn one at a time as they are taken.
+
+    The trace is checked at once (before the first frame is asked for).
     """
     tr = np.asarray(trace, dtype=np.float64)
     if tr.ndim != 3 or tr.shape[1:] != (len(PARTS), 6):
@@ -269,12 +289,12 @@ def render_frames(
         finite = np.isfinite(tr[:, 0, 0])
         n_updates = int(np.nonzero(finite)[0][-1]) if finite.any() else 0
     n_updates = min(int(n_updates), tr.shape[0] - 1)
-    return [
+    return (
         draw_frame(
             tr[k], game_seconds=k / UPDATES_PER_SECOND, width=width, height=height, caption=caption
         )
         for k in frame_indices(n_updates, stride)
-    ]
+    )
 
 
 def render_race(
@@ -308,27 +328,89 @@ def render_race(
         card_frames: Times the card frame is repeated (how long it shows).
 
     Returns:
-        A list of ``PIL.Image.Image``: the race, then the card.
+        A list of ``PIL.Image.Image``: the race, then the card (:func:`iter_race` draws
+        them one at a time instead).
     """
+    return list(
+        iter_race(
+            trace,
+            n_updates,
+            ghost_trace,
+            ghost_updates,
+            card=card,
+            stride=stride,
+            width=width,
+            height=height,
+            caption=caption,
+            card_frames=card_frames,
+        )
+    )
+
+
+def iter_race(
+    trace: np.ndarray,
+    n_updates: int,
+    ghost_trace: np.ndarray,
+    ghost_updates: int,
+    *,
+    card: Sequence[str],
+    stride: int = 1,
+    width: int = 640,
+    height: int = 400,
+    caption: str | None = None,
+    card_frames: int = 1,
+) -> Iterator[object]:
+    """The frames of :func:`render_race`, drawn one at a time (traces checked at once)."""
     tr, gt = (np.asarray(t, dtype=np.float64) for t in (trace, ghost_trace))
     for t in (tr, gt):
         if t.ndim != 3 or t.shape[1:] != (len(PARTS), 6):
             raise ValueError(f"a trace must have shape (T + 1, {len(PARTS)}, 6), got {t.shape}")
     n = min(int(n_updates), tr.shape[0] - 1)
     ng = min(int(ghost_updates), gt.shape[0] - 1)
-    frames = [
-        draw_frame(
-            tr[min(k, n)],
-            ghost=gt[min(k, ng)],
-            game_seconds=k / UPDATES_PER_SECOND,
-            width=width,
-            height=height,
-            caption=caption,
-        )
-        for k in frame_indices(max(n, ng), stride)
-    ]
-    last = _draw_card(frames[-1], card)
-    return frames + [last] * max(1, card_frames)
+
+    def frames() -> Iterator[object]:
+        last = None
+        for k in frame_indices(max(n, ng), stride):
+            last = draw_frame(
+                tr[min(k, n)],
+                ghost=gt[min(k, ng)],
+                game_seconds=k / UPDATES_PER_SECOND,
+                width=width,
+                height=height,
+                caption=caption,
+            )
+            yield last
+        closing = _draw_card(last, card)
+        for _ in range(max(1, card_frames)):
+            yield closing
+
+    return frames()
+
+
+def race_frames(n_updates: int, ghost_updates: int, stride: int, card_frames: int) -> int:
+    """How many frames :func:`render_race` gives."""
+    return len(frame_indices(max(n_updates, ghost_updates), stride)) + max(1, card_frames)
+
+
+#: Peak memory of a process that draws a video, beside its frames: Python, numpy,
+#: Pillow and the engine, measured (``tests/render/test_video_memory.py``).
+VIDEO_BASE_BYTES = 120 * 1024**2
+
+
+def video_memory_bytes(frames: int, width: int, height: int, *, gif: bool) -> int:
+    """The peak memory of drawing and writing a video of ``frames`` frames, estimated.
+
+    Frames are drawn one at a time and streamed to the writer. An MP4 keeps none of
+    them (ffmpeg encodes as they come). A GIF's writer (Pillow) keeps every frame,
+    reduced to its palette (a byte a pixel, and about an eighth more), until the file
+    is written; the estimate
+    adds a few RGB frames in flight and the process's own base. Measured peaks are
+    within 1.5 times of it (``tests/render/test_video_memory.py``).
+    """
+    pixels = width * height
+    # A palette frame is a byte a pixel; Pillow's bookkeeping adds about an eighth (measured).
+    kept = frames * pixels * 9 // 8 if gif else 0
+    return VIDEO_BASE_BYTES + kept + 8 * pixels * 3
 
 
 def _draw_card(frame: object, lines: Sequence[str]) -> object:
@@ -349,22 +431,25 @@ def _draw_card(frame: object, lines: Sequence[str]) -> object:
     return img
 
 
-def save_gif(frames: Sequence[object], path: str | Path, fps: float = 15.0) -> Path:
+def save_gif(frames: Iterable[object], path: str | Path, fps: float = 15.0) -> Path:
     """Write frames as a looping GIF with Pillow (a GIF whatever the file's suffix).
 
-    Written atomically: the file is complete or not there (an old one stays as it was).
+    ``frames`` may be a generator: each frame is drawn as the writer takes it (Pillow
+    still keeps each one, as palette indices, until the file is written). Written
+    atomically: the file is complete or not there (an old one stays as it was).
     """
-    if not frames:
+    it = iter(frames)
+    first = next(it, None)
+    if first is None:
         raise ValueError("no frames to write")
     path = Path(path)
     duration = max(20, round(1000.0 / fps))
-    first, *rest = frames
     with atomic_path(path) as tmp:
         first.save(  # type: ignore[attr-defined]
             tmp,
             format="GIF",
             save_all=True,
-            append_images=list(rest),
+            append_images=it,
             duration=duration,
             loop=0,
             optimize=False,
@@ -386,11 +471,12 @@ def save_mp4(frames: Iterable[object], path: str | Path, fps: float = 15.0) -> P
         raise RuntimeError(
             "MP4 output needs imageio-ffmpeg: pip install 'totter[video]' (or write a GIF instead)"
         ) from None
-    frames = list(frames)
-    if not frames:
+    it = iter(frames)  # a generator is encoded as it is drawn: no frame is kept
+    first = next(it, None)
+    if first is None:
         raise ValueError("no frames to write")
     path = Path(path)
-    w, h = frames[0].size  # type: ignore[attr-defined]
+    w, h = first.size  # type: ignore[attr-defined]
     with atomic_path(path) as tmp:
         writer = imageio_ffmpeg.write_frames(
             str(tmp),
@@ -401,13 +487,13 @@ def save_mp4(frames: Iterable[object], path: str | Path, fps: float = 15.0) -> P
             output_params=["-f", "mp4"],  # the container from the flag, not the suffix
         )
         writer.send(None)
-        for f in frames:
+        for f in itertools.chain([first], it):
             writer.send(np.asarray(f.convert("RGB")).tobytes())  # type: ignore[attr-defined]
         writer.close()
     return path
 
 
-def save_video(frames: Sequence[object], path: str | Path, fps: float = 15.0) -> Path:
+def save_video(frames: Iterable[object], path: str | Path, fps: float = 15.0) -> Path:
     """Write a GIF or an MP4, chosen by the file suffix (``.gif`` or ``.mp4``)."""
     suffix = Path(path).suffix.lower()
     if suffix == ".gif":
