@@ -30,6 +30,7 @@ from totter.outputs import Output, check_outputs
 from totter.search.base import Run, Search
 from totter.search.config import FIRST_FINISH_METHODS, SearchConfig
 from totter.search.engine import LocalEngine, SearchEngine
+from totter.search.memory import check_memory
 from totter.search.npzfile import ArchiveError, read_arrays
 from totter.search.registry import METHODS
 
@@ -391,11 +392,14 @@ def run_search(
             once, keeping the last checkpoint.
         OSError: When the directory cannot take a checkpoint (checked before any work).
         OutputError: For a ``run.json`` that is not the search's own, without ``force``.
+        SearchConfigError: For a search estimated to need more memory than
+            :data:`~totter.search.memory.MAX_SEARCH_BYTES` (before any work).
     """
     root = Path(run_dir)
     if root.exists() and not root.is_dir():
         raise CheckpointError(f"{root} exists and is not a directory")
     check_run_dir_outputs(root, force=force)
+    check_memory(config)
     created = not root.exists()
     root.mkdir(parents=True, exist_ok=True)
     try:
