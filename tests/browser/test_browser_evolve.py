@@ -129,10 +129,11 @@ def test_exact_browser_evolve_stores_the_engines_evaluations(tmp_path):
     toml = toml.replace("time_limit_seconds = 0.3", "time_limit_seconds = 2.0")
     (tmp_path / "tiny.toml").write_text(toml)
     common = ["evolve", "--config", str(tmp_path / "tiny.toml"), "--seed", "3", "--json"]
-    argv, kw = cli(*common, "--evaluator", "browser", "--exact", "--dir", str(tmp_path / "b"))
+    argv, kw = cli(*common, "--evaluator", "browser", "--exact", "--dir", str(tmp_path / "b"),
+                   "--out", str(tmp_path / "b.json"))  # fmt: skip
     res = subprocess.run(argv, capture_output=True, timeout=300, **kw)
     assert res.returncode == 0, res.stderr
-    argv, kw = cli(*common, "--dir", str(tmp_path / "e"))
+    argv, kw = cli(*common, "--dir", str(tmp_path / "e"), "--out", str(tmp_path / "e.json"))
     ref = subprocess.run(argv, capture_output=True, timeout=120, **kw)
     assert ref.returncode == 0, ref.stderr
     browser, engine = budget_rows(tmp_path / "b"), budget_rows(tmp_path / "e")
@@ -147,7 +148,7 @@ def test_browser_evolve_without_chromium_is_one_clear_error(tmp_path):
 
     (tmp_path / "tiny.toml").write_text(TINY)
     args = ["evolve", "--config", str(tmp_path / "tiny.toml"), "--evaluator", "browser"]
-    args += ["--dir", str(tmp_path / "run")]
+    args += ["--dir", str(tmp_path / "run"), "--out", str(tmp_path / "best.json")]
     env = {"TOTTER_CHROMIUM": str(tmp_path / "no-chromium")}
     res = CliRunner().invoke(app, args, env=env)
     assert res.exit_code == 2, res.output

@@ -238,3 +238,11 @@ def test_experiment_run_refuses_a_store_that_is_its_study(tmp_path):
     text = study.read_bytes()
     one_error(invoke("experiment", "run", study, "--dir", d), "this command reads")
     assert study.read_bytes() == text
+
+
+def test_evolve_writes_its_own_gait_file_again_but_not_another_trials(tmp_path):
+    out = tmp_path / "best.json"
+    quick = ("--evaluations", "10", "--population", "5", "--init", "random", "--out", out)
+    assert invoke("evolve", *quick, "--seed", "1").exit_code == 0
+    assert invoke("evolve", *quick, "--seed", "1").exit_code == 0  # the same trial's file
+    one_error(invoke("evolve", *quick, "--seed", "2"), "best.json exists", "--force")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -136,7 +137,8 @@ def evolve(
     did: slow by nature, so every evaluation is stored (--dir) and the run can be resumed.
 
     --out never replaces the --config or --start-from file (through any link), nor a
-    file that is there already unless --force is given.
+    file that is there already unless --force is given or it is this trial's own gait
+    file (written by the same settings: a resume, or the same command again).
     """
     from totter.experiments.progress import rate_text
     from totter.experiments.recording import EvaluationCounter
@@ -172,14 +174,17 @@ def evolve(
 
         check_number("--threads", threads, low=1, high=MAX_THREADS)
         check_writable_file("--out", out_path)  # before the work, which it would lose
-        _check_outputs(out_path, run_dir, config, start_from, force)
+        outputs = _Outputs(out_path, config, start_from, force)
         counter = EvaluationCounter()
         log: list = []
         start = time.perf_counter()
         total = cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0)
         if run_dir is not None or cfg.uses_browser:
-            run_dir, cfg, result = _evolve_stored(cfg, run_dir, changes, config, counter, threads)
+            run_dir, cfg, result = _evolve_stored(
+                cfg, run_dir, changes, config, counter, threads, outputs
+            )
         else:
+            outputs.check(cfg, None)
             result = _with_progress(
                 lambda stop: run_trial(cfg, counter=counter, threads=threads, log=log, stop=stop),
                 counter,
@@ -239,17 +244,40 @@ def evolve(
         )
 
 
-def _check_outputs(
-    out_path: Path, run_dir: Path | None, config: Path | None, start: Path | None, force: bool
-) -> None:
-    """The rule for outputs: --out is no input, not the run's store, no stranger's file."""
-    from totter.experiments.store import STORE_NAME
-    from totter.outputs import Output, check_outputs
+@dataclass(frozen=True)
+class _Outputs:
+    """What ``totter evolve`` writes and reads, for the rule for outputs."""
 
-    outputs = [Output("--out", out_path)]
-    if run_dir is not None:  # the store a resume goes on writing is the command's own
-        outputs.append(Output("--dir", run_dir / STORE_NAME, own=True))
-    check_outputs(outputs, [("--config", config), ("--start-from", start)], force=force)
+    out: Path
+    config: Path | None
+    start: Path | None
+    force: bool
+
+    def check(self, cfg: TrialConfig, run_dir: Path | None) -> None:
+        """Before any work: --out is no input, not the run's store, no stranger's file.
+
+        A gait file at --out written by the same trial (its ``config`` is this trial's,
+        as a resume or the same command again writes it) is the command's own.
+        """
+        from totter.experiments.store import STORE_NAME
+        from totter.outputs import Output, check_outputs
+
+        outputs = [Output("--out", self.out, own=_written_by(self.out, cfg))]
+        if run_dir is not None:  # the store a resume goes on writing is the command's own
+            outputs.append(Output("--dir", run_dir / STORE_NAME, own=True))
+        inputs = [("--config", self.config), ("--start-from", self.start)]
+        check_outputs(outputs, inputs, force=self.force)
+
+
+def _written_by(path: Path, cfg: TrialConfig) -> bool:
+    """Whether ``path`` is a gait file that a trial of ``cfg`` wrote."""
+    try:
+        if not path.is_file() or path.stat().st_size > 16 * 1024**2:
+            return False
+        stored = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return False
+    return isinstance(stored, dict) and stored.get("config") == cfg.to_dict()
 
 
 def _evolve_stored(
@@ -259,6 +287,7 @@ def _evolve_stored(
     config: Path | None,
     counter: Any,
     threads: int | None,
+    outputs: _Outputs,
 ) -> tuple[Path, TrialConfig, Any]:
     """``totter evolve`` with a store: create or resume ``run_dir``, run its trial.
 
@@ -279,6 +308,7 @@ def _evolve_stored(
     found = find_single_run(run_dir, cfg.to_dict() if config is not None else changes)
     if found is not None:
         cfg = found[1]
+    outputs.check(cfg, run_dir)
     if (reason := browser_requirement(cfg)) is not None:
         raise UserError(f"the browser evaluator cannot run here: {reason}")
     if found is None:
