@@ -19,6 +19,17 @@ from totter.cli.errors import user_errors as _user_errors
 from totter.experiments.bench import run_bench
 
 
+def _check_memory(gaits: int, evaluations: int) -> None:
+    """The gaits (one batch) and the trial, estimated as a trial's pool and budget are."""
+    from totter.experiments.config import TrialConfig
+    from totter.experiments.memory import check_trial_memory
+
+    as_trial = TrialConfig(
+        init="seeded", pool=max(gaits, 25), seeding_seconds=45.0, evaluations=evaluations
+    )
+    check_trial_memory([as_trial], lower="--gaits or --evaluations")
+
+
 def bench(
     gaits: Annotated[int, typer.Option(help="Random Bitmask gaits for the engine alone.")] = 2000,
     evaluations: Annotated[
@@ -39,6 +50,7 @@ def bench(
         check_number("--gaits", gaits, low=1, high=MAX_BENCH_GAITS)
         check_number("--evaluations", evaluations, low=2, high=MAX_EVALUATIONS)
         check_number("--seed", seed, low=0, high=MAX_SEED)
+        _check_memory(gaits, evaluations)
         figures = run_bench(gaits, evaluations, seed)
     for line in figures["lines"]:
         out.print(line)

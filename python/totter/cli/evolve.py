@@ -185,6 +185,7 @@ def evolve(
             )
         else:
             outputs.check(cfg, None)
+            _check_memory(cfg)
             result = _with_progress(
                 lambda stop: run_trial(cfg, counter=counter, threads=threads, log=log, stop=stop),
                 counter,
@@ -269,6 +270,13 @@ class _Outputs:
         check_outputs(outputs, inputs, force=self.force)
 
 
+def _check_memory(cfg: TrialConfig) -> None:
+    """A trial estimated over the memory bound is refused before it starts."""
+    from totter.experiments.memory import check_trial_memory
+
+    check_trial_memory([cfg], lower="--evaluations or --pool (or --init random)")
+
+
 def _written_by(path: Path, cfg: TrialConfig) -> bool:
     """Whether ``path`` is a gait file that a trial of ``cfg`` wrote."""
     try:
@@ -309,6 +317,7 @@ def _evolve_stored(
     if found is not None:
         cfg = found[1]
     outputs.check(cfg, run_dir)
+    _check_memory(cfg)
     if (reason := browser_requirement(cfg)) is not None:
         raise UserError(f"the browser evaluator cannot run here: {reason}")
     if found is None:

@@ -92,6 +92,7 @@ def experiment_run(
             run_dir = Path("runs") / f"{st.name}-{time.strftime('%Y%m%d-%H%M%S')}"
         check_writable_dir("--dir", run_dir)
         _check_store_is_no_input(study, run_dir)
+        _check_memory(st, workers, scheduler)
         create_run(st, run_dir)
         n_trials = len(st.trial_configs())
         err.print(
@@ -112,6 +113,17 @@ def _check_store_is_no_input(study: str, run_dir: Path) -> None:
 
     if Path(study).is_file():
         check_outputs([Output("--dir", run_dir / STORE_NAME, own=True)], [("study", study)])
+
+
+def _check_memory(st: object, workers: int | None, scheduler: str | None) -> None:
+    """A study whose trials running at once are estimated over the bound is refused."""
+    from totter.experiments.local import default_workers
+    from totter.experiments.memory import check_trial_memory
+
+    # Locally every worker runs a trial at a time; on Dask each machine runs its own.
+    at_once = 1 if scheduler not in (None, "local") else (workers or default_workers())
+    configs = [cfg for _, _, cfg in st.trial_configs()]  # type: ignore[attr-defined]
+    check_trial_memory(configs, at_once, lower="--evaluations, --pool-scale or --workers")
 
 
 def _execute(
