@@ -42,6 +42,7 @@ from starlette.routing import Mount, Route, WebSocketRoute
 from starlette.staticfiles import StaticFiles
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
+from totter.errors import InputError
 from totter.game import UPDATES_PER_SECOND
 from totter.web.layout import (
     MAX_LOAD_MS,
@@ -125,7 +126,7 @@ async def api_gaits(request: Request) -> Response:
     return JSONResponse(body, headers=_SECURITY_HEADERS)
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A request parameter that is not what it must be (answered with HTTP 400)."""
 
 
