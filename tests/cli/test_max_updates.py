@@ -78,3 +78,11 @@ def test_a_good_stored_max_updates_is_played(tmp_path):
     result = invoke("replay", path, "--json")
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout.strip().splitlines()[-1])["updates"] == 90
+
+
+def test_a_polish_of_a_run_longer_than_a_player_plays_names_the_file_and_field(tmp_path):
+    path = save_run(tmp_path / "long.json", np.full(HOUR + 1, 2, np.uint8))
+    result = invoke("sprint", "--dir", tmp_path / "d", "--method", "polish", "--start-from",
+                    path, "--no-progress")  # fmt: skip
+    one_error(result, "long.json", "field schedule", "108000")
+    assert not (tmp_path / "d").exists()

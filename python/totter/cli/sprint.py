@@ -262,6 +262,7 @@ def _polish_run(path: Path, pre_click: int) -> tuple[int, ...]:
             that does not finish.
     """
     from totter.gaits import load_gait
+    from totter.gaits.files import MAX_FILE_UPDATES
     from totter.game import GAME_VERSION
     from totter.search.base import Run
 
@@ -275,6 +276,11 @@ def _polish_run(path: Path, pre_click: int) -> tuple[int, ...]:
         )
     _check_pre_click(path, gf, pre_click)
     keys = gf.schedule.masks
+    if len(keys) > MAX_FILE_UPDATES:
+        raise SearchConfigError(
+            f"{path}: field schedule holds a run of {len(keys)} updates, over the "
+            f"{MAX_FILE_UPDATES} (one game hour) a run file may play"
+        )
     run = Run(keys, "running", len(keys), 0.0).verify(pre_click)
     if not run.finished:
         raise SearchConfigError(
