@@ -194,3 +194,57 @@ def test_ocr_reads_the_qwop_panel_and_distance_in_their_boxes(size):
             read = read_result(img)
             assert read.distance == d, (text, px, read.text)
             assert read.seconds == (t if "seconds" in text else None), (text, px, read.text)
+
+
+class _TimedPlayer:
+    """Plays a one-key schedule in 5 ms per unit of its mask (no browser)."""
+
+    def __init__(self, played: list[int]) -> None:
+        self.played = played
+
+    def open(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def play(self, schedule, max_updates):
+        import time
+
+        from totter.browser.page import BrowserRun
+
+        mask = int(schedule.unrolled(1)[0])
+        time.sleep(mask * 0.005)
+        self.played.append(mask)
+        now = time.monotonic()
+        return BrowserRun("fallen", float(mask), 1.0, 30, now, now, 1, 1, "", "", "exact")
+
+
+@pytest.mark.parametrize("pages", [1, 3])
+def test_each_evaluation_is_reported_in_genome_order_once_it_and_all_before_are_played(
+    monkeypatch, pages
+):
+    pytest.importorskip("totter.evaluation")
+    from totter.browser.evaluator import BrowserEvaluator
+
+    played: list[int] = []
+    reported: list[tuple[int, float, list[int]]] = []
+    progress: list[float] = []
+    ev = BrowserEvaluator("bitmask", max_updates=30, url="http://127.0.0.1:1", pages=pages)
+    monkeypatch.setattr(ev, "_new_player", lambda: _TimedPlayer(played))
+    ev.on_evaluation = lambda e: progress.append(e.distance)
+    # One-update bitmask genomes of distinct masks; on 3 pages the quick ones end first.
+    genomes = [[letter] for letter in "APBOCE"]
+    masks = [int(ev.representation.decode(g).unrolled(1)[0]) for g in genomes]
+    assert len(set(masks)) == len(masks)
+    with ev:
+        out = ev.evaluate(genomes, on_each=lambda i, e: reported.append((i, e.distance, played[:])))
+    assert [e.distance for e in out] == [float(m) for m in masks]
+    assert [i for i, _, _ in reported] == list(range(len(masks)))
+    assert [d for _, d, _ in reported] == [e.distance for e in out] == progress
+    for i, _, done in reported:  # it and every one before it were played by then
+        assert set(masks[: i + 1]) <= set(done)
+    if pages > 1:  # the pages did finish out of genome order
+        assert played != masks
+    if pages == 1:  # reported before the next genome starts
+        assert [len(done) for _, _, done in reported] == list(range(1, len(masks) + 1))

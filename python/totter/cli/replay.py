@@ -1,8 +1,9 @@
 """``totter replay``: play a gait or a run on the engine, alone or racing a ghost.
 
-The outcome is printed; ``--gif``/``--mp4`` draw it from the engine's trace. With
-``--ghost B.json`` a second run is played beside the first, drawn faded on the same
-track, and the video ends on a card with each one's finish time.
+The outcome is printed; ``--gif``/``--mp4`` draw the game update by update (a film), each
+frame streamed to the writer as it is drawn. With ``--ghost B.json`` a second run is
+played beside the first, drawn faded on the same track, and the video ends on a card with
+each one's finish time.
 """
 
 from __future__ import annotations
@@ -13,18 +14,29 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 import typer
 
-from totter.cli.errors import UserError, check_number, check_writable_file, err, plain
+from totter.cli.common import ForceOption
+from totter.cli.errors import (
+    UserError,
+    check_number,
+    check_writable_file,
+    err,
+    plain,
+    stopped_cleanly,
+)
 from totter.cli.errors import user_errors as _user_errors
 from totter.units import UPDATES_PER_SECOND
 
 #: Upper bounds of options (far above any real use: they catch slips, not choices).
+#: --seconds: one game hour, the bound of a file's own length (MAX_FILE_UPDATES).
 MAX_REPLAY_SECONDS = 3600.0
 MAX_VIDEO_WIDTH = 3840
-#: Frames of a video are drawn in memory: refuse one that would need more than this.
+#: Refuse a video whose drawing and writing would need more memory than this.
 MAX_VIDEO_BYTES = 4 * 1024**3
+#: Bytes a film takes per update while it is recorded (its bodies, hurdle, score, camera
+#: and keys: 0.7 KB kept, 1.2 KB at the peak of play_film, measured).
+FILM_BYTES_PER_UPDATE = 1200
 #: Game seconds the card at the end of a race shows for.
 CARD_SECONDS = 2.5
 
@@ -39,7 +51,6 @@ class _Played:
     updates: int
     distance: float
     game_seconds: float
-    trace: np.ndarray | None
 
     def card_line(self) -> str:
         """How it ended, for the card at the end of a race."""
@@ -58,18 +69,17 @@ class _Played:
         }
 
 
-def _updates_for(gf: Any, seconds: float | None) -> int:
+def _updates_for(path: Path, gf: Any, seconds: float | None) -> int:
     """Updates to play: ``seconds``, else the file's own length.
 
     That is its stored limit, a run's length or the 45 s default
-    (:func:`~totter.gaits.files.replay_updates`, the rule of every player).
+    (:func:`~totter.gaits.files.play_updates`, the rule and the bound of every player).
     """
-    from totter.gaits.files import replay_updates
+    from totter.gaits.files import play_updates
     from totter.game import UPDATES_PER_SECOND
 
-    if seconds is None:
-        return replay_updates(gf.schedule, gf.extra)
-    return max(1, round(seconds * UPDATES_PER_SECOND))
+    requested = None if seconds is None else max(1, round(seconds * UPDATES_PER_SECOND))
+    return play_updates(path, gf.schedule, gf.extra, requested, option="--seconds")
 
 
 def _load(path: Path) -> Any:
@@ -85,7 +95,7 @@ def _load(path: Path) -> Any:
     return gf
 
 
-def _play(path: Path, gf: Any, label: str, max_updates: int, trace: bool, threads: int | None):
+def _play(path: Path, gf: Any, label: str, max_updates: int, threads: int | None) -> _Played:
     from totter.game import rollout
 
     if gf.pre_click_updates:
@@ -94,7 +104,6 @@ def _play(path: Path, gf: Any, label: str, max_updates: int, trace: bool, thread
         [gf.masks_for(max_updates)],
         max_updates,
         loop=gf.loop,
-        trace=trace,
         threads=threads,
         pre_click_updates=gf.pre_click_updates,
     )
@@ -105,8 +114,76 @@ def _play(path: Path, gf: Any, label: str, max_updates: int, trace: bool, thread
         updates=int(res.updates[0]),
         distance=float(res.distance[0]),
         game_seconds=float(res.game_seconds[0]),
-        trace=res.trace[0] if trace else None,
     )
+
+
+def _frame_count(lengths: list[int], stride: int) -> int:
+    """Frames of the video of plays of these lengths (a race adds its card)."""
+    from totter.render import frame_indices, race_frames
+
+    if len(lengths) == 1:
+        return len(frame_indices(lengths[0], stride))
+    return race_frames(lengths[0], lengths[1], stride)
+
+
+def _check_video_memory(lengths: list[int], stride: int, width: int, *, gif: bool) -> None:
+    """Refuse, before any work, a video whose drawing would need over MAX_VIDEO_BYTES.
+
+    Frames are streamed to the writer; a GIF's writer keeps each (a byte a pixel), an
+    MP4's none (:func:`totter.render.video_memory_bytes`, tested against measured peaks);
+    the films they are drawn from are kept whole.
+    """
+    from totter.render import video_memory_bytes
+
+    frames = _frame_count(lengths, stride)
+    films = sum((n + 1) * FILM_BYTES_PER_UPDATE for n in lengths)
+    need = video_memory_bytes(frames, width, width * 5 // 8, gif=gif) + films
+    if need > MAX_VIDEO_BYTES:
+        raise UserError(
+            f"the GIF would need about {need / 1024**3:.1f} GiB of memory ({frames} frames "
+            f"of {width} px, over the {MAX_VIDEO_BYTES // 1024**3} GiB limit): raise "
+            "--stride or lower --seconds or --width, or write an --mp4 (streamed)"
+        )
+
+
+def _write_videos(
+    played: list[_Played],
+    files: list[tuple[Path, Any]],
+    lengths: list[int],
+    gif: Path | None,
+    mp4: Path | None,
+    stride: int,
+    width: int,
+) -> None:
+    """Draw the run (or the race) and stream it, frame by frame, to each video asked for."""
+    from totter.render import play_film, save_gif, save_mp4, stream_race, stream_run
+
+    # The game itself, update by update: its score, camera and hurdle as shown.
+    films = [
+        play_film(gf.schedule.unrolled(n), n, pre_click_updates=gf.pre_click_updates, label=p.label)
+        for (_, gf), p, n in zip(files, played, lengths, strict=True)
+    ]
+    height = width * 5 // 8
+    if len(films) == 1:
+        caption = f"{files[0][1].representation} gait" if files[0][1].loop else "run"
+        reel = stream_run(films[0], stride=stride, width=width, height=height, caption=caption)
+    else:
+        reel = stream_race(
+            films[0],
+            films[1],
+            card=_race_card(played[0], played[1]),
+            stride=stride,
+            width=width,
+            height=height,
+            caption=f"{played[0].label} against the ghost {played[1].label}",
+            card_seconds=CARD_SECONDS,
+        )
+    if gif is not None:
+        save_gif(reel, gif)
+        err.print(f"wrote {plain(gif)} ({len(reel)} frames, GIF)")
+    if mp4 is not None:
+        save_mp4(reel, mp4)
+        err.print(f"wrote {plain(mp4)} ({len(reel)} frames, MP4)")
 
 
 def _race_card(run: _Played, ghost: _Played) -> list[str]:
@@ -148,6 +225,7 @@ def replay(
     threads: Annotated[
         int | None, typer.Option(help="Native threads (the outcome is the same for any).")
     ] = None,
+    force: ForceOption = False,
 ) -> None:
     """Replay a gait or a run on the engine: print the outcome, optionally render a video.
 
@@ -160,10 +238,16 @@ def replay(
     game's score and clock and the keys held; a finish or fall is stamped and held on
     screen. With --ghost, the second run is drawn faded beside it (the camera follows the
     first), each stops at its own end, and the video ends on a card with each one's time.
+    Frames are drawn one at a time and streamed to the writer.
+
+    A video never replaces the gait or the ghost it plays (through any link), nor a file
+    that is there already unless --force is given. Ctrl-C or SIGTERM leaves no partial
+    video (exit 130 or 143).
     """
-    with _user_errors():
+    with stopped_cleanly("no video was written"), _user_errors():
         from totter.fitness import get_fitness
         from totter.game import MAX_THREADS
+        from totter.outputs import check_outputs
 
         if seconds is not None:
             check_number("--seconds", seconds, low=0, low_open=True, high=MAX_REPLAY_SECONDS)
@@ -174,6 +258,11 @@ def replay(
         for option, target in (("--gif", gif), ("--mp4", mp4)):
             if target is not None:
                 check_writable_file(option, target)
+        check_outputs(
+            [("--gif", gif), ("--mp4", mp4)],
+            [("gait file", gait), ("--ghost", ghost)],
+            force=force,
+        )
         if mp4 is not None:
             try:
                 import imageio_ffmpeg  # noqa: F401
@@ -185,58 +274,20 @@ def replay(
         files = [(gait, _load(gait))]
         if ghost is not None:
             files.append((ghost, _load(ghost)))
-        lengths = [_updates_for(gf, seconds) for _, gf in files]
+        lengths = [_updates_for(p, gf, seconds) for p, gf in files]
         check_number("--stride", stride, low=1, high=max(max(lengths), 1))
         want_video = gif is not None or mp4 is not None
         if want_video:
-            frames = max(lengths) // stride + 2
-            need = frames * width * (width * 5 // 8) * 3 * (2 if mp4 is not None else 1)
-            if need > MAX_VIDEO_BYTES:
-                raise UserError(
-                    f"the video would need about {need / 1024**3:.0f} GiB of memory "
-                    f"({frames} frames of {width} px): raise --stride or lower --seconds "
-                    "or --width"
-                )
+            _check_video_memory(lengths, stride, width, gif=gif is not None)
         labels = [p.name for p, _ in files]
         if len(labels) == 2 and labels[0] == labels[1]:
             labels = ["run", "ghost"]
         played = [
-            _play(p, gf, label, n, want_video, threads)
+            _play(p, gf, label, n, threads)
             for (p, gf), label, n in zip(files, labels, lengths, strict=True)
         ]
         if want_video:
-            from totter.render import play_film, render_race, render_run, save_gif, save_mp4
-
-            # The game itself, update by update: its score, camera and hurdle as shown.
-            films = [
-                play_film(
-                    gf.schedule.unrolled(n), n, pre_click_updates=gf.pre_click_updates, label=lab
-                )
-                for (_, gf), lab, n in zip(files, labels, lengths, strict=True)
-            ]
-            height = width * 5 // 8
-            if ghost is None:
-                caption = f"{files[0][1].representation} gait" if files[0][1].loop else "run"
-                clip = render_run(
-                    films[0], stride=stride, width=width, height=height, caption=caption
-                )
-            else:
-                clip = render_race(
-                    films[0],
-                    films[1],
-                    card=_race_card(played[0], played[1]),
-                    stride=stride,
-                    width=width,
-                    height=height,
-                    caption=f"{played[0].label} against the ghost {played[1].label}",
-                    card_seconds=CARD_SECONDS,
-                )
-            if gif is not None:
-                save_gif(clip, gif)
-                err.print(f"wrote {plain(gif)} ({len(clip)} frames, GIF)")
-            if mp4 is not None:
-                save_mp4(clip, mp4)
-                err.print(f"wrote {plain(mp4)} ({len(clip)} frames, MP4)")
+            _write_videos(played, files, lengths, gif, mp4, stride, width)
     fits = [
         float(fit_fn(p.distance, p.game_seconds, finished=p.status == "finished")) for p in played
     ]

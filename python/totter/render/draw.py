@@ -12,7 +12,7 @@ clock and the keys held, and a stamp at the end of the game.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from functools import cache
 
@@ -32,7 +32,7 @@ from totter.game import (
     WALL,
 )
 from totter.render.film import Film, film_from_trace, shown_score
-from totter.render.video import Clip, frame_indices
+from totter.render.video import Clip, Reel, durations_at, frame_indices
 
 _TORSO = PARTS.index("torso")
 #: The hurdle at rest (the state rows of ``Game().hurdle``: x, y, angle).
@@ -480,6 +480,30 @@ def _end_order(film: Film) -> tuple[int, int]:
     return (0 if film.status == "finished" else 1, film.updates)
 
 
+def stream_run(
+    film: Film,
+    *,
+    stride: int = 1,
+    width: int = 640,
+    height: int = 400,
+    caption: str | None = None,
+    hold: float = END_HOLD_SECONDS,
+) -> Reel:
+    """A run's video at game speed, each frame drawn as the writer takes it.
+
+    Every ``stride``-th update and the last; each frame lasts until the next one's update
+    (1/30 s per update), the last one ``hold`` game seconds, so a finish's stamp stays
+    on screen. The frames are :func:`render_run`'s.
+    """
+    idx = frame_indices(film.updates, stride)
+
+    def frames() -> Iterator[object]:
+        for k in idx:
+            yield draw_film(film, k, width=width, height=height, caption=caption)
+
+    return Reel(frames, durations_at(idx, hold), UPDATES_PER_SECOND / stride)
+
+
 def render_run(
     film: Film,
     *,
@@ -492,11 +516,39 @@ def render_run(
     """A run's video at game speed: every ``stride``-th update and the last, held at the end.
 
     Each frame lasts until the next one's update (1/30 s per update); the last one lasts
-    ``hold`` game seconds, so a finish's stamp stays on screen.
+    ``hold`` game seconds, so a finish's stamp stays on screen. Every frame is kept
+    (:func:`stream_run` draws them one at a time instead).
     """
-    idx = frame_indices(film.updates, stride)
-    frames = [draw_film(film, k, width=width, height=height, caption=caption) for k in idx]
-    return Clip.at_updates(frames, idx, hold=hold, stride=stride)
+    reel = stream_run(film, stride=stride, width=width, height=height, caption=caption, hold=hold)
+    return reel.clip()
+
+
+def stream_race(
+    a: Film,
+    b: Film,
+    *,
+    card: Sequence[str],
+    stride: int = 1,
+    width: int = 640,
+    height: int = 400,
+    caption: str | None = None,
+    card_seconds: float = 2.5,
+) -> Reel:
+    """:func:`render_race`'s video, each frame drawn as the writer takes it.
+
+    Only the last race frame is kept, for the card drawn over it.
+    """
+    idx = frame_indices(max(a.updates, b.updates), stride)
+
+    def frames() -> Iterator[object]:
+        last = None
+        for k in idx:
+            last = draw_race(a, b, k, width=width, height=height, caption=caption)
+            yield last
+        yield _draw_card(last, card)
+
+    holds = [END_HOLD_SECONDS / 2, card_seconds]
+    return Reel(frames, durations_at(idx, holds), UPDATES_PER_SECOND / stride)
 
 
 def render_race(
@@ -513,13 +565,25 @@ def render_race(
     """Two runs on one track, the second (the ghost) faded, then a card over the last frame.
 
     Both are drawn at the same update; each stops at its own end, stamped there, until the
-    other ends. The camera follows ``a``.
+    other ends. The camera follows ``a``. Every frame is kept (:func:`stream_race` draws
+    them one at a time instead).
     """
-    n = max(a.updates, b.updates)
-    idx = frame_indices(n, stride)
-    frames = [draw_race(a, b, k, width=width, height=height, caption=caption) for k in idx]
-    frames.append(_draw_card(frames[-1], card))
-    return Clip.at_updates(frames, idx, hold=[END_HOLD_SECONDS / 2, card_seconds], stride=stride)
+    reel = stream_race(
+        a,
+        b,
+        card=card,
+        stride=stride,
+        width=width,
+        height=height,
+        caption=caption,
+        card_seconds=card_seconds,
+    )
+    return reel.clip()
+
+
+def race_frames(n_updates: int, ghost_updates: int, stride: int) -> int:
+    """How many frames a race of games this long has (:func:`render_race`: and its card)."""
+    return len(frame_indices(max(n_updates, ghost_updates), stride)) + 1
 
 
 def render_frames(
@@ -534,10 +598,29 @@ def render_frames(
     """Draw the frames of one run's bare trace (see :func:`film_from_trace`).
 
     Returns:
-        A list of ``PIL.Image.Image``, ``len(frame_indices(n_updates, stride))`` long.
+        A list of ``PIL.Image.Image``, ``len(frame_indices(n_updates, stride))`` long
+        (:func:`iter_frames` draws them one at a time instead).
+    """
+    return list(
+        iter_frames(trace, n_updates, stride=stride, width=width, height=height, caption=caption)
+    )
+
+
+def iter_frames(
+    trace: np.ndarray,
+    n_updates: int | None = None,
+    *,
+    stride: int = 1,
+    width: int = 640,
+    height: int = 400,
+    caption: str | None = None,
+) -> Iterator[object]:
+    """The frames of :func:`render_frames`, drawn one at a time as they are taken.
+
+    The trace is checked at once (before the first frame is asked for).
     """
     film = film_from_trace(trace, n_updates)
-    return render_run(film, stride=stride, width=width, height=height, caption=caption).frames
+    return iter(stream_run(film, stride=stride, width=width, height=height, caption=caption))
 
 
 def _draw_card(frame: object, lines: Sequence[str]) -> object:
