@@ -204,11 +204,20 @@ class BrowserEvaluator(Closing, Variants):
 
     # ------------------------------------------------------------ evaluation
 
-    def evaluate(self, genomes: Sequence[Any]) -> list[Any]:
+    #: Each evaluation is reported as it ends (``on_each``), so a store commits it then.
+    reports_each = True
+
+    def evaluate(
+        self, genomes: Sequence[Any], on_each: Callable[[int, Any], None] | None = None
+    ) -> list[Any]:
         """Play every genome (on :attr:`pages` pages at once); results in the same order.
 
-        :attr:`on_evaluation` is called with each evaluation in genome order as soon as
-        it and all before it are played.
+        Args:
+            genomes: The batch.
+            on_each: Called with (position, Evaluation) in genome order as soon as an
+                evaluation and all before it are played (a run takes up to the time limit
+                of wall time: a store commits each one as it comes). :attr:`on_evaluation`
+                is called with each one at the same moment, after ``on_each``.
         """
         from totter.evaluation import Evaluation
 
@@ -224,10 +233,10 @@ class BrowserEvaluator(Closing, Variants):
             for i, item in enumerate(schedules):
                 ev = item if isinstance(item, Evaluation) else self._play(Evaluation, i, item)
                 out.append(ev)
-                self._counted(ev)
+                self._counted(i, ev, on_each)
         else:
             jobs = [self._job(Evaluation, i, item) for i, item in enumerate(schedules)]
-            out = self._ensure_pool().run(jobs, lambda _, ev: self._counted(ev))
+            out = self._ensure_pool().run(jobs, lambda i, ev: self._counted(i, ev, on_each))
         self.count += len(genomes)
         return out
 
@@ -236,8 +245,12 @@ class BrowserEvaluator(Closing, Variants):
             return lambda seat: item
         return lambda seat: self._play(evaluation, i, item, seat)
 
-    def _counted(self, ev: Any) -> None:
-        """One more evaluation played: the failure rule, then the caller's callback."""
+    def _counted(self, i: int, ev: Any, on_each: Callable[[int, Any], None] | None) -> None:
+        """Evaluation ``i`` played: the failure rule, then ``on_each``, then :attr:`on_evaluation`.
+
+        The failure that ends a trial is raised before it is reported, so it is not stored
+        (a resume plays that genome again).
+        """
         root = self._root()
         if ev.status == "error" and not ev.error.startswith("decode"):
             root._failures += 1
@@ -248,6 +261,8 @@ class BrowserEvaluator(Closing, Variants):
                 )
         elif ev.status != "error":
             root._failures = 0
+        if on_each is not None:
+            on_each(i, ev)
         if self.on_evaluation is not None:
             self.on_evaluation(ev)
 

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
 from totter.cli.common import (
+    ForceOption,
     finite,
     print_json,
 )
@@ -134,6 +136,7 @@ def evolve(
     json_out: Annotated[
         bool, typer.Option("--json", help="End the output with one JSON line of results.")
     ] = False,
+    force: ForceOption = False,
 ) -> None:
     """Run one GA trial, print the best gait and write it as a gait file.
 
@@ -141,6 +144,10 @@ def evolve(
     Bitmask GA, population 25, Seeding(500, 25), 1000 evaluations of 45 game seconds).
     With --evaluator browser every genome is played on a page in real time, as the paper
     did: slow by nature, so every evaluation is stored (--dir) and the run can be resumed.
+
+    --out never replaces the --config or --start-from file (through any link), nor a
+    file that is there already unless --force is given or it is this trial's own gait
+    file (written by the same settings: a resume, or the same command again).
     """
     from totter.experiments.progress import rate_text
     from totter.experiments.recording import EvaluationCounter
@@ -185,13 +192,18 @@ def evolve(
                 raise UserError("--pages is for --evaluator browser (the engine uses --threads)")
             threads = pages  # a browser evaluator's threads are its pages
         check_writable_file("--out", out_path)  # before the work, which it would lose
+        outputs = _Outputs(out_path, config, start_from, force)
         counter = EvaluationCounter()
         log: list = []
         start = time.perf_counter()
         total = cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0)
         if run_dir is not None or cfg.uses_browser:
-            run_dir, cfg, result = _evolve_stored(cfg, run_dir, changes, config, counter, threads)
+            run_dir, cfg, result = _evolve_stored(
+                cfg, run_dir, changes, config, counter, threads, outputs
+            )
         else:
+            outputs.check(cfg, None)
+            _check_memory(cfg)
             result = _with_progress(
                 lambda stop: run_trial(cfg, counter=counter, threads=threads, log=log, stop=stop),
                 counter,
@@ -251,6 +263,49 @@ def evolve(
         )
 
 
+@dataclass(frozen=True)
+class _Outputs:
+    """What ``totter evolve`` writes and reads, for the rule for outputs."""
+
+    out: Path
+    config: Path | None
+    start: Path | None
+    force: bool
+
+    def check(self, cfg: TrialConfig, run_dir: Path | None) -> None:
+        """Before any work: --out is no input, not the run's store, no stranger's file.
+
+        A gait file at --out written by the same trial (its ``config`` is this trial's,
+        as a resume or the same command again writes it) is the command's own.
+        """
+        from totter.experiments.store import STORE_NAME
+        from totter.outputs import Output, check_outputs
+
+        outputs = [Output("--out", self.out, own=_written_by(self.out, cfg))]
+        if run_dir is not None:  # the store a resume goes on writing is the command's own
+            outputs.append(Output("--dir", run_dir / STORE_NAME, own=True))
+        inputs = [("--config", self.config), ("--start-from", self.start)]
+        check_outputs(outputs, inputs, force=self.force)
+
+
+def _check_memory(cfg: TrialConfig) -> None:
+    """A trial estimated over the memory bound is refused before it starts."""
+    from totter.experiments.memory import check_trial_memory
+
+    check_trial_memory([cfg], lower="--evaluations or --pool (or --init random)")
+
+
+def _written_by(path: Path, cfg: TrialConfig) -> bool:
+    """Whether ``path`` is a gait file that a trial of ``cfg`` wrote."""
+    try:
+        if not path.is_file() or path.stat().st_size > 16 * 1024**2:
+            return False
+        stored = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return False
+    return isinstance(stored, dict) and stored.get("config") == cfg.to_dict()
+
+
 def _evolve_stored(
     cfg: TrialConfig,
     run_dir: Path | None,
@@ -258,6 +313,7 @@ def _evolve_stored(
     config: Path | None,
     counter: Any,
     threads: int | None,
+    outputs: _Outputs,
 ) -> tuple[Path, TrialConfig, Any]:
     """``totter evolve`` with a store: create or resume ``run_dir``, run its trial.
 
@@ -278,6 +334,8 @@ def _evolve_stored(
     found = find_single_run(run_dir, cfg.to_dict() if config is not None else changes)
     if found is not None:
         cfg = found[1]
+    outputs.check(cfg, run_dir)
+    _check_memory(cfg)
     if (reason := browser_requirement(cfg)) is not None:
         raise UserError(f"the browser evaluator cannot run here: {reason}")
     if found is None:
