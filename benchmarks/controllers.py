@@ -77,6 +77,7 @@ def run_trial(
 ) -> Trial:
     """Run one GA trial of ``arm`` with ``seed``; track every evaluation's finish time."""
     from totter.evaluation import evaluator_for
+    from totter.evaluation.engine import reset_shared_prefix_cache
     from totter.ga import GAConfig, make_algorithm
 
     representation, algorithm = ARMS[arm]
@@ -89,6 +90,9 @@ def run_trial(
         seeding_max_updates=seeding_updates,
     )
     ga = make_algorithm(cfg, np.random.default_rng(seed), budget=evaluations)
+    # Each trial starts from an empty process-wide prefix cache (gait arms use it; the
+    # controllers' evaluator has none), so no trial is timed on runs an earlier one left.
+    reset_shared_prefix_cache()
     ev = evaluator_for(representation, fitness="distance", max_updates=max_updates, threads=threads)
     finishes: list[float] = []
     best: list[Any] = [None]

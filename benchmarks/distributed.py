@@ -22,7 +22,10 @@ wall time / local wall time on the same cores (1.00 = no overhead); the ``CPU ov
 ratio`` compares the CPU seconds spent (worker processes, scheduler and client against
 the local process), which other jobs' load on a shared machine hardly changes. To size batches, the
 same cluster also runs a prefix of the pool at a few fixed batch sizes, and measures the
-round trip of an empty task. ``--quick`` is a smoke run on 600 gaits; its timings mean little.
+round trip of an empty task. Every measured pass plays gaits no earlier pass played (the
+warm-up and the sweep draw their own), so no prefix cache answers a run it has seen; the
+caches stay on, as in real runs, on both sides, and their hits are printed.
+``--quick`` is a smoke run on 600 gaits; its timings mean little.
 ``--json`` ends stdout with one JSON line of the figures.
 """
 
@@ -49,6 +52,7 @@ from totter.distributed import (  # noqa: E402
 )
 from totter.evaluation import EngineEvaluator  # noqa: E402
 from totter.gaits import get_representation  # noqa: E402
+from totter.game import PrefixCache  # noqa: E402
 
 SEED = 2026
 
@@ -82,6 +86,20 @@ def cluster_cpu(client) -> float:
     return workers + client.run_on_scheduler(_cpu_seconds) + time.process_time()
 
 
+def _worker_cache_counts() -> tuple[int, int]:
+    """This process's shared prefix cache: runs started from a snapshot, runs answered."""
+    from totter.evaluation.engine import shared_prefix_cache
+
+    cache = shared_prefix_cache()
+    return cache.hits, cache.known
+
+
+def _reset_worker_cache() -> None:
+    from totter.evaluation.engine import reset_shared_prefix_cache
+
+    reset_shared_prefix_cache()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gaits", type=int, default=20_000, help="seeding pool size")
@@ -97,17 +115,20 @@ def main(argv: list[str] | None = None) -> int:
     rep = get_representation("bitmask")
     rng = np.random.default_rng(SEED)
     pool = [rep.random(rng) for _ in range(n)]
+    warm = [rep.random(rng) for _ in range(8)]  # never measured
     cpus = usable_cpus()
     print(f"pool: {n} random Bitmask gaits; {cpus} usable CPUs; cluster: {args.workers} workers")
 
-    engine = EngineEvaluator("bitmask", threads=None)
-    engine.evaluate(pool[:8])  # warm up, as the cluster is warmed up below
+    engine = EngineEvaluator("bitmask", threads=None, prefix_cache=PrefixCache())
+    engine.evaluate(warm)  # warm up, as the cluster is warmed up below
     t0 = time.perf_counter()
     cluster, client = start_local_cluster(args.workers, threads_per_worker=1)
     t_start = time.perf_counter() - t0
     try:
         ev = DaskEvaluator("bitmask", client=client, threads=1)
-        ev.evaluate(pool[:8])  # warm the workers (imports)
+        ev.evaluate(warm)  # warm the workers (imports)
+        client.run(_reset_worker_cache)
+        engine.prefix_cache = PrefixCache()
         c0, t0 = cluster_cpu(client), time.perf_counter()
         time.sleep(1 if args.quick else 3)
         idle = (cluster_cpu(client) - c0) / (time.perf_counter() - t0)
@@ -144,6 +165,13 @@ def main(argv: list[str] | None = None) -> int:
             f"start-up {t_start:.1f} s)"
         )
         identical = remote == local
+        dask_counts = [sum(c) for c in zip(*client.run(_worker_cache_counts).values(), strict=True)]
+        local_cache = engine.prefix_cache
+        print(
+            f"prefix caches on, every gait played once per side: local {local_cache.hits} runs "
+            f"from a snapshot, {local_cache.known} answered; dask workers {dask_counts[0]} "
+            f"and {dask_counts[1]}"
+        )
         print(f"identical results: {'yes' if identical else 'NO'}")
         ratio = t_dask / t_local
         cpu_ratio = cpu_dask / cpu_local
@@ -161,8 +189,9 @@ def main(argv: list[str] | None = None) -> int:
             f"worker thread, so a {batch}-gait task carries ~{batch * per_gait:.2f} s of work"
         )
         sweep: dict[str, float] = {}
-        prefix = pool[: min(n, 300 if args.quick else 1500)]
         for size in (8, 64, 256):
+            # Fresh gaits for each size: the workers' caches have seen every earlier one.
+            prefix = [rep.random(rng) for _ in range(min(n, 300 if args.quick else 1500))]
             sized = DaskEvaluator("bitmask", client=client, threads=1, batch_size=size)
             t0 = time.perf_counter()
             sized.evaluate(prefix)
@@ -190,6 +219,8 @@ def main(argv: list[str] | None = None) -> int:
                     "cpu_overhead_ratio": cpu_ratio,
                     "idle_cluster_cores": idle,
                     "identical": identical,
+                    "local_prefix_cache": {"hits": local_cache.hits, "known": local_cache.known},
+                    "dask_prefix_cache": {"hits": dask_counts[0], "known": dask_counts[1]},
                     "rounds": rounds,
                     "batch_size": batch,
                     "task_round_trip_ms": rt * 1e3,

@@ -17,6 +17,7 @@ import numpy as np
 
 from totter.evaluation import EngineEvaluator
 from totter.ga import GAConfig, make_algorithm
+from totter.game import PrefixCache
 
 
 def run_check(seed: int, budget: int = 1000, pool: int = 500, threads: int | None = None):
@@ -24,7 +25,11 @@ def run_check(seed: int, budget: int = 1000, pool: int = 500, threads: int | Non
     config = GAConfig(
         algorithm="steady-state", representation="bitmask", population=25, init="seeded", pool=pool
     )
-    evaluator = EngineEvaluator("bitmask", fitness="paper", max_updates=1350, threads=threads)
+    # A cache of its own: each seed's evaluations/s is its own work, not runs an earlier
+    # seed left in the process-wide cache.
+    evaluator = EngineEvaluator(
+        "bitmask", fitness="paper", max_updates=1350, threads=threads, prefix_cache=PrefixCache()
+    )
     ga = make_algorithm(config, np.random.default_rng(seed), budget=budget)
     t0 = time.perf_counter()
     history = ga.run(evaluator)
@@ -41,6 +46,7 @@ def run_check(seed: int, budget: int = 1000, pool: int = 500, threads: int | Non
         "improved": history.best_distance > max(initial),
         "seconds": seconds,
         "evaluations": len(history) + history.seeding.evaluations,
+        "cache_hits": evaluator.prefix_cache.hits + evaluator.prefix_cache.known,
     }
 
 
@@ -54,12 +60,13 @@ def main() -> None:
     args = parser.parse_args()
     print(
         f"steady-state Bitmask GA, Seeding({args.pool}, 25), {args.budget} evaluations, "
-        "paper fitness, 45 s limit (seeding: distance, 20 s)"
+        "paper fitness, 45 s limit (seeding: distance, 20 s); each seed with a prefix cache "
+        "of its own (cache hits: its runs started from a snapshot or answered outright)"
     )
     header = (
         f"{'seed':>4} {'pool best m':>11} {'seeded best m':>13} {'seeded best F':>13} "
         f"{'final best m':>12} {'final best F':>12} {'final MAF':>9} {'improved':>8} "
-        f"{'evals/s':>7}"
+        f"{'evals/s':>7} {'cache hits':>10}"
     )
     print(header)
     rows = []
@@ -70,7 +77,8 @@ def main() -> None:
             f"{r['seed']:>4} {r['pool_best_m']:>11.1f} {r['seeded_best_m']:>13.1f} "
             f"{r['seeded_best_fitness']:>13.2f} {r['final_best_m']:>12.1f} "
             f"{r['final_best_fitness']:>12.2f} {r['final_mean_fitness']:>9.2f} "
-            f"{'yes' if r['improved'] else 'no':>8} {r['evaluations'] / r['seconds']:>7.0f}",
+            f"{'yes' if r['improved'] else 'no':>8} {r['evaluations'] / r['seconds']:>7.0f} "
+            f"{r['cache_hits']:>10}",
             flush=True,
         )
     n_up = sum(r["improved"] for r in rows)

@@ -170,6 +170,10 @@ def main(argv: list[str] | None = None) -> int:
         f"engine alone: {eng_rate:,.0f} evaluations/s ({n_sample} of the study's stored "
         "evaluations re-run, one batched rollout per representation and limit, all threads)"
     )
+    print(
+        "prefix caches: the study's worker processes each start with an empty one, as any "
+        "run does (their hits stay in those processes); the engine-alone passes use none"
+    )
     print(f"ratio study / engine alone: {ratio:.2f}")
     print(
         f"per CPU second (independent of other load): study {study_cpu_rate:,.0f} "

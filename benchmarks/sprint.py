@@ -124,6 +124,7 @@ def polish_start(path: Path) -> tuple[int, ...]:
 
 def ga_row(name: str, seed: int, evaluations: int, quick: bool) -> Row:
     """One GA trial with the finish-time fitness and a 100 game-second limit."""
+    from totter.evaluation.engine import reset_shared_prefix_cache
     from totter.experiments.config import TrialConfig
     from totter.experiments.runner import run_trial
 
@@ -137,6 +138,8 @@ def ga_row(name: str, seed: int, evaluations: int, quick: bool) -> Row:
         pool=30 if quick else 500,
         seed=seed,
     )
+    # Each trial starts from an empty process-wide prefix cache, as a fresh run does.
+    reset_shared_prefix_cache()
     start = time.perf_counter()
     result = run_trial(cfg)
     wall = time.perf_counter() - start

@@ -9,11 +9,11 @@ import typer
 from totter.cli.common import (
     MAX_BENCH_GAITS,
     JsonOption,
-    out,
     print_json,
 )
 from totter.cli.errors import (
     check_number,
+    err,
 )
 from totter.cli.errors import user_errors as _user_errors
 from totter.experiments.bench import run_bench
@@ -32,6 +32,9 @@ def bench(
     The engine runs random Bitmask gaits (45 s limit) in one batched call, on one thread
     and on all threads; the GA runs a steady-state Bitmask trial (random initialisation,
     one engine thread) through the experiments layer. The ratio shows the GA's overhead.
+
+    Every pass is fresh work: the engine passes use no prefix cache, and the trial starts
+    with an empty one (as any run does), whose hits are printed beside its rate.
     """
     from totter.experiments.config import MAX_EVALUATIONS, MAX_SEED
 
@@ -41,6 +44,6 @@ def bench(
         check_number("--seed", seed, low=0, high=MAX_SEED)
         figures = run_bench(gaits, evaluations, seed)
     for line in figures["lines"]:
-        out.print(line)
+        err.print(line)
     if json_out:
         print_json({k: v for k, v in figures.items() if k != "lines"})
