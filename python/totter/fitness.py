@@ -108,3 +108,39 @@ def get_fitness(name: str | FitnessFunction) -> FitnessFunction:
         return FITNESS[name]
     except (KeyError, TypeError):
         raise ValueError(f"unknown fitness {name!r} (valid: {', '.join(FITNESS)})") from None
+
+
+def race_key(
+    finished: bool, distance_m: float | None, game_seconds: float | None
+) -> tuple[int, float, float]:
+    """How a race ranks a run: the sort key (smaller first) every ranking of runs uses.
+
+    A finished run ranks by its finish time (the game seconds at its finish), ahead of
+    every unfinished one; unfinished runs rank by distance, the farther first, and then
+    by time, the sooner first. An unknown or non-finite value ranks last within its
+    group. Fitness plays no part: the paper's fitness rewards distance, and a run's
+    distance at the finish (torso x / 10) varies with its pose, so a faster finish can
+    score lower.
+
+    Args:
+        finished: Whether the run crossed the finish line.
+        distance_m: Its distance (the game's score) at its end.
+        game_seconds: The game seconds at its end (its finish time if finished).
+
+    Example:
+        >>> runs = [(False, 60.0, 45.0), (True, 97.8, 42.27), (True, 100.0, 42.97)]
+        >>> sorted(runs, key=lambda r: race_key(*r))[0]
+        (True, 97.8, 42.27)
+    """
+    seconds = _finite_or(game_seconds, math.inf)
+    if finished:
+        return (0, seconds, -_finite_or(distance_m, -math.inf))
+    return (1, -_finite_or(distance_m, -math.inf), seconds)
+
+
+def _finite_or(x: float | None, default: float) -> float:
+    try:
+        value = float(x)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return default
+    return value if math.isfinite(value) else default

@@ -106,7 +106,7 @@ def test_replay_matches_evolve_and_renders_a_gif(gait, tmp_path):
     result = invoke("replay", path, "--gif", gif, "--stride", "10", "--width", "160", "--json")
     assert result.exit_code == 0, result.output
     out = last_json(result.stdout)
-    assert set(out) == {"status", "updates", "distance", "game_seconds", "fitness"}
+    assert set(out) == {"status", "updates", "distance", "game_seconds", "fitness", "fitness_name"}
     assert out["status"] == line["best_status"]
     assert out["distance"] == pytest.approx(line["best_distance"])
     assert out["fitness"] == pytest.approx(line["best_fitness"])
@@ -127,7 +127,9 @@ def test_replay_races_a_ghost_and_ends_on_a_card(tmp_path):
     stated = load_gait(best).extra["finish_seconds"]
     assert out["status"] == "finished" and out["updates"] == round(stated * 30) < 1587
     assert (out["ghost"]["status"], out["ghost"]["updates"]) == ("finished", 1587)
-    assert "ghost tests/data/finishing-run.json: finished after 1587 updates" in result.stderr
+    assert "2. ghost tests/data/finishing-run.json: finished in 52.90 game s (1587 updates)" in (
+        result.stderr
+    )
     with Image.open(gif) as img:
         # The race lasts as long as the slower run, then the card (its repeats, one
         # frame shown for CARD_SECONDS).

@@ -58,6 +58,24 @@ class _Played:
             "fitness": fitness,
         }
 
+    def race_key(self) -> tuple[int, float, float]:
+        """Its place in a race (:func:`totter.fitness.race_key`)."""
+        from totter.fitness import race_key
+
+        return race_key(self.status == "finished", self.distance, self.game_seconds)
+
+    def outcome_text(self) -> str:
+        """How it ended: a finish by its time, any other end by its status and distance."""
+        if self.status == "finished":
+            return (
+                f"finished in {self.game_seconds:.2f} game s ({self.updates} updates), "
+                f"{self.distance:.1f} m"
+            )
+        return (
+            f"{self.status} after {self.updates} updates ({self.game_seconds:.2f} game s), "
+            f"{self.distance:.1f} m"
+        )
+
 
 def _updates_for(gf: Any, seconds: float | None) -> int:
     """Updates to play: ``seconds``, else the file's own length.
@@ -113,11 +131,18 @@ def _play(path: Path, gf: Any, label: str, max_updates: int, trace: bool, thread
 def _race_card(run: _Played, ghost: _Played) -> list[str]:
     """Each run's finish time, and by how much the faster finished first."""
     lines = [run.card_line(), ghost.card_line()]
-    if run.status == ghost.status == "finished" and run.updates != ghost.updates:
-        ahead, behind = (run, ghost) if run.updates < ghost.updates else (ghost, run)
-        gap = (behind.updates - ahead.updates) / UPDATES_PER_SECOND
-        lines.append(f"{ahead.label} first by {gap:.2f} s")
+    gap = _first_by(run, ghost)
+    if gap is not None:
+        lines.append(f"{gap[0].label} first by {gap[1]:.2f} s")
     return lines
+
+
+def _first_by(run: _Played, ghost: _Played) -> tuple[_Played, float] | None:
+    """The run that finished first and by how many game seconds, if both finished apart."""
+    if run.status == ghost.status == "finished" and run.updates != ghost.updates:
+        ahead, behind = sorted((run, ghost), key=_Played.race_key)
+        return ahead, (behind.updates - ahead.updates) / UPDATES_PER_SECOND
+    return None
 
 
 def replay(
@@ -241,16 +266,26 @@ def replay(
     fits = [
         float(fit_fn(p.distance, p.game_seconds, finished=p.status == "finished")) for p in played
     ]
-    for p, fit in zip(played, fits, strict=True):
-        who = "" if p is played[0] else "ghost "
+    # With a ghost, the lines are in race order: a finish by its time, ahead of any run
+    # that did not finish (the fitness, shown by name, does not rank).
+    order = sorted(range(len(played)), key=lambda i: played[i].race_key())
+    for place, i in enumerate(order, 1):
+        p = played[i]
+        who = f"{place}. " if len(played) > 1 else ""
+        who += "ghost " if i else ""
         err.print(
-            f"{who}{plain(p.path)}: {p.status} after {p.updates} updates "
-            f"({p.game_seconds:.2f} game s), {p.distance:.1f} m, fitness {fit:.2f}"
+            f"{who}{plain(p.path)}: {p.outcome_text()}, {plain(fitness)} fitness {fits[i]:.2f}"
         )
+    if ghost is not None:
+        gap = _first_by(played[0], played[1])
+        if gap is not None:
+            err.print(f"{plain(gap[0].path)} finished first, by {gap[1]:.2f} game s")
     if json_out:
         obj = played[0].to_dict(fits[0])
+        obj["fitness_name"] = fitness if isinstance(fitness, str) else None
         if ghost is not None:
             obj["ghost"] = played[1].to_dict(fits[1])
+            obj["first"] = "ghost" if order[0] == 1 else "run"
         sys.stderr.flush()
         sys.stdout.write(json.dumps(obj, allow_nan=False) + "\n")
         sys.stdout.flush()

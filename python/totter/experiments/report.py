@@ -39,6 +39,7 @@ from totter.experiments.statistics import (
     ExperimentStats,
     arm_numbers,
     json_number,
+    trial_race_key,
     welch,
 )
 from totter.experiments.store import Store
@@ -161,7 +162,10 @@ def write_report(run: str | Path, out_dir: str | Path | None = None) -> tuple[Ru
 
 
 def export_best_gaits(run: str | Path, out_dir: Path) -> dict[str, str]:
-    """Write each arm's best gait (its best trial's best genome) as a gait file.
+    """Write each arm's best gait as a gait file: of its trials' best gaits, the first in a race.
+
+    A finished gait ranks by its finish time ahead of any that did not finish
+    (:func:`totter.fitness.race_key`); the file still records its fitness.
 
     Returns:
         Arm name -> file name written (arms without a finished trial are left out).
@@ -173,7 +177,7 @@ def export_best_gaits(run: str | Path, out_dir: Path) -> dict[str, str]:
     best: dict[str, Any] = {}
     for t in trials:
         cur = best.get(t.arm)
-        if cur is None or t.summary["best_fitness"] > cur.summary["best_fitness"]:
+        if cur is None or trial_race_key(t.summary) < trial_race_key(cur.summary):
             best[t.arm] = t
     written = {}
     for arm, t in best.items():

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from totter.fitness import race_key
+
 _BOOTSTRAP_SAMPLES = 2000
 
 
@@ -32,7 +34,9 @@ class ArmStats:
         mean: Population mean fitness at the end of each finished trial.
         initial_best: Best fitness of each trial's initial population.
         curves: (trials, evaluations) best fitness after each budget evaluation.
-        best_distance: Distance of the arm's best gait (the best trial's best).
+        best_distance: Distance of the arm's best gait: of the trials' best gaits, the
+            first in a race (:func:`totter.fitness.race_key`: a finish by its time, ahead
+            of any run that did not finish).
         best_game_seconds: Game seconds that run took.
         standing: Share of trials whose best gait is still standing at the time limit.
         finished: Share of trials whose best gait crossed the finish line.
@@ -130,8 +134,8 @@ def arm_numbers(rows: list[Any], curves: dict[int, np.ndarray]) -> tuple:
     init = np.array([x["initial_best_fitness"] for x in s], dtype=np.float64)
     length = min(len(curves[r.id]) for r in rows)
     curve = np.stack([curves[r.id][:length] for r in rows]) if length else np.zeros((len(rows), 0))
-    top = int(np.argmax(best))
     statuses = [str(x["best_status"]) for x in s]
+    top = min(range(len(s)), key=lambda i: trial_race_key(s[i]))
     standing = float(np.mean([st == "timeout" for st in statuses]))
     finished = float(np.mean([st == "finished" for st in statuses]))
     return (
@@ -144,6 +148,15 @@ def arm_numbers(rows: list[Any], curves: dict[int, np.ndarray]) -> tuple:
         standing,
         finished,
         statuses,
+    )
+
+
+def trial_race_key(summary: dict[str, Any]) -> tuple[int, float, float]:
+    """A trial's best gait's place in a race (:func:`totter.fitness.race_key`)."""
+    return race_key(
+        summary["best_status"] == "finished",
+        summary["best_distance"],
+        summary["best_game_seconds"],
     )
 
 

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from totter.errors import InputError
-from totter.fitness import FITNESS
+from totter.fitness import FITNESS, race_key
 from totter.gaits import KeySchedule, load_gait
 from totter.gaits.files import (
     file_extras,
@@ -165,8 +165,12 @@ def list_gait_files(directory: Path | None) -> list[dict[str, Any]]:
         directory: The folder given with ``--gaits`` (None: no gait folder).
 
     Returns:
-        One dict per file, sorted by name: ``id``, ``name``, ``source`` and, when the
-        file reads, ``representation``, ``fitness`` and ``distance``; else ``error``.
+        One dict per file, ranked as a race (:func:`totter.fitness.race_key`: finished
+        runs by finish time first, then the others by distance; files that record no
+        outcome last, each group by name): ``id``, ``name``, ``source`` and, when the
+        file reads, ``representation``, ``fitness``, ``fitness_name``, ``distance``,
+        ``game_seconds``, ``status`` and ``finish_seconds`` (as far as it records them);
+        else ``error``.
     """
     if directory is None or not directory.is_dir():
         return []
@@ -189,6 +193,7 @@ def list_gait_files(directory: Path | None) -> list[dict[str, Any]]:
         else:
             entry["representation"] = g.representation
             entry["length"] = len(g.schedule)
+            entry.update(_recorded_outcome(g.extra))
             for key in ("fitness", "distance"):
                 value = g.extra.get(key)
                 if not isinstance(value, (int, float)) or isinstance(value, bool):
@@ -200,7 +205,43 @@ def list_gait_files(directory: Path | None) -> list[dict[str, Any]]:
                         f"its stored {key} is {value}, not a finite number (its replay is shown)"
                     )
         out.append(entry)
+    return sorted(out, key=_file_rank)
+
+
+def _recorded_outcome(extra: dict[str, Any]) -> dict[str, Any]:
+    """What a gait or run file records of how it ended: status, game seconds, finish time.
+
+    A run file (``totter sprint``) says ``finished`` and ``finish_seconds``; a gait file
+    (``totter evolve``) its best evaluation's ``status`` and ``game_seconds``.
+    """
+    out: dict[str, Any] = {}
+    name = extra.get("fitness_name")
+    if isinstance(name, str):
+        out["fitness_name"] = name
+    finished = extra.get("finished") is True or extra.get("status") == "finished"
+    status = extra.get("status")
+    if isinstance(status, str):
+        out["status"] = status
+    elif isinstance(extra.get("finished"), bool):
+        out["status"] = "finished" if finished else "unfinished"
+    for key in ("finish_seconds", "game_seconds"):
+        value = extra.get(key)
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if number and math.isfinite(value):
+            out["game_seconds"] = float(value)
+            break
+    if finished and "game_seconds" in out:
+        out["finish_seconds"] = out["game_seconds"]
     return out
+
+
+def _file_rank(entry: dict[str, Any]) -> tuple:
+    """A listed file's place: ranked as a race, files with no recorded outcome last."""
+    recorded = "status" in entry and "error" not in entry
+    key = race_key(
+        entry.get("status") == "finished", entry.get("distance"), entry.get("game_seconds")
+    )
+    return (not recorded, key if recorded else (), entry["name"])
 
 
 def finite_json(obj: object) -> object:

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from totter.errors import TotterError
+from totter.fitness import race_key
 from totter.gaits import get_representation
 from totter.game import UPDATES_PER_SECOND
 from totter.web.replay import GaitData, finite_json
@@ -50,8 +51,15 @@ def _without_paths(message: str, run_dir: Path) -> str:
     return message
 
 
+def _race(row: Any) -> tuple[int, float, float]:
+    return race_key(row.status == "finished", row.distance, row.game_seconds)
+
+
 def _best_evaluation(store: Any, trial_id: int) -> Any | None:
-    """The fittest successful budget evaluation of a trial.
+    """A trial's best successful budget evaluation, ranked as a race.
+
+    A finish ranks by its time, ahead of any run that did not finish
+    (:func:`totter.fitness.race_key`), whatever their fitness.
 
     Seeding runs use another limit and fitness, so they count only when a trial has
     no budget evaluation yet.
@@ -62,13 +70,16 @@ def _best_evaluation(store: Any, trial_id: int) -> Any | None:
     for row in budget or rows:
         if row.status == "error" or not math.isfinite(row.fitness):
             continue
-        if best is None or row.fitness > best.fitness:
+        if best is None or _race(row) < _race(best):
             best = row
     return best
 
 
 def list_best_gaits(run_dir: Path, limit: int = DEFAULT_LIMIT) -> list[dict[str, Any]]:
-    """The best evaluated gait of every trial in the store, best first.
+    """The best evaluated gait of every trial in the store, ranked as a race.
+
+    Finished runs come first, by finish time, then the others by distance
+    (:func:`totter.fitness.race_key`); fitness is listed but does not rank.
 
     Args:
         run_dir: The run directory (or store file) given with ``--store``.
@@ -76,7 +87,9 @@ def list_best_gaits(run_dir: Path, limit: int = DEFAULT_LIMIT) -> list[dict[str,
 
     Returns:
         One dict per trial: ``id`` (``trial:<id>``), ``name``, ``source``, ``arm``,
-        ``trial_index``, ``representation``, ``fitness``, ``distance``, ``status``.
+        ``trial_index``, ``representation``, ``fitness``, ``fitness_name``,
+        ``distance``, ``game_seconds``, ``status``, ``finish_seconds`` (None unless it
+        finished).
 
     Raises:
         StoreUnavailableError: When the store cannot be read.
@@ -97,8 +110,13 @@ def list_best_gaits(run_dir: Path, limit: int = DEFAULT_LIMIT) -> list[dict[str,
                     "trial_index": trial.trial_index,
                     "representation": trial.config.get("representation"),
                     "fitness": float(best.fitness),
+                    "fitness_name": trial.config.get("fitness"),
                     "distance": finite_json(float(best.distance)),
+                    "game_seconds": finite_json(float(best.game_seconds)),
                     "status": best.status,
+                    "finish_seconds": (
+                        finite_json(float(best.game_seconds)) if best.status == "finished" else None
+                    ),
                     "trial_status": trial.status,
                 }
             )
@@ -106,7 +124,7 @@ def list_best_gaits(run_dir: Path, limit: int = DEFAULT_LIMIT) -> list[dict[str,
         raise StoreUnavailableError(f"cannot read the store: {exc}") from None
     finally:
         store.close()
-    out.sort(key=lambda e: -e["fitness"])
+    out.sort(key=lambda e: race_key(e["status"] == "finished", e["distance"], e["game_seconds"]))
     return out[:limit]
 
 

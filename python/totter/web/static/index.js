@@ -15,7 +15,9 @@
   function fill(table, entries, extra) {
     table.replaceChildren();
     const head = document.createElement("tr");
-    ["gait", ...extra.map((e) => e[0]), "representation", "fitness", "distance (m)"]
+    // Rows come ranked from the server (finished runs by time first, then by distance).
+    ["gait", ...extra.map((e) => e[0]), "representation", "finish (game s)", "distance (m)",
+      "fitness"]
       .forEach((h) => cell(head, h, "th"));
     table.append(head);
     for (const e of entries) {
@@ -28,8 +30,10 @@
       extra.forEach(([, key]) => cell(tr, e[key] === undefined ? "–" : String(e[key])));
       // An entry's error says what is wrong with its file (and whether it still replays).
       cell(tr, e.error ? `problem: ${e.error}` : e.representation || "–");
-      cell(tr, num(e.fitness, 2));
+      cell(tr, num(e.finish_seconds, 2));
       cell(tr, num(e.distance, 1));
+      cell(tr, typeof e.fitness === "number" ?
+        `${num(e.fitness, 2)}${e.fitness_name ? ` (${e.fitness_name})` : ""}` : "–");
       table.append(tr);
     }
   }
