@@ -202,7 +202,8 @@ def test_paper_study_tiny_then_report_json(tmp_path):
     assert list(exps["4"]) == ["SS-R", "SS-S", "Gen-R", "Gen-S", "Cell-R", "Cell-S"]
     for arms in exps.values():
         for v in arms.values():
-            assert isinstance(v["MBF"], float) and isinstance(v["sigma_MBF"], float)
+            # One trial per arm: sigma_MBF is undefined (null), never 0.
+            assert isinstance(v["MBF"], float) and v["sigma_MBF"] is None
     assert exps["1"]["Bitmask"] == exps["3"]["Static"] == exps["4"]["SS-S"]
 
 

@@ -13,12 +13,12 @@ from totter.experiments.store import STORE_NAME, Store, StoreError
 FINAL = {
     "keystroke-ss-seeded-500": [44.0, 42.0, 46.0],
     "keyup-keydown-ss-seeded-500": [1.0, 1.0, 1.0],
-    "bitmask-ss-seeded-500": [30.0, 50.0, 25.0],
+    "bitmask-ss-seeded-500": [33.0, 37.0, 35.0],
     "bitmask-duration-ss-seeded-500": [1.0, 2.0, 1.0],
     "bitmask-ss-random": [1.0, 1.1, 1.0],
     "bitmask-ss-seeded-500-dyn-r": [1.4, 1.4, 1.4],
     "bitmask-ss-seeded-500-dyn-rm": [1.0, 1.0, 1.0],
-    "bitmask-cell-seeded-500": [36.0, 35.0, 37.0],
+    "bitmask-cell-seeded-500": [36.0, 36.05, 35.95],
 }
 
 
@@ -58,9 +58,9 @@ def test_tables_from_synthetic_store(tmp_path):
     assert e1["Keystroke"].maf == pytest.approx(22.0)
     assert e1["Keystroke"].sigma_mbf == pytest.approx(np.std([44, 42, 46], ddof=1))
     assert e1["Keystroke"].standing == 1.0 and e1["Keyup-Keydown"].standing == 0.0
-    assert e1["Bitmask"].best_distance == pytest.approx(25.0)
+    assert e1["Bitmask"].best_distance == pytest.approx(18.5)
     lo, hi = e1["Bitmask"].bootstrap_ci()
-    assert 25.0 <= lo <= e1["Bitmask"].mbf <= hi <= 50.0
+    assert 33.0 <= lo <= e1["Bitmask"].mbf <= hi <= 37.0
     js = rep.table_json()
     assert set(js) == {"experiments"} and list(js["experiments"]) == ["1", "2", "3", "4"]
     assert list(js["experiments"]["3"]) == ["Static", "Dynamic M", "Dynamic R", "Dynamic R-M"]

@@ -8,6 +8,7 @@ each of its qualitative findings holds on the measured figures, and
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -46,12 +47,68 @@ PAPER_TABLES: dict[str, dict[str, tuple[float, float, float]]] = {
 }
 
 
-def _p(a: ArmStats | None, b: ArmStats | None) -> str:
-    """Welch's p of two arms' final best fitness, as text."""
-    if a is None or b is None:
-        return "p n/a"
+#: Significance level of every finding: a finding holds only when each comparison it
+#: rests on has p below this.
+ALPHA = 0.05
+
+#: How the report states the rule (in the findings section).
+RULE_TEXT = (
+    f"A finding **holds** when the figures go the paper's way and every comparison behind "
+    f"it is significant at alpha = {ALPHA:g}: Welch's t-test (two-sided) on the trials' "
+    "final best fitness for a difference of MBF, a one-sided F-test of the variances for "
+    "sigma_MBF. It is **not significant** when the figures go the paper's way without "
+    "that, **does not hold** when they go the other way, and is **not judged** when an "
+    "arm it needs has fewer than 2 trials (sigma_MBF is then n/a)."
+)
+
+
+def mean_p(a: ArmStats, b: ArmStats) -> float:
+    """Welch's two-sided p of two arms' final best fitness (both with 2 trials or more).
+
+    Two arms with no spread at all differ with certainty (p = 0) or not at all (p = 1).
+    """
+    if np.std(a.best) == 0 and np.std(b.best) == 0:
+        return 0.0 if a.mbf != b.mbf else 1.0
     _, p = welch(a, b)
-    return "Welch p n/a" if not math.isfinite(p) else f"Welch p = {p:.3f}"
+    return p if math.isfinite(p) else 1.0
+
+
+def spread_p(low: ArmStats, high: ArmStats) -> float:
+    """One-sided p of an F-test that ``low``'s final best fitness varies less than ``high``'s."""
+    from scipy import stats
+
+    var_low, var_high = float(np.var(low.best, ddof=1)), float(np.var(high.best, ddof=1))
+    if var_high == 0:
+        return 1.0
+    return float(stats.f.cdf(var_low / var_high, low.trials - 1, high.trials - 1))
+
+
+def judge(
+    goes_the_papers_way: bool,
+    comparisons: list[tuple[ArmStats, ArmStats]],
+    p_value: Any = mean_p,
+) -> tuple[str, str]:
+    """The verdict of a finding and the p-values behind it, as text.
+
+    Args:
+        goes_the_papers_way: Whether the measured figures order the arms as the paper did.
+        comparisons: The pairs of arms whose difference the finding rests on.
+        p_value: ``p_value(a, b)`` of one pair (:func:`mean_p` or :func:`spread_p`).
+
+    Returns:
+        (verdict, figures): ``"holds"``, ``"not significant"``, ``"does not hold"`` or
+        ``"not judged (N trials)"``, and the largest p of the comparisons (or why none).
+    """
+    few = min(a.trials for pair in comparisons for a in pair)
+    if few < 2:
+        trials = f"{few} trial" + ("" if few == 1 else "s")
+        return f"not judged ({trials})", f"an arm has {trials}: no spread to judge by"
+    ps = [p_value(a, b) for a, b in comparisons]
+    worst = max(ps)
+    text = f"largest p = {worst:.3f}, alpha = {ALPHA:g}"
+    if not goes_the_papers_way:
+        return "does not hold", text
+    return ("holds" if worst < ALPHA else "not significant"), text
 
 
 def paper_findings(experiments: list[ExperimentStats]) -> list[Finding]:
@@ -72,12 +129,9 @@ def paper_findings(experiments: list[ExperimentStats]) -> list[Finding]:
     got = arms("2", "Seeded-500", "Random")
     if got:
         s, r = got
+        verdict, why = judge(s.mbf > r.mbf, [(s, r)])
         out.append(
-            Finding(
-                claim,
-                "holds" if s.mbf > r.mbf else "does not hold",
-                f"MBF Seeded-500 {fmt(s.mbf)} vs Random {fmt(r.mbf)} ({_p(s, r)})",
-            )
+            Finding(claim, verdict, f"MBF Seeded-500 {fmt(s.mbf)} vs Random {fmt(r.mbf)} ({why})")
         )
     else:
         out.append(Finding(claim, "not measured", "arms missing"))
@@ -87,12 +141,13 @@ def paper_findings(experiments: list[ExperimentStats]) -> list[Finding]:
     if got:
         k, b, ku, bd = got
         holds = min(k.mbf, b.mbf) > max(ku.mbf, bd.mbf)
+        verdict, why = judge(holds, [(x, y) for x in (k, b) for y in (ku, bd)])
         out.append(
             Finding(
                 claim,
-                "holds" if holds else "does not hold",
+                verdict,
                 f"MBF Keystroke {fmt(k.mbf)}, Bitmask {fmt(b.mbf)} vs Keyup-Keydown "
-                f"{fmt(ku.mbf)}, Bitmask-Duration {fmt(bd.mbf)}",
+                f"{fmt(ku.mbf)}, Bitmask-Duration {fmt(bd.mbf)} ({why})",
             )
         )
     else:
@@ -108,14 +163,15 @@ def paper_findings(experiments: list[ExperimentStats]) -> list[Finding]:
         gain = {a.label: a.mbf - float(np.mean(a.initial_best)) for a in got}
         worse = max(dr.mbf, drm.mbf) < min(st.mbf, dm.mbf)
         stalled = max(gain["Dynamic R"], gain["Dynamic R-M"]) < 0.5 * gain["Static"]
+        verdict, why = judge(worse and stalled, [(x, y) for x in (dr, drm) for y in (st, dm)])
         out.append(
             Finding(
                 claim,
-                "holds" if worse and stalled else "does not hold",
+                verdict,
                 f"MBF Static {fmt(st.mbf)}, Dynamic M {fmt(dm.mbf)}, Dynamic R "
                 f"{fmt(dr.mbf)}, Dynamic R-M {fmt(drm.mbf)}; gain over the initial best: "
                 + ", ".join(f"{k} {fmt(v)}" for k, v in gain.items())
-                + f" ({_p(dr, st)} Dynamic R vs Static)",
+                + f" ({why})",
             )
         )
     else:
@@ -126,13 +182,14 @@ def paper_findings(experiments: list[ExperimentStats]) -> list[Finding]:
     if got:
         ss, gen, cell = got
         holds = cell.sigma_mbf < min(ss.sigma_mbf, gen.sigma_mbf)
+        verdict, why = judge(holds, [(cell, ss), (cell, gen)], spread_p)
         out.append(
             Finding(
                 claim,
-                "holds" if holds else "does not hold",
+                verdict,
                 f"sigma_MBF Cell-S {fmt(cell.sigma_mbf)} vs SS-S {fmt(ss.sigma_mbf)}, "
                 f"Gen-S {fmt(gen.sigma_mbf)} (MBF {fmt(cell.mbf)}, {fmt(ss.mbf)}, "
-                f"{fmt(gen.mbf)})",
+                f"{fmt(gen.mbf)}; {why})",
             )
         )
     else:
@@ -143,11 +200,13 @@ def paper_findings(experiments: list[ExperimentStats]) -> list[Finding]:
     if got:
         pairs = [(got[i], got[i + 1]) for i in (0, 2, 4)]
         holds = all(s.mbf > r.mbf for r, s in pairs)
+        verdict, why = judge(holds, [(s, r) for r, s in pairs])
         out.append(
             Finding(
                 claim,
-                "holds" if holds else "does not hold",
-                "; ".join(f"{s.label} {fmt(s.mbf)} vs {r.label} {fmt(r.mbf)}" for r, s in pairs),
+                verdict,
+                "; ".join(f"{s.label} {fmt(s.mbf)} vs {r.label} {fmt(r.mbf)}" for r, s in pairs)
+                + f" ({why})",
             )
         )
     else:
@@ -156,8 +215,8 @@ def paper_findings(experiments: list[ExperimentStats]) -> list[Finding]:
 
 
 def findings_text(findings: list[Finding]) -> str:
-    """The findings checklist as Markdown lines."""
-    lines = []
+    """The findings checklist as Markdown: the rule of the verdicts, then one line each."""
+    lines = [RULE_TEXT, ""]
     for f in findings:
         mark = {"holds": "[x]", "does not hold": "[ ]"}.get(f.verdict, "[-]")
         lines.append(f"- {mark} {f.claim}: **{f.verdict}**. {f.figures}")
@@ -216,6 +275,17 @@ def differences_note(report: RunReport) -> str:
         "generation whatever the initialisation. The paper's evaluations were also real-time "
         "browser runs, whose outcome for one gait may vary from run to run, while every "
         "evaluation here is deterministic; that may let weak signals be selected here that "
-        "noise hid there. Five trials per arm are few: read the Welch p-values before the "
-        "orderings.\n"
+        f"noise hid there. {trials_text(report)} are few: read the Welch p-values before "
+        "the orderings.\n"
     )
+
+
+def trials_text(report: RunReport) -> str:
+    """The run's real trial count per arm, as the start of a sentence."""
+    counts = sorted({a.trials for e in report.experiments for a in e.arms if a.trials})
+    if not counts:
+        return "No trials"
+    if len(counts) == 1:
+        n = counts[0]
+        return f"{n} trial per arm" if n == 1 else f"{n} trials per arm"
+    return f"{counts[0]} to {counts[-1]} trials per arm"

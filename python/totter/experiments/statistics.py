@@ -3,8 +3,8 @@
 Definitions (per arm, over its finished trials):
     MBF: mean over trials of the best fitness at the end of the budget.
     MAF: mean over trials of the population's mean fitness at the end of the budget.
-    sigma_MBF: sample standard deviation (ddof = 1; 0 for a single trial) over trials of
-        the best fitness at the end of the budget.
+    sigma_MBF: sample standard deviation (ddof = 1) over trials of the best fitness at
+        the end of the budget; undefined (NaN, shown "n/a") with fewer than 2 trials.
 """
 
 from __future__ import annotations
@@ -68,10 +68,10 @@ class ArmStats:
 
     @property
     def sigma_mbf(self) -> float:
-        """Sample standard deviation of the best fitness over trials."""
-        if self.trials == 0:
+        """Sample standard deviation of the best fitness over trials (NaN below 2 trials)."""
+        if self.trials < 2:
             return math.nan
-        return float(np.std(self.best, ddof=1)) if self.trials > 1 else 0.0
+        return float(np.std(self.best, ddof=1))
 
     def bootstrap_ci(self, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
         """Percentile bootstrap interval of the MBF (deterministic for a given seed)."""

@@ -14,6 +14,7 @@ from totter.experiments.findings import (
     differences_note,
     differences_text,
     findings_text,
+    trials_text,
 )
 from totter.experiments.report_model import RunReport
 from totter.experiments.statistics import ExperimentStats, fmt, welch
@@ -87,7 +88,8 @@ def markdown(
     out.append(
         f"Game version {report.meta.get('game_version')}, code {report.meta.get('code_version')}; "
         f"{report.done}/{report.total} trials finished; {report.evaluations} evaluations "
-        f"stored; {report.wall_seconds:.1f} s of trial wall time."
+        f"stored; {report.wall_seconds:.1f} s of trial wall time. "
+        f"{trials_text(report)} finished."
     )
     if report.done < report.total:
         out.append("")
@@ -99,8 +101,11 @@ def markdown(
     out.append(
         "MBF: mean over trials of the best fitness at the end of the budget; MAF: mean over "
         "trials of the population's mean fitness then; sigma_MBF: sample standard deviation "
-        "of the best fitness over trials. 'Standing at limit': share of trials whose best "
-        "gait is still up when the time limit ends its run."
+        "of the best fitness over trials (n/a with fewer than 2 trials). An arm's best gait "
+        "is the first of its trials' best gaits in a race: a finish by its finish time, "
+        "ahead of any gait that did not finish (then by distance), whatever their fitness. "
+        "'Standing at limit': share of trials whose best gait is still up when the time "
+        "limit ends its run."
     )
     for exp in report.experiments:
         out += [
