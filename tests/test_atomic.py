@@ -81,13 +81,14 @@ def test_the_command_line_refuses_a_fifo_before_any_work(tmp_path):
 
     from totter.cli import app
 
-    fifo = tmp_path / "out.json"
-    os.mkfifo(fifo)
+    fifo, gif, mp4 = (tmp_path / f"out.{ext}" for ext in ("json", "gif", "mp4"))
+    for path in (fifo, gif, mp4):
+        os.mkfifo(path)
     data = Path(__file__).parent / "data" / "finishing-run.json"
     for args in (
         ["evolve", "--evaluations", "100000", "--out", str(fifo)],
-        ["replay", str(data), "--gif", str(fifo)],
-        ["replay", str(data), "--mp4", str(fifo)],
+        ["replay", str(data), "--video", str(gif)],
+        ["replay", str(data), "--video", str(mp4)],
     ):
         result = CliRunner().invoke(app, args)
         lines = [line for line in result.output.splitlines() if line.strip()]

@@ -118,7 +118,7 @@ def test_a_store_on_read_only_media_is_reported(tmp_path):
         run = disk / "run"
         args = ["experiment", "run", str(study), "--dir", str(run), "--workers", "1"]
         assert runner.invoke(app, [*args, "--no-progress"]).exit_code == 0
-        report = ["report", str(run), "--json", "--out"]
+        report = ["report", str(run), "--json", "--dir"]
         writable = runner.invoke(app, [*report, str(tmp_path / "before")])
         assert writable.exit_code == 0, writable.output
         _mount("-o", "remount,ro", str(disk))

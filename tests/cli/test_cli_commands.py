@@ -103,7 +103,7 @@ def test_evolve_json_line_and_gait_file(gait):
 def test_replay_matches_evolve_and_renders_a_gif(gait, tmp_path):
     path, line = gait
     gif = tmp_path / "run.gif"
-    result = invoke("replay", path, "--gif", gif, "--stride", "10", "--width", "160", "--json")
+    result = invoke("replay", path, "--video", gif, "--stride", "10", "--width", "160", "--json")
     assert result.exit_code == 0, result.output
     out = last_json(result.stdout)
     assert set(out) == {"status", "updates", "distance", "game_seconds", "fitness", "fitness_name"}
@@ -120,7 +120,7 @@ def test_replay_races_a_ghost_and_ends_on_a_card(tmp_path):
 
     best, older = "benchmarks/runs/best-run.json", "tests/data/finishing-run.json"
     gif = tmp_path / "race.gif"
-    result = invoke("replay", best, "--ghost", older, "--gif", gif, "--stride", "30",
+    result = invoke("replay", best, "--ghost", older, "--video", gif, "--stride", "30",
                     "--width", "96", "--json")  # fmt: skip
     assert result.exit_code == 0, result.output
     out = last_json(result.stdout)
@@ -171,7 +171,9 @@ def test_experiment_run_report_resume_and_list(tmp_path):
     assert list(table["experiments"]["1"]) == ["SS", "Cell"]
     assert set(table["experiments"]["1"]["SS"]) == {"MBF", "MAF", "sigma_MBF"}
     result = invoke("report", run)
-    assert result.exit_code == 0 and "## Experiment 1: Small" in result.stdout
+    # The report is human text: on stderr, as every command's; stdout is for --json.
+    assert result.exit_code == 0 and "## Experiment 1: Small" in result.stderr
+    assert result.stdout == ""
     assert (run / "report" / "experiment-1.png").exists()
     # Resume of a finished run does nothing; a second run into the same dir is refused.
     result = invoke("experiment", "resume", run, "--workers", "1")
@@ -180,9 +182,9 @@ def test_experiment_run_report_resume_and_list(tmp_path):
     assert "already holds a run" in one_line_error(invoke("experiment", "run", study, "--dir", run))
     assert (run / STORE_NAME).read_bytes() == before
     result = invoke("experiment", "list")
-    assert result.exit_code == 0 and "paper" in result.stdout
+    assert result.exit_code == 0 and "paper" in result.stderr
     result = invoke("experiment", "list", study)
-    assert result.exit_code == 0 and "cellular" in result.stdout
+    assert result.exit_code == 0 and "cellular" in result.stderr
 
 
 def test_paper_study_tiny_then_report_json(tmp_path):

@@ -55,6 +55,7 @@ def work(tmp_path_factory):
         "evolve", "--population", "9", "--pool", "9", "--evaluations", "10", "--out", gait
     )
     assert result.exit_code == 0, result.output
+    (root / "folder.gif").mkdir()
     return {"root": root, "study": study, "run": run, "gait": gait}
 
 
@@ -86,7 +87,7 @@ def test_install_hint_keeps_its_brackets(work):
         pass
     else:
         pytest.skip("imageio-ffmpeg is installed")
-    msg = one_line_error(invoke("replay", work["gait"], "--mp4", work["root"] / "x.mp4"))
+    msg = one_line_error(invoke("replay", work["gait"], "--video", work["root"] / "x.mp4"))
     assert "pip install 'totter[video]'" in msg
 
 
@@ -95,7 +96,7 @@ def test_bracketed_names_in_normal_output(tmp_path):
     study.write_text(TINY.replace('name = "tiny"', 'name = "[b]t[i]"').replace('"Tiny"', '"[/i]T"'))
     result = invoke("experiment", "list", study)
     assert result.exit_code == 0, result.output
-    assert "[b]t[i]" in result.stdout and "[/i]T" in result.stdout
+    assert "[b]t[i]" in result.stderr and "[/i]T" in result.stderr
     run = tmp_path / "[x]run"
     result = invoke(
         "experiment", "run", study, "--dir", run, "--workers", "1", "--no-progress",
@@ -152,7 +153,7 @@ def bad_inputs(w):
         (["experiment", "list", "[/nope]"], "[/nope]"),
         # report
         (["report", root / "nothing"], "no Totter run"),
-        (["report", run, "--out", study], "not a folder"),
+        (["report", run, "--dir", study], "not a folder"),
         (["report"], "Missing argument 'run_dir'"),
         # replay
         (["replay", gait, "--seconds", "inf"], "--seconds"),
@@ -164,9 +165,9 @@ def bad_inputs(w):
         (["replay", gait, "--stride", "100000000000000000000"], "--stride"),
         (["replay", gait, "--width", "10"], "--width"),
         (["replay", gait, "--width", "1000000"], "--width"),
-        (["replay", gait, "--gif", root / "no-dir" / "x.gif"], "does not exist"),
-        (["replay", gait, "--gif", root], "is a folder"),
-        (["replay", gait, "--seconds", "3600", "--stride", "1", "--gif", root / "x.gif"], "GiB"),
+        (["replay", gait, "--video", root / "no-dir" / "x.gif"], "does not exist"),
+        (["replay", gait, "--video", root / "folder.gif"], "is a folder"),
+        (["replay", gait, "--seconds", "3600", "--stride", "1", "--video", root / "x.gif"], "GiB"),
         (["replay", gait, "--fitness", "[/x]"], "[/x]"),
         (["replay", root / "missing.json"], "missing.json"),
         # bench

@@ -18,6 +18,7 @@ from totter.cli.common import epilog
 from totter.cli.errors import OneLineErrorGroup
 from totter.cli.evolve import evolve
 from totter.cli.experiment import experiment_list, experiment_resume, experiment_run
+from totter.cli.helpstyle import TotterCommand, TotterGroup
 from totter.cli.play_in_browser import play_in_browser
 from totter.cli.replay import replay
 from totter.cli.report import report
@@ -26,10 +27,11 @@ from totter.cli.sprint import sprint
 
 app = typer.Typer(
     name="totter",
-    help="Evolve QWOP gaits with genetic algorithms on a native QWOP simulator.",
+    help="Evolve QWOP gaits with genetic algorithms on a native QWOP simulator.\n\n"
+    "Every command writes its human text on stderr; --json ends stdout with one JSON line.",
     epilog=epilog(
         "totter evolve --representation keystroke --evaluations 1000 --out best.json",
-        "totter replay best.json --gif run.gif",
+        "totter replay best.json --video run.gif",
         "totter experiment run paper --dir runs/paper && totter report runs/paper",
     ),
     no_args_is_help=True,
@@ -48,11 +50,13 @@ experiment_app = typer.Typer(
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     rich_markup_mode="rich",
+    cls=TotterGroup,
 )
 app.add_typer(experiment_app, name="experiment")
 
 
 app.command(
+    cls=TotterCommand,
     epilog=epilog(
         "totter evolve --representation keystroke --evaluations 1000 --seed 7 --out best.json",
         "totter evolve --algorithm cellular --init random --population 25 --json",
@@ -60,12 +64,13 @@ app.command(
         "totter evolve --evaluator browser --init random --evaluations 200 --dir runs/web",
         "totter evolve --evaluator browser --page qwop --url URL --init random --dir runs/qwop",
         "totter evolve --representation bitmask-duration --start-from runs/sprint1/run.json "
-        "--time-limit 100",
-    )
+        "--seconds 100",
+    ),
 )(evolve)
 
 experiment_app.command(
-    "run",
+    cls=TotterCommand,
+    name="run",
     epilog=epilog(
         "totter experiment run paper",
         "totter experiment run paper --trials 2 --evaluations 200 --dir runs/quick",
@@ -76,7 +81,8 @@ experiment_app.command(
 )(experiment_run)
 
 experiment_app.command(
-    "resume",
+    cls=TotterCommand,
+    name="resume",
     epilog=epilog(
         "totter experiment resume runs/paper-20240101-120000",
         "totter experiment resume runs/quick --workers 1",
@@ -85,36 +91,41 @@ experiment_app.command(
 )(experiment_resume)
 
 experiment_app.command(
-    "list",
+    cls=TotterCommand,
+    name="list",
     epilog=epilog("totter experiment list", "totter experiment list paper"),
 )(experiment_list)
 
 app.command(
+    cls=TotterCommand,
     epilog=epilog(
         "totter report runs/paper-20240101-120000",
         "totter report runs/quick --json",
-        "totter report runs/quick --out reports/quick",
-    )
+        "totter report runs/quick --dir reports/quick",
+    ),
 )(report)
 
 app.command(
+    cls=TotterCommand,
     epilog=epilog(
         "totter replay best.json",
-        "totter replay best.json --gif run.gif --stride 2",
-        "totter replay best.json --mp4 run.mp4 --seconds 20 --json",
-        "totter replay polished.json --ghost best-run.json --gif race.gif",
-    )
+        "totter replay best.json --video run.gif --stride 2",
+        "totter replay best.json --video run.mp4 --seconds 20 --json",
+        "totter replay polished.json --ghost best-run.json --video race.gif",
+    ),
 )(replay)
 
 
 app.command(
+    cls=TotterCommand,
     epilog=epilog("totter bench", "totter bench --gaits 500 --evaluations 300 --json"),
 )(bench)
 
-app.command("serve")(serve)
-app.command("play-in-browser")(play_in_browser)
+app.command("serve", cls=TotterCommand)(serve)
+app.command("play-in-browser", cls=TotterCommand)(play_in_browser)
 app.command(
     "sprint",
+    cls=TotterCommand,
     epilog=epilog(
         "totter sprint --seed 1 --minutes 10 --dir runs/sprint1",
         "totter sprint --method archive --seed 2 --updates 5000000 --dir runs/a2 --json",
@@ -122,7 +133,7 @@ app.command(
         "totter sprint --seed 1 --first --dir runs/first1",
         "totter sprint --method polish --start-from runs/sprint1/run.json --minutes 30 "
         "--dir runs/polish1",
-        "totter replay runs/polish1/run.json --ghost runs/sprint1/run.json --gif race.gif",
+        "totter replay runs/polish1/run.json --ghost runs/sprint1/run.json --video race.gif",
     ),
 )(sprint)
 

@@ -8,16 +8,14 @@ import sys
 from typing import Annotated, Any
 
 import typer
-from rich.console import Console
+
+from totter.cli.errors import UserError, err
 
 
 def epilog(*lines: str) -> str:
     """A help epilog of example command lines."""
     body = "\n\n".join(f"  [bold]$[/bold] {line}" for line in lines)
     return f"[bold]Examples[/bold]\n\n{body}"
-
-
-out = Console(highlight=False)
 
 
 def print_json(obj: dict[str, Any]) -> None:
@@ -46,7 +44,11 @@ MAX_BENCH_GAITS = 1_000_000
 
 # Options shared by several commands.
 WorkersOption = Annotated[
-    int | None, typer.Option(help="Worker processes (default: all usable CPUs).")
+    int | None,
+    typer.Option(
+        help="Worker processes, each running trials on one engine thread (default: all "
+        "usable CPUs)."
+    ),
 ]
 SchedulerOption = Annotated[
     str | None,
@@ -56,4 +58,25 @@ SchedulerOption = Annotated[
     ),
 ]
 ProgressOption = Annotated[bool, typer.Option(help="Show the progress display.")]
-JsonOption = Annotated[bool, typer.Option("--json", help="End the output with one JSON line.")]
+JsonOption = Annotated[
+    bool,
+    typer.Option("--json", help="End stdout with one JSON line (human text is on stderr)."),
+]
+
+
+def renamed(new: str, value: Any, old: str, old_value: Any) -> Any:
+    """The value of an option given under its name or its old one (a hidden alias).
+
+    An old name still works for one release, with a warning on stderr.
+
+    Raises:
+        UserError: When both names are given different values.
+    """
+    if old_value is None:
+        return value
+    if value is not None and value != old_value:
+        raise UserError(f"{old} is the old name of {new}: give {new} only")
+    err.print(
+        f"[yellow]warning:[/yellow] {old} is now {new}; the old name goes in the next release"
+    )
+    return old_value

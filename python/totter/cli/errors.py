@@ -27,6 +27,7 @@ from rich.console import Console
 from rich.markup import escape
 from typer.core import TyperGroup
 
+from totter.cli.helpstyle import TidyHelp
 from totter.errors import InputError, TotterError
 
 #: Exit status of a user error (as Click's usage errors).
@@ -249,7 +250,7 @@ def terminate_as_interrupt() -> Iterator[StopSignal]:
         signal.signal(signal.SIGTERM, previous)
 
 
-class OneLineErrorGroup(TyperGroup):
+class OneLineErrorGroup(TidyHelp, TyperGroup):
     """A Typer group whose usage errors (bad option values, ...) are one ``error:`` line.
 
     Typer would draw a panel of several lines; here they follow the rule of every other

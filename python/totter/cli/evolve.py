@@ -12,6 +12,7 @@ import typer
 from totter.cli.common import (
     finite,
     print_json,
+    renamed,
 )
 from totter.cli.errors import (
     StopSignal,
@@ -53,34 +54,49 @@ def evolve(
     algorithm: Annotated[
         str | None, typer.Option(help=f"GA type: {', '.join(ALGORITHM_NAMES)}.")
     ] = None,
-    population: Annotated[int | None, typer.Option(help="Population size (25).")] = None,
+    population: Annotated[
+        int | None, typer.Option(help="Population size, at least 2 (default: 25).")
+    ] = None,
     init: Annotated[
         str | None, typer.Option(help=f"Initialisation: {', '.join(INIT_NAMES)}.")
     ] = None,
-    pool: Annotated[int | None, typer.Option(help="Seeding pool size M (500).")] = None,
+    pool: Annotated[int | None, typer.Option(help="Seeding pool size M (default: 500).")] = None,
     evaluations: Annotated[
-        int | None, typer.Option(help="Budget in fitness evaluations (1000).")
+        int | None, typer.Option(help="Budget in fitness evaluations (default: 1000).")
     ] = None,
-    seed: Annotated[int | None, typer.Option(help="The trial's seed (0).")] = None,
+    seed: Annotated[int | None, typer.Option(help="The trial's seed (default: 0).")] = None,
     config: Annotated[
         Path | None,
         typer.Option(help="TOML file of trial parameters (flags given override it)."),
     ] = None,
     out_path: Annotated[
-        Path, typer.Option("--out", help="Where to write the best gait (JSON).")
+        Path, typer.Option("--out", help="The file to write the best gait to (JSON).")
     ] = Path("best-gait.json"),
     threads: Annotated[
-        int | None, typer.Option(help="Native engine threads (default: all cores).")
+        int | None,
+        typer.Option(help="Native engine threads in this process (default: all cores)."),
     ] = None,
     time_limit: Annotated[
-        float | None, typer.Option(help="Time limit of an evaluation, in game seconds (45).")
+        float | None,
+        typer.Option(
+            "--seconds", help="Time limit of an evaluation, in game seconds (default: 45)."
+        ),
+    ] = None,
+    old_time_limit: Annotated[float | None, typer.Option("--time-limit", hidden=True)] = None,
+    replacement_k: Annotated[
+        int | None,
+        typer.Option(
+            "--replacement-k",
+            help="Steady-state GA: each child replaces one of the K worst, K from 1 to the "
+            "population (default: 5, or the population when it is smaller).",
+        ),
     ] = None,
     evaluator: Annotated[
         str | None,
         typer.Option(
             help="Who plays the genomes: 'engine' (ours, thousands a second) or 'browser' (a "
             "QWOP page in headless Chromium, in real time as the paper did: SLOW, one run at "
-            "a time and up to --time-limit of wall time each: 1000 evaluations of 45 s "
+            "a time and up to --seconds of wall time each: 1000 evaluations of 45 s "
             "take up to about 15 hours, seeding more; needs chromium and tesseract-ocr)."
         ),
     ] = None,
@@ -138,6 +154,7 @@ def evolve(
     from totter.experiments.trial import run_trial
 
     with _user_errors():
+        time_limit = renamed("--seconds", time_limit, "--time-limit", old_time_limit)
         cfg = load_trial(config) if config is not None else TrialConfig()
         changes = {
             k: v
@@ -159,6 +176,9 @@ def evolve(
         }
         if "population" in changes and "pool" not in changes and cfg.pool < changes["population"]:
             changes["pool"] = changes["population"]
+        options = _replacement_options(cfg, changes.get("population"), replacement_k)
+        if options is not None:
+            changes["options"] = options
         if start_from is not None:
             wanted = changes.get("representation", cfg.representation)
             changes["start_genomes"] = (_start_genome(start_from, wanted),)
@@ -233,6 +253,25 @@ def evolve(
         )
 
 
+def _replacement_options(
+    cfg: TrialConfig, population: int | None, replacement_k: int | None
+) -> dict[str, Any] | None:
+    """The trial's GA options with its worst-k replacement's k, if it must change.
+
+    ``--replacement-k`` sets k; else a population given smaller than k (5 by default)
+    brings k down to it, so that ``--population 3`` runs as it reads. A k the config
+    file sets is kept (and checked against the population by the GA).
+    """
+    check_number("--replacement-k", replacement_k, low=1)
+    if replacement_k is not None:
+        return {**cfg.options, "replacement_k": replacement_k}
+    if population is None or "replacement_k" in cfg.options:
+        return None
+    if population < cfg.ga.replacement_k:
+        return {**cfg.options, "replacement_k": population}
+    return None
+
+
 def _evolve_stored(
     cfg: TrialConfig,
     run_dir: Path | None,
@@ -269,11 +308,7 @@ def _evolve_stored(
         trial_id = found[0]
         err.print(f"resuming {run_dir}: {stored_evaluations(run_dir)} evaluations stored")
     if cfg.uses_browser:
-        where = cfg.url or "our own play page"
-        err.print(
-            f"playing every genome on {where} ({cfg.page} layout) in real time: up to "
-            f"{cfg.time_limit_seconds:g} s each"
-        )
+        err.print(browser_play_text(cfg))
     hook = _print_browser_runs if cfg.uses_browser else None
     try:
         result = _with_progress(
@@ -296,6 +331,17 @@ def _evolve_stored(
             f"`totter evolve --dir {run_dir}` to go on"
         ) from None
     return run_dir, cfg, result
+
+
+def browser_play_text(cfg: TrialConfig) -> str:
+    """What a browser trial says it does: exact play, or real time as the paper did."""
+    where = cfg.url or "our own play page"
+    how = (
+        "exactly, update by update under a paused browser clock (faster than real time)"
+        if cfg.exact
+        else f"in real time: up to {cfg.time_limit_seconds:g} s each"
+    )
+    return f"playing every genome on {where} ({cfg.page} layout) {how}"
 
 
 def _print_browser_runs(inner: Any, phase: str) -> Any:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -15,7 +15,6 @@ from totter.cli.common import (
     ProgressOption,
     SchedulerOption,
     WorkersOption,
-    out,
     print_json,
 )
 from totter.cli.errors import (
@@ -186,8 +185,13 @@ def experiment_resume(
 
 def experiment_list(
     study: Annotated[str | None, typer.Argument(help="Show this preset or TOML in detail.")] = None,
+    json_out: JsonOption = False,
 ) -> None:
-    """List the shipped study presets, or the experiments and arms of one study."""
+    """List the shipped study presets, or the experiments and arms of one study.
+
+    The tables are human text, on stderr as every command's; --json ends stdout with one
+    JSON line of the same.
+    """
     from rich.table import Table
 
     from totter.experiments.config import load_study, preset_names
@@ -197,6 +201,7 @@ def experiment_list(
             table = Table(title="Study presets")
             for col in ("name", "experiments", "distinct arms", "trials per arm", "title"):
                 table.add_column(col)
+            presets = []
             for name in preset_names():
                 st = load_study(name)
                 table.add_row(
@@ -206,14 +211,26 @@ def experiment_list(
                     str(st.trials),
                     plain(st.title),
                 )
-            out.print(table)
+                presets.append(
+                    {
+                        "name": name,
+                        "experiments": len(st.experiments),
+                        "arms": len(st.used_arms()),
+                        "trials": st.trials,
+                        "title": st.title,
+                    }
+                )
+            err.print(table)
+            if json_out:
+                print_json({"presets": presets})
             return
         st = load_study(study)
         defaults = TrialConfig()
-        out.print(
+        err.print(
             f"[bold]{plain(st.name)}[/bold]: {plain(st.title)} "
             f"({st.trials} trials per arm, seed {st.seed})"
         )
+        listed: dict[str, dict[str, dict[str, Any]]] = {}
         for exp in st.experiments:
             table = Table(title=plain(f"Experiment {exp.key}: {exp.title} {exp.note}".strip()))
             table.add_column("label")
@@ -228,4 +245,15 @@ def experiment_list(
                 }
                 settings = ", ".join(f"{k}={v}" for k, v in diff.items()) or "-"
                 table.add_row(plain(label), plain(arm), plain(settings))
-            out.print(table)
+                listed.setdefault(exp.key, {})[label] = {"arm": arm, "settings": diff}
+            err.print(table)
+    if json_out:
+        print_json(
+            {
+                "name": st.name,
+                "title": st.title,
+                "trials": st.trials,
+                "seed": st.seed,
+                "experiments": listed,
+            }
+        )

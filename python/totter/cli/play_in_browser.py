@@ -12,6 +12,7 @@ import typer
 
 from totter.browser.detect import ColourSignature
 from totter.cli.errors import UserError, check_number, check_writable_file, fail
+from totter.units import UPDATES_PER_SECOND
 
 if TYPE_CHECKING:
     from totter.browser.page import BrowserRun
@@ -41,14 +42,26 @@ def _floats(text: str | None, n: int, name: str, high: float = 1.0) -> tuple[flo
 
 
 def _check_numbers(
-    max_updates: int | None, over_fraction: float | None, settle: float | None
-) -> None:
+    seconds: float | None,
+    max_updates: int | None,
+    over_fraction: float | None,
+    settle: float | None,
+) -> int | None:
+    """Check the numeric options; returns the time limit in updates, if one is given."""
+    from totter.cli.common import renamed
+
     try:
         check_number("--max-updates", max_updates, low=1, high=MAX_BROWSER_UPDATES)
+        high = MAX_BROWSER_UPDATES / UPDATES_PER_SECOND
+        check_number("--seconds", seconds, low=0, low_open=True, high=high)
+        if seconds is not None:
+            seconds = max(1, round(seconds * UPDATES_PER_SECOND))
+        limit = renamed("--seconds", seconds, "--max-updates", max_updates)
         check_number("--over-fraction", over_fraction, low=0, low_open=True, high=1)
         check_number("--settle", settle, low=0, high=MAX_SETTLE_SECONDS)
     except UserError as exc:
         raise fail(str(exc)) from None
+    return limit
 
 
 def play_in_browser(
@@ -57,10 +70,14 @@ def play_in_browser(
         str | None,
         typer.Option(help="The page to play on; default: start our own `totter serve` page."),
     ] = None,
-    max_updates: Annotated[
-        int | None,
-        typer.Option(min=1, help="Time limit in updates (30 per second); default 1350 (45 s)."),
+    seconds: Annotated[
+        float | None,
+        typer.Option(
+            help="Time limit in game seconds (default: the file's stored limit, a run file's "
+            "length, or 45)."
+        ),
     ] = None,
+    max_updates: Annotated[int | None, typer.Option(hidden=True)] = None,  # old: in updates
     page: Annotated[
         str,
         typer.Option(
@@ -120,7 +137,9 @@ def play_in_browser(
         ),
     ] = None,
     headed: Annotated[bool, typer.Option(help="Show the browser window.")] = False,
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON line.")] = False,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="End the output with one JSON line.")
+    ] = False,
 ) -> None:
     """Play GAIT on a QWOP page, in real time as the paper did, or exactly.
 
@@ -139,8 +158,8 @@ def play_in_browser(
     from totter.web.replay import GaitError, load_gait_file
 
     if page not in PAGE_NAMES:
-        raise fail(f"--page must be one of {', '.join(PAGE_NAMES)}, got {page!r}")
-    _check_numbers(max_updates, over_fraction, settle)
+        raise fail(f"unknown --page {page!r} (valid: {', '.join(PAGE_NAMES)})")
+    max_updates = _check_numbers(seconds, max_updates, over_fraction, settle)
     _check_exact_options(exact, pace, shot, video, page, url)
     try:
         from totter.fitness import get_fitness
@@ -232,36 +251,40 @@ def play_in_browser(
         typer.echo(json.dumps({"url": profile.url, **result, "simulated": simulated}))
     else:
         d = "?" if result["distance"] is None else f"{result['distance']:.1f} m"
-        typer.echo(f"page:          {profile.url}")
-        typer.echo(f"outcome:       {run.status}")
-        typer.echo(f"distance:      {d}")
-        typer.echo(f"game seconds:  {run.game_seconds:.2f}")
-        typer.echo(f"updates:       {run.updates}")
+        typer.echo(f"page:          {profile.url}", err=True)
+        typer.echo(f"outcome:       {run.status}", err=True)
+        typer.echo(f"distance:      {d}", err=True)
+        typer.echo(f"game seconds:  {run.game_seconds:.2f}", err=True)
+        typer.echo(f"updates:       {run.updates}", err=True)
         if result["fitness"] is not None:
-            typer.echo(f"fitness:       {result['fitness']:.2f} ({fitness})")
+            typer.echo(f"fitness:       {result['fitness']:.2f} ({fitness})", err=True)
         typer.echo(
             f"our engine:    {simulated['status']}, {simulated['distance']:.1f} m, "
-            f"{simulated['game_seconds']:.2f} s"
+            f"{simulated['game_seconds']:.2f} s",
+            err=True,
         )
         if exact:
             typer.echo(
                 "mode:          exact: the page's own loop under a paused clock, clicked "
                 "before any update (0 updates before the first click); "
-                f"{run.wall_seconds or 0:.1f} s of wall time"
+                f"{run.wall_seconds or 0:.1f} s of wall time",
+                err=True,
             )
             if g.pre_click_updates:
                 typer.echo(
                     f"note:          {gait.name} was made for a game clicked after "
-                    f"{g.pre_click_updates} updates; the page's starts at once"
+                    f"{g.pre_click_updates} updates; the page's starts at once",
+                    err=True,
                 )
         if verdict is not None:
             typer.echo(
                 "verdict:       exact: the page's outcome, distance and shown time are the engine's"
                 if not verdict
-                else "verdict:       not exact: " + "; ".join(verdict)
+                else "verdict:       not exact: " + "; ".join(verdict),
+                err=True,
             )
         if run.error:
-            typer.echo(f"error:         {run.error}")
+            typer.echo(f"error:         {run.error}", err=True)
     if run.status == "error":
         raise typer.Exit(1)
 

@@ -1,6 +1,6 @@
 """``totter replay``: play a gait or a run on the engine, alone or racing a ghost.
 
-The outcome is printed; ``--gif``/``--mp4`` draw it from the engine's trace. With
+The outcome is printed; ``--video`` draws it from the engine's trace. With
 ``--ghost B.json`` a second run is played beside the first, drawn faded on the same
 track, and the video ends on a card with each one's finish time.
 """
@@ -145,19 +145,50 @@ def _first_by(run: _Played, ghost: _Played) -> tuple[_Played, float] | None:
     return None
 
 
+#: The video formats ``--video`` writes, by suffix.
+VIDEO_SUFFIXES = (".gif", ".mp4")
+
+
+def _videos(video: Path | None, gif: Path | None, mp4: Path | None) -> tuple[Path | None, ...]:
+    """The GIF and MP4 to write: ``--video``'s by its suffix, or the old ``--gif``/``--mp4``.
+
+    The old names (hidden, kept for one release) write their format whatever the suffix.
+
+    Raises:
+        UserError: For a ``--video`` suffix that names no format, or two videos of a kind.
+    """
+    from totter.cli.common import renamed
+
+    if video is None:
+        gif = renamed("--video", None, "--gif", gif)
+        mp4 = renamed("--video", None, "--mp4", mp4)
+        return gif, mp4
+    suffix = video.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise UserError(
+            f"--video {video}: the format comes from the suffix "
+            f"(valid: {', '.join(VIDEO_SUFFIXES)})"
+        )
+    if (gif if suffix == ".gif" else mp4) is not None:
+        raise UserError(f"--video {video} and the old --{suffix[1:]} both name a {suffix} video")
+    return (video, mp4) if suffix == ".gif" else (gif, video)
+
+
 def replay(
     gait: Annotated[Path, typer.Argument(help="A gait file written by totter.")],
     ghost: Annotated[
         Path | None,
         typer.Option(help="A second gait or run to race against, drawn faded on the same track."),
     ] = None,
-    gif: Annotated[
-        Path | None, typer.Option(help="Write the run as an animated GIF (whatever the suffix).")
-    ] = None,
-    mp4: Annotated[
+    video: Annotated[
         Path | None,
-        typer.Option(help="Write the run as an MP4, whatever the suffix (needs imageio-ffmpeg)."),
+        typer.Option(
+            help="Write the run as a video, its format from the suffix: .gif, or .mp4 "
+            "(needs imageio-ffmpeg)."
+        ),
     ] = None,
+    gif: Annotated[Path | None, typer.Option(hidden=True)] = None,  # old name: a GIF
+    mp4: Annotated[Path | None, typer.Option(hidden=True)] = None,  # old name: an MP4
     seconds: Annotated[
         float | None,
         typer.Option(
@@ -172,7 +203,11 @@ def replay(
         bool, typer.Option("--json", help="End the output with one JSON line of the outcome.")
     ] = False,
     threads: Annotated[
-        int | None, typer.Option(help="Native threads (the outcome is the same for any).")
+        int | None,
+        typer.Option(
+            help="Native engine threads in this process (the outcome is the same for any; "
+            "default: all cores)."
+        ),
     ] = None,
 ) -> None:
     """Replay a gait or a run on the engine: print the outcome, optionally render a video.
@@ -196,7 +231,8 @@ def replay(
             check_number("--threads", threads, low=1, high=MAX_THREADS)
         check_number("--stride", stride, low=1)
         check_number("--width", width, low=64, high=MAX_VIDEO_WIDTH)
-        for option, target in (("--gif", gif), ("--mp4", mp4)):
+        gif, mp4 = _videos(video, gif, mp4)
+        for option, target in (("--video", gif), ("--video", mp4)):
             if target is not None:
                 check_writable_file(option, target)
         if mp4 is not None:
@@ -204,7 +240,7 @@ def replay(
                 import imageio_ffmpeg  # noqa: F401
             except ImportError:
                 raise UserError(
-                    "MP4 output needs imageio-ffmpeg: pip install 'totter[video]' (or use --gif)"
+                    "MP4 output needs imageio-ffmpeg: pip install 'totter[video]' (or write a .gif)"
                 ) from None
         fit_fn = get_fitness(fitness)
         files = [(gait, _load(gait))]

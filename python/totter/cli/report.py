@@ -10,6 +10,7 @@ import typer
 
 from totter.cli.common import (
     print_json,
+    renamed,
 )
 from totter.cli.errors import (
     check_writable_dir,
@@ -22,29 +23,35 @@ from totter.cli.errors import user_errors as _user_errors
 def report(
     run_dir: Annotated[Path, typer.Argument(help="A run directory.")],
     out_dir: Annotated[
-        Path | None, typer.Option("--out", help="Where to write (default: RUN/report).")
+        Path | None,
+        typer.Option("--dir", help="The folder to write the report in (default: RUN/report)."),
     ] = None,
+    old_out_dir: Annotated[Path | None, typer.Option("--out", hidden=True)] = None,
     json_out: Annotated[
         bool,
         typer.Option(
-            "--json", help='Print only {"experiments": {KEY: {ARM: {MBF, MAF, sigma_MBF}}}}.'
+            "--json",
+            help='End the output with one JSON line: {"experiments": {KEY: {ARM: {MBF, MAF, '
+            "sigma_MBF}}}} (sigma_MBF null below 2 trials).",
         ),
     ] = False,
 ) -> None:
     """Tables (Markdown, CSV), figures (PNG, SVG) and the findings checklist of a run.
 
     Everything is computed from the run's store, so it works after the run and on a copy.
+    The report (report.md) is also printed, as all human text is, on stderr; --json ends
+    stdout with one JSON line of the tables.
     """
     from totter.experiments.report import write_report
 
     with _user_errors():
+        out_dir = renamed("--dir", out_dir, "--out", old_out_dir)
         if out_dir is not None:
-            check_writable_dir("--out", out_dir)
+            check_writable_dir("--dir", out_dir)
         rep, where = write_report(run_dir, out_dir)
-    if json_out:
-        print_json(rep.table_json())
-        return
-    sys.stdout.write((where / "report.md").read_text(encoding="utf-8"))
+    sys.stderr.write((where / "report.md").read_text(encoding="utf-8"))
     err.print(
         f"wrote {plain(where)}/report.md, tables.csv, report.json and experiment-*.png/.svg/.csv"
     )
+    if json_out:
+        print_json(rep.table_json())

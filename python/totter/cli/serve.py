@@ -83,7 +83,7 @@ def serve(
         loopback = host == "localhost"
     if not loopback:
         typer.echo(f"warning: serving on {host}: other machines can reach this server", err=True)
-    typer.echo(f"Totter: {base_url(host, port)}/  (Ctrl-C to stop)")
+    typer.echo(f"Totter: {base_url(host, port)}/  (Ctrl-C to stop)", err=True)
     run(
         host=host,
         port=port,

@@ -16,6 +16,7 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
+from totter.cli.common import renamed
 from totter.cli.errors import UserError, check_writable_dir, err, fail
 from totter.nesting import MAX_NESTING, nesting_depth
 from totter.search.config import (
@@ -28,6 +29,9 @@ from totter.search.config import (
 )
 from totter.units import UPDATES_PER_SECOND
 
+#: Game seconds after which a run that has not finished is given up (``--seconds``).
+DEFAULT_MAX_SECONDS = 100.0
+
 
 def parse_params(method: str, items: list[str]) -> Any:
     """The method's settings dataclass from ``NAME=VALUE`` items (JSON values).
@@ -37,7 +41,7 @@ def parse_params(method: str, items: list[str]) -> Any:
     """
     if method not in METHOD_CONFIGS:
         raise SearchConfigError(
-            f"unknown search method {method!r}; choose one of {sorted(METHOD_CONFIGS)}"
+            f"unknown search method {method!r} (valid: {', '.join(sorted(METHOD_CONFIGS))})"
         )
     values: dict[str, Any] = {}
     for item in items:
@@ -91,8 +95,14 @@ def sprint(
     ] = None,
     segment: Annotated[int, typer.Option(help="Updates each key choice is held.")] = 5,
     max_seconds: Annotated[
-        float, typer.Option(help="Give up on runs not finished by this game time.")
-    ] = 100.0,
+        float | None,
+        typer.Option(
+            "--seconds",
+            help="Time limit in game seconds: give up on runs not finished by then.",
+            show_default="100",
+        ),
+    ] = None,
+    old_max_seconds: Annotated[float | None, typer.Option("--max-seconds", hidden=True)] = None,
     param: Annotated[
         list[str] | None,
         typer.Option(help="A method setting, NAME=VALUE (repeatable); see docs/search.md."),
@@ -106,7 +116,7 @@ def sprint(
     ] = None,
     start_seconds: Annotated[
         float | None,
-        typer.Option(help="Game seconds of --start-from played before the search (default 5)."),
+        typer.Option(help="Game seconds of --start-from played before the search (default: 5)."),
     ] = None,
     first: Annotated[
         bool,
@@ -125,7 +135,8 @@ def sprint(
         ),
     ] = 0,
     threads: Annotated[
-        int | None, typer.Option(help="Native threads (default: all cores).")
+        int | None,
+        typer.Option(help="Native engine threads in this process (default: all cores)."),
     ] = None,
     scheduler: Annotated[
         str | None,
@@ -135,7 +146,8 @@ def sprint(
         ),
     ] = None,
     workers: Annotated[
-        int | None, typer.Option(help="Worker processes of a local Dask cluster.")
+        int | None,
+        typer.Option(help="With --scheduler local: the local Dask cluster's worker processes."),
     ] = None,
     checkpoint_seconds: Annotated[
         float, typer.Option(help="Wall seconds between checkpoints (they never change the run).")
@@ -161,6 +173,9 @@ def sprint(
     `totter replay DIR/run.json`, or race it against another with --ghost.
     """
     try:
+        max_seconds = renamed("--seconds", max_seconds, "--max-seconds", old_max_seconds)
+        if max_seconds is None:
+            max_seconds = DEFAULT_MAX_SECONDS
         start_keys, start_run = _starts(method, start_from, start_seconds, pre_click)
         if start_run and start_from is not None and _same_file(start_from, run_dir / "run.json"):
             raise SearchConfigError(

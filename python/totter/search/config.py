@@ -400,7 +400,8 @@ class SearchConfig:
         object.__setattr__(self, "start_run", tuple(int(m) for m in self.start_run))
         if self.method not in METHOD_CONFIGS:
             raise SearchConfigError(
-                f"unknown search method {self.method!r}; choose one of {sorted(METHOD_CONFIGS)}"
+                f"unknown search method {self.method!r} "
+                f"(valid: {', '.join(sorted(METHOD_CONFIGS))})"
             )
         cls = METHOD_CONFIGS[self.method]
         if self.params is None:
