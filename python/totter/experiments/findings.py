@@ -275,8 +275,8 @@ def differences_note(report: RunReport) -> str:
         "generation whatever the initialisation. The paper's evaluations were also real-time "
         "browser runs, whose outcome for one gait may vary from run to run, while every "
         "evaluation here is deterministic; that may let weak signals be selected here that "
-        f"noise hid there. {trials_text(report)} are few: read the Welch p-values before "
-        "the orderings.\n"
+        f"noise hid there. With {trials_text(report)} the sample is small: read the Welch "
+        "p-values before the orderings.\n"
     )
 
 
@@ -284,7 +284,7 @@ def trials_text(report: RunReport) -> str:
     """The run's real trial count per arm, as the start of a sentence."""
     counts = sorted({a.trials for e in report.experiments for a in e.arms if a.trials})
     if not counts:
-        return "No trials"
+        return "no trials"
     if len(counts) == 1:
         n = counts[0]
         return f"{n} trial per arm" if n == 1 else f"{n} trials per arm"

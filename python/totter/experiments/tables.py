@@ -129,7 +129,7 @@ def markdown(
             if note:
                 out += [note]
     if gaits:
-        out += ["", "## Best gaits (replay with `totter replay FILE --gif run.gif`)", ""]
+        out += ["", "## Best gaits (replay with `totter replay FILE --video run.gif`)", ""]
         out += [f"- {arm}: `{name}`" for arm, name in gaits.items()]
     if report.random_gaits:
         out += ["", "## Random gaits in this simulation (the seeding pools, 20 s limit)", ""]
