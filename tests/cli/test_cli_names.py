@@ -54,6 +54,7 @@ def test_help_shows_defaults_one_way_and_no_bool(command):
     assert "<bool>" not in text
     assert "[default:" not in text
     assert not re.search(r"\(default [0-9]", text), "a default written without a colon"
+    assert not re.search(r"[;.] [Dd]efault[: ]", text), "a default outside (default: X)"
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c) or "totter")

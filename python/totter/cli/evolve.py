@@ -125,8 +125,8 @@ def evolve(
         typer.Option(
             "--dir",
             help="Store every evaluation in this run directory as it comes; the same command "
-            "again finishes an interrupted run (Ctrl-C, kill -9). Default with --evaluator "
-            "browser: runs/evolve-TIMESTAMP.",
+            "again finishes an interrupted run (Ctrl-C, kill -9) (default with --evaluator "
+            "browser: runs/evolve-TIMESTAMP).",
         ),
     ] = None,
     start_from: Annotated[

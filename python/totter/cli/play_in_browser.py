@@ -68,7 +68,7 @@ def play_in_browser(
     gait: Annotated[Path, typer.Argument(help="A gait JSON file (from evolve or a report).")],
     url: Annotated[
         str | None,
-        typer.Option(help="The page to play on; default: start our own `totter serve` page."),
+        typer.Option(help="The page to play on (default: start our own `totter serve` page)."),
     ] = None,
     seconds: Annotated[
         float | None,
@@ -123,7 +123,7 @@ def play_in_browser(
         float | None,
         typer.Option(
             help="With --exact: advance the page at this many times wall speed (1: "
-            "watch it with --headed); default: as fast as the page goes."
+            "watch it with --headed) (default: as fast as the page goes)."
         ),
     ] = None,
     shot: Annotated[

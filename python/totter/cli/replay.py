@@ -205,8 +205,8 @@ def replay(
     threads: Annotated[
         int | None,
         typer.Option(
-            help="Native engine threads in this process (the outcome is the same for any; "
-            "default: all cores)."
+            help="Native engine threads in this process: the outcome is the same for any "
+            "(default: all cores)."
         ),
     ] = None,
 ) -> None:

@@ -83,7 +83,10 @@ def sprint(
     ],
     method: Annotated[
         str,
-        typer.Option(help=f"Search method: {', '.join(METHOD_CONFIGS)} (default: the fastest)."),
+        typer.Option(
+            help=f"Search method: {', '.join(METHOD_CONFIGS)} (default: {DEFAULT_METHOD}, "
+            "the fastest)."
+        ),
     ] = DEFAULT_METHOD,
     seed: Annotated[int, typer.Option(help="Seed of the search's random generator.")] = 1,
     minutes: Annotated[
