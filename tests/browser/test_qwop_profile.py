@@ -148,4 +148,4 @@ def test_qwop_profile_needs_a_url(tmp_path):
     res = CliRunner().invoke(app, ["play-in-browser", str(gait), "--page", "qwop"])
     assert res.exit_code == 2 and "--page qwop needs --url" in res.output
     res = CliRunner().invoke(app, ["play-in-browser", str(gait), "--page", "real"])
-    assert res.exit_code == 2 and "--page must be one of totter, qwop, other" in res.output
+    assert res.exit_code == 2 and "unknown --page 'real' (valid: totter, qwop, other)" in res.output

@@ -22,7 +22,7 @@ def test_the_kinds_a_trial_can_name():
 
     assert tuple(EVALUATORS) == EVALUATOR_NAMES == ("engine", "browser")
     assert evaluator_kind("browser").in_process and not evaluator_kind("engine").in_process
-    with pytest.raises(ValueError, match=r"unknown evaluator 'chrome' \(one of engine, browser\)"):
+    with pytest.raises(ValueError, match=r"unknown evaluator 'chrome' \(valid: engine, browser\)"):
         evaluator_kind("chrome")
 
 

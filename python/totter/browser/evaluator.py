@@ -82,7 +82,7 @@ class BrowserEvaluator(Closing, Variants):
         self.fitness = fitness
         self._fitness_fn = get_fitness(fitness)
         if page not in PAGES:
-            raise ValueError(f"page must be one of {', '.join(PAGES)}, got {page!r}")
+            raise ValueError(f"unknown page {page!r} (valid: {', '.join(PAGES)})")
         if page == "qwop" and url is None and profile is None:
             raise ValueError("the qwop page layout needs the page's url")
         self.url = url

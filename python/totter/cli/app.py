@@ -6,7 +6,9 @@ the domain below and prints; this module only names them, with their examples.
 
 Every user error (bad flag value, unknown preset, arm or parameter, a bad store, a missing
 gait file, ...) ends the command with one ``error: ...`` line on stderr and exit status 2;
-no traceback. Machine-readable output (``--json``) is one JSON line at the end of stdout.
+no traceback. Human text goes to stderr; machine-readable output (``--json``) is one JSON
+line at the end of stdout. Options keep one name across commands (``--seconds``, ``--video``,
+``--out`` a file, ``--dir`` a folder); old names are hidden aliases for one release.
 """
 
 from __future__ import annotations

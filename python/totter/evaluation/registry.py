@@ -67,7 +67,7 @@ def evaluator_kind(name: str) -> EvaluatorKind:
         return EVALUATORS[name]
     except KeyError:
         known = ", ".join(EVALUATORS)
-        raise ValueError(f"unknown evaluator {name!r} (one of {known})") from None
+        raise ValueError(f"unknown evaluator {name!r} (valid: {known})") from None
 
 
 def missing_requirement(name: str) -> str | None:

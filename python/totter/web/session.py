@@ -77,7 +77,7 @@ def parse_message(raw: object) -> dict[str, Any]:
         raise MessageError("a message must be a JSON object")
     kind = obj.get("type")
     if not isinstance(kind, str) or kind not in _TYPES:
-        raise MessageError(f"unknown message type; expected one of {', '.join(_TYPES)}")
+        raise MessageError(f"unknown message type (valid: {', '.join(_TYPES)})")
     if kind != "keys":
         return {"type": kind}
     mask = obj.get("mask")
