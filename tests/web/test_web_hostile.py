@@ -184,7 +184,7 @@ def test_serve_on_ipv6_prints_a_url_in_brackets():
     cmd = [*serve_command(), "--host", "::1", "--port", str(port)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        line = proc.stdout.readline()
+        line = proc.stderr.readline()  # human text, as every command's, is on stderr
         assert f"http://[::1]:{port}/" in line, line
         url = line.split()[1]
         deadline = time.monotonic() + 30
