@@ -29,8 +29,9 @@ from totter.search.config import (
 )
 from totter.units import UPDATES_PER_SECOND
 
-#: Game seconds after which a run that has not finished is given up (``--seconds``).
-DEFAULT_MAX_SECONDS = 100.0
+#: Game seconds after which a run that has not finished is given up (``--seconds``):
+#: the search config's own default.
+DEFAULT_MAX_SECONDS: float = SearchConfig.max_game_seconds
 
 
 def parse_params(method: str, items: list[str]) -> Any:
@@ -102,7 +103,7 @@ def sprint(
         typer.Option(
             "--seconds",
             help="Time limit in game seconds: give up on runs not finished by then.",
-            show_default="100",
+            show_default=f"{DEFAULT_MAX_SECONDS:g}",
         ),
     ] = None,
     old_max_seconds: Annotated[float | None, typer.Option("--max-seconds", hidden=True)] = None,
