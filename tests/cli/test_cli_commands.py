@@ -103,10 +103,10 @@ def test_evolve_json_line_and_gait_file(gait):
 def test_replay_matches_evolve_and_renders_a_gif(gait, tmp_path):
     path, line = gait
     gif = tmp_path / "run.gif"
-    result = invoke("replay", path, "--gif", gif, "--stride", "10", "--width", "160", "--json")
+    result = invoke("replay", path, "--video", gif, "--stride", "10", "--width", "160", "--json")
     assert result.exit_code == 0, result.output
     out = last_json(result.stdout)
-    assert set(out) == {"status", "updates", "distance", "game_seconds", "fitness"}
+    assert set(out) == {"status", "updates", "distance", "game_seconds", "fitness", "fitness_name"}
     assert out["status"] == line["best_status"]
     assert out["distance"] == pytest.approx(line["best_distance"])
     assert out["fitness"] == pytest.approx(line["best_fitness"])
@@ -126,14 +126,16 @@ def test_replay_races_a_ghost_and_ends_on_a_card(tmp_path):
 
     best, older = "benchmarks/runs/best-run.json", "tests/data/finishing-run.json"
     gif = tmp_path / "race.gif"
-    result = invoke("replay", best, "--ghost", older, "--gif", gif, "--stride", "30",
+    result = invoke("replay", best, "--ghost", older, "--video", gif, "--stride", "30",
                     "--width", "96", "--json")  # fmt: skip
     assert result.exit_code == 0, result.output
     out = last_json(result.stdout)
     stated = load_gait(best).extra["finish_seconds"]
     assert out["status"] == "finished" and out["updates"] == round(stated * 30) < 1587
     assert (out["ghost"]["status"], out["ghost"]["updates"]) == ("finished", 1587)
-    assert "ghost tests/data/finishing-run.json: finished after 1587 updates" in result.stderr
+    assert "2. ghost tests/data/finishing-run.json: finished in 52.90 game s (1587 updates)" in (
+        result.stderr
+    )
     with Image.open(gif) as img:
         # The race lasts as long as the slower run, then the card (its repeats, one
         # frame shown for CARD_SECONDS).
@@ -175,7 +177,9 @@ def test_experiment_run_report_resume_and_list(tmp_path):
     assert list(table["experiments"]["1"]) == ["SS", "Cell"]
     assert set(table["experiments"]["1"]["SS"]) == {"MBF", "MAF", "sigma_MBF"}
     result = invoke("report", run)
-    assert result.exit_code == 0 and "## Experiment 1: Small" in result.stdout
+    # The report is human text: on stderr, as every command's; stdout is for --json.
+    assert result.exit_code == 0 and "## Experiment 1: Small" in result.stderr
+    assert result.stdout == ""
     assert (run / "report" / "experiment-1.png").exists()
     # Resume of a finished run does nothing; a second run into the same dir is refused.
     result = invoke("experiment", "resume", run, "--workers", "1", "--trials-at-once", "2")
@@ -191,9 +195,9 @@ def test_experiment_run_report_resume_and_list(tmp_path):
     assert "already holds a run" in one_line_error(invoke("experiment", "run", study, "--dir", run))
     assert (run / STORE_NAME).read_bytes() == before
     result = invoke("experiment", "list")
-    assert result.exit_code == 0 and "paper" in result.stdout
+    assert result.exit_code == 0 and "paper" in result.stderr
     result = invoke("experiment", "list", study)
-    assert result.exit_code == 0 and "cellular" in result.stdout
+    assert result.exit_code == 0 and "cellular" in result.stderr
 
 
 def test_paper_study_tiny_then_report_json(tmp_path):
@@ -213,7 +217,8 @@ def test_paper_study_tiny_then_report_json(tmp_path):
     assert list(exps["4"]) == ["SS-R", "SS-S", "Gen-R", "Gen-S", "Cell-R", "Cell-S"]
     for arms in exps.values():
         for v in arms.values():
-            assert isinstance(v["MBF"], float) and isinstance(v["sigma_MBF"], float)
+            # One trial per arm: sigma_MBF is undefined (null), never 0.
+            assert isinstance(v["MBF"], float) and v["sigma_MBF"] is None
     assert exps["1"]["Bitmask"] == exps["3"]["Static"] == exps["4"]["SS-S"]
 
 

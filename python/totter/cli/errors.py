@@ -27,6 +27,7 @@ from rich.console import Console
 from rich.markup import escape
 from typer.core import TyperGroup
 
+from totter.cli.helpstyle import TidyHelp
 from totter.errors import InputError, TotterError
 
 #: Exit status of a user error (as Click's usage errors).
@@ -265,7 +266,7 @@ def stopped_cleanly(said: str) -> Iterator[None]:
             raise typer.Exit(caught.exit_code) from None
 
 
-class OneLineErrorGroup(TyperGroup):
+class OneLineErrorGroup(TidyHelp, TyperGroup):
     """A Typer group whose usage errors (bad option values, ...) are one ``error:`` line.
 
     Typer would draw a panel of several lines; here they follow the rule of every other

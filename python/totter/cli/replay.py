@@ -1,9 +1,9 @@
 """``totter replay``: play a gait or a run on the engine, alone or racing a ghost.
 
-The outcome is printed; ``--gif``/``--mp4`` draw the game update by update (a film), each
-frame streamed to the writer as it is drawn. With ``--ghost B.json`` a second run is
-played beside the first, drawn faded on the same track, and the video ends on a card with
-each one's finish time.
+The outcome is printed; ``--video`` draws the game update by update (a film), each frame
+streamed to the writer as it is drawn. With ``--ghost B.json`` a second run is played
+beside the first, drawn faded on the same track, and the video ends on a card with each
+one's finish time.
 """
 
 from __future__ import annotations
@@ -67,6 +67,24 @@ class _Played:
             "game_seconds": self.game_seconds,
             "fitness": fitness,
         }
+
+    def race_key(self) -> tuple[int, float, float]:
+        """Its place in a race (:func:`totter.fitness.race_key`)."""
+        from totter.fitness import race_key
+
+        return race_key(self.status == "finished", self.distance, self.game_seconds)
+
+    def outcome_text(self) -> str:
+        """How it ended: a finish by its time, any other end by its status and distance."""
+        if self.status == "finished":
+            return (
+                f"finished in {self.game_seconds:.2f} game s ({self.updates} updates), "
+                f"{self.distance:.1f} m"
+            )
+        return (
+            f"{self.status} after {self.updates} updates ({self.game_seconds:.2f} game s), "
+            f"{self.distance:.1f} m"
+        )
 
 
 def _updates_for(path: Path, gf: Any, seconds: float | None) -> int:
@@ -189,11 +207,47 @@ def _write_videos(
 def _race_card(run: _Played, ghost: _Played) -> list[str]:
     """Each run's finish time, and by how much the faster finished first."""
     lines = [run.card_line(), ghost.card_line()]
-    if run.status == ghost.status == "finished" and run.updates != ghost.updates:
-        ahead, behind = (run, ghost) if run.updates < ghost.updates else (ghost, run)
-        gap = (behind.updates - ahead.updates) / UPDATES_PER_SECOND
-        lines.append(f"{ahead.label} first by {gap:.2f} s")
+    gap = _first_by(run, ghost)
+    if gap is not None:
+        lines.append(f"{gap[0].label} first by {gap[1]:.2f} s")
     return lines
+
+
+def _first_by(run: _Played, ghost: _Played) -> tuple[_Played, float] | None:
+    """The run that finished first and by how many game seconds, if both finished apart."""
+    if run.status == ghost.status == "finished" and run.updates != ghost.updates:
+        ahead, behind = sorted((run, ghost), key=_Played.race_key)
+        return ahead, (behind.updates - ahead.updates) / UPDATES_PER_SECOND
+    return None
+
+
+#: The video formats ``--video`` writes, by suffix.
+VIDEO_SUFFIXES = (".gif", ".mp4")
+
+
+def _videos(video: Path | None, gif: Path | None, mp4: Path | None) -> tuple[Path | None, ...]:
+    """The GIF and MP4 to write: ``--video``'s by its suffix, or the old ``--gif``/``--mp4``.
+
+    The old names (hidden, kept for one release) write their format whatever the suffix.
+
+    Raises:
+        UserError: For a ``--video`` suffix that names no format, or two videos of a kind.
+    """
+    from totter.cli.common import renamed
+
+    if video is None:
+        gif = renamed("--video", None, "--gif", gif)
+        mp4 = renamed("--video", None, "--mp4", mp4)
+        return gif, mp4
+    suffix = video.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise UserError(
+            f"--video {video}: the format comes from the suffix "
+            f"(valid: {', '.join(VIDEO_SUFFIXES)})"
+        )
+    if (gif if suffix == ".gif" else mp4) is not None:
+        raise UserError(f"--video {video} and the old --{suffix[1:]} both name a {suffix} video")
+    return (video, mp4) if suffix == ".gif" else (gif, video)
 
 
 def replay(
@@ -202,13 +256,15 @@ def replay(
         Path | None,
         typer.Option(help="A second gait or run to race against, drawn faded on the same track."),
     ] = None,
-    gif: Annotated[
-        Path | None, typer.Option(help="Write the run as an animated GIF (whatever the suffix).")
-    ] = None,
-    mp4: Annotated[
+    video: Annotated[
         Path | None,
-        typer.Option(help="Write the run as an MP4, whatever the suffix (needs imageio-ffmpeg)."),
+        typer.Option(
+            help="Write the run as a video, its format from the suffix: .gif, or .mp4 "
+            "(needs imageio-ffmpeg)."
+        ),
     ] = None,
+    gif: Annotated[Path | None, typer.Option(hidden=True)] = None,  # old name: a GIF
+    mp4: Annotated[Path | None, typer.Option(hidden=True)] = None,  # old name: an MP4
     seconds: Annotated[
         float | None,
         typer.Option(
@@ -223,7 +279,11 @@ def replay(
         bool, typer.Option("--json", help="End the output with one JSON line of the outcome.")
     ] = False,
     threads: Annotated[
-        int | None, typer.Option(help="Native threads (the outcome is the same for any).")
+        int | None,
+        typer.Option(
+            help="Native engine threads in this process: the outcome is the same for any "
+            "(default: all cores)."
+        ),
     ] = None,
     force: ForceOption = False,
 ) -> None:
@@ -255,7 +315,8 @@ def replay(
             check_number("--threads", threads, low=1, high=MAX_THREADS)
         check_number("--stride", stride, low=1)
         check_number("--width", width, low=64, high=MAX_VIDEO_WIDTH)
-        for option, target in (("--gif", gif), ("--mp4", mp4)):
+        gif, mp4 = _videos(video, gif, mp4)
+        for option, target in (("--video", gif), ("--video", mp4)):
             if target is not None:
                 check_writable_file(option, target)
         check_outputs(
@@ -268,7 +329,7 @@ def replay(
                 import imageio_ffmpeg  # noqa: F401
             except ImportError:
                 raise UserError(
-                    "MP4 output needs imageio-ffmpeg: pip install 'totter[video]' (or use --gif)"
+                    "MP4 output needs imageio-ffmpeg: pip install 'totter[video]' (or write a .gif)"
                 ) from None
         fit_fn = get_fitness(fitness)
         files = [(gait, _load(gait))]
@@ -291,16 +352,26 @@ def replay(
     fits = [
         float(fit_fn(p.distance, p.game_seconds, finished=p.status == "finished")) for p in played
     ]
-    for p, fit in zip(played, fits, strict=True):
-        who = "" if p is played[0] else "ghost "
+    # With a ghost, the lines are in race order: a finish by its time, ahead of any run
+    # that did not finish (the fitness, shown by name, does not rank).
+    order = sorted(range(len(played)), key=lambda i: played[i].race_key())
+    for place, i in enumerate(order, 1):
+        p = played[i]
+        who = f"{place}. " if len(played) > 1 else ""
+        who += "ghost " if i else ""
         err.print(
-            f"{who}{plain(p.path)}: {p.status} after {p.updates} updates "
-            f"({p.game_seconds:.2f} game s), {p.distance:.1f} m, fitness {fit:.2f}"
+            f"{who}{plain(p.path)}: {p.outcome_text()}, {plain(fitness)} fitness {fits[i]:.2f}"
         )
+    if ghost is not None:
+        gap = _first_by(played[0], played[1])
+        if gap is not None:
+            err.print(f"{plain(gap[0].path)} finished first, by {gap[1]:.2f} game s")
     if json_out:
         obj = played[0].to_dict(fits[0])
+        obj["fitness_name"] = fitness if isinstance(fitness, str) else None
         if ghost is not None:
             obj["ghost"] = played[1].to_dict(fits[1])
+            obj["first"] = "ghost" if order[0] == 1 else "run"
         sys.stderr.flush()
         sys.stdout.write(json.dumps(obj, allow_nan=False) + "\n")
         sys.stdout.flush()

@@ -17,6 +17,7 @@ import typer
 from rich.markup import escape
 
 from totter.cli.common import ForceOption
+from totter.cli.common import renamed
 from totter.cli.errors import UserError, check_writable_dir, err, fail
 from totter.nesting import MAX_NESTING, nesting_depth
 from totter.search.config import (
@@ -29,6 +30,10 @@ from totter.search.config import (
 )
 from totter.units import UPDATES_PER_SECOND
 
+#: Game seconds after which a run that has not finished is given up (``--seconds``):
+#: the search config's own default.
+DEFAULT_MAX_SECONDS: float = SearchConfig.max_game_seconds
+
 
 def parse_params(method: str, items: list[str]) -> Any:
     """The method's settings dataclass from ``NAME=VALUE`` items (JSON values).
@@ -38,7 +43,7 @@ def parse_params(method: str, items: list[str]) -> Any:
     """
     if method not in METHOD_CONFIGS:
         raise SearchConfigError(
-            f"unknown search method {method!r}; choose one of {sorted(METHOD_CONFIGS)}"
+            f"unknown search method {method!r} (valid: {', '.join(sorted(METHOD_CONFIGS))})"
         )
     values: dict[str, Any] = {}
     for item in items:
@@ -80,7 +85,10 @@ def sprint(
     ],
     method: Annotated[
         str,
-        typer.Option(help=f"Search method: {', '.join(METHOD_CONFIGS)} (default: the fastest)."),
+        typer.Option(
+            help=f"Search method: {', '.join(METHOD_CONFIGS)} (default: {DEFAULT_METHOD}, "
+            "the fastest)."
+        ),
     ] = DEFAULT_METHOD,
     seed: Annotated[int, typer.Option(help="Seed of the search's random generator.")] = 1,
     minutes: Annotated[
@@ -92,8 +100,14 @@ def sprint(
     ] = None,
     segment: Annotated[int, typer.Option(help="Updates each key choice is held.")] = 5,
     max_seconds: Annotated[
-        float, typer.Option(help="Give up on runs not finished by this game time.")
-    ] = 100.0,
+        float | None,
+        typer.Option(
+            "--seconds",
+            help="Time limit in game seconds: give up on runs not finished by then.",
+            show_default=f"{DEFAULT_MAX_SECONDS:g}",
+        ),
+    ] = None,
+    old_max_seconds: Annotated[float | None, typer.Option("--max-seconds", hidden=True)] = None,
     param: Annotated[
         list[str] | None,
         typer.Option(help="A method setting, NAME=VALUE (repeatable); see docs/search.md."),
@@ -107,7 +121,7 @@ def sprint(
     ] = None,
     start_seconds: Annotated[
         float | None,
-        typer.Option(help="Game seconds of --start-from played before the search (default 5)."),
+        typer.Option(help="Game seconds of --start-from played before the search (default: 5)."),
     ] = None,
     first: Annotated[
         bool,
@@ -126,7 +140,8 @@ def sprint(
         ),
     ] = 0,
     threads: Annotated[
-        int | None, typer.Option(help="Native threads (default: all cores).")
+        int | None,
+        typer.Option(help="Native engine threads in this process (default: all cores)."),
     ] = None,
     scheduler: Annotated[
         str | None,
@@ -136,7 +151,8 @@ def sprint(
         ),
     ] = None,
     workers: Annotated[
-        int | None, typer.Option(help="Worker processes of a local Dask cluster.")
+        int | None,
+        typer.Option(help="With --scheduler local: the local Dask cluster's worker processes."),
     ] = None,
     checkpoint_seconds: Annotated[
         float, typer.Option(help="Wall seconds between checkpoints (they never change the run).")
@@ -167,6 +183,10 @@ def sprint(
     --start-from that is DIR/run.json (through any link) is refused.
     """
     try:
+        max_seconds = renamed("--seconds", max_seconds, "--max-seconds", old_max_seconds)
+        if max_seconds is None:
+            max_seconds = DEFAULT_MAX_SECONDS
+
         from totter.search.runner import check_run_dir_outputs
 
         check_run_dir_outputs(run_dir, [("--start-from", start_from)], force=force)
