@@ -16,8 +16,7 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
-from totter.cli.common import ForceOption
-from totter.cli.common import renamed
+from totter.cli.common import ForceOption, renamed
 from totter.cli.errors import UserError, check_writable_dir, err, fail
 from totter.nesting import MAX_NESTING, nesting_depth
 from totter.search.config import (
