@@ -123,18 +123,16 @@ def test_replay_refuses_to_draw_over_its_gait_or_its_ghost(tmp_path):
     shutil.copy(RUN, gait)
     shutil.copy(RUN, ghost)
     for alias in _aliases(tmp_path, gait):
-        one_error(invoke("replay", gait, "--gif", alias, "--force"), "this command reads")
+        one_error(invoke("replay", gait, "--video", alias, "--force"), "this command reads")
         one_error(invoke("replay", gait, "--mp4", alias, "--force"), "this command reads")
-    one_error(invoke("replay", gait, "--ghost", ghost, "--gif", ghost, "--force"), "--ghost")
+    one_error(invoke("replay", gait, "--ghost", ghost, "--video", ghost, "--force"), "--ghost")
     assert gait.read_bytes() == ghost.read_bytes() == RUN.read_bytes()
-    both = tmp_path / "v.gif"
-    one_error(invoke("replay", gait, "--gif", both, "--mp4", both), "are one file")
 
 
 def test_replay_replaces_an_existing_video_only_with_force(tmp_path):
     gif = tmp_path / "old.gif"
     gif.write_bytes(b"precious")
-    small = ("--gif", gif, "--stride", "60", "--width", "64", "--seconds", "2")
+    small = ("--video", gif, "--stride", "60", "--width", "64", "--seconds", "2")
     one_error(invoke("replay", RUN, *small), "old.gif exists", "--force")
     assert gif.read_bytes() == b"precious"
     done = invoke("replay", RUN, *small, "--force")
@@ -222,10 +220,10 @@ def test_report_makes_itself_again_but_replaces_no_strangers_file(run_dir, tmp_p
     out = tmp_path / "out"
     out.mkdir()
     (out / "report.md").write_text("my notes")
-    one_error(invoke("report", run_dir, "--out", out), "report.md exists", "--force")
+    one_error(invoke("report", run_dir, "--dir", out), "report.md exists", "--force")
     assert sorted(p.name for p in out.iterdir()) == ["report.md"]
-    assert invoke("report", run_dir, "--out", out, "--force").exit_code == 0
-    assert invoke("report", run_dir, "--out", out).exit_code == 0  # now its own files
+    assert invoke("report", run_dir, "--dir", out, "--force").exit_code == 0
+    assert invoke("report", run_dir, "--dir", out).exit_code == 0  # now its own files
 
 
 def test_experiment_run_refuses_a_store_that_is_its_study(tmp_path):

@@ -78,13 +78,17 @@ def test_a_video_that_cannot_be_saved_never_hides_the_result(tmp_path, monkeypat
     video = tmp_path / "v.gif"
     for extra in ((), ("--json",)):
         result = invoke("play-in-browser", RUN, *EXACT, "--video", video, "--force", *extra)
-        one_error(result, "v.gif was not saved", "No space left on device")
+        assert result.exit_code == 2, result.output
+        # The result first (human text on stderr, the JSON line on stdout), then the error.
+        last = result.stderr.strip().splitlines()[-1]
+        assert last.startswith("error: ") and "v.gif was not saved" in last, result.stderr
+        assert "No space left on device" in last
         if extra:
             line = json.loads(result.stdout.strip().splitlines()[-1])
             assert (line["status"], line["distance"], line["updates"]) == ("finished", 100.0, 1587)
         else:
-            assert "outcome:       finished" in result.stdout
-            assert "distance:      100.0 m" in result.stdout
+            assert "outcome:       finished" in result.stderr
+            assert "distance:      100.0 m" in result.stderr
 
 
 @pytest.mark.parametrize("stored", [400_000, 250_000, 108_001, 1e12, 0, "45"])

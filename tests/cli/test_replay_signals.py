@@ -18,7 +18,7 @@ RUN = Path(__file__).parents[1] / "data" / "finishing-run.json"
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_while_the_gif_is_written_leaves_nothing(tmp_path, sig, code):
     out = tmp_path / "run.gif"
-    args = ["replay", str(RUN), "--gif", str(out), "--stride", "1", "--width", "320"]
+    args = ["replay", str(RUN), "--video", str(out), "--stride", "1", "--width", "320"]
     proc = subprocess.Popen(
         [sys.executable, "-m", "totter.cli", *args],
         stdout=subprocess.PIPE,

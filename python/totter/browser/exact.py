@@ -539,7 +539,7 @@ def _play_from_start(
         run_updates(play, n - k)
     play.set_keys(0)
     if ended:
-        status, read, image = read_end_panel(play, profile, prediction)
+        status, read, image = read_end_panel(play, profile, prediction, run_updates)
     else:
         image = play.canvas()
         check_no_panel(play, profile, end, end, final=True)

@@ -8,7 +8,8 @@ over), or raises :class:`LostStepError` naming the update and what differed.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
+from typing import Any
 
 from PIL import Image
 
@@ -17,8 +18,11 @@ from totter.browser.ocr import ReadResult, prepare_scaled_read
 from totter.browser.page import read_hud, read_panel, read_panel_words
 from totter.errors import TotterError
 
-if TYPE_CHECKING:
-    from totter.browser.exact import Play, Prediction
+#: A play in progress (:class:`totter.browser.exact.Play`) and the engine's prediction
+#: (:class:`totter.browser.exact.Prediction`); named here only as ``Any``, since that
+#: module uses this one.
+Play = Any
+Prediction = Any
 
 #: Half-size pixels by which the track's move over one update may differ from the engine's.
 TRACK_SLACK = 1.5
@@ -137,7 +141,7 @@ def is_game_over_panel(profile: Any, image: Image.Image) -> tuple[bool, str]:
 
 
 def read_end_panel(
-    play: Play, profile: Any, prediction: Prediction
+    play: Play, profile: Any, prediction: Prediction, run_updates: Callable[[Play, int], None]
 ) -> tuple[str, ReadResult, Image.Image]:
     """Read the game-over panel at the engine's end: ``(status, read, canvas)``.
 
@@ -149,8 +153,6 @@ def read_end_panel(
         LostStepError: When no game-over panel shows, or not at the engine's update, or
             what it says is not the engine's end.
     """
-    from totter.browser.exact import run_updates
-
     end = prediction.updates
     for late in range(LATE_PANEL_UPDATES + 1):
         if profile.game_over.matches(play.canvas(0.25)):

@@ -15,7 +15,7 @@ import contextlib
 import math
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -57,6 +57,67 @@ CLOSE_TIMEOUT_S = 20.0
 SAMPLE_INTERVAL = 0.25
 #: The paper's shortest gap between key presses, in seconds.
 MIN_KEY_GAP = MIN_PRESS_GAP_MS / 1000
+
+
+class FrameFiles:
+    """A video's frames kept on disk as they come, so a long play's video takes no memory.
+
+    Each frame is written as a PNG in a temporary folder beside the video; the video is
+    then written from them one at a time (:class:`totter.render.video.Reel`).
+    """
+
+    def __init__(self, video: Path) -> None:
+        import tempfile
+
+        self.folder = tempfile.TemporaryDirectory(prefix=".frames-", dir=video.parent or ".")
+        self.count = 0
+
+    def add(self, image: Image.Image) -> None:
+        """Keep one frame (written at once)."""
+        image.save(Path(self.folder.name) / f"{self.count:07d}.png", format="PNG")
+        self.count += 1
+
+    def frames(self) -> Iterator[Image.Image]:
+        """The frames, read back one at a time."""
+        for k in range(self.count):
+            with Image.open(Path(self.folder.name) / f"{k:07d}.png") as img:
+                yield img.convert("RGB")
+
+    def save(self, path: Path, fps: float) -> None:
+        """Write the video (nothing is written for a play that kept no frame)."""
+        if not self.count:
+            return
+        from totter.render.video import Reel, save_video
+
+        save_video(Reel(self.frames, [1.0 / fps] * self.count, fps), path)
+
+    def close(self) -> None:
+        """Remove the frames."""
+        self.folder.cleanup()
+
+
+#: Bytes a kept video frame of the 640 x 400 canvas takes on disk (PNG, measured: 120-230 KB).
+FRAME_FILE_BYTES = 256 * 1024
+
+
+def check_video_disk(video: Path, max_updates: int, stride: int) -> None:
+    """Refuse, before the play, a video whose kept frames would not fit on the disk.
+
+    Raises:
+        ValueError: Naming the estimate, the space there is and what lowers it.
+    """
+    import shutil
+
+    frames = max_updates // stride + 1
+    need = frames * FRAME_FILE_BYTES
+    free = shutil.disk_usage(video.parent if str(video.parent) else ".").free
+    if need > free:
+        raise ValueError(
+            f"the video of {max_updates} updates keeps {frames} frames, about "
+            f"{need / 2**30:.1f} GiB on disk while it is made, and {video.parent} has "
+            f"{free / 2**30:.1f} GiB free: play fewer updates (--seconds) or keep every "
+            "k-th frame (video_stride)"
+        )
 
 
 class BrowserStartError(MissingDependencyError, RuntimeError):
@@ -148,8 +209,10 @@ class BrowserPlayer(Closing):
             time: every run is then the engine's run, clicked before any update.
         pace: With ``exact``, advance the page's clock at this many times wall speed
             (1: watch it as a person would); None: as fast as the page goes.
-        start_timeout: With ``exact``, give up on a page whose game has not started
-            after this many seconds of clicking.
+        start_timeout: Give up on a page that has not loaded and started after this
+            many seconds.
+        end_timeout: Seconds a play may take past its run (reading the end); past
+            ``play_budget`` the browser is stopped (:mod:`totter.browser.watchdog`).
     """
 
     def __init__(
@@ -164,6 +227,7 @@ class BrowserPlayer(Closing):
         exact: bool = False,
         pace: float | None = None,
         start_timeout: float = 60.0,
+        end_timeout: float = 60.0,
     ) -> None:
         if pace is not None and not (math.isfinite(pace) and pace > 0):
             raise ValueError(f"pace must be a positive number, got {pace!r}")
@@ -174,6 +238,9 @@ class BrowserPlayer(Closing):
         self.exact = bool(exact)
         self.pace = pace
         self.start_timeout = float(start_timeout)
+        if not (math.isfinite(end_timeout) and end_timeout > 0):
+            raise ValueError(f"end_timeout must be a positive number, got {end_timeout!r}")
+        self.end_timeout = float(end_timeout)
         self.profile = profile
         self.headless = headless
         self.executable_path = executable_path or chromium_path()
@@ -343,6 +410,8 @@ class BrowserPlayer(Closing):
             raise ValueError("a video of the run needs exact play")
         if isinstance(video_stride, bool) or not isinstance(video_stride, int) or video_stride < 1:
             raise ValueError(f"video_stride must be a positive integer, got {video_stride!r}")
+        if video is not None:
+            check_video_disk(Path(video), int(max_updates), video_stride)
         self._max_updates = int(max_updates)
         if not isinstance(schedule, KeySchedule):
             schedule = KeySchedule(np.asarray(schedule))
@@ -370,13 +439,14 @@ class BrowserPlayer(Closing):
 
         Loading and starting (``start_timeout``), then the run: in real time its game
         time; exactly, at ``pace`` or else a tenth of a second an update (the real page
-        plays about 40 a second on a loaded 2-core machine), and a minute for the end.
+        plays about 70 a second on a loaded 2-core machine), and ``end_timeout`` for the
+        end (the panel read, a screenshot).
         """
         game_seconds = max_updates / UPDATES_PER_SECOND
         if not self.exact:
-            return self.start_timeout + game_seconds + 60.0
+            return self.start_timeout + game_seconds + self.end_timeout
         run = game_seconds / self.pace if self.pace else max_updates * 0.1
-        return self.start_timeout + run + 60.0
+        return self.start_timeout + run + self.end_timeout
 
     def _play_exact(
         self,
@@ -388,7 +458,7 @@ class BrowserPlayer(Closing):
     ) -> BrowserRun:
         from totter.browser.exact import play_exact
 
-        frames: list[Image.Image] | None = [] if video is not None else None
+        frames = FrameFiles(Path(video)) if video is not None else None
         t0 = time.monotonic()
         try:
             run = play_exact(
@@ -400,19 +470,21 @@ class BrowserPlayer(Closing):
                 pace=self.pace,
                 start_timeout=self.start_timeout,
                 shot=Path(shot) if shot is not None else None,
-                on_frame=frames.append if frames is not None else None,
+                on_frame=frames.add if frames is not None else None,
                 video_stride=video_stride,
             )
         except Exception as exc:  # the page or the browser failed: an error run, as ever
+            if frames is not None:
+                frames.close()
             msg = str(exc).splitlines()[0] if str(exc) else repr(exc)
             return BrowserRun("error", math.nan, math.nan, 0, t0, None, 0, 0, "", msg, "exact")
-        if frames:
-            from totter.render import save_video
-
+        if frames is not None:
             try:  # a full disk loses the video, never the result
-                save_video(frames, Path(video), fps=UPDATES_PER_SECOND / video_stride)  # type: ignore[arg-type]
+                frames.save(Path(video), fps=UPDATES_PER_SECOND / video_stride)  # type: ignore[arg-type]
             except (OSError, ValueError, RuntimeError) as exc:
                 raise VideoNotSavedError(run, video, exc) from exc  # type: ignore[arg-type]
+            finally:
+                frames.close()
         return run
 
     def _browser_or_open(self) -> Any:

@@ -56,7 +56,7 @@ TrialsAtOnceOption = Annotated[
     int | None,
     typer.Option(
         help="Trials each local worker runs side by side, their batches in one engine call "
-        "(default 32; 1: one after another). Results do not depend on it.",
+        "(1: one after another) (default: 32). Results do not depend on it.",
     ),
 ]
 SchedulerOption = Annotated[

@@ -315,15 +315,15 @@ def replay(
             check_number("--threads", threads, low=1, high=MAX_THREADS)
         check_number("--stride", stride, low=1)
         check_number("--width", width, low=64, high=MAX_VIDEO_WIDTH)
+        inputs = [("gait file", gait), ("--ghost", ghost)]
+        named = [("--video", video), ("--gif", gif), ("--mp4", mp4)]
+        # An output that is an input is the first thing refused, whatever its suffix.
+        check_outputs([(o, p) for o, p in named if p is not None], inputs, force=True)
         gif, mp4 = _videos(video, gif, mp4)
         for option, target in (("--video", gif), ("--video", mp4)):
             if target is not None:
                 check_writable_file(option, target)
-        check_outputs(
-            [("--gif", gif), ("--mp4", mp4)],
-            [("gait file", gait), ("--ghost", ghost)],
-            force=force,
-        )
+        check_outputs([("--gif", gif), ("--mp4", mp4)], inputs, force=force)
         if mp4 is not None:
             try:
                 import imageio_ffmpeg  # noqa: F401
