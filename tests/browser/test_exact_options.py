@@ -28,7 +28,9 @@ def invoke(*args: str):
         (["--exact", "--pace", "nan"], "--pace"),
         (["--video", "v.gif"], "--video needs --exact"),
         (["--exact", "--video", "v.avi"], "give a .gif or .mp4 file"),
-        (["--exact"], "--exact plays a page that runs the game in its own loop"),
+        (["--exact"], "exact play needs a page that runs the game in its own loop"),
+        (["--exact", "--page", "totter", "--url", "http://127.0.0.1:9/play"], "our /play page"),
+        (["--page", "qwop", "--url", "http://127.0.0.1:9/play"], "our /play page"),
     ],
 )
 def test_bad_exact_options_are_one_line(gait, tmp_path, extra, message):

@@ -413,17 +413,26 @@ def as_image(png: bytes) -> Image.Image:
 
 
 def open_page(browser: Any, profile: Any, viewport: tuple[int, int], timeout: float) -> Any:
-    """A new context and page under a paused clock, loaded from the profile's URL."""
-    context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
-    context.set_default_timeout(timeout * 1000)
+    """A new page under a paused clock, loaded from the profile's URL.
+
+    The page opens in the browser's first context where it has one (the player's), so
+    that the page's files come from its cache after the first play (the page's game is
+    new with every page: every play is the first game after a page load).
+    """
+    if browser.contexts:
+        context = browser.contexts[0]
+    else:
+        context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
     page = context.new_page()
+    page.set_default_timeout(timeout * 1000)
+    page.set_viewport_size({"width": viewport[0], "height": viewport[1]})
     page.clock.install(time=CLOCK_EPOCH_MS / 1000)
     page.clock.pause_at(CLOCK_EPOCH_MS / 1000 + 1)
     response = page.goto(profile.url, wait_until="load")
     if response is not None and not response.ok:
-        context.close()
+        page.close()
         raise ExactPlayError(f"{profile.url} answered HTTP {response.status}: not a game page")
-    return context, page
+    return page
 
 
 def play_exact(
@@ -473,7 +482,7 @@ def play_exact(
     prediction = engine_prediction(masks, limit)
     wall0 = time.monotonic()
     budget = start_timeout + limit / 10 / (pace or 10.0) * 10
-    context, page = open_page(browser, profile, viewport, start_timeout)
+    page = open_page(browser, profile, viewport, start_timeout)
     try:
         loaded = float(page.evaluate("performance.now()"))
         play = Play(page, {}, loaded, pace=pace, fake0=loaded, wall0=wall0)
@@ -495,7 +504,7 @@ def play_exact(
     except LoopMismatchError as exc:
         raise LostStepError(0, str(exc)) from None
     finally:
-        close_quietly(context)
+        close_quietly(page)
 
 
 def _play_from_start(

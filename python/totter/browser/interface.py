@@ -329,9 +329,17 @@ class BrowserPlayer(Closing):
         """Load the page fresh and wait until it can be played; return the canvas box."""
         page = self.page
         prof = self.profile
-        page.goto(prof.url, wait_until="load")
+        response = page.goto(prof.url, wait_until="load")
+        if response is not None and not response.ok:
+            raise RuntimeError(f"{prof.url} answered HTTP {response.status}: not a game page")
         canvas = page.locator(prof.canvas).first  # a page may have more than one canvas
-        canvas.wait_for(state="visible", timeout=30_000)
+        try:
+            canvas.wait_for(state="visible", timeout=30_000)
+        except Exception:
+            raise RuntimeError(
+                f"no canvas matching {prof.canvas!r} on {prof.url} after 30 s: is this a "
+                "QWOP page (--canvas selects another)?"
+            ) from None
         if prof.ready:
             page.wait_for_function(prof.ready, timeout=30_000)
         if prof.settle_seconds > 0:
@@ -339,6 +347,9 @@ class BrowserPlayer(Closing):
         box = canvas.bounding_box()
         if box is None:
             raise RuntimeError(f"the canvas {prof.canvas!r} is not on screen")
+        from totter.browser.exact import check_canvas_size
+
+        check_canvas_size(box, prof.canvas)
         return box
 
     def sample(self, box: dict[str, float]) -> Image.Image:

@@ -341,11 +341,10 @@ def _check_exact_options(
                 _check_mp4_writer()
         if shot is not None:
             check_writable_file("--shot", shot)
-        if exact and page == "totter" and url is None:
-            raise UserError(
-                "--exact plays a page that runs the game in its own loop: the real QWOP page "
-                "or our /qwop-layout (--page qwop --url URL); our /play page runs it on the server"
-            )
+        from totter.browser.page import exact_play_problem
+
+        if exact and (problem := exact_play_problem(page, url)) is not None:
+            raise UserError(problem)
     except UserError as exc:
         raise fail(str(exc)) from None
 
