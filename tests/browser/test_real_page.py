@@ -98,10 +98,13 @@ def test_evolve_on_the_real_page_stores_the_engines_trial(real_page, tmp_path):
     common = ["evolve", "--config", str(tmp_path / "tiny.toml"), "--seed", "3", "--json"]
     res = run_totter(
         *common, "--evaluator", "browser", "--page", "qwop", "--url", real_page,
-        "--pages", "2", "--dir", str(tmp_path / "b"), timeout=600,
+        "--pages", "2", "--dir", str(tmp_path / "b"), "--out", str(tmp_path / "b.json"),
+        timeout=600,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
-    ref = run_totter(*common, "--dir", str(tmp_path / "e"), timeout=120)
+    ref = run_totter(
+        *common, "--dir", str(tmp_path / "e"), "--out", str(tmp_path / "e.json"), timeout=120
+    )
     assert ref.returncode == 0, ref.stderr
     browser, engine = budget_rows(tmp_path / "b"), budget_rows(tmp_path / "e")
     assert len(browser) == 4 and browser == engine
