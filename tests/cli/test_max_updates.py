@@ -10,26 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from tests.cli.invoking import invoke, one_error
 
-from totter.cli import app
 from totter.gaits import load_gait
 from totter.gaits.files import save_run
 
 RUN = Path(__file__).parents[1] / "data" / "finishing-run.json"
-
-
-def invoke(*args):
-    return CliRunner().invoke(app, [str(a) for a in args])
-
-
-def one_error(result, *parts):
-    assert result.exit_code == 2, result.output
-    lines = [ln for ln in result.stderr.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
-    for part in parts:
-        assert part in lines[0], lines[0]
-    return lines[0]
 
 
 def _with_max_updates(tmp_path: Path, value: object) -> Path:

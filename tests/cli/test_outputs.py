@@ -9,28 +9,13 @@ import shutil
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
-
-from totter.cli import app
+from tests.cli.invoking import invoke, one_error
 
 RUN = Path(__file__).parents[1] / "data" / "finishing-run.json"
 #: A beam small enough for a second or two.
 TINY_BEAM = ("--method", "beam", "--param", "width=3", "--param", "lookaheads=2",
              "--param", "lookahead_updates=15", "--param", "periods=[10]",
              "--no-progress", "--updates", "3000")  # fmt: skip
-
-
-def invoke(*args):
-    return CliRunner().invoke(app, [str(a) for a in args])
-
-
-def one_error(result, *parts):
-    assert result.exit_code == 2, result.output
-    lines = [ln for ln in result.stderr.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
-    for part in parts:
-        assert part in lines[0], lines[0]
-    return lines[0]
 
 
 def _aliases(tmp_path: Path, target: Path) -> list[Path]:

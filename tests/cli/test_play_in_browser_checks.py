@@ -10,28 +10,16 @@ import sys
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
+from PIL import Image
 
 pytest.importorskip("playwright")
 
+from tests.cli.invoking import invoke, one_error
+
 from totter.browser import interface
-from totter.cli import app
 
 RUN = Path(__file__).parents[1] / "data" / "finishing-run.json"
 EXACT = ("--page", "qwop", "--url", "http://127.0.0.1:9/qwop-layout", "--exact")
-
-
-def invoke(*args):
-    return CliRunner().invoke(app, [str(a) for a in args])
-
-
-def one_error(result, *parts):
-    assert result.exit_code == 2, result.output
-    lines = [ln for ln in result.stderr.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
-    for part in parts:
-        assert part in lines[0], lines[0]
-    return lines[0]
 
 
 @pytest.fixture
@@ -64,17 +52,17 @@ def test_a_video_that_cannot_be_saved_never_hides_the_result(tmp_path, monkeypat
     from totter.browser.page import BrowserRun
 
     def played(browser, profile, masks, max_updates, *, on_frame=None, **kwargs):
-        on_frame(object())  # one frame (never drawn: the save fails)
+        on_frame(Image.new("RGB", (64, 40)))  # one frame (kept on disk; the save fails)
         return BrowserRun("finished", 100.0, 52.9, 1587, 0.0, None, 10, 0, "", None, "exact")
 
-    def full_disk(frames, path, fps):
+    def full_disk(frames, path, fps=None):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
-    import totter.render
+    import totter.render.video
 
     monkeypatch.setattr(exact, "play_exact", played)
     monkeypatch.setattr(interface.BrowserPlayer, "_browser_or_open", lambda self: None)
-    monkeypatch.setattr(totter.render, "save_video", full_disk)
+    monkeypatch.setattr(totter.render.video, "save_video", full_disk)
     video = tmp_path / "v.gif"
     for extra in ((), ("--json",)):
         result = invoke("play-in-browser", RUN, *EXACT, "--video", video, "--force", *extra)
