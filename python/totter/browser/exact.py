@@ -413,16 +413,12 @@ def as_image(png: bytes) -> Image.Image:
 
 
 def open_page(browser: Any, profile: Any, viewport: tuple[int, int], timeout: float) -> Any:
-    """A new page under a paused clock, loaded from the profile's URL.
+    """A new page, in a context (a window) of its own, under a paused clock, loaded.
 
-    The page opens in the browser's first context where it has one (the player's), so
-    that the page's files come from its cache after the first play (the page's game is
-    new with every page: every play is the first game after a page load).
+    A page of its own context stays in front while another loads (a game page sent to
+    the back pauses itself and shows a panel); it is closed with its context.
     """
-    if browser.contexts:
-        context = browser.contexts[0]
-    else:
-        context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
+    context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
     page = context.new_page()
     page.set_default_timeout(timeout * 1000)
     page.set_viewport_size({"width": viewport[0], "height": viewport[1]})
@@ -430,7 +426,7 @@ def open_page(browser: Any, profile: Any, viewport: tuple[int, int], timeout: fl
     page.clock.pause_at(CLOCK_EPOCH_MS / 1000 + 1)
     response = page.goto(profile.url, wait_until="load")
     if response is not None and not response.ok:
-        page.close()
+        context.close()
         raise ExactPlayError(f"{profile.url} answered HTTP {response.status}: not a game page")
     return page
 
@@ -447,6 +443,8 @@ def play_exact(
     shot: Path | None = None,
     on_frame: Callable[[Image.Image], None] | None = None,
     video_stride: int = 1,
+    page: Any = None,
+    on_started: Callable[[], None] | None = None,
 ) -> BrowserRun:
     """Play ``masks`` (one per update, at least ``limit``) exactly on a fresh page.
 
@@ -463,6 +461,10 @@ def play_exact(
         shot: Save the final canvas here (PNG).
         on_frame: Called with the canvas every ``video_stride`` updates (a video).
         video_stride: Updates between two video frames.
+        page: A page already opened by :func:`open_page` (its clock paused, no frame
+            run yet) to play on, instead of a new one.
+        on_started: Called once the game has started (the next play's page can load
+            then, while this one plays).
 
     Returns:
         The :class:`~totter.browser.interface.BrowserRun`, ``mode="exact"``.
@@ -482,7 +484,8 @@ def play_exact(
     prediction = engine_prediction(masks, limit)
     wall0 = time.monotonic()
     budget = start_timeout + limit / 10 / (pace or 10.0) * 10
-    page = open_page(browser, profile, viewport, start_timeout)
+    if page is None:
+        page = open_page(browser, profile, viewport, start_timeout)
     try:
         loaded = float(page.evaluate("performance.now()"))
         play = Play(page, {}, loaded, pace=pace, fake0=loaded, wall0=wall0)
@@ -496,6 +499,8 @@ def play_exact(
         with contextlib.suppress(Exception):  # not Chromium: Playwright's screenshots
             play.cdp = page.context.new_cdp_session(page)
         first = start(play, int(masks[0]), prediction, profile.click)
+        if on_started is not None:
+            on_started()
         play.deadline = wall0 + budget
         started = time.monotonic()
         return _play_from_start(
@@ -504,7 +509,7 @@ def play_exact(
     except LoopMismatchError as exc:
         raise LostStepError(0, str(exc)) from None
     finally:
-        close_quietly(page)
+        close_quietly(page.context)
 
 
 def _play_from_start(

@@ -253,6 +253,7 @@ class BrowserPlayer(Closing):
         self._cdp: Any = None
         self._max_updates = DEFAULT_MAX_UPDATES
         self._watchdog = Watchdog(new_marker())
+        self._next_page: tuple[str, Any] | None = None  # a page loaded ahead (exact play)
 
     # ------------------------------------------------------------ lifecycle
 
@@ -298,6 +299,7 @@ class BrowserPlayer(Closing):
 
     def close(self) -> None:
         """Close the browser and Playwright (a browser that went away is let go)."""
+        self._next_page = None  # its browser goes with it
         if self._browser is not None:
             try:
                 with self._watchdog.armed(CLOSE_TIMEOUT_S):
@@ -467,9 +469,16 @@ class BrowserPlayer(Closing):
         video: str | os.PathLike[str] | None,
         video_stride: int,
     ) -> BrowserRun:
-        from totter.browser.exact import play_exact
+        from totter.browser.exact import open_page, play_exact
 
         frames = FrameFiles(Path(video)) if video is not None else None
+        page = self._take_next_page()
+
+        def preload() -> None:  # the next play's page loads while this one plays
+            with contextlib.suppress(Exception):
+                opened = open_page(self._browser, self.profile, self.viewport, self.start_timeout)
+                self._next_page = (self.profile.url, opened)
+
         t0 = time.monotonic()
         try:
             run = play_exact(
@@ -483,6 +492,8 @@ class BrowserPlayer(Closing):
                 shot=Path(shot) if shot is not None else None,
                 on_frame=frames.add if frames is not None else None,
                 video_stride=video_stride,
+                page=page,
+                on_started=preload,
             )
         except Exception as exc:  # the page or the browser failed: an error run, as ever
             if frames is not None:
@@ -497,6 +508,16 @@ class BrowserPlayer(Closing):
             finally:
                 frames.close()
         return run
+
+    def _take_next_page(self) -> Any:
+        """The page loaded ahead for this play, if it is of the profile's URL (else None)."""
+        url, page = self._next_page or (None, None)
+        self._next_page = None
+        if page is not None and url != self.profile.url:
+            with contextlib.suppress(Exception):
+                page.context.close()
+            return None
+        return page
 
     def _browser_or_open(self) -> Any:
         if self._browser is None:
