@@ -302,8 +302,11 @@ def test_sigkilled_worker_during_experiment(client, tmp_path):
     assert victim not in client.run(os.getpid).values()
 
 
-def test_cli_client_sigkilled_then_resumed_on_a_scheduler(cluster, reference, tmp_path):
-    """A real lost client: `totter experiment run --scheduler` killed with SIGKILL."""
+def test_cli_client_sigkilled_then_resumed_on_a_scheduler(cluster, tmp_path):
+    """A real lost client: `totter experiment run --scheduler` killed with SIGKILL.
+
+    The study is larger than the others here (3 trials an arm, 400 evaluations), so that
+    the kill lands while its trials, run side by side, are still storing rows."""
     import json
     import subprocess
 
@@ -314,7 +317,14 @@ def test_cli_client_sigkilled_then_resumed_on_a_scheduler(cluster, reference, tm
     path = tmp_path / "run"
     cmd = [sys.executable, "-m", "totter.cli", "experiment"]
     flags = ["--scheduler", cl.scheduler_address, "--no-progress", "--json"]
-    tiny = ["--trials", "1", "--evaluations", "100", "--pool-scale", "0.1", "--experiments", "1"]
+    from totter.experiments.runner import execute_run
+
+    size = {"trials": 3, "evaluations": 400}
+    trials, total = 4 * size["trials"], size["evaluations"] + 50
+    local = _tiny_run(tmp_path / "local", **size)
+    assert execute_run(local, workers=1, progress=False).done == trials
+    reference = _dump(local)
+    tiny = ["--trials", "3", "--evaluations", "400", "--pool-scale", "0.1", "--experiments", "1"]
     run = subprocess.Popen(
         [*cmd, "run", "paper", *tiny, "--dir", str(path), *flags],
         stdout=subprocess.PIPE,
@@ -328,15 +338,15 @@ def test_cli_client_sigkilled_then_resumed_on_a_scheduler(cluster, reference, tm
     _, stderr = run.communicate(timeout=30)
     assert run.returncode == -signal.SIGKILL, stderr
     partial = _stored_rows(path)
-    assert 40 <= partial < 4 * TOTAL
+    assert 40 <= partial < trials * total
 
     again = subprocess.run(
         [*cmd, "resume", str(path), *flags], capture_output=True, text=True, timeout=120
     )
     assert again.returncode == 0, again.stderr
     out = json.loads(again.stdout.strip().splitlines()[-1])
-    assert (out["done"], out["total"]) == (4, 4)
-    assert out["evaluations"] == 4 * TOTAL - partial
+    assert (out["done"], out["total"]) == (trials, trials)
+    assert out["evaluations"] == trials * total - partial
     assert _dump(path) == reference
 
     bad = subprocess.run(
