@@ -49,6 +49,9 @@ CHROMIUM_ARGS: tuple[str, ...] = (
     "--disable-component-update",
     "--disable-sync",
 )
+#: The slowest and fastest pace of exact play (times wall speed): below, a play would
+#: sleep for ever; above, a pace is no pace.
+MIN_PACE, MAX_PACE = 0.01, 1000.0
 #: Milliseconds Chromium may take to start.
 LAUNCH_TIMEOUT_MS = 60_000
 #: Seconds closing a browser may take before it is killed.
@@ -229,8 +232,8 @@ class BrowserPlayer(Closing):
         start_timeout: float = 60.0,
         end_timeout: float = 60.0,
     ) -> None:
-        if pace is not None and not (math.isfinite(pace) and pace > 0):
-            raise ValueError(f"pace must be a positive number, got {pace!r}")
+        if pace is not None and not (math.isfinite(pace) and MIN_PACE <= pace <= MAX_PACE):
+            raise ValueError(f"pace must be a number in {MIN_PACE:g}..{MAX_PACE:g}, got {pace!r}")
         if pace is not None and not exact:
             raise ValueError("pace is for exact play (the real-time mode runs at wall speed)")
         if not (math.isfinite(start_timeout) and start_timeout > 0):

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from totter.browser.detect import ColourSignature
+from totter.browser.interface import MAX_PACE, MIN_PACE
 from totter.cli.common import ForceOption
 from totter.cli.errors import UserError, check_number, check_writable_file, fail
 from totter.gaits.files import MAX_FILE_UPDATES
@@ -27,10 +28,6 @@ PAGE_NAMES = ("totter", "qwop", "other")
 MAX_BROWSER_UPDATES = MAX_FILE_UPDATES
 #: Longest wait before the click, in seconds.
 MAX_SETTLE_SECONDS = 600.0
-#: --pace bounds: slower than a hundredth of wall speed is a stall (a 45 s run would take
-#: 75 minutes), faster than a thousand times is more than any page goes.
-MIN_PACE = 0.01
-MAX_PACE = 1000.0
 
 
 def _floats(text: str | None, n: int, name: str, high: float = 1.0) -> tuple[float, ...] | None:
