@@ -53,7 +53,7 @@ from totter.browser.exact_checks import (
     check_track_move,
     read_end_panel,
 )
-from totter.browser.page import KEY_NAMES, BrowserRun, read_hud, screenshot
+from totter.browser.page import BrowserRun, press_keys, read_hud, screenshot
 from totter.units import UPDATES_PER_SECOND
 
 __all__ = [
@@ -217,15 +217,7 @@ class Play:
 
     def set_keys(self, mask: int, *, again: bool = False) -> None:
         """Hold the keys of ``mask``; ``again`` releases and presses the held ones anew."""
-        kb = self.page.keyboard
-        for bit, name in KEY_NAMES.items():
-            if self.held & bit and (not mask & bit or again):
-                kb.up(name)
-                self.key_events += 1
-        for bit, name in KEY_NAMES.items():
-            if mask & bit and (not self.held & bit or again):
-                kb.down(name)
-                self.key_events += 1
+        self.key_events += press_keys(self.page.keyboard, self.held, mask, again=again)
         self.held = mask
 
     def canvas(self, scale: float = 1.0) -> Image.Image:
@@ -308,7 +300,7 @@ def changed(before: Image.Image, after: Image.Image) -> bool:
 
 
 def wait_for_canvas(page: Any, selector: str, play: Play) -> None:
-    """Advance the clock 1 ms at a time until the page shows its canvas.
+    """Advance the clock a frame at a time until the page shows its canvas.
 
     A page may draw its canvas only once its clock has run (the real page: after about
     200 fake ms), so waiting with the clock paused would wait for ever.
@@ -598,7 +590,7 @@ def _play_from_start(
         pre_click_updates=0,
         wall_seconds=time.monotonic() - started,
         page_ms=play.now_ms - play.fake0,
-        checks=play.checks,
+        checks=play.checks - play.inconclusive,
     )
 
 

@@ -24,9 +24,9 @@ import numpy as np
 from PIL import Image
 
 from totter.browser.page import (
-    KEY_NAMES,
     BrowserRun,
     PageProfile,
+    press_keys,
     read_hud,
     read_panel,
     screenshot,
@@ -381,13 +381,7 @@ class BrowserPlayer(Closing):
         return self.sample(box)
 
     def _set_keys(self, held: int, mask: int) -> None:
-        kb = self.page.keyboard
-        for bit, name in KEY_NAMES.items():
-            if held & bit and not mask & bit:
-                kb.up(name)
-        for bit, name in KEY_NAMES.items():
-            if mask & bit and not held & bit:
-                kb.down(name)
+        press_keys(self.page.keyboard, held, mask)
 
     def play(
         self,

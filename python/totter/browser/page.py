@@ -30,6 +30,24 @@ KEY_NAMES: dict[int, str] = {bit: key.lower() for key, bit in KEY_BITS.items()}
 Box = tuple[float, float, float, float]
 
 
+def press_keys(keyboard: Any, held: int, mask: int, *, again: bool = False) -> int:
+    """Change the keys held from ``held`` to ``mask``; the key events sent.
+
+    Keys that go are released first, then keys that come are pressed; with ``again``,
+    every key of ``mask`` is released and pressed anew (a press the page missed).
+    """
+    events = 0
+    for bit, name in KEY_NAMES.items():
+        if held & bit and (not mask & bit or again):
+            keyboard.up(name)
+            events += 1
+    for bit, name in KEY_NAMES.items():
+        if mask & bit and (not held & bit or again):
+            keyboard.down(name)
+            events += 1
+    return events
+
+
 @dataclass(frozen=True)
 class PageProfile:
     """How to drive and read one QWOP page.
