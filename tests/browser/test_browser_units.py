@@ -248,3 +248,51 @@ def test_each_evaluation_is_reported_in_genome_order_once_it_and_all_before_are_
         assert played != masks
     if pages == 1:  # reported before the next genome starts
         assert [len(done) for _, _, done in reported] == list(range(1, len(masks) + 1))
+
+
+def test_side_by_side_gives_results_in_call_order_and_raises_a_callers_error():
+    import threading
+
+    from totter.browser.ocr import side_by_side
+
+    together = threading.Barrier(3, timeout=10)  # broken unless all three run at once
+
+    def meet(value):
+        together.wait()
+        return value
+
+    assert side_by_side([(meet, "a"), (meet, "b"), (meet, "c")]) == ["a", "b", "c"]
+    assert side_by_side([(str.upper, "x")]) == ["X"]
+
+    def fails():
+        raise ValueError("unreadable")
+
+    with pytest.raises(ValueError, match="unreadable"):
+        side_by_side([(str.upper, "a"), (fails,)])
+
+
+def test_read_agreed_reads_a_third_time_only_where_the_first_two_differ(monkeypatch):
+    import totter.browser.ocr as ocr
+
+    readings = {
+        1: ocr.ReadResult("0.6 metres", 0.6, None),
+        2: ocr.ReadResult("0.5 metres", 0.5, None),
+        3: ocr.ReadResult("0.6 metres", 0.6, None),
+    }
+    asked: list[int] = []
+
+    def fake(image, scale):
+        asked.append(scale)
+        return readings[scale]
+
+    monkeypatch.setattr(ocr, "prepare_scaled_read", fake)
+    image = Image.new("RGB", (10, 10))
+    assert ocr.read_agreed(image).distance == 0.6
+    assert sorted(asked) == [1, 2, 3]
+    asked.clear()
+    readings[2] = ocr.ReadResult("0.6 metres", 0.6, None)
+    assert ocr.read_agreed(image).distance == 0.6
+    assert sorted(asked) == [1, 2]  # agreed: no third reading
+    asked.clear()
+    readings[2], readings[3] = (ocr.ReadResult("x", 0.5, None), ocr.ReadResult("y", 0.7, None))
+    assert ocr.read_agreed(image).distance is None  # no two agree: unreadable, not a guess

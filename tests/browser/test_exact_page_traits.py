@@ -74,3 +74,32 @@ def test_a_help_panel_mid_run_is_a_lost_step(play):
     run = play("load=200&help=100", finishing(400), 400)
     assert run.status == "error" and math.isnan(run.distance), run
     assert run.error.startswith("lost step with the page at update"), run.error
+
+
+@pytest.mark.parametrize("in_page", [True, False])
+def test_the_start_clicks_every_millisecond_from_inside_the_page_or_from_playwright(
+    play, server, monkeypatch, in_page
+):
+    """The start's clicks come from inside the page (one call a frame) where its clock
+    can be run from there, else from Playwright a millisecond at a time; either way the
+    first click that counts comes before any update, and every key lands on its update."""
+    import totter.browser.exact as exact
+
+    used: list[bool] = []
+    click_until = exact.Play.click_until
+
+    def spy(self, t_ms, x, y):
+        click_until(self, t_ms, x, y)
+        used.append(bool(self.page_clock))
+
+    monkeypatch.setattr(exact.Play, "click_until", spy)
+    if not in_page:
+        monkeypatch.setattr(exact, "HAS_PAGE_CLOCK_JS", "() => false")
+    masks = finishing(120)
+    run = play("load=200", masks, 120)
+    want = exact.engine_prediction(masks, 120)
+    assert (run.status, run.distance, run.updates) == (want.status, want.distance, 120), run
+    assert used and set(used) == {in_page}
+    (*_, session) = server.app.state.layout_sessions
+    assert session.pre_click_updates == 0
+    assert session.applied[:120] == [int(m) for m in masks]

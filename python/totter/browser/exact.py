@@ -9,8 +9,9 @@ keys, clicks and looks at the canvas, and checks as it goes that the page follow
 engine's path (:mod:`totter.browser.exact_checks`):
 
 1. **The start.** The page's canvas comes only after its clock has run a while, so the
-   clock is advanced 1 ms at a time until it is there. Then the canvas centre is
-   clicked after every 1 ms of advanced time, so the first click that counts comes
+   clock is advanced a frame at a time until it is there. Then the canvas centre is
+   clicked after every 1 ms of advanced time (from inside the page, one call a frame),
+   and the first keys pressed again every frame, so the first click that counts comes
    before the next game update: no update runs between the runner's appearance and the
    click (0 updates before the first click, as the engine's games). A click changes
    the picture by itself (a panel and its overlay go); the first update is the frame
@@ -177,6 +178,7 @@ class Play:
     inconclusive: int = 0
     held: int = 0
     cdp: Any = None
+    page_clock: bool | None = None  # whether the clock can be run from inside the page
     wall0: float = field(default_factory=time.monotonic)
     fake0: float = 0.0
     deadline: float = math.inf
@@ -208,6 +210,28 @@ class Play:
             if ahead > 0:
                 time.sleep(ahead)
 
+    def click_until(self, t_ms: float, x: float, y: float) -> None:
+        """Click at ``(x, y)`` after every 1 ms of the page's clock, up to ``t_ms``.
+
+        Inside the page where its clock allows: one call for the whole stretch, the
+        clicks being mouse events sent to the element at that point (the real page and
+        ours start on them as on a real click; keys, though, must be real key
+        presses). That saves about 5 ms of real time a fake ms (three DevTools calls).
+        Else a Playwright click and a clock step a millisecond.
+        """
+        if self.page_clock is None:
+            self.page_clock = bool(self.page.evaluate(HAS_PAGE_CLOCK_JS))
+        if not self.page_clock:
+            while self.now_ms < t_ms:
+                self.page.mouse.click(x, y)
+                self.advance_to(min(t_ms, self.now_ms + 1))
+            return
+        self._check_deadline()
+        if t_ms > self.now_ms:
+            self.page.evaluate(CLICK_EVERY_MS_JS, [x, y, t_ms - self.now_ms])
+            self.now_ms = t_ms
+        self._keep_pace()
+
     def jump_to(self, t_ms: float) -> None:
         """Jump the page's clock to ``t_ms``: one frame runs there, none on the way."""
         self._check_deadline()
@@ -225,6 +249,26 @@ class Play:
         self.samples += 1
         return screenshot(self.page, self.box, scale, self.cdp)
 
+
+#: Whether Playwright's fake clock can be run from the page's own script (its controller,
+#: which ``page.clock`` drives, is on the page's window).
+HAS_PAGE_CLOCK_JS = "() => typeof window.__pwClock?.controller?.runFor === 'function'"
+#: Click the element at a point after every 1 ms of the fake clock, for ``ms`` ms: the
+#: mouse events of a click (pointer and mouse, down and up), then the clock run 1 ms.
+CLICK_EVERY_MS_JS = """async ([x, y, ms]) => {
+  const clock = window.__pwClock.controller;
+  const at = {bubbles: true, cancelable: true, view: window, clientX: x, clientY: y, button: 0};
+  const pointer = {...at, pointerId: 1, pointerType: "mouse", isPrimary: true};
+  for (let left = ms; left > 0; left -= 1) {
+    const target = document.elementFromPoint(x, y) || document.body;
+    target.dispatchEvent(new PointerEvent("pointerdown", {...pointer, buttons: 1}));
+    target.dispatchEvent(new MouseEvent("mousedown", {...at, buttons: 1}));
+    target.dispatchEvent(new PointerEvent("pointerup", pointer));
+    target.dispatchEvent(new MouseEvent("mouseup", at));
+    target.dispatchEvent(new MouseEvent("click", at));
+    await clock.runFor(Math.min(1, left));
+  }
+}"""
 
 #: Most updates run in one jump of the clock (one rendered frame); the loop's 0.25 s cap
 #: allows 7.
@@ -324,9 +368,9 @@ def start(
 ) -> Image.Image:
     """Click until the game starts; on return its update :data:`JUMP_UPDATE` has run.
 
-    The canvas centre is clicked, and the first update's keys pressed again, after
-    every 1 ms of advanced time (a key pressed before the page listened is lost); at
-    every animation frame the track band is compared with the frame before. The frame
+    The canvas centre is clicked after every 1 ms of advanced time, and the first
+    update's keys pressed again at every animation frame (a key pressed before the page
+    listened is lost); at every frame the track band is compared with the frame before. The frame
     where it moved as the page's camera first moves ran update :data:`JUMP_UPDATE`, and
     pins the page's loop down (:meth:`LoopWindow.after_update_frame`).
 
@@ -346,9 +390,7 @@ def start(
         play.page.mouse.click(cx, cy)
         if first_mask:
             play.set_keys(first_mask, again=True)
-        play.advance_to(play.now_ms + 1)
-        if play.now_ms < t_frame:
-            continue
+        play.click_until(t_frame, cx, cy)
         after = play.canvas(0.5)
         if before is not None and moved_as_expected(
             before, after, expected, START_SLACK_PX / 2, START_CORRELATION
@@ -404,11 +446,15 @@ def as_image(png: bytes) -> Image.Image:
     return Image.open(io.BytesIO(png)).convert("RGB")
 
 
-def open_page(browser: Any, profile: Any, viewport: tuple[int, int], timeout: float) -> Any:
+def open_page(
+    browser: Any, profile: Any, viewport: tuple[int, int], timeout: float, *, until: str = "load"
+) -> Any:
     """A new page, in a context (a window) of its own, under a paused clock, loaded.
 
     A page of its own context stays in front while another loads (a game page sent to
-    the back pauses itself and shows a panel); it is closed with its context.
+    the back pauses itself and shows a panel); it is closed with its context. With
+    ``until="commit"`` it returns once the page's answer has come, and the page goes on
+    loading by itself (:func:`play_exact` waits for the rest).
     """
     context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
     page = context.new_page()
@@ -416,7 +462,7 @@ def open_page(browser: Any, profile: Any, viewport: tuple[int, int], timeout: fl
     page.set_viewport_size({"width": viewport[0], "height": viewport[1]})
     page.clock.install(time=CLOCK_EPOCH_MS / 1000)
     page.clock.pause_at(CLOCK_EPOCH_MS / 1000 + 1)
-    response = page.goto(profile.url, wait_until="load")
+    response = page.goto(profile.url, wait_until=until)
     if response is not None and not response.ok:
         context.close()
         raise ExactPlayError(f"{profile.url} answered HTTP {response.status}: not a game page")
@@ -454,7 +500,7 @@ def play_exact(
         on_frame: Called with the canvas every ``video_stride`` updates (a video).
         video_stride: Updates between two video frames.
         page: A page already opened by :func:`open_page` (its clock paused, no frame
-            run yet) to play on, instead of a new one.
+            run yet; loaded, or loading) to play on, instead of a new one.
         on_started: Called once the game has started (the next play's page can load
             then, while this one plays).
 
@@ -479,6 +525,7 @@ def play_exact(
     if page is None:
         page = open_page(browser, profile, viewport, start_timeout)
     try:
+        page.wait_for_load_state("load")  # a page opened ahead may be loading still
         loaded = float(page.evaluate("performance.now()"))
         play = Play(page, {}, loaded, pace=pace, fake0=loaded, wall0=wall0)
         play.deadline = wall0 + start_timeout

@@ -14,7 +14,7 @@ from typing import Any
 from PIL import Image
 
 from totter.browser.detect import MOVE_BANDS, scene_shift
-from totter.browser.ocr import ReadResult, prepare_scaled_read
+from totter.browser.ocr import ReadResult, prepare_scaled_read, side_by_side
 from totter.browser.page import read_hud, read_panel, read_panel_words
 from totter.errors import TotterError
 
@@ -127,6 +127,10 @@ def _band_move(before: Image.Image, after: Image.Image, expected: float, band: A
     return None if abs(moved - expected) <= TRACK_SLACK else moved
 
 
+def _read_panel_agreed(profile: Any, image: Image.Image) -> tuple[str, ReadResult]:
+    return read_panel(profile, image, agreed=True)
+
+
 def is_game_over_panel(profile: Any, image: Image.Image) -> tuple[bool, str]:
     """Whether the panel on ``image`` is a game-over panel: ``(verdict, its words)``.
 
@@ -167,11 +171,13 @@ def read_end_panel(
     # The panel's text is read once the page has drawn it for a while.
     play.advance_to(play.now_ms + PANEL_SETTLE_MS)  # the loop is not followed from here
     image = play.canvas()
-    over, words = is_game_over_panel(profile, image)
+    # The panel's words and its result are read side by side (Tesseract processes).
+    (over, words), (status, read) = side_by_side(
+        [(is_game_over_panel, profile, image), (_read_panel_agreed, profile, image)]
+    )
     if not over:
         flat = " ".join(words.split())
         raise LostStepError(end, f"the panel shown is not a game-over panel ({flat!r})")
-    status, read = read_panel(profile, image, agreed=True)
     if read.distance is None:
         raise ExactPlayError(f"the game-over panel could not be read ({read.text!r})")
     if status != prediction.status:

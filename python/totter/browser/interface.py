@@ -473,7 +473,9 @@ class BrowserPlayer(Closing):
 
         def preload() -> None:  # the next play's page loads while this one plays
             with contextlib.suppress(Exception):
-                opened = open_page(self._browser, self.profile, self.viewport, self.start_timeout)
+                opened = open_page(
+                    self._browser, self.profile, self.viewport, self.start_timeout, until="commit"
+                )
                 self._next_page = (self.profile.url, opened)
 
         t0 = time.monotonic()

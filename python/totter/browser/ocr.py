@@ -5,8 +5,11 @@ Tesseract is Debian's ``tesseract-ocr`` program, called through ``pytesseract``.
 
 from __future__ import annotations
 
+import itertools
+import os
 import re
 import shutil
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 from PIL import Image, ImageOps
@@ -95,6 +98,9 @@ def ocr_text(image: Image.Image, psm: int = 6, scale: int | None = None) -> str:
         raise OcrUnavailableError(
             "reading the distance needs Tesseract: apt-get install tesseract-ocr"
         )
+    # Tesseract's OpenMP threads cost more than they give on a line of text (a reading
+    # takes ~40 % longer with them here), and readings run side by side (read_agreed).
+    os.environ.setdefault("OMP_THREAD_LIMIT", "1")
     return pytesseract.image_to_string(prepare(image, scale), config=f"--psm {psm} {_WHITELIST}")
 
 
@@ -150,12 +156,28 @@ def read_agreed(image: Image.Image) -> ReadResult:
     A single reading of small text can take one digit for another ("0.6" as "0.5");
     readings at :data:`AGREE_SCALES` are made until two agree on the distance and the
     time. Where no two agree, the distance and time are None (unreadable, never a guess).
+    The first two readings are made side by side (each is a Tesseract process).
     """
+    first, second, *more = AGREE_SCALES
+    pair = side_by_side([(prepare_scaled_read, image, first), (prepare_scaled_read, image, second)])
     seen: list[ReadResult] = []
-    for scale in AGREE_SCALES:
-        read = prepare_scaled_read(image, scale)
+    later = (prepare_scaled_read(image, scale) for scale in more)  # only where needed
+    for read in itertools.chain(pair, later):
         for other in seen:
             if (read.distance, read.seconds) == (other.distance, other.seconds):
                 return read
         seen.append(read)
     return ReadResult(text=" | ".join(r.text.strip() for r in seen), distance=None, seconds=None)
+
+
+def side_by_side(calls: list[tuple]) -> list:
+    """Run each ``(function, *args)`` of ``calls`` in a thread of its own; their results.
+
+    For OCR readings: each one waits on a Tesseract process, so they overlap.
+    """
+    if len(calls) == 1:
+        fn, *args = calls[0]
+        return [fn(*args)]
+    with ThreadPoolExecutor(max_workers=len(calls)) as pool:
+        futures = [pool.submit(fn, *args) for fn, *args in calls]
+        return [f.result() for f in futures]

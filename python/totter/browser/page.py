@@ -19,7 +19,7 @@ import numpy as np
 from PIL import Image
 
 from totter.browser.detect import QWOP_PANEL_RGB, ColourSignature
-from totter.browser.ocr import ReadResult, ocr_text, read_agreed, read_result
+from totter.browser.ocr import ReadResult, ocr_text, read_agreed, read_result, side_by_side
 from totter.game import KEY_BITS
 
 #: Wait after loading the real QWOP page before the click (its assets load in 2-3 s).
@@ -274,11 +274,12 @@ def read_panel(
     read until two readings agree (:func:`~totter.browser.ocr.read_agreed`).
     """
     read_text = read_agreed if agreed else read_result
-    if profile.finish_box is not None:
-        finish = read_text(_dark_bar(crop(image, profile.finish_box)))
-        if finish.distance is not None and finish.seconds is not None:
-            return "finished", finish
-    read = read_text(crop(image, profile.result_box))
+    calls = [(read_text, crop(image, profile.result_box))]
+    if profile.finish_box is not None:  # both boxes read side by side
+        calls.append((read_text, _dark_bar(crop(image, profile.finish_box))))
+    read, *finish = side_by_side(calls)
+    if finish and finish[0].distance is not None and finish[0].seconds is not None:
+        return "finished", finish[0]
     done = read.seconds is not None or (read.distance or 0.0) >= 100.0
     return ("finished" if done else "fallen"), read
 
