@@ -103,3 +103,117 @@ def test_the_start_clicks_every_millisecond_from_inside_the_page_or_from_playwri
     (*_, session) = server.app.state.layout_sessions
     assert session.pre_click_updates == 0
     assert session.applied[:120] == [int(m) for m in masks]
+
+
+def _in_own_thread(work):
+    """``work(browser)`` with a Chromium of its own, in a thread of its own (the module's
+    player holds this thread's Playwright); its result."""
+    import threading
+
+    from playwright.sync_api import sync_playwright
+
+    from totter.browser.interface import CHROMIUM_ARGS, chromium_path
+
+    out: list = []
+
+    def run() -> None:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=chromium_path(), args=list(CHROMIUM_ARGS))
+            try:
+                out.append(work(browser))
+            except BaseException as exc:  # handed to the test's thread
+                out.append(exc)
+            finally:
+                browser.close()
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join(timeout=120)
+    assert out, "the browser thread did not finish"
+    if isinstance(out[0], BaseException):
+        raise out[0]
+    return out[0]
+
+
+def _has_webgl() -> bool:
+    return _in_own_thread(
+        lambda b: b.new_page().evaluate("!!document.createElement('canvas').getContext('webgl')")
+    )
+
+
+@pytest.mark.parametrize("keep", [True, False])
+def test_a_webgl_canvas_copy_is_blank_once_shown_unless_its_picture_is_kept(server, keep):
+    """?gl=1 shows the picture on a WebGL canvas, as the real page does: a copy of it made
+    after the browser has shown the frame (here: after a screenshot) is blank, unless the
+    page's WebGL keeps its picture, as exact play has it do (KEEP_PICTURE_JS)."""
+    import totter.browser.exact as exact
+    from totter.browser.page import screenshot
+
+    if not _has_webgl():
+        pytest.skip("this Chromium has no WebGL")
+
+    def look(browser):
+        context = browser.new_context(viewport={"width": 800, "height": 600})
+        if keep:
+            context.add_init_script(exact.KEEP_PICTURE_JS)
+        page = context.new_page()
+        page.clock.install(time=1000)
+        page.clock.pause_at(1001)
+        page.goto(f"{server.url}/qwop-layout?load=0&gl=1", wait_until="load")
+        for _ in range(50):
+            page.clock.run_for(16)
+        box = page.locator("#gameContent canvas").first.bounding_box()
+        shown = screenshot(page, box, 1.0)
+        copied = exact.grab_canvas(page, "#gameContent canvas", shown.size)
+        return page.evaluate("document.body.dataset.gl"), shown, copied
+
+    kind, shown, copied = _in_own_thread(look)
+    assert kind == "webgl"
+    if keep:
+        import numpy as np
+
+        assert copied is not None
+        diff = np.abs(np.asarray(copied, np.int16) - np.asarray(shown, np.int16))
+        assert int(diff.max()) <= exact.GRAB_TOLERANCE
+    else:
+        assert copied is None  # blank: the picture went once shown
+
+
+def test_exact_play_copies_the_webgl_canvas(play, server, monkeypatch):
+    import totter.browser.exact as exact
+
+    if not _has_webgl():
+        pytest.skip("this Chromium has no WebGL")
+    copies: list[bool] = []  # per copy: whether it held a picture
+    grab = exact.grab_canvas
+
+    def spy(page, selector, size):
+        image = grab(page, selector, size)
+        copies.append(image is not None)
+        return image
+
+    monkeypatch.setattr(exact, "grab_canvas", spy)
+    masks = finishing(240)
+    run = play("load=200&gl=1", masks, 240)
+    want = exact.engine_prediction(masks, 240)
+    assert (run.status, run.distance, run.updates) == (want.status, want.distance, 240), run
+    assert len(copies) > 10 and all(copies)
+
+
+def test_where_copies_come_out_blank_exact_play_looks_by_screenshots(play, server, monkeypatch):
+    import totter.browser.exact as exact
+
+    shots: list[float] = []
+    screenshot = exact.screenshot
+
+    def counted(page, box, scale=1.0, cdp=None):
+        shots.append(scale)
+        return screenshot(page, box, scale, cdp)
+
+    monkeypatch.setattr(exact, "grab_canvas", lambda page, selector, size: None)
+    monkeypatch.setattr(exact, "screenshot", counted)
+    masks = finishing(240)
+    run = play("load=200&gl=1", masks, 240)
+    want = exact.engine_prediction(masks, 240)
+    assert (run.status, run.distance, run.updates) == (want.status, want.distance, 240), run
+    assert sum(scale < 1.0 for scale in shots) > 10  # the reduced looks, by screenshot

@@ -32,6 +32,7 @@ engine's path (:mod:`totter.browser.exact_checks`):
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import io
 import math
@@ -179,6 +180,8 @@ class Play:
     held: int = 0
     cdp: Any = None
     page_clock: bool | None = None  # whether the clock can be run from inside the page
+    selector: str = "canvas"
+    grab: bool = False  # whether reduced looks are copied from the canvas (check_grab)
     wall0: float = field(default_factory=time.monotonic)
     fake0: float = 0.0
     deadline: float = math.inf
@@ -245,9 +248,47 @@ class Play:
         self.held = mask
 
     def canvas(self, scale: float = 1.0) -> Image.Image:
-        """A screenshot of the canvas (reduced by ``scale``)."""
+        """The canvas as shown (reduced by ``scale``).
+
+        A reduced look is copied from the canvas itself once :meth:`check_grab` has
+        found the copies true (about 5 ms, against about 30 ms for a screenshot:
+        :func:`grab_canvas`); a full-size image, which is read by OCR, is a screenshot.
+        Copies and screenshots scale differently, so a play keeps to one kind of look.
+
+        Raises:
+            ExactPlayError: When a copy comes out blank once copies were found true.
+        """
         self.samples += 1
+        if scale < 1.0 and self.grab:
+            image = grab_canvas(self.page, self.selector, self._size(scale))
+            if image is None:
+                raise ExactPlayError(
+                    f"the canvas {self.selector!r} could not be copied at update "
+                    f"{self.updates} (it could before)"
+                )
+            return image
         return screenshot(self.page, self.box, scale, self.cdp)
+
+    def _size(self, scale: float) -> tuple[int, int]:
+        return (
+            max(1, round(self.box["width"] * scale)),
+            max(1, round(self.box["height"] * scale)),
+        )
+
+    def check_grab(self) -> None:
+        """Copy the canvas for the reduced looks from here on, if a copy can be trusted.
+
+        It can where a full-size copy shows what a screenshot shows: nothing is drawn
+        over the canvas, and its picture can be read.
+        """
+        copied = grab_canvas(self.page, self.selector, self._size(1.0))
+        shot = screenshot(self.page, self.box, 1.0, self.cdp)
+        if copied is None:
+            self.grab = False
+            return
+        a = np.asarray(copied, dtype=np.int16)
+        b = np.asarray(shot, dtype=np.int16)
+        self.grab = a.shape == b.shape and int(np.abs(a - b).max()) <= GRAB_TOLERANCE
 
 
 #: Whether Playwright's fake clock can be run from the page's own script (its controller,
@@ -269,6 +310,65 @@ CLICK_EVERY_MS_JS = """async ([x, y, ms]) => {
     await clock.runFor(Math.min(1, left));
   }
 }"""
+
+#: Run before the page's own script: a WebGL canvas keeps its picture once it has been
+#: shown (``preserveDrawingBuffer``), so that it can be copied between frames, as a
+#: screenshot shows it (else a copy made after the browser showed it is blank). The
+#: pictures drawn are the same; nothing of the game is touched.
+KEEP_PICTURE_JS = """(() => {
+  const getContext = HTMLCanvasElement.prototype.getContext;
+  HTMLCanvasElement.prototype.getContext = function (kind, attributes) {
+    if (kind === "webgl" || kind === "webgl2" || kind === "experimental-webgl") {
+      attributes = {...(attributes || {}), preserveDrawingBuffer: true};
+    }
+    return getContext.call(this, kind, attributes);
+  };
+})()"""
+#: Copy the canvas at ``selector``, scaled to ``width`` x ``height``: its RGBA bytes in
+#: base64, or null where it cannot be copied (none there, or drawn from another site).
+COPY_CANVAS_JS = """([selector, width, height]) => {
+  const canvas = document.querySelector(selector);
+  if (!canvas) return null;
+  let copy = window.__totterCopy;
+  if (!copy || copy.width !== width || copy.height !== height) {
+    copy = window.__totterCopy = document.createElement("canvas");
+    copy.width = width;
+    copy.height = height;
+  }
+  const context = copy.getContext("2d", {willReadFrequently: true});
+  try {
+    context.drawImage(canvas, 0, 0, width, height);
+    const bytes = context.getImageData(0, 0, width, height).data;
+    let text = "";
+    for (let i = 0; i < bytes.length; i += 0x8000) {
+      text += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
+    }
+    return btoa(text);
+  } catch (error) {
+    return null;
+  }
+}"""
+#: Grey levels by which a full-size copy of the canvas may differ from a screenshot.
+GRAB_TOLERANCE = 2
+
+
+def grab_canvas(page: Any, selector: str, size: tuple[int, int]) -> Image.Image | None:
+    """A copy of the canvas at ``selector``, ``size`` (width, height) pixels; None if none.
+
+    A copy that is all black is taken for a blank one (a WebGL canvas whose picture
+    went once shown) and is None too.
+    """
+    text = page.evaluate(COPY_CANVAS_JS, [selector, size[0], size[1]])
+    if not text:
+        return None
+    rgba = np.frombuffer(base64.b64decode(text), dtype=np.uint8)
+    if rgba.size != size[0] * size[1] * 4:
+        return None
+    rgb = rgba.reshape(size[1], size[0], 4)[:, :, :3]
+    if not rgb.any():
+        return None
+    return Image.fromarray(np.ascontiguousarray(rgb), "RGB")
+
 
 #: Most updates run in one jump of the clock (one rendered frame); the loop's 0.25 s cap
 #: allows 7.
@@ -460,6 +560,7 @@ def open_page(
     page = context.new_page()
     page.set_default_timeout(timeout * 1000)
     page.set_viewport_size({"width": viewport[0], "height": viewport[1]})
+    context.add_init_script(KEEP_PICTURE_JS)
     page.clock.install(time=CLOCK_EPOCH_MS / 1000)
     page.clock.pause_at(CLOCK_EPOCH_MS / 1000 + 1)
     response = page.goto(profile.url, wait_until=until)
@@ -535,9 +636,11 @@ def play_exact(
             raise ExactPlayError(f"the canvas {profile.canvas!r} is not on screen")
         check_canvas_size(box, profile.canvas)
         play.box = box
+        play.selector = profile.canvas
         with contextlib.suppress(Exception):  # not Chromium: Playwright's screenshots
             play.cdp = page.context.new_cdp_session(page)
         first = start(play, int(masks[0]), prediction, profile.click)
+        play.check_grab()
         if on_started is not None:
             on_started()
         play.deadline = wall0 + budget

@@ -35,6 +35,11 @@
 //     NATIONAL HERO and shows "<d> metres in <s> seconds" in white on a dark bar at 0.55-
 //     0.62 of the height, s being the game time rounded to a whole second, over ten.
 //     Both end panels say "press space to restart". Space restarts without a page load.
+//   - ?gl=1 shows the picture on a WebGL canvas, as the real page does (its picture is
+//     drawn on a hidden canvas and shown as a texture, redrawn every frame): a copy of it
+//     made once the browser has shown a frame is blank, unless the page's WebGL keeps
+//     its picture (preserveDrawingBuffer). document.body.dataset.gl says "webgl", or
+//     "none" where the browser has no WebGL (then the canvas is a plain one).
 //   - ?loop=late starts the loop (its first clock reading) only at the first frame after
 //     loading, as another build of a page might: exact play must find that out itself.
 // Keep these in step with PageProfile.qwop in python/totter/browser/page.py.
@@ -58,6 +63,8 @@
   const canvasMs = Number(params.get("canvas") || "200") || 0; // below 0: at once
   const clickLate = params.get("click") === "late";
   const introStuck = params.get("intro") === "stuck";
+  const useGl = params.get("gl") === "1";
+  let gl = null; // ?gl=1: the WebGL context that shows the picture drawn on `ctx`
   const helpAt = Number(params.get("help") || "0") || 0;
   let helpShown = false;
   let canvas = null;
@@ -171,7 +178,8 @@
     aux.height = 40;
     aux.hidden = true;
     box.append(aux);
-    ctx = canvas.getContext("2d");
+    if (useGl) gl = makeGl();
+    if (!gl) ctx = canvas.getContext("2d");
     canvas.addEventListener("mousedown", (e) => {
       const r = canvas.getBoundingClientRect();
       canvas.focus();
@@ -180,6 +188,48 @@
       else takeIn(ev);
     });
   }
+  function makeGl() {
+    const context = canvas.getContext("webgl", { alpha: false, antialias: false });
+    data.gl = context ? "webgl" : "none";
+    if (!context) return null;
+    const picture = document.createElement("canvas");
+    picture.width = W;
+    picture.height = H;
+    ctx = picture.getContext("2d");
+    const shader = (kind, source) => {
+      const sh = context.createShader(kind);
+      context.shaderSource(sh, source);
+      context.compileShader(sh);
+      return sh;
+    };
+    const program = context.createProgram();
+    context.attachShader(program, shader(context.VERTEX_SHADER,
+      "attribute vec2 p; varying vec2 t; void main() { t = p * 0.5 + 0.5; gl_Position = vec4(p, 0, 1); }"));
+    context.attachShader(program, shader(context.FRAGMENT_SHADER,
+      "precision mediump float; uniform sampler2D s; varying vec2 t; void main() { gl_FragColor = texture2D(s, t); }"));
+    context.linkProgram(program);
+    context.useProgram(program);
+    context.bindBuffer(context.ARRAY_BUFFER, context.createBuffer());
+    context.bufferData(context.ARRAY_BUFFER, new Float32Array([-1, -1, 1, -1, -1, 1, 1, 1]), context.STATIC_DRAW);
+    const at = context.getAttribLocation(program, "p");
+    context.enableVertexAttribArray(at);
+    context.vertexAttribPointer(at, 2, context.FLOAT, false, 0, 0);
+    context.bindTexture(context.TEXTURE_2D, context.createTexture());
+    for (const [k, v] of [[context.TEXTURE_MIN_FILTER, context.NEAREST], [context.TEXTURE_MAG_FILTER, context.NEAREST],
+      [context.TEXTURE_WRAP_S, context.CLAMP_TO_EDGE], [context.TEXTURE_WRAP_T, context.CLAMP_TO_EDGE]]) {
+      context.texParameteri(context.TEXTURE_2D, k, v);
+    }
+    context.pixelStorei(context.UNPACK_FLIP_Y_WEBGL, true);
+    context.viewport(0, 0, W, H);
+    return context;
+  }
+
+  function present() { // ?gl=1: show the picture, every frame (as the real page draws)
+    if (!gl) return;
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA, gl.RGBA, gl.UNSIGNED_BYTE, ctx.canvas);
+    gl.drawArrays(gl.TRIANGLE_STRIP, 0, 4);
+  }
+
   if (canvasMs < 0) makeCanvas();
   else setTimeout(makeCanvas, canvasMs);
 
@@ -302,6 +352,7 @@
     if (last === null) {
       if (!loaded || failed || !ctx) {
         loading();
+        present();
         requestAnimationFrame(loop);
         return;
       }
@@ -326,6 +377,7 @@
       drawn = pinned || frame;
       draw(drawn);
     }
+    present();
     requestAnimationFrame(loop);
   }
   requestAnimationFrame(loop);
