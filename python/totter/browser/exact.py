@@ -181,7 +181,7 @@ class Play:
     cdp: Any = None
     page_clock: bool | None = None  # whether the clock can be run from inside the page
     selector: str = "canvas"
-    grab: bool = False  # whether reduced looks are copied from the canvas (check_grab)
+    grab: bool | None = None  # whether reduced looks are copied (None: not told yet)
     wall0: float = field(default_factory=time.monotonic)
     fake0: float = 0.0
     deadline: float = math.inf
@@ -276,18 +276,23 @@ class Play:
         )
 
     def check_grab(self) -> None:
-        """Copy the canvas for the reduced looks from here on, if a copy can be trusted.
+        """Decide whether the reduced looks are copied from the canvas, if it can be told.
 
-        It can where a full-size copy shows what a screenshot shows: nothing is drawn
-        over the canvas, and its picture can be read.
+        They are where a full-size copy shows what a screenshot shows: nothing is drawn
+        over the canvas, and its picture can be read. While the page shows nothing
+        (copy and screenshot both black) it cannot be told yet, and :attr:`grab` stays
+        None (looks by screenshot).
         """
+        if grab_canvas(self.page, self.selector, self._size(0.25)) is None:
+            if np.asarray(screenshot(self.page, self.box, 0.25, self.cdp)).any():
+                self.grab = False  # the page shows what a copy does not
+            return
         copied = grab_canvas(self.page, self.selector, self._size(1.0))
-        shot = screenshot(self.page, self.box, 1.0, self.cdp)
         if copied is None:
             self.grab = False
             return
         a = np.asarray(copied, dtype=np.int16)
-        b = np.asarray(shot, dtype=np.int16)
+        b = np.asarray(screenshot(self.page, self.box, 1.0, self.cdp), dtype=np.int16)
         self.grab = a.shape == b.shape and int(np.abs(a - b).max()) <= GRAB_TOLERANCE
 
 
@@ -491,7 +496,12 @@ def start(
         if first_mask:
             play.set_keys(first_mask, again=True)
         play.click_until(t_frame, cx, cy)
+        kind = play.grab
+        if kind is None:
+            play.check_grab()
         after = play.canvas(0.5)
+        if play.grab != kind:
+            before = None  # a copy and a screenshot scale differently: not compared
         if before is not None and moved_as_expected(
             before, after, expected, START_SLACK_PX / 2, START_CORRELATION
         ):
@@ -640,7 +650,8 @@ def play_exact(
         with contextlib.suppress(Exception):  # not Chromium: Playwright's screenshots
             play.cdp = page.context.new_cdp_session(page)
         first = start(play, int(masks[0]), prediction, profile.click)
-        play.check_grab()
+        if play.grab is None:
+            play.check_grab()
         if on_started is not None:
             on_started()
         play.deadline = wall0 + budget
