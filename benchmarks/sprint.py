@@ -116,7 +116,7 @@ def polish_start(path: Path) -> tuple[int, ...]:
     gait = load_gait(path)
     if gait.loop:
         raise ValueError(f"{path} is a looping gait, not a run")
-    run = Run(gait.schedule.masks, "running", len(gait.schedule), 0.0).verify()
+    run = Run.played(gait.schedule.masks, gait.pre_click_updates)
     if not run.finished:
         raise ValueError(f"{path} does not finish on this engine")
     return tuple(int(m) for m in run.keys)

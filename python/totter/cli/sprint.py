@@ -300,7 +300,7 @@ def _polish_run(path: Path, pre_click: int) -> tuple[int, ...]:
             f"{path}: field schedule holds a run of {len(keys)} updates, over the "
             f"{MAX_FILE_UPDATES} (one game hour) a run file may play"
         )
-    run = Run(keys, "running", len(keys), 0.0).verify(pre_click)
+    run = Run.played(keys, pre_click)
     if not run.finished:
         raise SearchConfigError(
             f"{path} does not finish ({run.status} at {run.distance:.1f} m after "

@@ -1,8 +1,9 @@
 """A search's continuations on Dask workers (the search's other :class:`SearchEngine`).
 
-Rows are split into chunks over the cluster's task slots; the games travel as bytes.
-The results are the same as :class:`~totter.search.engine.LocalEngine`'s for the same
-rows, so a search's run does not depend on where its work went.
+Rows are split into chunks over the cluster's task slots; the games travel as bytes, each
+beside its start (``pre_click_updates``, which its bytes do not hold). The results are the
+same as :class:`~totter.search.engine.LocalEngine`'s for the same rows, so a search's run
+does not depend on where its work went.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from totter.search.engine import LocalEngine, SearchEngine
 
 
 def _continue_chunk(
-    game_bytes: list[bytes],
+    game_bytes: list[tuple[bytes, int]],
     keys: np.ndarray,
     starts: np.ndarray,
     lengths: np.ndarray,
@@ -25,11 +26,11 @@ def _continue_chunk(
     features: bool,
 ) -> tuple:
     """One Dask task: the games travel as bytes, and so do the games it returns."""
-    games = [Game.from_bytes(b) for b in game_bytes]
+    games = [Game.from_bytes(b, pre) for b, pre in game_bytes]
     r = continue_games(
         games, keys, starts=starts, lengths=lengths, threads=1, states=states, features=features
     )
-    kept = None if r.games is None else [g.to_bytes() for g in r.games]
+    kept = None if r.games is None else [(g.to_bytes(), g.pre_click_updates) for g in r.games]
     return r.status, r.updates, r.distance, r.game_seconds, kept, r.features
 
 
@@ -56,7 +57,7 @@ class DaskEngine(SearchEngine):
         for rows in np.array_split(np.arange(n), tasks):
             used = np.unique(starts[rows])
             local = np.searchsorted(used, starts[rows])
-            payload = [games[i].to_bytes() for i in used]
+            payload = [(games[i].to_bytes(), games[i].pre_click_updates) for i in used]
             futures.append(
                 self.client.submit(
                     _continue_chunk,
@@ -70,7 +71,7 @@ class DaskEngine(SearchEngine):
                 )
             )
         parts = self.client.gather(futures)
-        kept = [Game.from_bytes(b) for p in parts for b in p[4]] if states else None
+        kept = [Game.from_bytes(b, pre) for p in parts for b, pre in p[4]] if states else None
         return ContinueResult(
             status=np.concatenate([p[0] for p in parts]),
             updates=np.concatenate([p[1] for p in parts]),

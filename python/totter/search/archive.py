@@ -102,7 +102,7 @@ class ArchiveSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        nodes = unpack_nodes("cells", arrays)
+        nodes = unpack_nodes("cells", arrays, self.config.pre_click_updates)
         keys = [tuple(int(v) for v in row) for row in arrays["cell_keys"]]
         visits = arrays["cell_visits"].tolist()
         if not (len(keys) == len(nodes) == len(visits)) or not nodes:

@@ -46,12 +46,15 @@ class Run:
         status: ``"finished"``, ``"fallen"`` or ``"running"`` (not ended) after the keys.
         updates: Updates the run lasts (the finish update when finished).
         distance: The game's score there (metres).
+        pre_click_updates: Its start: updates the game ran before its first click (see
+            :class:`totter.game.Game`); the same keys from another start are another run.
     """
 
     keys: np.ndarray
     status: str
     updates: int
     distance: float
+    pre_click_updates: int = 0
 
     @property
     def finished(self) -> bool:
@@ -77,18 +80,13 @@ class Run:
             return self.updates < other.updates
         return (self.distance, self.updates) > (other.distance, other.updates)
 
-    def verify(self, pre_click_updates: int = 0) -> Run:
-        """The run replayed from spawn on the engine (a check that it is what it says).
-
-        Args:
-            pre_click_updates: The start the run was found from (its search's
-                ``SearchConfig.pre_click_updates``).
-        """
+    def verify(self) -> Run:
+        """The run replayed from its start on the engine (a check that it is what it says)."""
         r = rollout(
             self.keys[None, :],
             max(1, len(self.keys)),
             loop=False,
-            pre_click_updates=pre_click_updates,
+            pre_click_updates=self.pre_click_updates,
         )
         status = str(r.status[0])
         return Run(
@@ -96,13 +94,21 @@ class Run:
             status="running" if status == "timeout" else status,
             updates=int(r.updates[0]),
             distance=float(r.distance[0]),
+            pre_click_updates=self.pre_click_updates,
         )
 
     @staticmethod
+    def played(keys: np.ndarray, pre_click_updates: int = 0) -> Run:
+        """The run these keys make from that start, as the engine plays them."""
+        k = np.asarray(keys, np.uint8)
+        return Run(k, "running", k.size, 0.0, pre_click_updates).verify()
+
+    @staticmethod
     def of(node: Node) -> Run:
-        """The run that led to ``node``."""
+        """The run that led to ``node`` (from the start its game reports)."""
         g = node.game
-        return Run(node.keys[: g.updates].copy(), g.status, g.updates, float(g.distance))
+        keys = node.keys[: g.updates].copy()
+        return Run(keys, g.status, g.updates, float(g.distance), g.pre_click_updates)
 
 
 class Search(ABC):
@@ -203,7 +209,8 @@ class Search(ABC):
             self.rng.bit_generator.state = meta["rng"]
             if "best_info" in arrays:
                 info = json.loads(_untext(arrays["best_info"]))
-                self.best = _replayed(arrays["best_keys"], info, self.config.pre_click_updates)
+                start = self.config.pre_click_updates
+                self.best = _replayed(arrays["best_keys"], info, start)
             self._load_state_arrays(arrays)
         except (KeyError, TypeError, ValueError, OverflowError, IndexError) as exc:
             what = f"{type(exc).__name__} {exc}" if isinstance(exc, KeyError) else str(exc)
@@ -229,8 +236,12 @@ def pack_nodes(prefix: str, nodes: list[Node]) -> dict[str, np.ndarray]:
     }
 
 
-def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray]) -> list[Node]:
-    """The nodes :func:`pack_nodes` packed (ValueError for damaged state)."""
+def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray], pre_click_updates: int) -> list[Node]:
+    """The nodes :func:`pack_nodes` packed (ValueError for damaged state).
+
+    A game's bytes hold the effect of its start but not its count: ``pre_click_updates``
+    (the search's start) is what each restored game reports.
+    """
     games, game_ends = arrays[f"{prefix}_games"], arrays[f"{prefix}_game_ends"]
     keys, key_ends = arrays[f"{prefix}_keys"], arrays[f"{prefix}_key_ends"]
     if len(game_ends) != len(key_ends):
@@ -238,7 +249,7 @@ def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray]) -> list[Node]:
     nodes, g0, k0 = [], 0, 0
     raw = np.asarray(games, np.uint8).tobytes()
     for g1, k1 in zip(game_ends.tolist(), key_ends.tolist(), strict=True):
-        game = Game.from_bytes(raw[g0:g1])
+        game = Game.from_bytes(raw[g0:g1], pre_click_updates)
         node_keys = np.asarray(keys[k0:k1], np.uint8).copy()
         if game.updates != len(node_keys):
             raise ValueError(f"{prefix}: a game's update count disagrees with its keys")
@@ -258,7 +269,7 @@ def _replayed(keys: np.ndarray, info: object, pre_click_updates: int) -> Run:
     """The stored best run, once the engine has replayed it to what ``info`` says.
 
     It is replayed from the search's start (``pre_click_updates`` after the runner
-    appeared).
+    appeared), which the run then carries.
     """
     if not isinstance(info, dict):
         raise ValueError("the best run's record is not a table")
@@ -271,8 +282,8 @@ def _replayed(keys: np.ndarray, info: object, pre_click_updates: int) -> Run:
     if type(distance) not in (int, float):
         raise ValueError(f"the best run's distance must be a number, got {distance!r}")
     updates = _whole(info.get("updates"), "updates")
-    stored = Run(k.copy(), str(info.get("status")), updates, distance)
-    replayed = stored.verify(pre_click_updates) if k.size else stored
+    stored = Run(k.copy(), str(info.get("status")), updates, distance, pre_click_updates)
+    replayed = stored.verify() if k.size else stored
     same = (replayed.status, replayed.updates, replayed.distance) == (
         stored.status,
         stored.updates,

@@ -209,7 +209,7 @@ class BeamSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        beam = unpack_nodes("beam", arrays)
+        beam = unpack_nodes("beam", arrays, self.config.pre_click_updates)
         if not beam:
             raise ValueError("the beam is empty")
         strides = np.asarray(arrays["beam_strides"], np.int64)

@@ -81,7 +81,7 @@ class HorizonSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        nodes = unpack_nodes("node", arrays)
+        nodes = unpack_nodes("node", arrays, self.config.pre_click_updates)
         probs = np.asarray(arrays["probs"], np.float64)
         if len(nodes) != 1 or probs.shape != (self.params.horizon_segments, len(KEY_EFFECTS)):
             raise ValueError("the horizon search's state has the wrong shape")

@@ -478,7 +478,7 @@ def _run_locked(
     _save(root, config, search, counters)
     best = search.best
     if best is None:  # no step was taken: the spawn state is the run so far
-        best = Run(np.zeros(0, np.uint8), "running", 0, 0.0)
+        best = Run(np.zeros(0, np.uint8), "running", 0, 0.0, config.pre_click_updates)
     out = None
     if best.updates > 0 and best.better_than(search.given):
         out = _write_run(root, config, search, counters, best)
@@ -531,7 +531,7 @@ def _write_run(
     """
     from totter.gaits.files import save_run
 
-    again = run.verify(config.pre_click_updates)
+    again = run.verify()
     if (again.status, again.updates) != (run.status, run.updates):
         raise RuntimeError(
             f"the run found ({run.status} at update {run.updates}) replays as "
@@ -549,5 +549,5 @@ def _write_run(
         search_steps=search.steps,
         engine_updates=counters.engine_updates,
         improvements=counters.improvements,
-        pre_click_updates=config.pre_click_updates,
+        pre_click_updates=run.pre_click_updates,
     )
