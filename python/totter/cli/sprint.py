@@ -21,12 +21,13 @@ from totter.cli.errors import UserError, check_writable_dir, err, fail
 from totter.nesting import MAX_NESTING, nesting_depth
 from totter.search.config import (
     DEFAULT_METHOD,
-    METHOD_CONFIGS,
     SearchConfig,
     SearchConfigError,
     check_setting_names,
+    method_class,
     settings_from,
 )
+from totter.search.registry import METHODS
 from totter.units import UPDATES_PER_SECOND
 
 #: Game seconds after which a run that has not finished is given up (``--seconds``):
@@ -40,16 +41,13 @@ def parse_params(method: str, items: list[str]) -> Any:
     Raises:
         SearchConfigError: For an unknown name, a bad value or a malformed item.
     """
-    if method not in METHOD_CONFIGS:
-        raise SearchConfigError(
-            f"unknown search method {method!r} (valid: {', '.join(sorted(METHOD_CONFIGS))})"
-        )
+    settings = method_class(method).settings
     values: dict[str, Any] = {}
     for item in items:
         name, sep, text = item.partition("=")
         if not sep:
             raise SearchConfigError(f"--param takes NAME=VALUE, got {item!r}")
-        check_setting_names(METHOD_CONFIGS[method], [name], method)
+        check_setting_names(settings, [name], method)
         try:
             value = json.loads(text)
             too_deep = nesting_depth(value) > MAX_NESTING
@@ -64,7 +62,7 @@ def parse_params(method: str, items: list[str]) -> Any:
                 "no setting takes that"
             )
         values[name] = value
-    return settings_from(METHOD_CONFIGS[method], values, method)
+    return settings_from(settings, values, method)
 
 
 def _progress_line(search: Any, engine_updates: int, wall: float) -> str:
@@ -85,8 +83,7 @@ def sprint(
     method: Annotated[
         str,
         typer.Option(
-            help=f"Search method: {', '.join(METHOD_CONFIGS)} (default: {DEFAULT_METHOD}, "
-            "the fastest)."
+            help=f"Search method: {', '.join(METHODS)} (default: {DEFAULT_METHOD}, the fastest)."
         ),
     ] = DEFAULT_METHOD,
     seed: Annotated[int, typer.Option(help="Seed of the search's random generator.")] = 1,

@@ -28,7 +28,6 @@ from totter.search.base import Node, Run, Search
 from totter.search.beam import BeamSearch
 from totter.search.config import (
     DEFAULT_METHOD,
-    METHOD_CONFIGS,
     ArchiveConfig,
     BeamConfig,
     HorizonConfig,
@@ -41,13 +40,12 @@ from totter.search.engine import LocalEngine, SearchEngine
 from totter.search.horizon import HorizonSearch
 from totter.search.polish import PolishSearch, UnfinishedRunError
 from totter.search.portfolio import PortfolioSearch
-from totter.search.registry import METHODS
+from totter.search.registry import METHODS, register
 from totter.search.runner import CheckpointError, SearchResult, make_search, run_search
 
 __all__ = [
     "DEFAULT_METHOD",
     "METHODS",
-    "METHOD_CONFIGS",
     "ArchiveConfig",
     "ArchiveSearch",
     "BeamConfig",
@@ -69,5 +67,6 @@ __all__ = [
     "SearchResult",
     "UnfinishedRunError",
     "make_search",
+    "register",
     "run_search",
 ]

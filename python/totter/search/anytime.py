@@ -15,10 +15,9 @@ from dataclasses import replace
 import numpy as np
 
 from totter.search.base import Run, Search
-from totter.search.config import PolishConfig, SearchConfig
+from totter.search.config import PolishConfig, SearchConfig, method_class
 from totter.search.engine import SearchEngine
 from totter.search.polish import PolishSearch
-from totter.search.registry import METHODS
 
 
 class AnytimeSearch(Search):
@@ -27,7 +26,7 @@ class AnytimeSearch(Search):
     def __init__(self, config: SearchConfig, rng: np.random.Generator) -> None:
         super().__init__(config, rng)
         # The first phase shares the generator: it draws exactly what the method alone does.
-        self.first = METHODS[config.method](config, rng)
+        self.first = method_class(config.method)(config, rng)
         self.name = self.first.name
         self.polish: PolishSearch | None = None
 

@@ -25,6 +25,7 @@ class ArchiveSearch(Search):
     """Go-Explore-style archive of cells, each holding the fastest way found to it."""
 
     name = "archive"
+    settings = ArchiveConfig
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)

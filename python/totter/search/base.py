@@ -119,8 +119,13 @@ class Search(ABC):
         rng: Its random generator (the only source of randomness).
     """
 
-    #: The method's registry name.
+    #: The method's registry name (:mod:`totter.search.registry`).
     name: str = ""
+    #: Its settings dataclass (``SearchConfig.params``; ``--param`` fills it in).
+    settings: type
+    #: Whether it ends by itself at its first finish: a search of it then goes on
+    #: polishing that run unless told ``first`` (:mod:`totter.search.anytime`).
+    first_finish: bool = False
 
     def __init__(self, config: SearchConfig, rng: np.random.Generator) -> None:
         self.config = config

@@ -26,6 +26,8 @@ class BeamSearch(Search):
     """Time-synchronous beam search: every game in the beam stands at the same update."""
 
     name = "beam"
+    settings = BeamConfig
+    first_finish = True
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)

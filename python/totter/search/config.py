@@ -17,6 +17,7 @@ from typing import Any
 
 from totter.errors import InputError
 from totter.game import MAX_THREADS, MAX_UPDATES_LIMIT, UPDATES_PER_SECOND, Game
+from totter.search.registry import METHODS
 
 
 class SearchConfigError(InputError):
@@ -343,19 +344,21 @@ class PolishConfig:
         _finite_in("margin_metres", self.margin_metres, 0.0, 100.0, with_lo=True)
 
 
-#: Method name -> its settings class.
-METHOD_CONFIGS: dict[str, type] = {
-    "beam": BeamConfig,
-    "archive": ArchiveConfig,
-    "horizon": HorizonConfig,
-    "portfolio": PortfolioConfig,
-    "polish": PolishConfig,
-}
-#: Methods that end by themselves at their first finish: unless told ``first``, a search
-#: of one goes on by polishing that run until its budget is spent.
-FIRST_FINISH_METHODS: frozenset[str] = frozenset({"beam", "portfolio"})
 #: The default method: the one that finishes fastest in ``benchmarks/sprint.py``.
 DEFAULT_METHOD = "beam"
+
+
+def method_class(method: str) -> Any:
+    """The ``Search`` class registered as ``method`` (:mod:`totter.search.registry`).
+
+    Raises:
+        SearchConfigError: For a name no method has, listing the valid ones.
+    """
+    if method not in METHODS:
+        raise SearchConfigError(
+            f"unknown search method {method!r} (valid: {', '.join(sorted(METHODS))})"
+        )
+    return METHODS[method]
 
 
 @dataclass(frozen=True)
@@ -398,12 +401,7 @@ class SearchConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "start_keys", tuple(int(m) for m in self.start_keys))
         object.__setattr__(self, "start_run", tuple(int(m) for m in self.start_run))
-        if self.method not in METHOD_CONFIGS:
-            raise SearchConfigError(
-                f"unknown search method {self.method!r} "
-                f"(valid: {', '.join(sorted(METHOD_CONFIGS))})"
-            )
-        cls = METHOD_CONFIGS[self.method]
+        cls = method_class(self.method).settings
         if self.params is None:
             object.__setattr__(self, "params", cls())
         elif not isinstance(self.params, cls):

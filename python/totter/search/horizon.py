@@ -16,6 +16,7 @@ class HorizonSearch(Search):
     """Model-predictive control on the exact game: plan, commit the plan's start, repeat."""
 
     name = "horizon"
+    settings = HorizonConfig
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)

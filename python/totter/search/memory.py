@@ -13,12 +13,12 @@ from __future__ import annotations
 from totter.game import UPDATES_PER_SECOND
 from totter.search.beam import TRAIL_SECONDS
 from totter.search.config import (
-    FIRST_FINISH_METHODS,
     BeamConfig,
     PolishConfig,
     PortfolioConfig,
     SearchConfig,
     SearchConfigError,
+    method_class,
 )
 
 #: Peak memory a step of a beam needs per game it keeps: the game, its nine children's
@@ -59,7 +59,7 @@ def estimate_bytes(config: SearchConfig) -> int | None:
         need = _polish_bytes(params, updates)
     else:
         return None
-    if config.method in FIRST_FINISH_METHODS and not config.first:  # then its polish
+    if method_class(config.method).first_finish and not config.first:  # then its polish
         need = max(need, _polish_bytes(PolishConfig(), updates))
     return SEARCH_BASE_BYTES + need
 

@@ -45,6 +45,7 @@ class PolishSearch(Search):
     """
 
     name = "polish"
+    settings = PolishConfig
 
     def __init__(self, config: SearchConfig, rng: np.random.Generator, fixed_updates: int = 0):
         super().__init__(config, rng)

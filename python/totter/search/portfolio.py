@@ -16,6 +16,8 @@ class PortfolioSearch(Search):
     """Beam lanes stepped together; the first step with a finish in any lane ends it."""
 
     name = "portfolio"
+    settings = PortfolioConfig
+    first_finish = True
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)

@@ -28,11 +28,10 @@ from totter.game import UPDATES_PER_SECOND
 from totter.locking import exclusive
 from totter.outputs import Output, check_outputs
 from totter.search.base import Run, Search
-from totter.search.config import FIRST_FINISH_METHODS, SearchConfig
+from totter.search.config import SearchConfig, method_class
 from totter.search.engine import LocalEngine, SearchEngine
 from totter.search.memory import check_memory
 from totter.search.npzfile import ArchiveError, read_arrays
-from totter.search.registry import METHODS
 
 #: File names in the run directory.
 CHECKPOINT = "checkpoint.npz"
@@ -109,9 +108,10 @@ def make_search(config: SearchConfig) -> Search:
     from totter.search.anytime import AnytimeSearch
 
     rng = np.random.default_rng(config.seed)
-    if config.method in FIRST_FINISH_METHODS and not config.first:
+    cls = method_class(config.method)
+    if cls.first_finish and not config.first:
         return AnytimeSearch(config, rng)
-    return METHODS[config.method](config, rng)
+    return cls(config, rng)
 
 
 @dataclass
