@@ -223,7 +223,8 @@ def test_arm_settings_of_the_browser_evaluator_in_toml():
     head = "[study]\nname = 's'\n[experiments.1]\narms = ['real']\n[arms.real]\n"
     st = parse_study(head + "evaluator = 'browser'\npage = 'qwop'\nurl = 'http://h/q'\n")
     cfg = st.arms["real"]
-    assert (cfg.evaluator, cfg.page, cfg.url, cfg.uses_browser) == (
+    own = cfg.evaluator_settings
+    assert (cfg.evaluator, own.page, own.url, cfg.in_process) == (
         "browser",
         "qwop",
         "http://h/q",
@@ -236,7 +237,8 @@ def test_arm_settings_of_the_browser_evaluator_in_toml():
     exact = parse_study(
         head + "evaluator = 'browser'\npage = 'qwop'\nurl = 'http://h/q'\nexact = true\n"
     )
-    assert exact.arms["real"].exact and type(cfg).from_dict(exact.arms["real"].to_dict()).exact
+    again = type(cfg).from_dict(exact.arms["real"].to_dict())
+    assert exact.arms["real"].evaluator_settings.exact and again.evaluator_settings.exact
     with pytest.raises(ConfigError, match="exact must be true or false"):
         parse_study(head + "evaluator = 'browser'\npage = 'qwop'\nurl = 'http://h/q'\nexact = 1\n")
     old = {k: v for k, v in cfg.to_dict().items() if k not in ("evaluator", "page", "url")}

@@ -210,10 +210,15 @@ def test_human_text_on_stderr_json_on_stdout(tmp_path):
 
 
 def test_browser_exact_says_exact_not_real_time():
-    from totter.cli.evolve import browser_play_text
     from totter.experiments.config import TrialConfig
 
-    exact = TrialConfig(evaluator="browser", page="qwop", url="http://x/", exact=True)
-    real = TrialConfig(evaluator="browser", page="qwop", url="http://x/")
-    assert "in real time" not in browser_play_text(exact) and "exactly" in browser_play_text(exact)
-    assert "in real time" in browser_play_text(real)
+    exact = TrialConfig.from_dict(
+        {"evaluator": "browser", "page": "qwop", "url": "http://x/", "exact": True}
+    )
+    real = TrialConfig.from_dict({"evaluator": "browser", "page": "qwop", "url": "http://x/"})
+
+    def says(cfg: TrialConfig) -> str:
+        return cfg.evaluator_settings.describe(cfg)
+
+    assert "in real time" not in says(exact) and "exactly" in says(exact)
+    assert "in real time" in says(real)

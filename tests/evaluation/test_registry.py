@@ -18,9 +18,7 @@ from totter.evaluation.registry import (
 
 
 def test_the_kinds_a_trial_can_name():
-    from totter.experiments.config import EVALUATOR_NAMES
-
-    assert tuple(EVALUATORS) == EVALUATOR_NAMES == ("engine", "browser")
+    assert tuple(EVALUATORS) == ("engine", "browser")
     assert evaluator_kind("browser").in_process and not evaluator_kind("engine").in_process
     with pytest.raises(ValueError, match=r"unknown evaluator 'chrome' \(valid: engine, browser\)"):
         evaluator_kind("chrome")

@@ -13,9 +13,9 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from totter.browser.interface import BrowserPlayer, PageProfile
+from totter.browser.kind import MAX_PAGES, PAGES, exact_page, exact_play_problem
 from totter.closing import Closing
-from totter.errors import TotterError
-from totter.evaluation.base import Variants
+from totter.evaluation.base import EvaluatorFailedError, Variants
 from totter.game import DEFAULT_MAX_UPDATES
 
 log = logging.getLogger(__name__)
@@ -24,15 +24,8 @@ log = logging.getLogger(__name__)
 MAX_FAILURES_IN_A_ROW = 3
 
 
-class BrowserFailedError(TotterError, RuntimeError):
+class BrowserFailedError(EvaluatorFailedError):
     """The browser or the page failed run after run (a trial stops; what is stored stays)."""
-
-
-#: Most pages played at once.
-MAX_PAGES = 16
-
-#: Page layouts the evaluator knows by name.
-PAGES = ("totter", "qwop")
 
 
 class BrowserEvaluator(Closing, Variants):
@@ -92,11 +85,8 @@ class BrowserEvaluator(Closing, Variants):
         self.url = url
         self.page = page
         self._profile = profile
-        if exact and page == "totter" and url is not None and profile is None:
-            raise ValueError(
-                "exact play needs a page that runs the game in its own loop: page='qwop' "
-                "with the url of the real page or of our /qwop-layout"
-            )
+        if exact and profile is None and (problem := exact_play_problem(*exact_page(page, url))):
+            raise ValueError(problem)
         if isinstance(pages, bool) or not isinstance(pages, int) or not 1 <= pages <= MAX_PAGES:
             raise ValueError(f"pages must be an integer in 1..{MAX_PAGES}, got {pages!r}")
         self.pages = pages
@@ -325,16 +315,18 @@ def from_settings(settings: Any, threads: int | None = 1) -> BrowserEvaluator:
     """The browser evaluator of a trial's settings (the ``"browser"`` evaluator kind).
 
     Args:
-        settings: ``representation``, ``fitness``, ``max_updates``, ``url``, ``page``
-            and ``exact``, as a :class:`~totter.experiments.config.TrialConfig` has them.
+        settings: ``representation``, ``fitness``, ``max_updates`` and
+            ``evaluator_settings`` (a :class:`~totter.browser.kind.BrowserSettings`), as a
+            :class:`~totter.experiments.config.TrialConfig` has them.
         threads: Pages played at once (each its own browser, in a thread of its own).
     """
+    own = settings.evaluator_settings
     return BrowserEvaluator(
         settings.representation,
         fitness=settings.fitness,
         max_updates=settings.max_updates,
-        url=settings.url,
-        page=settings.page,
-        exact=settings.exact,
+        url=own.url,
+        page=own.page,
+        exact=own.exact,
         pages=threads or 1,
     )

@@ -291,26 +291,3 @@ def read_hud(profile: PageProfile, image: Image.Image, *, agreed: bool = False) 
 def read_panel_words(profile: PageProfile, image: Image.Image) -> str:
     """All the text of the panel area of ``image`` (to tell a game-over panel from others)."""
     return ocr_text(crop(image, profile.panel_box))
-
-
-def exact_play_problem(page: str, url: str | None) -> str | None:
-    """Why a page cannot be played exactly, or None where it can (the one rule).
-
-    Exact play runs the page's own game loop under a paused browser clock, so the page
-    must run its game itself: the real QWOP page or our ``/qwop-layout`` (``page="qwop"``).
-    Our ``/play`` page steps its game on the server, in real time, and cannot be paused.
-
-    Args:
-        page: The page's layout name (``"totter"``, ``"qwop"`` or ``"other"``).
-        url: The page's address, if given.
-    """
-    from urllib.parse import urlsplit
-
-    path = urlsplit(url).path.rstrip("/") if url else ""
-    if page == "totter" or path.endswith("/play"):
-        return (
-            "exact play needs a page that runs the game in its own loop: the real QWOP "
-            "page or our /qwop-layout (--page qwop --url URL); our /play page runs it on "
-            "the server, in real time"
-        )
-    return None

@@ -205,19 +205,14 @@ def evolve(
 
         check_number("--threads", threads, low=1, high=MAX_THREADS)
         if pages is not None:
-            from totter.browser.evaluator import MAX_PAGES
-
-            check_number("--pages", pages, low=1, high=MAX_PAGES)
-            if not cfg.uses_browser:
-                raise UserError("--pages is for --evaluator browser (the engine uses --threads)")
-            threads = pages  # a browser evaluator's threads are its pages
+            threads = _pages(cfg, pages)
         check_writable_file("--out", out_path)  # before the work, which it would lose
         outputs = _Outputs(out_path, config, start_from, force)
         counter = EvaluationCounter()
         log: list = []
         start = time.perf_counter()
         total = cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0)
-        if run_dir is not None or cfg.uses_browser:
+        if run_dir is not None or cfg.in_process:
             run_dir, cfg, result = _evolve_stored(
                 cfg, run_dir, changes, config, counter, threads, outputs
             )
@@ -359,8 +354,8 @@ def _evolve_stored(
     Returns:
         The run directory, the trial's config (the stored one on a resume), the result.
     """
-    from totter.browser.evaluator import BrowserFailedError
-    from totter.experiments.gaadapter import browser_requirement
+    from totter.evaluation.base import EvaluatorFailedError
+    from totter.evaluation.registry import missing_requirement
     from totter.experiments.single import (
         create_single_run,
         find_single_run,
@@ -375,17 +370,18 @@ def _evolve_stored(
         cfg = found[1]
     outputs.check(cfg, run_dir)
     _check_memory(cfg)
-    if (reason := browser_requirement(cfg)) is not None:
-        raise UserError(f"the browser evaluator cannot run here: {reason}")
+    if (reason := missing_requirement(cfg.evaluator)) is not None:
+        raise UserError(f"the {cfg.evaluator} evaluator cannot run here: {reason}")
     if found is None:
         trial_id = create_single_run(run_dir, cfg)
         err.print(f"storing every evaluation in {run_dir}")
     else:
         trial_id = found[0]
         err.print(f"resuming {run_dir}: {stored_evaluations(run_dir)} evaluations stored")
-    if cfg.uses_browser:
-        err.print(browser_play_text(cfg))
-    hook = _print_browser_runs if cfg.uses_browser else None
+    describe = getattr(cfg.evaluator_settings, "describe", None)
+    if callable(describe):
+        err.print(describe(cfg))
+    hook = _print_each_run if cfg.in_process else None
     try:
         result = _with_progress(
             lambda stop: run_single(
@@ -401,7 +397,7 @@ def _evolve_stored(
             total=cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0),
             resume=f"totter evolve --dir {run_dir}",
         )
-    except BrowserFailedError as exc:
+    except EvaluatorFailedError as exc:
         raise UserError(
             f"{exc}; the evaluations so far are stored: fix the cause and run "
             f"`totter evolve --dir {run_dir}` to go on"
@@ -409,19 +405,26 @@ def _evolve_stored(
     return run_dir, cfg, result
 
 
-def browser_play_text(cfg: TrialConfig) -> str:
-    """What a browser trial says it does: exact play, or real time as the paper did."""
-    where = cfg.url or "our own play page"
-    how = (
-        "exactly, update by update under a paused browser clock (faster than real time)"
-        if cfg.exact
-        else f"in real time: up to {cfg.time_limit_seconds:g} s each"
-    )
-    return f"playing every genome on {where} ({cfg.page} layout) {how}"
+def _pages(cfg: TrialConfig, pages: int) -> int:
+    """``--pages``: the threads of an evaluator kind that plays pages (its settings say so).
+
+    Raises:
+        UserError: For a count out of range, or a kind that plays no pages.
+    """
+    from totter.evaluation.registry import EVALUATORS
+
+    limits = {k.name: getattr(k.settings_class(), "MAX_PAGES", None) for k in EVALUATORS.values()}
+    with_pages = [name for name, limit in limits.items() if limit]
+    check_number("--pages", pages, low=1, high=max((limits[n] for n in with_pages), default=1))
+    if limits[cfg.evaluator] is None:
+        kinds = " or ".join(f"--evaluator {name}" for name in with_pages)
+        raise UserError(f"--pages is for {kinds} (the engine uses --threads)")
+    check_number("--pages", pages, low=1, high=limits[cfg.evaluator])
+    return pages  # such an evaluator's threads are its pages
 
 
-def _print_browser_runs(inner: Any, phase: str) -> Any:
-    """Print each browser evaluation as it comes (a run takes seconds)."""
+def _print_each_run(inner: Any, phase: str) -> Any:
+    """Print each evaluation as it comes (an in-process kind's run takes seconds)."""
 
     def show(ev: Any) -> None:
         what = f"{ev.status}, {ev.distance:.1f} m in {ev.game_seconds:.1f} s"

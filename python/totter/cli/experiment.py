@@ -261,7 +261,7 @@ def experiment_list(
                 print_json({"presets": presets})
             return
         st = load_study(study)
-        defaults = TrialConfig()
+        base = TrialConfig().to_dict()
         err.print(
             f"[bold]{plain(st.name)}[/bold]: {plain(st.title)} "
             f"({st.trials} trials per arm, seed {st.seed})"
@@ -277,7 +277,7 @@ def experiment_list(
                 diff = {
                     k: v
                     for k, v in cfg.to_dict().items()
-                    if k != "seed" and getattr(defaults, k) != v
+                    if k != "seed" and (k not in base or base[k] != v)
                 }
                 settings = ", ".join(f"{k}={v}" for k, v in diff.items()) or "-"
                 table.add_row(plain(label), plain(arm), plain(settings))

@@ -338,7 +338,7 @@ def _check_exact_options(
                 _check_mp4_writer()
         if shot is not None:
             check_writable_file("--shot", shot)
-        from totter.browser.page import exact_play_problem
+        from totter.browser.kind import exact_play_problem
 
         if exact and (problem := exact_play_problem(page, url)) is not None:
             raise UserError(problem)

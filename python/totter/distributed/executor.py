@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from totter.errors import TotterError
+from totter.evaluation.registry import EVALUATORS
 from totter.experiments.config import TrialConfig
 from totter.experiments.progress import RunOutcome, RunProgress, expected_evaluations
 from totter.experiments.recording import ReplayMismatchError
@@ -462,10 +463,11 @@ def execute_run_dask(
     Store.open(run_dir, check_integrity=True).close()
     with run_lock(run_dir), Store.open(run_dir, game_version=GAME_VERSION) as store:
         for t in store.trials():
-            if t.status != "done" and t.config.get("evaluator") == "browser":
+            kind = EVALUATORS.get(t.config.get("evaluator"))
+            if t.status != "done" and kind is not None and kind.in_process:
                 raise DaskRunError(
-                    f"arm {t.arm!r} plays its genomes in a browser, in real time, one run at "
-                    "a time: run this study without --scheduler"
+                    f"arm {t.arm!r} plays its genomes {kind.where}, one run at a time: run "
+                    "this study without --scheduler"
                 )
         tracker = RunProgress(run_dir, store, console, enabled=progress, note="on Dask")
 

@@ -9,6 +9,7 @@ from typing import Any, Protocol, Self, runtime_checkable
 
 import numpy as np
 
+from totter.errors import TotterError
 from totter.fitness import FITNESS, WORST_FITNESS
 from totter.gaits.base import Genome, Representation
 from totter.game import MAX_UPDATES_LIMIT, RUN_STATUS
@@ -67,6 +68,13 @@ class Evaluation:
     def failure(cls, error: str) -> Evaluation:
         """An error evaluation: worst fitness, NaN outcome, the message kept."""
         return cls(WORST_FITNESS, math.nan, math.nan, "error", 0, error)
+
+
+class EvaluatorFailedError(TotterError, RuntimeError):
+    """An evaluator that cannot go on (its player failed run after run).
+
+    The trial stops, and what is stored stays, to be resumed once the cause is fixed.
+    """
 
 
 @runtime_checkable

@@ -1,18 +1,30 @@
 """The evaluator kinds a trial can name, each registered by entry point.
 
 As Gymnasium registers its environments, an evaluator kind is a name and the
-``"module:function"`` that makes one, resolved only when a trial uses it: the core
-(``totter.experiments``, ``totter.search``) names ``"browser"`` without importing the
-``browser`` side entry, and an optional dependency missing is found out by the kind that
-needs it. Adding a kind is one module with a factory and one :func:`register` line.
+``"module:name"`` strings of what it is made of (its factory, its settings class, its
+requirement), resolved only when a trial uses it: the core (``totter.experiments``)
+never imports a kind's module, and an optional dependency missing is found out by the
+kind that needs it. Adding a kind is one module and one :func:`register` line; the
+registration is the only place outside that module that names it.
 
 A factory takes the trial's settings (any object with ``representation``, ``fitness``,
-``max_updates`` and the kind's own fields, such as a
+``max_updates`` and ``evaluator_settings``, the kind's own settings, such as a
 :class:`~totter.experiments.config.TrialConfig`) and the native threads per batch.
+
+A kind's settings class is a frozen dataclass whose fields (with defaults) are the
+settings a trial of that kind may give, at the top level of its TOML and stored JSON. It
+checks its own values when made (raising
+:class:`~totter.experiments.tomllines.ConfigError` naming the setting) and may have:
+
+- ``check(trial)``: the rules between its settings and the rest of the trial;
+- ``describe(trial)``: what ``totter evolve`` says before the trial plays;
+- ``STORED_ONLY_WHEN_SET``: settings left out of the stored form at their default;
+- ``MAX_PAGES``: the most pages it plays at once (``totter evolve --pages``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -31,6 +43,9 @@ class EvaluatorKind:
         extra: The package extra that installs the kind's Python dependencies.
         in_process: Whether its trials must run one at a time in the main process
             (a browser), never in a worker pool or on Dask.
+        settings: ``"module:Class"``: the dataclass of its own settings (see the module
+            docstring); omitted for a kind that has none.
+        where: Where it plays, for messages (``"in a browser"``).
     """
 
     name: str
@@ -38,6 +53,17 @@ class EvaluatorKind:
     requirement: str | None = None
     extra: str | None = None
     in_process: bool = False
+    settings: str | None = None
+    where: str = "on the engine"
+
+    def settings_class(self) -> type | None:
+        """The kind's settings dataclass (None when it has none), loaded now."""
+        return None if self.settings is None else _resolve(self.settings)
+
+    def setting_names(self) -> tuple[str, ...]:
+        """The names of the kind's own settings, in their declared order."""
+        cls = self.settings_class()
+        return () if cls is None else tuple(f.name for f in dataclasses.fields(cls))
 
 
 #: The registered kinds, by name, in registration order.
@@ -68,6 +94,11 @@ def evaluator_kind(name: str) -> EvaluatorKind:
     except KeyError:
         known = ", ".join(EVALUATORS)
         raise ValueError(f"unknown evaluator {name!r} (valid: {known})") from None
+
+
+def setting_owner(key: str) -> EvaluatorKind | None:
+    """The registered kind whose own settings have ``key`` (each kind's class is loaded)."""
+    return next((k for k in EVALUATORS.values() if key in k.setting_names()), None)
 
 
 def missing_requirement(name: str) -> str | None:
@@ -114,5 +145,7 @@ register(
         requirement="totter.browser.interface:missing_requirement",
         extra="web",
         in_process=True,
+        settings="totter.browser.kind:BrowserSettings",
+        where="in a browser",
     )
 )

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from totter.evaluation.registry import EVALUATORS
+from totter.evaluation.registry import EVALUATORS, setting_owner
 from totter.experiments.tomllines import ConfigError, Located
 from totter.fitness import FITNESS
 from totter.ga import ALGORITHMS, INITIALISATIONS, SEEDING_MAX_UPDATES, GAConfig
@@ -58,11 +58,10 @@ ALGORITHM_NAMES = tuple(ALGORITHMS)
 INIT_NAMES = tuple(INITIALISATIONS)
 #: Names accepted for ``TrialConfig.fitness`` (the fitness registry's).
 FITNESS_NAMES = tuple(FITNESS)
-#: Names accepted for ``TrialConfig.evaluator`` (see :mod:`totter.evaluation.registry`):
-#: our engine, or a QWOP page in Chromium.
-EVALUATOR_NAMES = tuple(EVALUATORS)
-#: Names accepted for ``TrialConfig.page`` (the browser evaluator's page layout).
-PAGE_NAMES = ("totter", "qwop")
+#: Keys every trial's stored form has held at these values whatever its evaluator, since
+#: before each evaluator kind held its own settings: a trial whose kind does not own them
+#: still writes (and reads) them so, and every stored trial keeps its identity.
+STORED_FOR_EVERY_TRIAL: dict[str, Any] = {"page": "totter", "url": None}
 
 
 #: Upper bounds of the numbers of a trial or study: far above any real use, they turn a
@@ -113,17 +112,13 @@ class TrialConfig:
         seed: The trial's seed; the runner sets it from the study seed and trial index.
         options: Extra algorithm options passed through unchanged (e.g. the cellular
             neighbourhood), for choices the paper leaves open.
-        evaluator: ``engine`` (our native engine) or ``browser`` (play every genome on a
-            QWOP page in headless Chromium, in real time, as the paper did: one run at a
-            time, up to ``time_limit_seconds`` of wall time each).
-        page: The browser evaluator's page layout: ``totter`` (our play page) or ``qwop``
-            (the real HTML5 QWOP page, at ``url``).
-        url: The browser evaluator's page; ``None`` with ``page = "totter"`` starts our
-            own server. Needed for ``page = "qwop"``.
-        exact: The browser evaluator plays each genome exactly (the page's own loop under
-            a paused browser clock, keys between updates; see docs/browser.md): every
-            evaluation is then the engine's. Our own server's page is then
-            ``/qwop-layout``; with ``page = "qwop"`` the page at ``url``.
+        evaluator: The evaluator kind that plays the genomes, a name registered in
+            :mod:`totter.evaluation.registry` (``engine``, our native engine, by default).
+        evaluator_settings: The kind's own settings: an instance of the settings class
+            it registers, or a table of them (``None``: its defaults; a kind without
+            settings has ``None``). In TOML and the stored JSON they stand at the top
+            level beside the other fields (:meth:`from_dict`, :meth:`to_dict`).
+        start_genomes: Genomes (JSON text) the first population starts with.
     """
 
     representation: str = _GA.representation
@@ -144,9 +139,7 @@ class TrialConfig:
     seed: int = 0
     options: dict[str, Any] = field(default_factory=dict)
     evaluator: str = "engine"
-    page: str = "totter"
-    url: str | None = None
-    exact: bool = False
+    evaluator_settings: Any = None
     start_genomes: tuple[str, ...] = ()
     #: The trial's GA, made from the fields above and ``options`` (not a parameter).
     ga: GAConfig = field(init=False, repr=False, compare=False)
@@ -158,8 +151,7 @@ class TrialConfig:
         _choice("init", self.init, INIT_NAMES)
         _choice("fitness", self.fitness, FITNESS_NAMES)
         _choice("evaluator", self.evaluator, tuple(EVALUATORS))  # kinds registered since too
-        _choice("page", self.page, PAGE_NAMES)
-        self._check_page()
+        self._check_evaluator_settings()
         # The population before the start genomes, which are counted against it: a bad
         # population is reported as itself, at its own line.
         _int_at_least("population", self.population, 2, MAX_POPULATION)
@@ -208,28 +200,36 @@ class TrialConfig:
             raise ConfigError(str(exc)) from None
         object.__setattr__(self, "ga", ga)
 
-    def _check_page(self) -> None:
-        if self.url is not None and (not isinstance(self.url, str) or not self.url.strip()):
-            raise ConfigError(f"url must be the address of a page, got {self.url!r}")
-        if not isinstance(self.exact, bool):
-            raise ConfigError("exact must be true or false", "exact")
-        if self.evaluator != "browser":
-            if self.url is not None or self.page != "totter" or self.exact:
-                raise ConfigError('page, url and exact are settings of evaluator = "browser"')
+    def _check_evaluator_settings(self) -> None:
+        """The kind's settings, made from a table and checked by the kind."""
+        kind = EVALUATORS[self.evaluator]
+        cls, given = kind.settings_class(), self.evaluator_settings
+        if cls is None:
+            if given:
+                raise _settings_of_another_kind(next(iter(given)))
+            object.__setattr__(self, "evaluator_settings", None)
             return
-        if self.exact and self.page == "totter" and self.url is not None:
+        if given is None or isinstance(given, dict):
+            table = dict(given or {})
+            names = kind.setting_names()
+            for key in table:
+                if key not in names:
+                    raise _settings_of_another_kind(key, kind.name)
+            try:
+                given = cls(**table)
+            except ConfigError:
+                raise
+            except (TypeError, ValueError) as exc:
+                raise ConfigError(f"evaluator {kind.name!r}: {exc}") from None
+        elif not isinstance(given, cls):
             raise ConfigError(
-                'exact play needs a page that runs the game in its own loop: page = "qwop" '
-                "with the url of the real page or of our /qwop-layout (our /play page steps "
-                "the game on its server)"
+                f"evaluator_settings of evaluator {kind.name!r} must be a {cls.__name__}, "
+                f"got {type(given).__name__}"
             )
-        if self.page == "qwop" and self.url is None:
-            raise ConfigError('page = "qwop" needs the url of the page with the game')
-        if self.representation.startswith("controller"):
-            raise ConfigError(
-                "the browser evaluator plays key schedules; a controller needs the game's "
-                "state every update, which only the engine gives"
-            )
+        check = getattr(given, "check", None)
+        if callable(check):
+            check(self)
+        object.__setattr__(self, "evaluator_settings", given)
 
     def _check_start_genomes(self) -> None:
         given = self.start_genomes
@@ -260,13 +260,23 @@ class TrialConfig:
         return rep.from_json(json.loads(self.start_genomes[index]))
 
     @property
-    def uses_browser(self) -> bool:
-        """Whether the trial plays its genomes in a browser (one run at a time).
+    def in_process(self) -> bool:
+        """Whether the trial must run alone in this process, one run at a time.
 
-        That is, its evaluator kind is registered ``in_process``.
+        That is, its evaluator kind is registered ``in_process`` (a browser).
         """
-        kind = EVALUATORS.get(self.evaluator)
-        return kind is not None and kind.in_process
+        return EVALUATORS[self.evaluator].in_process
+
+    def value_of(self, key: str) -> Any:
+        """The value of one key of the trial's dict form (a field or a kind's setting)."""
+        if key in TRIAL_FIELDS:
+            return getattr(self, key)
+        settings = self.evaluator_settings
+        if settings is not None and key in {f.name for f in dataclasses.fields(settings)}:
+            return getattr(settings, key)
+        if key in STORED_FOR_EVERY_TRIAL:
+            return STORED_FOR_EVERY_TRIAL[key]
+        raise _unknown_trial_key(key)
 
     @property
     def max_updates(self) -> int:
@@ -279,16 +289,22 @@ class TrialConfig:
         return game_updates(self.seeding_seconds)
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict of every parameter (the stored and TOML form)."""
-        out = {name: copy.deepcopy(getattr(self, name)) for name in TRIAL_FIELDS}
+        """A JSON-ready dict of every parameter (the stored and TOML form).
+
+        The evaluator kind's settings stand beside the fields, after ``evaluator``.
+        """
+        out: dict[str, Any] = {}
+        for name in TRIAL_FIELDS:
+            out[name] = copy.deepcopy(getattr(self, name))
+            if name == "evaluator":
+                out.update(STORED_FOR_EVERY_TRIAL)
+                out.update(_stored_settings(self.evaluator_settings))
         # Only when given, so that trials stored before the field existed keep their JSON
         # (and resume).
         if out["start_genomes"]:
             out["start_genomes"] = list(out["start_genomes"])
         else:
             del out["start_genomes"]
-        if not out["exact"]:
-            del out["exact"]
         return out
 
     def to_json(self) -> str:
@@ -297,21 +313,121 @@ class TrialConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrialConfig:
-        """Build from a dict, rejecting unknown keys with ConfigError."""
-        unknown = sorted(set(data) - set(TRIAL_FIELDS))
-        if unknown:
-            raise ConfigError(
-                f"unknown trial parameter {unknown[0]!r} (valid: {', '.join(TRIAL_FIELDS)})"
-            )
-        return cls(**data)
+        """Build from a dict (the :meth:`to_dict` form), rejecting unknown keys with ConfigError.
+
+        The keys that are not fields are the evaluator kind's own settings.
+        """
+        fields_, settings = _split_settings(data)
+        return cls(**fields_, evaluator_settings=settings)
 
     def replace(self, **changes: Any) -> TrialConfig:
-        """A copy with some fields changed (validated)."""
-        return dataclasses.replace(self, **changes)
+        """A copy with some keys of the dict form changed (validated).
+
+        A kind's setting is kept while the evaluator stays the same.
+        """
+        data = self.to_dict()
+        if changes.get("evaluator", self.evaluator) != self.evaluator:
+            for key in _stored_settings(self.evaluator_settings):
+                data.pop(key, None)
+        data.update(changes)
+        return TrialConfig.from_dict(data)
 
 
-#: Parameter names of TrialConfig, in declaration order (its ``ga`` is made from them).
-TRIAL_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialConfig) if f.init)
+#: Parameter names of TrialConfig's dict form that are its own fields, in declaration
+#: order (its ``ga`` is made from them; the kind's settings stand beside them).
+TRIAL_FIELDS: tuple[str, ...] = tuple(
+    f.name for f in dataclasses.fields(TrialConfig) if f.init and f.name != "evaluator_settings"
+)
+
+
+def trial_keys() -> tuple[str, ...]:
+    """Every key a trial's dict form may have: its fields and every kind's settings.
+
+    In the stored order (each kind's settings after ``evaluator``). Loads every
+    registered kind's settings class: for messages and TOML checks only.
+    """
+    at = TRIAL_FIELDS.index("evaluator") + 1
+    owned = [*STORED_FOR_EVERY_TRIAL]
+    for kind in EVALUATORS.values():
+        owned += [n for n in kind.setting_names() if n not in owned]
+    return (*TRIAL_FIELDS[:at], *owned, *TRIAL_FIELDS[at:])
+
+
+def is_trial_key(key: str) -> bool:
+    """Whether ``key`` may stand in a trial's dict form (see :func:`trial_keys`)."""
+    return key in TRIAL_FIELDS or key in STORED_FOR_EVERY_TRIAL or key in trial_keys()
+
+
+def _stored_settings(settings: Any) -> dict[str, Any]:
+    """A kind's settings as they stand in a trial's dict form."""
+    if settings is None:
+        return {}
+    skip = getattr(settings, "STORED_ONLY_WHEN_SET", ())
+    out = {}
+    for f in dataclasses.fields(settings):
+        value = getattr(settings, f.name)
+        if f.name in skip and value == f.default:
+            continue
+        out[f.name] = copy.deepcopy(value)
+    return out
+
+
+def _split_settings(data: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """A trial's dict form as (its fields, its kind's settings table).
+
+    A key that is no field is a setting of the trial's kind. Of the others, one of
+    :data:`STORED_FOR_EVERY_TRIAL` at its value, or a setting of another kind at its
+    default, says nothing and is dropped; any other is an error naming it.
+
+    Raises:
+        ConfigError: For a key no field or kind has, or another kind's setting.
+    """
+    fields_ = {k: v for k, v in data.items() if k in TRIAL_FIELDS}
+    rest = {k: v for k, v in data.items() if k not in TRIAL_FIELDS}
+    if "evaluator_settings" in rest:
+        raise _unknown_trial_key("evaluator_settings")
+    kind = EVALUATORS.get(fields_.get("evaluator", "engine"))
+    if kind is None:  # the unknown evaluator is the error, said by the trial
+        return fields_, rest or None
+    own = kind.setting_names() if rest else ()
+    table = {}
+    for key, value in rest.items():
+        if key in own:
+            table[key] = value
+        elif key in STORED_FOR_EVERY_TRIAL and _same(value, STORED_FOR_EVERY_TRIAL[key]):
+            continue
+        elif not _at_another_kinds_default(key, value):
+            raise _settings_of_another_kind(key, kind.name)
+    return fields_, table or None
+
+
+def _same(a: object, b: object) -> bool:
+    return type(a) is type(b) and a == b
+
+
+def _at_another_kinds_default(key: str, value: object) -> bool:
+    owner = setting_owner(key)
+    if owner is None:
+        return False
+    cls = owner.settings_class()
+    default = {f.name: f.default for f in dataclasses.fields(cls)}[key]
+    return _same(value, default)
+
+
+def _settings_of_another_kind(key: str, kind: str | None = None) -> ConfigError:
+    """The error for ``key`` in a trial of evaluator ``kind``: whose setting it is."""
+    owner = setting_owner(key)
+    if owner is None or owner.name == kind:
+        return _unknown_trial_key(key)
+    *most, last = owner.setting_names()
+    names = f"{', '.join(most)} and {last} are settings" if most else f"{last} is a setting"
+    return ConfigError(f'{names} of evaluator = "{owner.name}"', key)
+
+
+def _unknown_trial_key(key: str) -> ConfigError:
+    return ConfigError(f"unknown trial parameter {key!r} (valid: {', '.join(trial_keys())})")
+
+
 #: GAConfig fields a trial sets under the same name.
 GA_SHARED_FIELDS: tuple[str, ...] = tuple(
     f.name for f in dataclasses.fields(GAConfig) if f.name in TRIAL_FIELDS
@@ -495,8 +611,8 @@ def _trial_from_table(loc: Located, path: tuple[str, ...], table: object, base: 
         raise loc.error(path, f"[{'.'.join(path)}] must be a table")
     merged = dict(base)
     for key, value in table.items():
-        if key not in TRIAL_FIELDS or key == "seed":
-            valid = ", ".join(f for f in TRIAL_FIELDS if f != "seed")
+        if not is_trial_key(key) or key == "seed":
+            valid = ", ".join(f for f in trial_keys() if f != "seed")
             raise loc.error(
                 (*path, key), f"unknown parameter {key!r} in [{'.'.join(path)}] (valid: {valid})"
             )
@@ -576,7 +692,7 @@ def parse_study(text: str, source: str = "<toml>") -> Study:
     for name, table in data.get("arms", {}).items():
         merged = _trial_from_table(loc, ("arms", name), table, defaults)
         try:
-            arms[name] = TrialConfig(**merged)
+            arms[name] = TrialConfig.from_dict(merged)
         except (ConfigError, TypeError) as exc:
             # Point at the value's own line: in the arm, else in [defaults].
             key = getattr(exc, "key", None)
@@ -689,12 +805,12 @@ def load_trial_config(path: str | Path) -> TrialConfig:
                 raise loc.error((key,), f"unknown key {key!r} beside [trial]")
         data, prefix = data["trial"], ("trial",)
     for key in data:
-        if key not in TRIAL_FIELDS:
+        if not is_trial_key(key):
             raise loc.error(
                 (*prefix, key),
-                f"unknown parameter {key!r} (valid: {', '.join(TRIAL_FIELDS)})",
+                f"unknown parameter {key!r} (valid: {', '.join(trial_keys())})",
             )
     try:
-        return TrialConfig(**data)
+        return TrialConfig.from_dict(data)
     except ConfigError as exc:
         raise loc.error((*prefix, exc.key) if exc.key in data else prefix, str(exc)) from None

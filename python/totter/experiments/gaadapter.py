@@ -61,17 +61,10 @@ def run_ga(cfg: TrialConfig, wrap: Callable[[Any, str], Any], threads: int | Non
         history = algo.run(budget, seed_evaluator=seed)
     finally:
         close = getattr(inner, "close", None)
-        if callable(close):  # the browser evaluator's Chromium and server
+        if callable(close):  # an evaluator's own processes (a browser and its server)
             close()
     extra: dict[str, Any] = {}
     if history.seeding is not None:
         extra["seeding"] = history.seeding.to_dict()
     extra["initial_mean_fitness"] = float(history.initial_mean_fitness)
     return GARun(history=history, budget_evaluator=budget, seed_evaluator=seed, extra=extra)
-
-
-def browser_requirement(cfg: TrialConfig) -> str | None:
-    """Why a trial cannot run on this machine (no Chromium, no Tesseract...), or None."""
-    from totter.evaluation.registry import missing_requirement
-
-    return missing_requirement(cfg.evaluator)

@@ -36,12 +36,13 @@ def create_run(study: Study, run_dir: str | Path) -> Path:
 
     Raises:
         StoreError: If ``run_dir`` already holds a run.
-        ConfigError: If an arm plays in a browser and this machine cannot (no Chromium...).
+        ConfigError: If an arm's evaluator kind cannot run on this machine (a browser
+            without Chromium...).
     """
     from totter.game import GAME_VERSION
 
-    # A browser arm that cannot run here fails before the run directory exists.
-    _check_browser_trials([_Pending(arm, cfg.to_dict()) for arm, _, cfg in study.trial_configs()])
+    # An arm that cannot run here fails before the run directory exists.
+    _in_process_trials([_Pending(arm, cfg.to_dict()) for arm, _, cfg in study.trial_configs()])
     trials = [(arm, i, cfg.seed, cfg.to_json()) for arm, i, cfg in study.trial_configs()]
     Store.create(run_dir, GAME_VERSION, study.to_dict(), trials).close()
     return Path(run_dir)
@@ -49,26 +50,28 @@ def create_run(study: Study, run_dir: str | Path) -> Path:
 
 @dataclass
 class _Pending:
-    """A trial not stored yet, as :func:`_check_browser_trials` reads it."""
+    """A trial not stored yet, as :func:`_in_process_trials` reads it."""
 
     arm: str
     config: dict[str, Any]
 
 
-def _check_browser_trials(pending: Sequence[Any]) -> bool:
-    """Whether any pending trial plays in a browser; ConfigError if it cannot run here."""
-    from totter.experiments.gaadapter import browser_requirement
+def _in_process_trials(pending: Sequence[Any]) -> str | None:
+    """Where the pending trials that must run in this process play (None: there are none).
 
-    found = False
+    Raises:
+        ConfigError: For one whose evaluator kind cannot run here.
+    """
+    from totter.evaluation.registry import evaluator_kind, missing_requirement
+
+    found = None
     for t in pending:
         cfg = TrialConfig.from_dict(t.config)
-        if cfg.uses_browser:
-            found = True
-            reason = browser_requirement(cfg)
+        if cfg.in_process:
+            found = evaluator_kind(cfg.evaluator).where
+            reason = missing_requirement(cfg.evaluator)
             if reason is not None:
-                raise ConfigError(
-                    f"arm {t.arm!r} plays in a browser, which cannot run here: {reason}"
-                )
+                raise ConfigError(f"arm {t.arm!r} plays {found}, which cannot run here: {reason}")
     return found
 
 
@@ -124,13 +127,13 @@ def execute_run(
     Store.open(run_dir, check_integrity=check_integrity).close()
     with run_lock(run_dir), Store.open(run_dir, game_version=GAME_VERSION) as reader:
         pending = [t for t in reader.trials() if t.status != "done"]
-        if _check_browser_trials(pending) and workers != 1:
+        if (where := _in_process_trials(pending)) is not None and workers != 1:
             console.print(
-                "[yellow]note:[/yellow] the study plays genomes in a browser, in real time: "
+                f"[yellow]note:[/yellow] the study plays genomes {where}: "
                 "its trials run one at a time"
             )
             workers = 1
-            trials_at_once = 1  # one browser at a time
+            trials_at_once = 1  # one in-process evaluator at a time
         # Longest trials first: better load balance; the order never changes any result.
         pending.sort(key=lambda t: -expected_evaluations(t.config))
         tracker = RunProgress(run_dir, reader, console, enabled=progress)

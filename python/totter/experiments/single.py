@@ -4,7 +4,8 @@ The run is an ordinary store (a study named ``evolve`` with one arm and one tria
 seed is the trial's own), so every evaluation is stored as it comes, ``totter evolve
 --dir DIR`` run again (or ``totter experiment resume DIR``) finishes it after Ctrl-C, a
 crash or ``kill -9`` exactly as an uninterrupted run would have, and ``totter report DIR``
-reads it. This is how the browser evaluator runs (hours of real-time runs).
+reads it. This is how an in-process evaluator kind runs (a browser's: hours of real-time
+runs).
 """
 
 from __future__ import annotations
@@ -64,9 +65,9 @@ def find_single_run(
         )
     stored = TrialConfig.from_dict(trials[0].config)
     for key, value in requested.items():
-        if getattr(stored, key) != value:
+        if stored.value_of(key) != value:
             raise ConfigError(
-                f"{run_dir} holds a run with {key} = {getattr(stored, key)!r}, not {value!r}: "
+                f"{run_dir} holds a run with {key} = {stored.value_of(key)!r}, not {value!r}: "
                 "resume it without that option, or choose another --dir"
             )
     return trials[0].id, stored
