@@ -34,6 +34,7 @@ FOUNDATION = {
     "totter.locking",
     "totter.nesting",
     "totter.scene",
+    "totter.signals",
 }
 #: Each core package and the packages it may import (beside itself and the foundation).
 ALLOWED: dict[str, set[str]] = {

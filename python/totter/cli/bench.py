@@ -15,7 +15,6 @@ from totter.cli.errors import (
     check_number,
     err,
 )
-from totter.cli.errors import user_errors as _user_errors
 from totter.experiments.bench import run_bench
 
 
@@ -49,12 +48,11 @@ def bench(
     """
     from totter.experiments.config import MAX_EVALUATIONS, MAX_SEED
 
-    with _user_errors():
-        check_number("--gaits", gaits, low=1, high=MAX_BENCH_GAITS)
-        check_number("--evaluations", evaluations, low=2, high=MAX_EVALUATIONS)
-        check_number("--seed", seed, low=0, high=MAX_SEED)
-        _check_memory(gaits, evaluations)
-        figures = run_bench(gaits, evaluations, seed)
+    check_number("--gaits", gaits, low=1, high=MAX_BENCH_GAITS)
+    check_number("--evaluations", evaluations, low=2, high=MAX_EVALUATIONS)
+    check_number("--seed", seed, low=0, high=MAX_SEED)
+    _check_memory(gaits, evaluations)
+    figures = run_bench(gaits, evaluations, seed)
     for line in figures["lines"]:
         err.print(line)
     if json_out:

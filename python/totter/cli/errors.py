@@ -5,7 +5,8 @@ Rich console, so brackets in it are shown as typed and never taken for markup. T
 command group :class:`OneLineErrorGroup` applies the rule to Typer's own usage errors too
 (a bad option value, a missing argument), and :func:`user_errors` to the errors commands
 raise. :func:`check_number` is the range check every numeric option goes through, and
-:func:`terminate_as_interrupt` makes SIGTERM stop a command as Ctrl-C does.
+:func:`stopped_cleanly` ends a command cleanly on Ctrl-C or SIGTERM (the signals
+themselves are handled in :mod:`totter.signals`).
 """
 
 from __future__ import annotations
@@ -13,12 +14,9 @@ from __future__ import annotations
 import contextlib
 import importlib
 import math
-import signal
 import sqlite3
 import sys
-import threading
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +27,7 @@ from typer.core import TyperGroup
 
 from totter.cli.helpstyle import TidyHelp
 from totter.errors import InputError, TotterError
+from totter.signals import terminate_as_interrupt
 
 #: Exit status of a user error (as Click's usage errors).
 USER_ERROR_EXIT = 2
@@ -87,27 +86,39 @@ def _expected_errors() -> tuple[type[BaseException], ...]:
     )
 
 
-@contextlib.contextmanager
-def user_errors() -> Iterator[None]:
-    """Turn expected errors into one ``error:`` line and exit status 2.
+def boundary_message(exc: BaseException) -> str | None:
+    """The ``error:`` line's message for an error that reaches a command's boundary.
 
-    A damaged SQLite file met anywhere in the command (``sqlite3.DatabaseError``) is one
+    None for an error that is not one of the family (a bug: it keeps its traceback). A
+    damaged SQLite file met anywhere in the command (``sqlite3.DatabaseError``) is one
     of them: the store is left as it is. A full disk, a read-only folder or a lock held
     elsewhere is said as such, never as damage.
     """
-    try:
-        yield
-    except sqlite3.DatabaseError as exc:
+    if isinstance(exc, sqlite3.DatabaseError):
         from totter.experiments.store import storage_problem
 
         storage = storage_problem(exc)
         if storage is not None:  # the disk, not the store: full, read-only, locked
-            raise fail(f"the run's store cannot be written: {storage}") from None
-        raise fail(
-            f"the run's store is damaged or unreadable ({one_line(exc)}); it was left as it is"
-        ) from None
-    except _expected_errors() as exc:
-        raise fail(exc) from None
+            return f"the run's store cannot be written: {storage}"
+        return f"the run's store is damaged or unreadable ({one_line(exc)}); it was left as it is"
+    if isinstance(exc, _expected_errors()):
+        return one_line(exc)
+    return None
+
+
+@contextlib.contextmanager
+def user_errors() -> Iterator[None]:
+    """Turn expected errors into one ``error:`` line and exit status 2.
+
+    See :func:`boundary_message`; every command runs inside it (:class:`OneLineErrorGroup`).
+    """
+    try:
+        yield
+    except Exception as exc:
+        message = boundary_message(exc)
+        if message is None:
+            raise
+        raise fail(message) from None
 
 
 def check_number(
@@ -209,47 +220,6 @@ def check_writable_dir(option: str, path: Path) -> None:
         ) from None
 
 
-class Terminated(KeyboardInterrupt):
-    """Raised in the main thread by SIGTERM within :func:`terminate_as_interrupt`."""
-
-
-@dataclass
-class StopSignal:
-    """What stopped a command within :func:`terminate_as_interrupt`."""
-
-    terminated: bool = False
-
-    @property
-    def exit_code(self) -> int:
-        """The status of a stopped command: 143 after SIGTERM, 130 after Ctrl-C."""
-        return 128 + (signal.SIGTERM if self.terminated else signal.SIGINT)
-
-
-@contextlib.contextmanager
-def terminate_as_interrupt() -> Iterator[StopSignal]:
-    """Within the block, SIGTERM stops the command as Ctrl-C does.
-
-    The handler raises :class:`Terminated`, a ``KeyboardInterrupt``, so what Ctrl-C
-    already does happens: a run finishes the evaluations in flight, stores them and says
-    how to resume. Only the main thread can set signal handlers; elsewhere this does
-    nothing.
-    """
-    caught = StopSignal()
-    if threading.current_thread() is not threading.main_thread():
-        yield caught
-        return
-
-    def on_term(signum: int, frame: Any) -> None:
-        caught.terminated = True
-        raise Terminated
-
-    previous = signal.signal(signal.SIGTERM, on_term)
-    try:
-        yield caught
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 @contextlib.contextmanager
 def stopped_cleanly(said: str) -> Iterator[None]:
     """Within the block, Ctrl-C and SIGTERM end the command cleanly.
@@ -267,10 +237,12 @@ def stopped_cleanly(said: str) -> Iterator[None]:
 
 
 class OneLineErrorGroup(TidyHelp, TyperGroup):
-    """A Typer group whose usage errors (bad option values, ...) are one ``error:`` line.
+    """The ``totter`` group: the boundary every command runs inside, once.
 
-    Typer would draw a panel of several lines; here they follow the rule of every other
-    error: one line naming the problem (and the command's ``--help``), exit status 2.
+    An error of the family a command raises (:func:`user_errors`) and Click's usage errors
+    (bad option values, ...; Typer would draw a panel of several lines) are each one
+    ``error:`` line naming the problem (and, for usage, the command's ``--help``), exit
+    status 2. A command registered on the app needs nothing more.
     """
 
     def main(
@@ -286,9 +258,13 @@ class OneLineErrorGroup(TidyHelp, TyperGroup):
         click_errors = importlib.import_module(typer.BadParameter.__module__)
         no_args = getattr(click_errors, "NoArgsIsHelpError", ())
         if not standalone_mode:
-            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+            with user_errors():
+                return super().main(args, prog_name, complete_var, standalone_mode, **extra)
         try:
-            code = super().main(args, prog_name, complete_var, False, **extra)
+            with user_errors():
+                code = super().main(args, prog_name, complete_var, False, **extra)
+        except typer.Exit as exc:  # an error line was printed
+            sys.exit(exc.exit_code)
         except no_args as exc:  # the help was printed
             sys.exit(exc.exit_code)
         except click_errors.ClickException as exc:

@@ -17,21 +17,19 @@ from totter.cli.common import (
     renamed,
 )
 from totter.cli.errors import (
-    StopSignal,
     UserError,
     check_number,
     check_writable_file,
     err,
     plain,
-    terminate_as_interrupt,
 )
-from totter.cli.errors import user_errors as _user_errors
 from totter.experiments.config import (
     ALGORITHM_NAMES,
     INIT_NAMES,
     REPRESENTATION_NAMES,
     TrialConfig,
 )
+from totter.signals import StopSignal, terminate_as_interrupt
 
 
 def _start_genome(path: Path, representation: str) -> str:
@@ -169,79 +167,78 @@ def evolve(
     from totter.experiments.recording import EvaluationCounter
     from totter.experiments.trial import run_trial
 
-    with _user_errors():
-        time_limit = renamed("--seconds", time_limit, "--time-limit", old_time_limit)
-        cfg = load_trial(config) if config is not None else TrialConfig()
-        changes = {
-            k: v
-            for k, v in {
-                "representation": representation,
-                "algorithm": algorithm,
-                "population": population,
-                "init": init,
-                "pool": pool,
-                "evaluations": evaluations,
-                "seed": seed,
-                "time_limit_seconds": time_limit,
-                "evaluator": evaluator,
-                "page": page,
-                "url": url,
-                "exact": exact,
-            }.items()
-            if v is not None
-        }
-        if "population" in changes and "pool" not in changes and cfg.pool < changes["population"]:
-            changes["pool"] = changes["population"]
-        options = _replacement_options(cfg, changes.get("population"), replacement_k)
-        if options is not None:
-            changes["options"] = options
-        if start_from is not None:
-            wanted = changes.get("representation", cfg.representation)
-            changes["start_genomes"] = (_start_genome(start_from, wanted),)
-        if exact is None and page == "qwop":  # exact where it is exact
-            changes["exact"] = True
-        cfg = cfg.replace(**changes)
-        from totter.game import MAX_THREADS
+    time_limit = renamed("--seconds", time_limit, "--time-limit", old_time_limit)
+    cfg = load_trial(config) if config is not None else TrialConfig()
+    changes = {
+        k: v
+        for k, v in {
+            "representation": representation,
+            "algorithm": algorithm,
+            "population": population,
+            "init": init,
+            "pool": pool,
+            "evaluations": evaluations,
+            "seed": seed,
+            "time_limit_seconds": time_limit,
+            "evaluator": evaluator,
+            "page": page,
+            "url": url,
+            "exact": exact,
+        }.items()
+        if v is not None
+    }
+    if "population" in changes and "pool" not in changes and cfg.pool < changes["population"]:
+        changes["pool"] = changes["population"]
+    options = _replacement_options(cfg, changes.get("population"), replacement_k)
+    if options is not None:
+        changes["options"] = options
+    if start_from is not None:
+        wanted = changes.get("representation", cfg.representation)
+        changes["start_genomes"] = (_start_genome(start_from, wanted),)
+    if exact is None and page == "qwop":  # exact where it is exact
+        changes["exact"] = True
+    cfg = cfg.replace(**changes)
+    from totter.game import MAX_THREADS
 
-        check_number("--threads", threads, low=1, high=MAX_THREADS)
-        if pages is not None:
-            threads = _pages(cfg, pages)
-        check_writable_file("--out", out_path)  # before the work, which it would lose
-        outputs = _Outputs(out_path, config, start_from, force)
-        counter = EvaluationCounter()
-        log: list = []
-        start = time.perf_counter()
-        total = cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0)
-        if run_dir is not None or cfg.in_process:
-            run_dir, cfg, result = _evolve_stored(
-                cfg, run_dir, changes, config, counter, threads, outputs
-            )
-        else:
-            outputs.check(cfg, None)
-            _check_memory(cfg)
-            result = _with_progress(
-                lambda stop: run_trial(cfg, counter=counter, threads=threads, log=log, stop=stop),
-                counter,
-                total=total,
-            )
-        wall = time.perf_counter() - start
-        from totter.gaits import get_representation, save_gait
-
-        rep = get_representation(cfg.representation)
-        genome = rep.from_json(json.loads(result.best_genome))
-        save_gait(
-            out_path,
-            cfg.representation,
-            genome,
-            fitness=finite(result.best_fitness),
-            fitness_name=cfg.fitness,
-            distance=finite(result.best_distance),
-            game_seconds=finite(result.best_game_seconds),
-            status=result.best_status,
-            max_updates=cfg.max_updates,
-            seed=cfg.seed,
-            config=cfg.to_dict(),
+    check_number("--threads", threads, low=1, high=MAX_THREADS)
+    if pages is not None:
+        threads = _pages(cfg, pages)
+    check_writable_file("--out", out_path)  # before the work, which it would lose
+    outputs = _Outputs(out_path, config, start_from, force)
+    counter = EvaluationCounter()
+    log: list = []
+    start = time.perf_counter()
+    total = cfg.evaluations + (cfg.pool if cfg.init == "seeded" else 0)
+    if run_dir is not None or cfg.in_process:
+        run_dir, cfg, result = _evolve_stored(
+            cfg, run_dir, changes, config, counter, threads, outputs
         )
+    else:
+        outputs.check(cfg, None)
+        _check_memory(cfg)
+        result = _with_progress(
+            lambda stop: run_trial(cfg, counter=counter, threads=threads, log=log, stop=stop),
+            counter,
+            total=total,
+        )
+    wall = time.perf_counter() - start
+    from totter.gaits import get_representation, save_gait
+
+    rep = get_representation(cfg.representation)
+    genome = rep.from_json(json.loads(result.best_genome))
+    save_gait(
+        out_path,
+        cfg.representation,
+        genome,
+        fitness=finite(result.best_fitness),
+        fitness_name=cfg.fitness,
+        distance=finite(result.best_distance),
+        game_seconds=finite(result.best_game_seconds),
+        status=result.best_status,
+        max_updates=cfg.max_updates,
+        seed=cfg.seed,
+        config=cfg.to_dict(),
+    )
     n_all = result.evaluations + result.seed_evaluations
     err.print(
         f"best fitness [bold]{result.best_fitness:.2f}[/bold] "

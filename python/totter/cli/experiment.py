@@ -25,12 +25,11 @@ from totter.cli.errors import (
     check_writable_dir,
     err,
     plain,
-    terminate_as_interrupt,
 )
-from totter.cli.errors import user_errors as _user_errors
 from totter.experiments.config import (
     TrialConfig,
 )
+from totter.signals import terminate_as_interrupt
 
 
 def experiment_run(
@@ -68,41 +67,40 @@ def experiment_run(
     from totter.experiments.config import load_study
     from totter.experiments.local import create_run
 
-    with _user_errors():
-        check_number("--pool-scale", pool_scale, low=0, low_open=True, high=MAX_POOL_SCALE)
-        check_number("--workers", workers, low=1, high=MAX_WORKERS)
-        check_number("--trials-at-once", trials_at_once, low=1, high=MAX_TRIALS_AT_ONCE)
-        keys = None
-        if experiments is not None:
-            keys = [k.strip() for k in experiments.split(",") if k.strip()]
-            if not keys:
-                raise UserError(
-                    f"--experiments {experiments!r} names no experiment (give keys, e.g. 1,3)"
-                )
-        st = load_study(study)
-        st = st.with_overrides(
-            trials=trials,
-            evaluations=evaluations,
-            pool_scale=pool_scale,
-            seed=seed,
-            experiments=keys,
-        )
-        if scheduler is not None and scheduler != "local":
-            from totter.distributed import check_address
+    check_number("--pool-scale", pool_scale, low=0, low_open=True, high=MAX_POOL_SCALE)
+    check_number("--workers", workers, low=1, high=MAX_WORKERS)
+    check_number("--trials-at-once", trials_at_once, low=1, high=MAX_TRIALS_AT_ONCE)
+    keys = None
+    if experiments is not None:
+        keys = [k.strip() for k in experiments.split(",") if k.strip()]
+        if not keys:
+            raise UserError(
+                f"--experiments {experiments!r} names no experiment (give keys, e.g. 1,3)"
+            )
+    st = load_study(study)
+    st = st.with_overrides(
+        trials=trials,
+        evaluations=evaluations,
+        pool_scale=pool_scale,
+        seed=seed,
+        experiments=keys,
+    )
+    if scheduler is not None and scheduler != "local":
+        from totter.distributed import check_address
 
-            scheduler = check_address(scheduler)  # a bad address fails before the run exists
-        if run_dir is None:
-            run_dir = Path("runs") / f"{st.name}-{time.strftime('%Y%m%d-%H%M%S')}"
-        check_writable_dir("--dir", run_dir)
-        _check_store_is_no_input(study, run_dir)
-        _check_memory(st, workers, scheduler)
-        create_run(st, run_dir)
-        n_trials = len(st.trial_configs())
-        err.print(
-            f"study [bold]{plain(st.name)}[/bold]: {len(st.experiments)} experiments, "
-            f"{len(st.used_arms())} distinct arms x {st.trials} trials = {n_trials} trials "
-            f"-> {plain(run_dir)}"
-        )
+        scheduler = check_address(scheduler)  # a bad address fails before the run exists
+    if run_dir is None:
+        run_dir = Path("runs") / f"{st.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    check_writable_dir("--dir", run_dir)
+    _check_store_is_no_input(study, run_dir)
+    _check_memory(st, workers, scheduler)
+    create_run(st, run_dir)
+    n_trials = len(st.trial_configs())
+    err.print(
+        f"study [bold]{plain(st.name)}[/bold]: {len(st.experiments)} experiments, "
+        f"{len(st.used_arms())} distinct arms x {st.trials} trials = {n_trials} trials "
+        f"-> {plain(run_dir)}"
+    )
     _execute(run_dir, workers, progress, json_out, scheduler, trials_at_once=trials_at_once)
 
 
@@ -140,7 +138,7 @@ def _execute(
 ) -> None:
     from totter.experiments.local import execute_run
 
-    with _user_errors(), terminate_as_interrupt() as caught:
+    with terminate_as_interrupt() as caught:
         if scheduler is None:
             at_once = {} if trials_at_once is None else {"trials_at_once": trials_at_once}
             outcome = execute_run(
@@ -202,18 +200,15 @@ def experiment_resume(
     The result is the store an uninterrupted run would have produced. A store from a newer
     Totter or from another game version is refused.
     """
-    with _user_errors():
-        from totter.experiments.store import Store
-        from totter.game import GAME_VERSION
+    from totter.experiments.store import Store
+    from totter.game import GAME_VERSION
 
-        check_number("--workers", workers, low=1, high=MAX_WORKERS)
-        check_number("--trials-at-once", trials_at_once, low=1, high=MAX_TRIALS_AT_ONCE)
-        with Store.open(run_dir, game_version=GAME_VERSION, check_integrity=True) as store:
-            trials = store.trials()
-        left = sum(1 for t in trials if t.status != "done")
-        err.print(
-            f"{plain(run_dir)}: {len(trials) - left}/{len(trials)} trials done, {left} to finish"
-        )
+    check_number("--workers", workers, low=1, high=MAX_WORKERS)
+    check_number("--trials-at-once", trials_at_once, low=1, high=MAX_TRIALS_AT_ONCE)
+    with Store.open(run_dir, game_version=GAME_VERSION, check_integrity=True) as store:
+        trials = store.trials()
+    left = sum(1 for t in trials if t.status != "done")
+    err.print(f"{plain(run_dir)}: {len(trials) - left}/{len(trials)} trials done, {left} to finish")
     _execute(
         run_dir, workers, progress, json_out, scheduler, checked=True, trials_at_once=trials_at_once
     )
@@ -232,57 +227,56 @@ def experiment_list(
 
     from totter.experiments.config import load_study, preset_names
 
-    with _user_errors():
-        if study is None:
-            table = Table(title="Study presets")
-            for col in ("name", "experiments", "distinct arms", "trials per arm", "title"):
-                table.add_column(col)
-            presets = []
-            for name in preset_names():
-                st = load_study(name)
-                table.add_row(
-                    plain(name),
-                    str(len(st.experiments)),
-                    str(len(st.used_arms())),
-                    str(st.trials),
-                    plain(st.title),
-                )
-                presets.append(
-                    {
-                        "name": name,
-                        "experiments": len(st.experiments),
-                        "arms": len(st.used_arms()),
-                        "trials": st.trials,
-                        "title": st.title,
-                    }
-                )
-            err.print(table)
-            if json_out:
-                print_json({"presets": presets})
-            return
-        st = load_study(study)
-        base = TrialConfig().to_dict()
-        err.print(
-            f"[bold]{plain(st.name)}[/bold]: {plain(st.title)} "
-            f"({st.trials} trials per arm, seed {st.seed})"
-        )
-        listed: dict[str, dict[str, dict[str, Any]]] = {}
-        for exp in st.experiments:
-            table = Table(title=plain(f"Experiment {exp.key}: {exp.title} {exp.note}".strip()))
-            table.add_column("label")
-            table.add_column("arm")
-            table.add_column("settings (beyond the defaults)")
-            for label, arm in exp.arms.items():
-                cfg = st.arms[arm]
-                diff = {
-                    k: v
-                    for k, v in cfg.to_dict().items()
-                    if k != "seed" and (k not in base or base[k] != v)
+    if study is None:
+        table = Table(title="Study presets")
+        for col in ("name", "experiments", "distinct arms", "trials per arm", "title"):
+            table.add_column(col)
+        presets = []
+        for name in preset_names():
+            st = load_study(name)
+            table.add_row(
+                plain(name),
+                str(len(st.experiments)),
+                str(len(st.used_arms())),
+                str(st.trials),
+                plain(st.title),
+            )
+            presets.append(
+                {
+                    "name": name,
+                    "experiments": len(st.experiments),
+                    "arms": len(st.used_arms()),
+                    "trials": st.trials,
+                    "title": st.title,
                 }
-                settings = ", ".join(f"{k}={v}" for k, v in diff.items()) or "-"
-                table.add_row(plain(label), plain(arm), plain(settings))
-                listed.setdefault(exp.key, {})[label] = {"arm": arm, "settings": diff}
-            err.print(table)
+            )
+        err.print(table)
+        if json_out:
+            print_json({"presets": presets})
+        return
+    st = load_study(study)
+    base = TrialConfig().to_dict()
+    err.print(
+        f"[bold]{plain(st.name)}[/bold]: {plain(st.title)} "
+        f"({st.trials} trials per arm, seed {st.seed})"
+    )
+    listed: dict[str, dict[str, dict[str, Any]]] = {}
+    for exp in st.experiments:
+        table = Table(title=plain(f"Experiment {exp.key}: {exp.title} {exp.note}".strip()))
+        table.add_column("label")
+        table.add_column("arm")
+        table.add_column("settings (beyond the defaults)")
+        for label, arm in exp.arms.items():
+            cfg = st.arms[arm]
+            diff = {
+                k: v
+                for k, v in cfg.to_dict().items()
+                if k != "seed" and (k not in base or base[k] != v)
+            }
+            settings = ", ".join(f"{k}={v}" for k, v in diff.items()) or "-"
+            table.add_row(plain(label), plain(arm), plain(settings))
+            listed.setdefault(exp.key, {})[label] = {"arm": arm, "settings": diff}
+        err.print(table)
     if json_out:
         print_json(
             {

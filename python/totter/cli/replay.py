@@ -25,7 +25,6 @@ from totter.cli.errors import (
     plain,
     stopped_cleanly,
 )
-from totter.cli.errors import user_errors as _user_errors
 from totter.units import UPDATES_PER_SECOND
 
 #: Upper bounds of options (far above any real use: they catch slips, not choices).
@@ -304,7 +303,7 @@ def replay(
     that is there already unless --force is given. Ctrl-C or SIGTERM leaves no partial
     video (exit 130 or 143).
     """
-    with stopped_cleanly("no video was written"), _user_errors():
+    with stopped_cleanly("no video was written"):
         from totter.fitness import get_fitness
         from totter.game import MAX_THREADS
         from totter.outputs import check_outputs

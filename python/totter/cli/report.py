@@ -18,7 +18,6 @@ from totter.cli.errors import (
     err,
     plain,
 )
-from totter.cli.errors import user_errors as _user_errors
 
 
 def report(
@@ -48,11 +47,10 @@ def report(
     """
     from totter.experiments.report import write_report
 
-    with _user_errors():
-        out_dir = renamed("--dir", out_dir, "--out", old_out_dir)
-        if out_dir is not None:
-            check_writable_dir("--dir", out_dir)
-        rep, where = write_report(run_dir, out_dir, force=force)
+    out_dir = renamed("--dir", out_dir, "--out", old_out_dir)
+    if out_dir is not None:
+        check_writable_dir("--dir", out_dir)
+    rep, where = write_report(run_dir, out_dir, force=force)
     sys.stderr.write((where / "report.md").read_text(encoding="utf-8"))
     err.print(
         f"wrote {plain(where)}/report.md, tables.csv, report.json and experiment-*.png/.svg/.csv"

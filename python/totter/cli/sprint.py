@@ -6,9 +6,7 @@ The options are :class:`totter.search.SearchConfig`'s fields; the method's own s
 
 from __future__ import annotations
 
-import json
 import math
-import sys
 import time
 from pathlib import Path
 from typing import Annotated, Any
@@ -16,53 +14,18 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
-from totter.cli.common import ForceOption, renamed
-from totter.cli.errors import UserError, check_writable_dir, err, fail
-from totter.nesting import MAX_NESTING, nesting_depth
-from totter.search.config import (
-    DEFAULT_METHOD,
-    SearchConfig,
-    SearchConfigError,
-    check_setting_names,
-    method_class,
-    settings_from,
-)
+from totter.cli.common import ForceOption, ProgressOption, print_json, renamed
+from totter.cli.errors import check_writable_dir, err
+from totter.search.config import DEFAULT_METHOD, SearchConfig, SearchConfigError
+from totter.search.inputs import parse_params, search_starts
 from totter.search.registry import METHODS
+from totter.search.runner import check_run_dir_outputs
+from totter.signals import Terminated, exit_code
 from totter.units import UPDATES_PER_SECOND
 
 #: Game seconds after which a run that has not finished is given up (``--seconds``):
 #: the search config's own default.
 DEFAULT_MAX_SECONDS: float = SearchConfig.max_game_seconds
-
-
-def parse_params(method: str, items: list[str]) -> Any:
-    """The method's settings dataclass from ``NAME=VALUE`` items (JSON values).
-
-    Raises:
-        SearchConfigError: For an unknown name, a bad value or a malformed item.
-    """
-    settings = method_class(method).settings
-    values: dict[str, Any] = {}
-    for item in items:
-        name, sep, text = item.partition("=")
-        if not sep:
-            raise SearchConfigError(f"--param takes NAME=VALUE, got {item!r}")
-        check_setting_names(settings, [name], method)
-        try:
-            value = json.loads(text)
-            too_deep = nesting_depth(value) > MAX_NESTING
-        except ValueError:  # not JSON, or an integer of more digits than Python converts
-            shown = text if len(text) <= 60 else f"{text[:60]}... ({len(text)} characters)"
-            raise SearchConfigError(f"--param {name}: {shown!r} is not a number or list") from None
-        except RecursionError:
-            too_deep = True
-        if too_deep:
-            raise SearchConfigError(
-                f"--param {name}: lists are nested more than {MAX_NESTING} deep; "
-                "no setting takes that"
-            )
-        values[name] = value
-    return settings_from(settings, values, method)
 
 
 def _progress_line(search: Any, engine_updates: int, wall: float) -> str:
@@ -153,7 +116,7 @@ def sprint(
     checkpoint_seconds: Annotated[
         float, typer.Option(help="Wall seconds between checkpoints (they never change the run).")
     ] = 5.0,
-    progress: Annotated[bool, typer.Option(help="Show the progress display.")] = True,
+    progress: ProgressOption = True,
     json_out: Annotated[
         bool, typer.Option("--json", help="End the output with one JSON line.")
     ] = False,
@@ -178,53 +141,43 @@ def sprint(
     by hand (or left by another search) is never replaced without --force, and a
     --start-from that is DIR/run.json (through any link) is refused.
     """
-    try:
-        max_seconds = renamed("--seconds", max_seconds, "--max-seconds", old_max_seconds)
-        if max_seconds is None:
-            max_seconds = DEFAULT_MAX_SECONDS
-
-        from totter.search.runner import check_run_dir_outputs
-
-        check_run_dir_outputs(run_dir, [("--start-from", start_from)], force=force)
-        start_keys, start_run = _starts(method, start_from, start_seconds, pre_click)
-        config = SearchConfig(
-            method=method,
-            seed=seed,
-            segment=segment,
-            max_game_seconds=max_seconds,
-            minutes=minutes,
-            max_engine_updates=updates,
-            threads=threads,
-            params=parse_params(method, param or []),
-            start_keys=start_keys,
-            pre_click_updates=pre_click,
-            start_run=start_run,
-            first=first,
+    max_seconds = renamed("--seconds", max_seconds, "--max-seconds", old_max_seconds)
+    if max_seconds is None:
+        max_seconds = DEFAULT_MAX_SECONDS
+    check_run_dir_outputs(run_dir, [("--start-from", start_from)], force=force)
+    start_keys, start_run = search_starts(method, start_from, start_seconds, pre_click)
+    config = SearchConfig(
+        method=method,
+        seed=seed,
+        segment=segment,
+        max_game_seconds=max_seconds,
+        minutes=minutes,
+        max_engine_updates=updates,
+        threads=threads,
+        params=parse_params(method, param or []),
+        start_keys=start_keys,
+        pre_click_updates=pre_click,
+        start_run=start_run,
+        first=first,
+    )
+    if not (math.isfinite(checkpoint_seconds) and 0 <= checkpoint_seconds <= 86_400):
+        raise SearchConfigError(
+            f"--checkpoint-seconds must be in 0..86400, got {checkpoint_seconds}"
         )
-        if not (math.isfinite(checkpoint_seconds) and 0 <= checkpoint_seconds <= 86_400):
-            raise SearchConfigError(
-                f"--checkpoint-seconds must be in 0..86400, got {checkpoint_seconds}"
-            )
-        if workers is not None and (workers < 1 or workers > 1024):
-            raise SearchConfigError(f"workers must be in 1..1024, got {workers}")
-        if run_dir.exists() and not run_dir.is_dir():
-            raise SearchConfigError(f"--dir {run_dir} exists and is not a directory")
-        check_writable_dir("--dir", run_dir)
+    if workers is not None and (workers < 1 or workers > 1024):
+        raise SearchConfigError(f"workers must be in 1..1024, got {workers}")
+    if run_dir.exists() and not run_dir.is_dir():
+        raise SearchConfigError(f"--dir {run_dir} exists and is not a directory")
+    check_writable_dir("--dir", run_dir)
+    try:
         result = _run(config, run_dir, scheduler, workers, progress, checkpoint_seconds, force)
     except KeyboardInterrupt as exc:
-        from totter.search.runner import SearchTerminated
-
         saved = "the last checkpoint stands" if getattr(exc, "torn", False) else "checkpoint saved"
         err.print(f"[yellow]interrupted[/yellow]: {saved}; the same command resumes it")
-        # 128 + the signal's number, as a shell reports a death by that signal.
-        raise typer.Exit(143 if isinstance(exc, SearchTerminated) else 130) from None
-    except (UserError, ValueError, OSError, ImportError, ConnectionError) as exc:
-        raise fail(exc) from None
+        raise typer.Exit(exit_code(isinstance(exc, Terminated))) from None
     err.print(escape(_summary(result, start_from)))
     if json_out:
-        sys.stderr.flush()
-        sys.stdout.write(json.dumps(result.to_dict(), allow_nan=False) + "\n")
-        sys.stdout.flush()
+        print_json(result.to_dict())
 
 
 def _summary(result: Any, start_from: Path | None) -> str:
@@ -251,88 +204,6 @@ def _summary(result: Any, start_from: Path | None) -> str:
         head = f"not finished: {run.distance:.1f} m after {seconds:.1f} game s"
     wrote = f"wrote {result.out}" if result.out is not None else "no run to write yet"
     return f"{head}; {spent}; {wrote}"
-
-
-def _starts(
-    method: str, path: Path | None, seconds: float | None, pre_click: int
-) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """(start keys, run to polish) from --start-from and --start-seconds."""
-    if method != "polish":
-        if path is None:
-            return (), ()
-        return _start_keys(path, 5.0 if seconds is None else seconds, pre_click), ()
-    if path is None:
-        raise SearchConfigError("--method polish needs --start-from RUN, the run to polish")
-    if seconds is not None:
-        raise SearchConfigError("--start-seconds does not apply to a polish (it takes the run)")
-    return (), _polish_run(path, pre_click)
-
-
-def _polish_run(path: Path, pre_click: int) -> tuple[int, ...]:
-    """The masks of a run file that finishes on this engine.
-
-    The file must be for the same start (``pre_click`` updates before the click).
-
-    Raises:
-        SearchConfigError: For a looping gait, a run of another game version, or one
-            that does not finish.
-    """
-    from totter.gaits import load_gait
-    from totter.gaits.files import MAX_FILE_UPDATES
-    from totter.game import GAME_VERSION
-    from totter.search.base import Run
-
-    gf = load_gait(path)
-    if gf.loop:
-        raise SearchConfigError(f"{path} is a looping gait, not a run: a polish takes a run file")
-    if gf.game_version != GAME_VERSION:
-        raise SearchConfigError(
-            f"{path} is a run of game version {gf.game_version or '(none)'}; this engine "
-            f"is {GAME_VERSION}"
-        )
-    _check_pre_click(path, gf, pre_click)
-    keys = gf.schedule.masks
-    if len(keys) > MAX_FILE_UPDATES:
-        raise SearchConfigError(
-            f"{path}: field schedule holds a run of {len(keys)} updates, over the "
-            f"{MAX_FILE_UPDATES} (one game hour) a run file may play"
-        )
-    run = Run.played(keys, pre_click)
-    if not run.finished:
-        raise SearchConfigError(
-            f"{path} does not finish ({run.status} at {run.distance:.1f} m after "
-            f"{run.updates / UPDATES_PER_SECOND:.2f} game s): a polish needs a finished run"
-        )
-    return tuple(int(m) for m in keys[: run.updates])
-
-
-def _check_pre_click(path: Path, gf: Any, pre_click: int) -> None:
-    """A file made for another start (updates before the click) is refused."""
-    if gf.pre_click_updates != pre_click:
-        raise SearchConfigError(
-            f"{path} was made for a game clicked after {gf.pre_click_updates} updates; "
-            f"add --pre-click {gf.pre_click_updates}"
-        )
-
-
-def _start_keys(path: Path, seconds: float, pre_click: int) -> tuple[int, ...]:
-    """The first ``seconds`` of a gait (looped) or a run file, as masks.
-
-    The file must be for the same start (``pre_click`` updates before the click).
-    """
-    from totter.gaits import load_gait
-    from totter.game import UPDATES_PER_SECOND
-
-    if not (math.isfinite(seconds) and 0 < seconds <= 3600):
-        raise SearchConfigError(f"--start-seconds must be in (0, 3600], got {seconds}")
-    gf = load_gait(path)
-    _check_pre_click(path, gf, pre_click)
-    n = round(seconds * UPDATES_PER_SECOND)
-    if not gf.loop and n > len(gf.schedule):
-        raise SearchConfigError(
-            f"{path} is a run of {len(gf.schedule)} updates, shorter than --start-seconds"
-        )
-    return tuple(int(m) for m in gf.schedule.unrolled(n))
 
 
 def _run(

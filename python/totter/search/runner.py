@@ -14,9 +14,8 @@ import contextlib
 import json
 import math
 import os
-import signal
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,6 +31,7 @@ from totter.search.config import SearchConfig, method_class
 from totter.search.engine import LocalEngine, SearchEngine
 from totter.search.memory import check_memory
 from totter.search.npzfile import ArchiveError, read_arrays
+from totter.signals import Terminated, stop_at_step_boundaries
 
 #: File names in the run directory.
 CHECKPOINT = "checkpoint.npz"
@@ -47,8 +47,8 @@ class CheckpointError(InputError):
     """A run directory whose checkpoint cannot be resumed, with the reason."""
 
 
-class SearchTerminated(KeyboardInterrupt):
-    """SIGTERM arrived: the search stopped at a step boundary after a checkpoint."""
+#: SIGTERM arrived: the search stopped at a step boundary after a checkpoint.
+SearchTerminated = Terminated
 
 
 @dataclass(frozen=True)
@@ -276,59 +276,6 @@ def _differences(saved: dict, want: dict, prefix: str = "") -> str:
     return "; ".join(out)
 
 
-class _StopRequest:
-    """Ctrl-C and SIGTERM during a search, as its signal handlers saw them.
-
-    The first one only asks the search to stop: the step in flight (native batches
-    included) runs to its end, so that the checkpoint holds whole steps and the updates
-    they played, and a resumed search replays exactly the steps an uninterrupted one
-    takes. A second one stops at once (``torn``): the last checkpoint then stands, as
-    after ``kill -9``.
-    """
-
-    def __init__(self) -> None:
-        self.signum: int | None = None
-        self.torn = False
-
-    def handler(self, signum: int, frame: object) -> None:
-        if self.signum is None:
-            self.signum = signum
-            return
-        self.torn = True
-        exc = self.error(signum)
-        exc.torn = True  # type: ignore[attr-defined]  (read by the command line)
-        raise exc
-
-    def error(self, signum: int | None = None) -> KeyboardInterrupt:
-        """The exception that ends the search for the signal ``signum`` (or the first)."""
-        signum = self.signum if signum is None else signum
-        return SearchTerminated() if signum == signal.SIGTERM else KeyboardInterrupt()
-
-    def check(self) -> None:
-        """Raise the stop at a step boundary, if one was asked for."""
-        if self.signum is not None:
-            raise self.error()
-
-
-@contextlib.contextmanager
-def _stop_at_step_boundaries() -> Iterator[_StopRequest]:
-    """Ctrl-C and SIGTERM stop the search after the step in flight (see :class:`_StopRequest`)."""
-    request = _StopRequest()
-    try:
-        previous = {sig: signal.signal(sig, request.handler) for sig in _STOP_SIGNALS}
-    except ValueError:  # not the main thread: signals stop nothing here
-        yield request
-        return
-    try:
-        yield request
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-
-
-_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-
 ProgressCallback = Callable[[Search, int, float], None]
 
 
@@ -445,7 +392,7 @@ def _run_locked(
         counters.wall_seconds = base_wall + (time.monotonic() - start)
 
     complete = search.done
-    with _stop_at_step_boundaries() as stop:
+    with stop_at_step_boundaries() as stop:
         try:
             while not search.done:
                 stop.check()
