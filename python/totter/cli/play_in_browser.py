@@ -6,7 +6,7 @@ import contextlib
 import json
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -14,6 +14,7 @@ from totter.browser.detect import ColourSignature
 from totter.browser.interface import MAX_PACE, MIN_PACE
 from totter.cli.common import ForceOption
 from totter.cli.errors import UserError, check_number, check_writable_file, fail
+from totter.errors import InputError
 from totter.gaits.files import MAX_FILE_UPDATES
 from totter.units import UPDATES_PER_SECOND
 
@@ -166,10 +167,8 @@ def play_in_browser(
     --shot and --video never replace GAIT or a reference screenshot (through any link),
     nor a file that is there already unless --force is given.
     """
-    from totter.browser.interface import BrowserPlayer, PageProfile, VideoNotSavedError
-    from totter.gaits.files import play_updates
-    from totter.game import rollout
-    from totter.web.replay import GaitError, load_gait_file
+    from totter.browser.interface import BrowserPlayer, VideoNotSavedError
+    from totter.browser.request import predicted, verdict
 
     if page not in PAGE_NAMES:
         raise fail(f"unknown --page {page!r} (valid: {', '.join(PAGE_NAMES)})")
@@ -178,22 +177,8 @@ def play_in_browser(
     max_updates = _check_numbers(seconds, max_updates, over_fraction, settle)
     _check_exact_options(exact, pace, shot, video, page, url)
     _check_outputs(gait, shot, video, (over_reference, normal_reference), force)
-    try:
-        from totter.fitness import get_fitness
-
-        fit_fn = get_fitness(fitness)
-    except ImportError:  # scored only when the fitness module is installed
-        fit_fn = None
-    except ValueError as exc:
-        raise fail(str(exc)) from None
-    try:
-        g = load_gait_file(gait)
-    except GaitError as exc:
-        raise fail(str(exc)) from None
-    try:
-        limit = play_updates(gait, g.schedule, g.extra, max_updates, option="--max-updates")
-    except ValueError as exc:
-        raise fail(exc) from None
+    fit_fn = _fitness(fitness)
+    g, limit = _gait(gait, max_updates)
 
     server = None
     video_error: VideoNotSavedError | None = None
@@ -204,40 +189,19 @@ def play_in_browser(
             from totter.web.server import ServerThread
 
             server = ServerThread().start()
-            profile = PageProfile.totter(server.url)
-        elif page == "totter":
-            profile = PageProfile.totter_at(url)
-        elif page == "qwop":
-            profile = PageProfile.qwop(url)
-        else:
-            profile = PageProfile(url=url, settle_seconds=3.0)
-        changes: dict = {}
-        if canvas is not None:
-            changes["canvas"] = canvas
-        if page == "other" or canvas is not None:
-            changes["ready"] = None
-        if (xy := _floats(click, 2, "--click")) is not None:
-            changes["click"] = xy
-        if (box := _floats(result_box, 4, "--result-box")) is not None:
-            changes["result_box"] = box
-        if (box := _floats(hud_box, 4, "--hud-box")) is not None:
-            changes["hud_box"] = box
-        if settle is not None:
-            changes["settle_seconds"] = settle
-        sig = profile.game_over
-        if over_reference is not None:
-            if not over_reference.is_file():
-                raise fail(f"--over-reference {over_reference} is not a file")
-            if normal_reference is not None and not normal_reference.is_file():
-                raise fail(f"--normal-reference {normal_reference} is not a file")
-            sig = ColourSignature.from_reference(over_reference, normal=normal_reference)
-        if (rgb := _floats(over_colour, 3, "--over-colour", high=255)) is not None:
-            sig = replace(sig, colour=tuple(int(c) for c in rgb))
-        if over_fraction is not None:
-            sig = replace(sig, min_fraction=over_fraction)
-        changes["game_over"] = sig
-        profile = replace(profile, **changes)
-
+        profile = _profile(
+            page,
+            url if server is None else None,
+            None if server is None else server.url,
+            canvas=canvas,
+            click=click,
+            result_box=result_box,
+            hud_box=hud_box,
+            settle=settle,
+            references=(over_reference, normal_reference),
+            over_colour=over_colour,
+            over_fraction=over_fraction,
+        )
         with BrowserPlayer(profile, headless=not headed, exact=exact, pace=pace) as player:
             # A run is played once (no keys after it); a gait loops after its intro.
             try:
@@ -252,19 +216,11 @@ def play_in_browser(
         if server is not None:
             server.stop()
 
-    # The page's game is clicked before any update (exact play makes sure of it; in real
-    # time it is the nearest model), whatever start the file was made for.
-    sim = rollout([g.unrolled(limit)], limit, loop=False)
-    simulated = {
-        "status": str(sim.status[0]),
-        "distance": float(sim.distance[0]),
-        "game_seconds": float(sim.game_seconds[0]),
-        "updates": int(sim.updates[0]),
-    }
+    simulated = predicted(g.unrolled(limit), limit)
     result = run.to_dict()
-    verdict = _verdict(run, simulated) if exact and run.status != "error" else None
-    if verdict is not None:
-        result["exact"] = not verdict
+    differences = verdict(run, simulated) if exact and run.status != "error" else None
+    if differences is not None:
+        result["exact"] = not differences
     result["fitness"] = None
     if fit_fn is not None and result["distance"] is not None:
         with contextlib.suppress(ValueError):
@@ -274,45 +230,142 @@ def play_in_browser(
     if json_out:
         typer.echo(json.dumps({"url": profile.url, **result, "simulated": simulated}))
     else:
-        d = "?" if result["distance"] is None else f"{result['distance']:.1f} m"
-        typer.echo(f"page:          {profile.url}", err=True)
-        typer.echo(f"outcome:       {run.status}", err=True)
-        typer.echo(f"distance:      {d}", err=True)
-        typer.echo(f"game seconds:  {run.game_seconds:.2f}", err=True)
-        typer.echo(f"updates:       {run.updates}", err=True)
-        if result["fitness"] is not None:
-            typer.echo(f"fitness:       {result['fitness']:.2f} ({fitness})", err=True)
-        typer.echo(
-            f"our engine:    {simulated['status']}, {simulated['distance']:.1f} m, "
-            f"{simulated['game_seconds']:.2f} s",
-            err=True,
-        )
-        if exact:
-            typer.echo(
-                "mode:          exact: the page's own loop under a paused clock, clicked "
-                "before any update (0 updates before the first click); "
-                f"{run.wall_seconds or 0:.1f} s of wall time",
-                err=True,
-            )
-            if g.pre_click_updates:
-                typer.echo(
-                    f"note:          {gait.name} was made for a game clicked after "
-                    f"{g.pre_click_updates} updates; the page's starts at once",
-                    err=True,
-                )
-        if verdict is not None:
-            typer.echo(
-                "verdict:       exact: the page's outcome, distance and shown time are the engine's"
-                if not verdict
-                else "verdict:       not exact: " + "; ".join(verdict),
-                err=True,
-            )
-        if run.error:
-            typer.echo(f"error:         {run.error}", err=True)
+        _print_play(gait, g, run, result, simulated, differences, fitness, profile.url, exact)
     if video_error is not None:
         raise fail(video_error)
     if run.status == "error":
         raise typer.Exit(1)
+
+
+def _fitness(name: str) -> Any:
+    """The fitness function that scores the run (None when it cannot be loaded)."""
+    try:
+        from totter.fitness import get_fitness
+
+        return get_fitness(name)
+    except ImportError:  # scored only when the fitness module is installed
+        return None
+    except ValueError as exc:
+        raise fail(str(exc)) from None
+
+
+def _gait(path: Path, max_updates: int | None) -> tuple[Any, int]:
+    """The gait file and the updates to play of it."""
+    from totter.gaits.files import play_updates
+    from totter.web.replay import GaitError, load_gait_file
+
+    try:
+        g = load_gait_file(path)
+    except GaitError as exc:
+        raise fail(str(exc)) from None
+    try:
+        limit = play_updates(path, g.schedule, g.extra, max_updates, option="--max-updates")
+    except ValueError as exc:
+        raise fail(exc) from None
+    return g, limit
+
+
+def _profile(
+    page: str,
+    url: str | None,
+    own_server: str | None,
+    *,
+    canvas: str | None,
+    click: str | None,
+    result_box: str | None,
+    hud_box: str | None,
+    settle: float | None,
+    references: tuple[Path | None, Path | None],
+    over_colour: str | None,
+    over_fraction: float | None,
+) -> Any:
+    """How to read the page: its layout's profile, with the options given over it."""
+    from totter.browser.interface import PageProfile
+
+    if own_server is not None:
+        profile = PageProfile.totter(own_server)
+    elif page == "totter":
+        profile = PageProfile.totter_at(url)
+    elif page == "qwop":
+        profile = PageProfile.qwop(url)
+    else:
+        profile = PageProfile(url=url, settle_seconds=3.0)
+    changes: dict = {}
+    if canvas is not None:
+        changes["canvas"] = canvas
+    if page == "other" or canvas is not None:
+        changes["ready"] = None
+    if (xy := _floats(click, 2, "--click")) is not None:
+        changes["click"] = xy
+    if (box := _floats(result_box, 4, "--result-box")) is not None:
+        changes["result_box"] = box
+    if (box := _floats(hud_box, 4, "--hud-box")) is not None:
+        changes["hud_box"] = box
+    if settle is not None:
+        changes["settle_seconds"] = settle
+    sig = profile.game_over
+    over_reference, normal_reference = references
+    if over_reference is not None:
+        if not over_reference.is_file():
+            raise fail(f"--over-reference {over_reference} is not a file")
+        if normal_reference is not None and not normal_reference.is_file():
+            raise fail(f"--normal-reference {normal_reference} is not a file")
+        sig = ColourSignature.from_reference(over_reference, normal=normal_reference)
+    if (rgb := _floats(over_colour, 3, "--over-colour", high=255)) is not None:
+        sig = replace(sig, colour=tuple(int(c) for c in rgb))
+    if over_fraction is not None:
+        sig = replace(sig, min_fraction=over_fraction)
+    changes["game_over"] = sig
+    return replace(profile, **changes)
+
+
+def _print_play(
+    path: Path,
+    g: Any,
+    run: BrowserRun,
+    result: dict,
+    simulated: dict,
+    differences: list[str] | None,
+    fitness: str,
+    url: str,
+    exact: bool,
+) -> None:
+    """The human report of a play: the page's run, the engine's, the verdict."""
+    d = "?" if result["distance"] is None else f"{result['distance']:.1f} m"
+    typer.echo(f"page:          {url}", err=True)
+    typer.echo(f"outcome:       {run.status}", err=True)
+    typer.echo(f"distance:      {d}", err=True)
+    typer.echo(f"game seconds:  {run.game_seconds:.2f}", err=True)
+    typer.echo(f"updates:       {run.updates}", err=True)
+    if result["fitness"] is not None:
+        typer.echo(f"fitness:       {result['fitness']:.2f} ({fitness})", err=True)
+    typer.echo(
+        f"our engine:    {simulated['status']}, {simulated['distance']:.1f} m, "
+        f"{simulated['game_seconds']:.2f} s",
+        err=True,
+    )
+    if exact:
+        typer.echo(
+            "mode:          exact: the page's own loop under a paused clock, clicked "
+            "before any update (0 updates before the first click); "
+            f"{run.wall_seconds or 0:.1f} s of wall time",
+            err=True,
+        )
+        if g.pre_click_updates:
+            typer.echo(
+                f"note:          {path.name} was made for a game clicked after "
+                f"{g.pre_click_updates} updates; the page's starts at once",
+                err=True,
+            )
+    if differences is not None:
+        typer.echo(
+            "verdict:       exact: the page's outcome, distance and shown time are the engine's"
+            if not differences
+            else "verdict:       not exact: " + "; ".join(differences),
+            err=True,
+        )
+    if run.error:
+        typer.echo(f"error:         {run.error}", err=True)
 
 
 def _check_exact_options(
@@ -323,26 +376,18 @@ def _check_exact_options(
     page: str,
     url: str | None,
 ) -> None:
+    from totter.browser.request import check_play_mode
+
     try:
-        if pace is not None:
-            if not exact:
-                raise UserError("--pace is for --exact play (real time runs at wall speed)")
-            check_number("--pace", pace, low=MIN_PACE, high=MAX_PACE)
+        check_number("--pace", pace, low=MIN_PACE, high=MAX_PACE)
+        check_play_mode(exact, page, url, pace=pace, video=video)
         if video is not None:
-            if not exact:
-                raise UserError("--video needs --exact (a run played update by update)")
-            if video.suffix.lower() not in (".gif", ".mp4"):
-                raise UserError(f"--video {video}: give a .gif or .mp4 file")
             check_writable_file("--video", video)
             if video.suffix.lower() == ".mp4":
                 _check_mp4_writer()
         if shot is not None:
             check_writable_file("--shot", shot)
-        from totter.browser.kind import exact_play_problem
-
-        if exact and (problem := exact_play_problem(page, url)) is not None:
-            raise UserError(problem)
-    except UserError as exc:
+    except InputError as exc:
         raise fail(str(exc)) from None
 
 
@@ -378,23 +423,6 @@ def _check_outputs(
         )
     except OutputError as exc:
         raise fail(str(exc)) from None
-
-
-def _verdict(run: BrowserRun, simulated: dict) -> list[str]:
-    """What differs between an exact play and the engine (empty: nothing)."""
-    from totter.browser.exact import shown_seconds
-
-    differences = []
-    if run.status != simulated["status"]:
-        differences.append(
-            f"the page's outcome is {run.status}, the engine's {simulated['status']}"
-        )
-    if run.distance != simulated["distance"]:
-        differences.append(f"the page shows {run.distance} m, the engine {simulated['distance']} m")
-    want = shown_seconds(simulated["status"], simulated["game_seconds"])
-    if want is not None and run.shown_seconds != want:
-        differences.append(f"the page shows {run.shown_seconds} s, the engine {want} s")
-    return differences
 
 
 def main() -> None:  # pragma: no cover - for python -m totter.cli.play_in_browser
