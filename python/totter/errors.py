@@ -1,16 +1,20 @@
 """The one family of Totter's own errors.
 
-Every error Totter raises on purpose is a :class:`TotterError`, and also the built-in
-kind it always was (a bad setting is still a ``ValueError``, a damaged store still a
-``RuntimeError``), so ``except ValueError`` keeps working. Three branches say what the
-error means for the person who sees it:
+Every error Totter raises on purpose for the person using it is a :class:`TotterError`,
+and also the built-in kind it always was (a bad setting is still a ``ValueError``, a
+damaged store still a ``RuntimeError``), so ``except ValueError`` keeps working. What is
+raised bare means a bug: a ``TypeError`` for a value of the wrong type handed to a Python
+function, or an internal check that fails (``tests/test_errors.py`` lists the few bare
+raises left and lets the list only shrink). Three branches say what an error of the
+family means for the person who sees it:
 
 - :class:`InputError`: bad input that the user can fix (a setting, a file, a request);
 - :class:`MissingDependencyError`: an optional package or program is not installed;
 - :class:`TotterError` itself, for the rest: a run that could not be carried out (a
   browser that went away, a worker that disagrees, a damaged store).
 
-The command line shows each of them as one ``error:`` line (``totter.cli.errors``).
+The command line shows each of them, and an ``OSError``, as one ``error:`` line and exit
+status 2 (``totter.cli.errors``); any other error keeps its traceback.
 """
 
 from __future__ import annotations

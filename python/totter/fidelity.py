@@ -386,7 +386,7 @@ def centre_errors(sim: np.ndarray, ref: np.ndarray) -> np.ndarray:
         (x, y) centres; ``inf`` where either state is missing (NaN).
     """
     if sim.shape[:2] != ref.shape[:2]:
-        raise ValueError(f"state shapes differ: {sim.shape} vs {ref.shape}")
+        raise InputError(f"state shapes differ: {sim.shape} vs {ref.shape}")
     d = np.hypot(sim[..., 0] - ref[..., 0], sim[..., 1] - ref[..., 1])
     d = np.where(np.isnan(d), np.inf, d)
     return d.max(axis=-1)
@@ -405,7 +405,7 @@ def first_over(errors: np.ndarray, n_rec: int, threshold: float) -> FirstOver:
         compared index exceeds the threshold.
     """
     if not 0 <= n_rec < len(errors):
-        raise ValueError(f"n_rec {n_rec} outside 0..{len(errors) - 1}")
+        raise InputError(f"n_rec {n_rec} outside 0..{len(errors) - 1}")
     over = np.flatnonzero(errors[: n_rec + 1] > threshold)
     if over.size == 0:
         return FirstOver(float(threshold), int(n_rec) + 1, True)
@@ -445,7 +445,7 @@ def compare_run(
     """
     k = n_rec + 1
     if len(sim_states) < k or len(ref_states) < k:
-        raise ValueError(f"{name}: need {k} states, got {len(sim_states)} and {len(ref_states)}")
+        raise InputError(f"{name}: need {k} states, got {len(sim_states)} and {len(ref_states)}")
     errors = centre_errors(sim_states[:k], ref_states[:k])
     exact = (
         states_equal(sim_states[:k], ref_states[:k])
@@ -488,7 +488,7 @@ def censored_median(values: Sequence[float]) -> float:
     """
     v = np.sort(np.asarray(values, dtype=float))
     if v.size == 0:
-        raise ValueError("median of no values")
+        raise InputError("median of no values")
     n = v.size
     lo, hi = v[(n - 1) // 2], v[n // 2]
     if math.isinf(hi) and not math.isinf(lo):
@@ -517,7 +517,7 @@ def summarize(runs: Sequence[RunComparison], thresholds: Sequence[float] = THRES
         The :class:`Summary`, including which of the issue's floors hold.
     """
     if not runs:
-        raise ValueError("no runs to summarize")
+        raise InputError("no runs to summarize")
     med = {
         _tkey(t): censored_median([_first_or_never(r.first(t)) for r in runs]) for t in thresholds
     }

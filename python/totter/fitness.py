@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from totter.errors import InputError
 from totter.units import TRACK_LENGTH_M
 
 #: The paper's distance threshold for the speed bonus, in metres.
@@ -25,9 +26,9 @@ WORST_FITNESS = -1000.0
 def _check(distance_m: float, game_seconds: float) -> tuple[float, float]:
     d, s = float(distance_m), float(game_seconds)
     if not math.isfinite(d):
-        raise ValueError(f"distance must be a finite number of metres, got {distance_m!r}")
+        raise InputError(f"distance must be a finite number of metres, got {distance_m!r}")
     if not math.isfinite(s) or s < 0:
-        raise ValueError(f"game_seconds must be finite and >= 0, got {game_seconds!r}")
+        raise InputError(f"game_seconds must be finite and >= 0, got {game_seconds!r}")
     return d, s
 
 
@@ -50,7 +51,7 @@ def paper_fitness(distance_m: float, game_seconds: float, *, finished: bool | No
     if d < SPEED_BONUS_THRESHOLD_M:
         return d
     if s <= 0:
-        raise ValueError("game_seconds must be positive for a distance of 10 m or more")
+        raise InputError("game_seconds must be positive for a distance of 10 m or more")
     return d + d / (s / 60.0)
 
 
@@ -81,7 +82,7 @@ def finish_time_fitness(
     if not done:
         return min(d, TRACK_LENGTH_M)
     if s <= 0:
-        raise ValueError("game_seconds must be positive for a finished run")
+        raise InputError("game_seconds must be positive for a finished run")
     return TRACK_LENGTH_M + TRACK_LENGTH_M * 60.0 / s
 
 
@@ -107,7 +108,7 @@ def get_fitness(name: str | FitnessFunction) -> FitnessFunction:
     try:
         return FITNESS[name]
     except (KeyError, TypeError):
-        raise ValueError(f"unknown fitness {name!r} (valid: {', '.join(FITNESS)})") from None
+        raise InputError(f"unknown fitness {name!r} (valid: {', '.join(FITNESS)})") from None
 
 
 def race_key(

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from totter import _engine
+from totter.errors import InputError
 from totter.scene import (  # noqa: F401 (re-exported: the facts are read here)
     FINISH_X,
     HURDLE_BOXES,
@@ -86,7 +87,7 @@ def _check_mask(mask: object) -> int:
     if isinstance(mask, (bool, np.bool_)) or not isinstance(mask, (int, np.integer)):
         raise TypeError(f"a key mask must be an integer 0-15, got {type(mask).__name__}")
     if not 0 <= int(mask) <= 15:
-        raise ValueError(f"a key mask must be in 0-15 (Q=8, W=4, O=2, P=1), got {int(mask)}")
+        raise InputError(f"a key mask must be in 0-15 (Q=8, W=4, O=2, P=1), got {int(mask)}")
     return int(mask)
 
 
@@ -100,7 +101,7 @@ def check_pre_click_updates(value: object, name: str = "pre_click_updates") -> i
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
     if not 0 <= int(value) <= MAX_UPDATES_LIMIT:
-        raise ValueError(f"{name} must be in 0..{MAX_UPDATES_LIMIT}, got {int(value)}")
+        raise InputError(f"{name} must be in 0..{MAX_UPDATES_LIMIT}, got {int(value)}")
     return int(value)
 
 
@@ -139,7 +140,7 @@ class Game:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
             raise TypeError(f"n must be an integer, got {type(n).__name__}")
         if not 0 <= int(n) <= MAX_UPDATES_LIMIT:
-            raise ValueError(f"n must be in 0..{MAX_UPDATES_LIMIT}, got {int(n)}")
+            raise InputError(f"n must be in 0..{MAX_UPDATES_LIMIT}, got {int(n)}")
         self._native.step(mask, int(n))
 
     def copy(self) -> Game:
@@ -177,7 +178,11 @@ class Game:
         if not isinstance(data, (bytes, bytearray, memoryview)):
             raise TypeError(f"a game state must be bytes, got {type(data).__name__}")
         pre = check_pre_click_updates(pre_click_updates)
-        return cls._wrap(_engine.NativeGame.from_bytes(bytes(data)), pre)
+        try:
+            native = _engine.NativeGame.from_bytes(bytes(data))
+        except ValueError as exc:  # the engine names the problem; it is the input's
+            raise InputError(str(exc)) from None
+        return cls._wrap(native, pre)
 
     def __reduce__(self) -> tuple:
         return (Game.from_bytes, (self.to_bytes(), self.pre_click_updates))
@@ -323,32 +328,32 @@ def continue_games(
         raise TypeError("games must be a non-empty sequence of Game")
     k = np.asarray(keys)
     if k.ndim != 2:
-        raise ValueError(f"keys must be 2-D (one row per continuation), got shape {k.shape}")
+        raise InputError(f"keys must be 2-D (one row per continuation), got shape {k.shape}")
     if not np.issubdtype(k.dtype, np.integer):
         raise TypeError(f"keys must hold integer key masks, got dtype {k.dtype}")
     if k.size and (k.min() < 0 or k.max() > 15):
-        raise ValueError("keys must be masks in 0-15 (Q=8, W=4, O=2, P=1)")
+        raise InputError("keys must be masks in 0-15 (Q=8, W=4, O=2, P=1)")
     n, width = k.shape
     if starts is None:
         if len(games) not in (1, n):
-            raise ValueError(
+            raise InputError(
                 f"{len(games)} games for {n} rows: give starts, or one game or one per row"
             )
         start = np.zeros(n, np.int64) if len(games) == 1 else np.arange(n, dtype=np.int64)
     else:
         start = _index_array(starts, "starts", n)
         if n and (start.min() < 0 or start.max() >= len(games)):
-            raise ValueError(f"starts must index the {len(games)} games")
+            raise InputError(f"starts must index the {len(games)} games")
     if lengths is None:
         length = np.full(n, width, np.int64)
     else:
         length = _index_array(lengths, "lengths", n)
         if n and (length.min() < 0 or length.max() > width):
-            raise ValueError(f"lengths must be in 0..{width} (the keys' columns)")
+            raise InputError(f"lengths must be in 0..{width} (the keys' columns)")
     if threads is not None and (
         isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1
     ):
-        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+        raise InputError(f"threads must be a positive integer or None, got {threads!r}")
     codes, updates, score, timer, kept, feats = _engine.continue_games(
         [g._native for g in games],
         start,
@@ -438,14 +443,14 @@ def _lanes_arg(lanes: object) -> int | None:
     if isinstance(lanes, bool) or not isinstance(lanes, (int, np.integer)):
         raise TypeError(f"lanes must be an integer or None, got {type(lanes).__name__}")
     if int(lanes) not in LANE_WIDTHS:
-        raise ValueError(f"lanes must be one of {list(LANE_WIDTHS)} or None, got {lanes}")
+        raise InputError(f"lanes must be one of {list(LANE_WIDTHS)} or None, got {lanes}")
     return int(lanes)
 
 
 def _index_array(values: object, name: str, n: int) -> np.ndarray:
     a = np.asarray(values)
     if a.shape != (n,):
-        raise ValueError(f"{name} must have one entry per row ({n}), got shape {a.shape}")
+        raise InputError(f"{name} must have one entry per row ({n}), got shape {a.shape}")
     if n and not np.issubdtype(a.dtype, np.integer):
         raise TypeError(f"{name} must be integers, got dtype {a.dtype}")
     return np.ascontiguousarray(a, dtype=np.int64)
@@ -477,7 +482,7 @@ class RolloutResult:
 def _as_schedules(schedules: object) -> list[np.ndarray]:
     if isinstance(schedules, np.ndarray):
         if schedules.ndim != 2:
-            raise ValueError(
+            raise InputError(
                 f"a schedule array must be 2-D (one row per schedule), got {schedules.ndim}-D"
             )
         rows = list(schedules)
@@ -492,23 +497,23 @@ def _as_schedules(schedules: object) -> list[np.ndarray]:
     for i, row in enumerate(rows):
         arr = np.asarray(row)
         if arr.ndim != 1:
-            raise ValueError(f"schedule {i} must be 1-D, got shape {arr.shape}")
+            raise InputError(f"schedule {i} must be 1-D, got shape {arr.shape}")
         if arr.size == 0:
-            raise ValueError(f"schedule {i} is empty")
+            raise InputError(f"schedule {i} is empty")
         if arr.dtype != np.uint8:
             if not np.issubdtype(arr.dtype, np.integer):
                 raise TypeError(f"schedule {i} must hold integer key masks, got dtype {arr.dtype}")
             if arr.min() < 0 or arr.max() > 15:
-                raise ValueError(f"schedule {i} has masks outside 0-15")
+                raise InputError(f"schedule {i} has masks outside 0-15")
             arr = arr.astype(np.uint8)
         elif arr.max() > 15:
-            raise ValueError(f"schedule {i} has masks outside 0-15 (max {int(arr.max())})")
+            raise InputError(f"schedule {i} has masks outside 0-15 (max {int(arr.max())})")
         # Each row gets its own buffer: the native side borrows every row, and
         # numpy's borrow tracking checks a new borrow against all earlier ones of
         # the same base array, which made a batch of views cost O(n^2).
         out.append(arr.copy() if arr.base is not None else np.ascontiguousarray(arr))
     if not out:
-        raise ValueError("no schedules given")
+        raise InputError("no schedules given")
     return out
 
 
@@ -561,12 +566,12 @@ class PrefixCache:
             if value is None:
                 value = default
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-                raise ValueError(
+                raise InputError(
                     f"PrefixCache {name} must be a non-negative integer, got {value!r}"
                 )
             values.append(int(value))
         if values[0] < 1:
-            raise ValueError("PrefixCache every must be at least 1")
+            raise InputError("PrefixCache every must be at least 1")
         self.config = dict(zip(names, values, strict=True))
         self._native = _engine.PrefixCache(*values)
 
@@ -644,7 +649,7 @@ def rollout(
     if isinstance(max_updates, bool) or not isinstance(max_updates, (int, np.integer)):
         raise TypeError(f"max_updates must be an integer, got {type(max_updates).__name__}")
     if not 1 <= max_updates <= MAX_UPDATES_LIMIT:
-        raise ValueError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
+        raise InputError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
     for flag, value in (("loop", loop), ("trace", trace)):
         if not isinstance(value, (bool, np.bool_)):
             raise TypeError(f"{flag} must be True or False, got {type(value).__name__}")
@@ -652,12 +657,12 @@ def rollout(
         if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
             raise TypeError(f"threads must be an integer or None, got {type(threads).__name__}")
         if not 1 <= threads <= MAX_THREADS:
-            raise ValueError(f"threads must be in 1..{MAX_THREADS}, got {threads}")
+            raise InputError(f"threads must be in 1..{MAX_THREADS}, got {threads}")
         threads = int(threads)
     if trace:
         need = len(rows) * (int(max_updates) + 1) * 12 * 6 * 8
         if need > MAX_TRACE_BYTES:
-            raise ValueError(
+            raise InputError(
                 f"a trace of {len(rows)} runs x {int(max_updates) + 1} states needs "
                 f"{need / 1024**3:.1f} GiB, over the {MAX_TRACE_BYTES / 1024**3:.0f} GiB limit; "
                 "trace fewer runs at a time"
@@ -696,7 +701,7 @@ def _pre_click_counts(values: object, n: int) -> list[int]:
         )
     counts = list(values)
     if len(counts) != n:
-        raise ValueError(
+        raise InputError(
             f"pre_click_updates must have one entry per schedule ({n}), got {len(counts)}"
         )
     return [check_pre_click_updates(v, f"pre_click_updates[{i}]") for i, v in enumerate(counts)]

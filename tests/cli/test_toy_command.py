@@ -84,3 +84,11 @@ def test_every_error_of_the_family_is_one_line_and_exit_2(toy_command):
     )
     usage = _invoke("--count", "many")
     assert usage.exit_code == 2 and usage.output.startswith("error: Invalid value")
+
+
+def test_the_boundary_does_not_catch_a_bare_value_error(toy_command):
+    """A bare ValueError is a bug of ours: it keeps its traceback (exit 1), never an
+    ``error:`` line that would pass for bad input."""
+    res = _invoke("--how", "bug")
+    assert res.exit_code == 1 and isinstance(res.exception, ValueError), res.output
+    assert "error:" not in res.output

@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageFilter
 
+from totter.errors import InputError
+
 #: The game-over panel colour of the ``totter serve`` play page (static/draw.js).
 TOTTER_PANEL_RGB: tuple[int, int, int] = (28, 52, 104)
 #: The most common colour of the real QWOP page's game-over panel (a light grey).
@@ -34,7 +36,7 @@ def _rgb_array(image: Image.Image | np.ndarray) -> np.ndarray:
             img = img.resize((_SAMPLE_WIDTH, h), Image.Resampling.NEAREST)
         arr = np.asarray(img)
     if arr.ndim != 3 or arr.shape[2] < 3:
-        raise ValueError(f"expected an RGB image, got an array of shape {arr.shape}")
+        raise InputError(f"expected an RGB image, got an array of shape {arr.shape}")
     return arr[:, :, :3].astype(np.int16)
 
 
@@ -54,11 +56,11 @@ class ColourSignature:
 
     def __post_init__(self) -> None:
         if len(self.colour) != 3 or not all(0 <= int(c) <= 255 for c in self.colour):
-            raise ValueError(f"colour must be three integers 0-255, got {self.colour!r}")
+            raise InputError(f"colour must be three integers 0-255, got {self.colour!r}")
         if not 0 <= self.tolerance <= 255:
-            raise ValueError(f"tolerance must be in 0-255, got {self.tolerance}")
+            raise InputError(f"tolerance must be in 0-255, got {self.tolerance}")
         if not 0 < self.min_fraction <= 1:
-            raise ValueError(f"min_fraction must be in (0, 1], got {self.min_fraction}")
+            raise InputError(f"min_fraction must be in (0, 1], got {self.min_fraction}")
 
     def fraction(self, image: Image.Image | np.ndarray) -> float:
         """Share of the image's (sampled) pixels within ``tolerance`` of ``colour``."""

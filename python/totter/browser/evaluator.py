@@ -15,6 +15,7 @@ from typing import Any
 from totter.browser.interface import BrowserPlayer, PageProfile
 from totter.browser.kind import MAX_PAGES, PAGES, exact_page, exact_play_problem
 from totter.closing import Closing
+from totter.errors import InputError
 from totter.evaluation.base import EvaluatorFailedError, Variants
 from totter.game import DEFAULT_MAX_UPDATES
 
@@ -79,16 +80,16 @@ class BrowserEvaluator(Closing, Variants):
         self.fitness = fitness
         self._fitness_fn = get_fitness(fitness)
         if page not in PAGES:
-            raise ValueError(f"unknown page {page!r} (valid: {', '.join(PAGES)})")
+            raise InputError(f"unknown page {page!r} (valid: {', '.join(PAGES)})")
         if page == "qwop" and url is None and profile is None:
-            raise ValueError("the qwop page layout needs the page's url")
+            raise InputError("the qwop page layout needs the page's url")
         self.url = url
         self.page = page
         self._profile = profile
         if exact and profile is None and (problem := exact_play_problem(*exact_page(page, url))):
-            raise ValueError(problem)
+            raise InputError(problem)
         if isinstance(pages, bool) or not isinstance(pages, int) or not 1 <= pages <= MAX_PAGES:
-            raise ValueError(f"pages must be an integer in 1..{MAX_PAGES}, got {pages!r}")
+            raise InputError(f"pages must be an integer in 1..{MAX_PAGES}, got {pages!r}")
         self.pages = pages
         self._pool: Any = None
         self.headless = headless

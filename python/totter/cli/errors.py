@@ -2,9 +2,11 @@
 
 User text (paths, names, values, messages that quote them) is escaped before it reaches a
 Rich console, so brackets in it are shown as typed and never taken for markup. The
-command group :class:`OneLineErrorGroup` applies the rule to Typer's own usage errors too
-(a bad option value, a missing argument), and :func:`user_errors` to the errors commands
-raise. :func:`check_number` is the range check every numeric option goes through, and
+command group :class:`OneLineErrorGroup` is the boundary every command runs inside: it
+applies the rule (:func:`user_errors`) to the errors a command raises, those of Totter's
+family and ``OSError`` (and a damaged store), and to Click's usage errors (a bad option
+value, a missing argument). Any other error is a bug and keeps its traceback.
+:func:`check_number` is the range check every numeric option goes through, and
 :func:`stopped_cleanly` ends a command cleanly on Ctrl-C or SIGTERM (the signals
 themselves are handled in :mod:`totter.signals`).
 """
@@ -68,22 +70,18 @@ def fail(message: BaseException | str) -> typer.Exit:
 
 
 def _expected_errors() -> tuple[type[BaseException], ...]:
-    """The error types that mean bad input or a bad file, never a bug of ours."""
-    from totter.experiments.config import ConfigError
-    from totter.experiments.recording import ReplayMismatchError
-    from totter.experiments.store import StoreError
+    """The errors a command shows as one line: Totter's own family, and the system's.
+
+    Every error Totter raises on purpose is a :class:`~totter.errors.TotterError` (bad
+    input an :class:`~totter.errors.InputError`, a ``ValueError`` too); an ``OSError`` is
+    the system's word on a file, a folder or a connection. The native engine's
+    ``EngineError`` (raised by compiled code, so it cannot join the family) says an
+    internal error of the engine as one line too. Anything else, a bare ``ValueError``
+    included, is a bug of ours and keeps its traceback.
+    """
     from totter.game import EngineError
 
-    return (
-        TotterError,
-        UserError,
-        ConfigError,
-        StoreError,
-        ReplayMismatchError,
-        EngineError,
-        ValueError,
-        OSError,
-    )
+    return (TotterError, OSError, EngineError)
 
 
 def boundary_message(exc: BaseException) -> str | None:

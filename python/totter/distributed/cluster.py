@@ -14,7 +14,7 @@ from collections.abc import Iterator
 from types import ModuleType
 from typing import Any
 
-from totter.errors import MissingDependencyError, TotterError
+from totter.errors import InputError, MissingDependencyError, TotterError
 
 #: How to install the extra, as shown in errors.
 INSTALL_HINT = (
@@ -77,16 +77,16 @@ def check_address(address: str) -> str:
         ValueError: If it is not of that form or the port is out of range.
     """
     if not isinstance(address, str):
-        raise ValueError(f"a scheduler address must be a string, got {type(address).__name__}")
+        raise InputError(f"a scheduler address must be a string, got {type(address).__name__}")
     m = _ADDRESS.match(address.strip())
     if m is None:
-        raise ValueError(
+        raise InputError(
             f"bad scheduler address {address!r}: expected tcp://HOST:PORT (the address "
             "`dask scheduler` prints, e.g. tcp://127.0.0.1:8786)"
         )
     port = int(m["port"])
     if not 1 <= port <= 65535:
-        raise ValueError(f"bad scheduler address {address!r}: port {port} is not in 1..65535")
+        raise InputError(f"bad scheduler address {address!r}: port {port} is not in 1..65535")
     return f"{m['proto'] or 'tcp'}://{m['host']}:{port}"
 
 
@@ -108,7 +108,7 @@ def connect(address: str, timeout: float = DEFAULT_CONNECT_TIMEOUT) -> Any:
     distributed = require_distributed()
     address = check_address(address)
     if not timeout > 0:
-        raise ValueError(f"timeout must be positive, got {timeout!r}")
+        raise InputError(f"timeout must be positive, got {timeout!r}")
     try:
         return distributed.Client(address, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError) as exc:
@@ -139,7 +139,7 @@ def start_local_cluster(
     distributed = require_distributed()
     for name, value in (("n_workers", n_workers), ("threads_per_worker", threads_per_worker)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            raise InputError(f"{name} must be a positive integer, got {value!r}")
     import dask
 
     with dask.config.set(QUIET_CONFIG):

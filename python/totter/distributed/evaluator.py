@@ -34,7 +34,7 @@ from totter.distributed.cluster import (
     require_distributed,
     worker_slots,
 )
-from totter.errors import TotterError
+from totter.errors import InputError, TotterError
 from totter.evaluation.base import Evaluation, Variants
 from totter.evaluation.engine import EngineEvaluator
 from totter.gaits.base import Genome, Representation
@@ -242,10 +242,10 @@ class DaskEvaluator(Variants):
         if batch_size is not None and (
             isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1
         ):
-            raise ValueError(f"batch_size must be a positive integer or None, got {batch_size!r}")
+            raise InputError(f"batch_size must be a positive integer or None, got {batch_size!r}")
         self.batch_size = batch_size
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-            raise ValueError(f"retries must be a non-negative integer, got {retries!r}")
+            raise InputError(f"retries must be a non-negative integer, got {retries!r}")
         self.retries = retries
         self._distributed = require_distributed()
         self._owns_client = False

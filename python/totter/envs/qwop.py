@@ -35,6 +35,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from totter.envs.observation import ACTION_SETS, OBS_CLIP, OBS_DIM, observe
+from totter.errors import InputError
 from totter.game import UPDATES_PER_SECOND, Game
 
 try:
@@ -64,12 +65,12 @@ def check_render_size(size: object) -> tuple[int, int]:
     try:
         width, height = size  # type: ignore[misc]
     except (TypeError, ValueError):
-        raise ValueError(f"render_size must be a (width, height) pair, got {size!r}") from None
+        raise InputError(f"render_size must be a (width, height) pair, got {size!r}") from None
     for side in (width, height):
         if isinstance(side, bool) or not isinstance(side, (int, np.integer)):
-            raise ValueError(f"render_size must hold two integers, got {size!r}")
+            raise InputError(f"render_size must hold two integers, got {size!r}")
         if not low <= side <= high:
-            raise ValueError(
+            raise InputError(
                 f"render_size sides must be in {low}..{high} pixels, got {tuple(size)!r}"  # type: ignore[arg-type]
             )
     return int(width), int(height)
@@ -100,26 +101,26 @@ class EnvOptions:
     def __post_init__(self) -> None:
         fs = self.frame_skip
         if isinstance(fs, bool) or not isinstance(fs, (int, np.integer)) or not 1 <= fs <= 1000:
-            raise ValueError(f"frame_skip must be an integer in 1..1000, got {fs!r}")
+            raise InputError(f"frame_skip must be an integer in 1..1000, got {fs!r}")
         object.__setattr__(self, "frame_skip", int(fs))
         for name, low in (("max_game_seconds", 0.0), ("clock_period", 0.0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"{name} must be a finite number, got {v!r}")
+                raise InputError(f"{name} must be a finite number, got {v!r}")
             if not v > low:
-                raise ValueError(f"{name} must be positive, got {v!r}")
+                raise InputError(f"{name} must be positive, got {v!r}")
         if self.max_game_seconds > MAX_GAME_SECONDS_LIMIT:
-            raise ValueError(
+            raise InputError(
                 f"max_game_seconds must be at most {MAX_GAME_SECONDS_LIMIT:g}, "
                 f"got {self.max_game_seconds!r}"
             )
         if self.reward not in REWARDS:
-            raise ValueError(f"unknown reward {self.reward!r} (valid: {', '.join(REWARDS)})")
+            raise InputError(f"unknown reward {self.reward!r} (valid: {', '.join(REWARDS)})")
         fp = self.fall_penalty
         if isinstance(fp, bool) or not isinstance(fp, (int, float)) or not math.isfinite(fp):
-            raise ValueError(f"fall_penalty must be a finite number, got {fp!r}")
+            raise InputError(f"fall_penalty must be a finite number, got {fp!r}")
         if self.action_set not in ACTION_SETS:
-            raise ValueError(
+            raise InputError(
                 f"unknown action_set {self.action_set!r} (valid: {', '.join(ACTION_SETS)})"
             )
 
@@ -204,7 +205,7 @@ class QWOPEnv(gym.Env):
             clock_period=clock_period,
         )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"unknown render_mode {render_mode!r} (valid: 'rgb_array' or None)")
+            raise InputError(f"unknown render_mode {render_mode!r} (valid: 'rgb_array' or None)")
         self.render_mode = render_mode
         self.render_size = check_render_size(render_size)
         self.metadata = {
@@ -253,7 +254,7 @@ class QWOPEnv(gym.Env):
         if self._needs_reset:
             raise gym.error.ResetNeeded("call reset() before step()")
         if not self.action_space.contains(action):
-            raise ValueError(f"action {action!r} is not in {self.action_space}")
+            raise InputError(f"action {action!r} is not in {self.action_space}")
         g = self._game
         mask = int(self._masks[int(action)])
         x0, s0 = float(g.bodies[0, 0]), g.distance

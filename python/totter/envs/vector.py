@@ -26,6 +26,7 @@ from gymnasium.vector.utils import batch_space
 
 from totter import _engine
 from totter.envs.qwop import EnvOptions, check_render_size, draw
+from totter.errors import InputError
 from totter.game import GAME_STATUS, MAX_THREADS, UPDATES_PER_SECOND
 
 
@@ -59,19 +60,19 @@ class QWOPVectorEnv(VectorEnv):
         **kwargs: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+            raise InputError(f"num_envs must be a positive integer, got {num_envs!r}")
         if not 1 <= num_envs <= 100_000:
-            raise ValueError(f"num_envs must be in 1..100000, got {num_envs}")
+            raise InputError(f"num_envs must be in 1..100000, got {num_envs}")
         if threads is not None and (
             isinstance(threads, bool)
             or not isinstance(threads, int)
             or not 1 <= threads <= MAX_THREADS
         ):
-            raise ValueError(
+            raise InputError(
                 f"threads must be an integer in 1..{MAX_THREADS} or None, got {threads!r}"
             )
         if render_mode is not None and render_mode != "rgb_array":
-            raise ValueError(f"unknown render_mode {render_mode!r} (valid: 'rgb_array' or None)")
+            raise InputError(f"unknown render_mode {render_mode!r} (valid: 'rgb_array' or None)")
         self.options = EnvOptions(**kwargs)
         self.num_envs = int(num_envs)
         self.threads = threads
@@ -114,7 +115,7 @@ class QWOPVectorEnv(VectorEnv):
         if options and "reset_mask" in options:
             which = np.asarray(options["reset_mask"], dtype=bool)
             if which.shape != (self.num_envs,):
-                raise ValueError(f"reset_mask must have shape ({self.num_envs},)")
+                raise InputError(f"reset_mask must have shape ({self.num_envs},)")
         self._games.reset(np.ascontiguousarray(which))
         self._autoreset[which] = False
         self._was_reset |= which
@@ -136,9 +137,9 @@ class QWOPVectorEnv(VectorEnv):
             raise ResetNeeded("call reset() before step()")
         acts = np.asarray(actions)
         if acts.shape != (self.num_envs,) or not np.issubdtype(acts.dtype, np.integer):
-            raise ValueError(f"actions must be {self.num_envs} integers, got {acts!r}")
+            raise InputError(f"actions must be {self.num_envs} integers, got {acts!r}")
         if acts.min() < 0 or acts.max() >= self.single_action_space.n:
-            raise ValueError(f"actions must be in 0..{self.single_action_space.n - 1}")
+            raise InputError(f"actions must be in 0..{self.single_action_space.n - 1}")
         g = self._games
         resetting = self._autoreset.copy()
         if resetting.any():

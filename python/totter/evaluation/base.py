@@ -9,7 +9,7 @@ from typing import Any, Protocol, Self, runtime_checkable
 
 import numpy as np
 
-from totter.errors import TotterError
+from totter.errors import InputError, TotterError
 from totter.fitness import FITNESS, WORST_FITNESS
 from totter.gaits.base import Genome, Representation
 from totter.game import MAX_UPDATES_LIMIT, RUN_STATUS
@@ -40,7 +40,7 @@ class Evaluation:
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
-            raise ValueError(f"unknown status {self.status!r} (valid: {', '.join(STATUSES)})")
+            raise InputError(f"unknown status {self.status!r} (valid: {', '.join(STATUSES)})")
 
     @property
     def ok(self) -> bool:
@@ -127,11 +127,11 @@ def check_settings(fitness: str, max_updates: object) -> int:
         ValueError: Naming the bad setting and the valid choices or range.
     """
     if not isinstance(fitness, str) or fitness not in FITNESS:
-        raise ValueError(f"unknown fitness {fitness!r} (valid: {', '.join(FITNESS)})")
+        raise InputError(f"unknown fitness {fitness!r} (valid: {', '.join(FITNESS)})")
     if isinstance(max_updates, bool) or not isinstance(max_updates, (int, np.integer)):
-        raise ValueError(f"max_updates must be an integer, got {max_updates!r}")
+        raise InputError(f"max_updates must be an integer, got {max_updates!r}")
     if not 1 <= max_updates <= MAX_UPDATES_LIMIT:
-        raise ValueError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
+        raise InputError(f"max_updates must be in 1..{MAX_UPDATES_LIMIT}, got {max_updates}")
     return int(max_updates)
 
 

@@ -11,6 +11,7 @@ import logging
 from collections.abc import Hashable, Sequence
 from typing import Any
 
+from totter.errors import InputError
 from totter.evaluation.base import Evaluation
 from totter.evaluation.engine import EngineEvaluator
 from totter.gaits.base import Genome, Representation
@@ -50,7 +51,7 @@ class ControllerEvaluator(EngineEvaluator):
     ) -> None:
         super().__init__(representation, fitness, max_updates, threads)
         if not hasattr(self.representation, "run"):
-            raise ValueError(
+            raise InputError(
                 f"ControllerEvaluator needs a controller representation, not "
                 f"{self.representation.name}"
             )
@@ -83,7 +84,7 @@ class ControllerEvaluator(EngineEvaluator):
         Each result list is what that evaluator's :meth:`evaluate` gives.
         """
         if len({ev.batch_key() for ev, _ in requests}) > 1:
-            raise ValueError("evaluate_batches needs evaluators with one batch_key")
+            raise InputError("evaluate_batches needs evaluators with one batch_key")
         plans = [ev._validate_batch(genomes) for ev, genomes in requests]
         ok = [g for _, batch_ok, _ in plans for g in batch_ok]
         first = requests[0][0]

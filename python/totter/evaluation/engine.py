@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.evaluation.base import Evaluation, Variants, check_settings
 from totter.fitness import get_fitness
 from totter.gaits.base import Genome, Representation
@@ -85,7 +86,7 @@ class EngineEvaluator(Variants):
         if threads is not None and (
             isinstance(threads, bool) or not isinstance(threads, int) or threads < 1
         ):
-            raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+            raise InputError(f"threads must be a positive integer or None, got {threads!r}")
         self.threads = threads
         if prefix_cache is True:
             prefix_cache = shared_prefix_cache()
@@ -180,7 +181,7 @@ class EngineEvaluator(Variants):
         not depend on the other runs of its batch.
         """
         if len({ev.batch_key() for ev, _ in requests}) > 1:
-            raise ValueError("evaluate_batches needs evaluators with one batch_key")
+            raise InputError("evaluate_batches needs evaluators with one batch_key")
         plans = [ev._decode_batch(genomes) for ev, genomes in requests]
         rows = [row for _, batch_rows, _ in plans for row in batch_rows]
         out = None

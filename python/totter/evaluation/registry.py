@@ -30,6 +30,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from totter.errors import InputError
+
 
 @dataclass(frozen=True)
 class EvaluatorKind:
@@ -73,7 +75,7 @@ EVALUATORS: dict[str, EvaluatorKind] = {}
 def register(kind: EvaluatorKind) -> EvaluatorKind:
     """Add an evaluator kind (a name given twice is an error)."""
     if kind.name in EVALUATORS:
-        raise ValueError(f"an evaluator kind {kind.name!r} is already registered")
+        raise InputError(f"an evaluator kind {kind.name!r} is already registered")
     EVALUATORS[kind.name] = kind
     return kind
 
@@ -93,7 +95,7 @@ def evaluator_kind(name: str) -> EvaluatorKind:
         return EVALUATORS[name]
     except KeyError:
         known = ", ".join(EVALUATORS)
-        raise ValueError(f"unknown evaluator {name!r} (valid: {known})") from None
+        raise InputError(f"unknown evaluator {name!r} (valid: {known})") from None
 
 
 def setting_owner(key: str) -> EvaluatorKind | None:

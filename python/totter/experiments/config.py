@@ -639,6 +639,14 @@ def _file_name_problem(name: object) -> str | None:
     return None
 
 
+def _read_text(path: Path) -> str:
+    """A TOML file's text (ConfigError for one that is not UTF-8 text)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(exc)) from None
+
+
 def _load_toml(text: str, source: str) -> dict[str, Any]:
     """Parse TOML text, refusing bad TOML and values nested deeper than MAX_NESTING.
 
@@ -776,7 +784,7 @@ def load_study(name_or_path: str | Path) -> Study:
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise ConfigError(f"study file not found: {text_name}")
-        return parse_study(path.read_text(encoding="utf-8"), source=str(path))
+        return parse_study(_read_text(path), source=str(path))
     if text_name not in preset_names():
         raise ConfigError(
             f"unknown study {text_name!r}: not a preset ({', '.join(preset_names())}) "
@@ -795,7 +803,7 @@ def load_trial_config(path: str | Path) -> TrialConfig:
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"config file not found: {path}")
-    text = p.read_text(encoding="utf-8")
+    text = _read_text(p)
     data = _load_toml(text, str(path))
     loc = Located(str(path), text)
     prefix: tuple[str, ...] = ()

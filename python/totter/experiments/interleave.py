@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from totter.errors import InputError
 from totter.evaluation.batches import evaluate_batches
 from totter.experiments.recording import TrialInterruptedError
 
@@ -104,7 +105,7 @@ class TrialPool:
 
     def __init__(self, slots: int = DEFAULT_SLOTS, stop: Callable[[], bool] | None = None) -> None:
         if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
-            raise ValueError(f"slots must be a positive integer, got {slots!r}")
+            raise InputError(f"slots must be a positive integer, got {slots!r}")
         self.slots = slots
         self._outer_stop = stop
         self._stopping = False

@@ -29,6 +29,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.fitness import WORST_FITNESS
 from totter.ga.config import GAConfig, GAConfigError
 from totter.ga.history import History
@@ -211,7 +212,7 @@ class GeneticAlgorithm:
     def best(self) -> tuple[Genome, float]:
         """The best genome evaluated so far and its fitness."""
         if self._best is None:
-            raise ValueError("nothing evaluated yet")
+            raise InputError("nothing evaluated yet")
         return self._best
 
     # ----------------------------------------------------------- ask/tell
@@ -254,11 +255,11 @@ class GeneticAlgorithm:
         if self._pending is None:
             raise RuntimeError("tell() without a pending ask()")
         if len(genomes) != len(self._pending) or len(evaluations) != len(self._pending):
-            raise ValueError(
+            raise InputError(
                 f"tell() needs the {len(self._pending)} genomes asked and one evaluation each"
             )
         if any(list(g) != list(p) for g, p in zip(genomes, self._pending, strict=True)):
-            raise ValueError("tell() got genomes that differ from the ones asked")
+            raise InputError("tell() got genomes that differ from the ones asked")
         batch = self._pending
         self._pending = None
         fits = [fitness_of(e) for e in evaluations]

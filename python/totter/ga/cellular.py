@@ -25,6 +25,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.ga.base import GeneticAlgorithm
 from totter.ga.operators.selection import TournamentSelection
 from totter.gaits.base import Genome
@@ -49,7 +50,7 @@ def grid_neighbours(rows: int, cols: int, kind: str = "von-neumann") -> list[lis
     elif kind == "moore":
         offsets = _MOORE
     else:
-        raise ValueError(f"unknown neighbourhood {kind!r} (valid: von-neumann, moore)")
+        raise InputError(f"unknown neighbourhood {kind!r} (valid: von-neumann, moore)")
     out = []
     for r in range(rows):
         for c in range(cols):
@@ -76,7 +77,7 @@ class CellularGA(GeneticAlgorithm):
         self.rows, self.cols = cfg.grid()
         self.neighbours = grid_neighbours(self.rows, self.cols, cfg.neighbourhood)
         if not all(self.neighbours):
-            raise ValueError("every cell needs at least one neighbour")
+            raise InputError("every cell needs at least one neighbour")
         self._mate_tournament = TournamentSelection(cfg.tournament_size or 2)
         self._cursor = 0
         self._pending_cells: list[tuple[int, int]] = []

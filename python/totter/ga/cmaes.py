@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.ga.base import GeneticAlgorithm
 from totter.gaits.base import Genome
 
@@ -50,7 +51,7 @@ class CMAES(GeneticAlgorithm):
 
     def _setup(self) -> None:
         if not getattr(self.rep, "real_valued", False):
-            raise ValueError(
+            raise InputError(
                 f"cma-es needs real-valued genomes; {self.rep.name} genomes are letters"
             )
         _cma()

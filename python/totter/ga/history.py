@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from totter.errors import InputError
 from totter.ga.initialisation import SeedingStats
 
 
@@ -63,7 +64,7 @@ class History:
     def best(self) -> tuple[Any, float]:
         """The best genome found and its fitness."""
         if not self.best_fitness:
-            raise ValueError("the history is empty")
+            raise InputError("the history is empty")
         return self.best_genome[-1], self.best_fitness[-1]
 
     @property

@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.gaits.base import Genome, Representation
 from totter.units import SEEDING_MAX_UPDATES
 
@@ -66,9 +67,9 @@ class Seeding(Initialisation):
     ) -> None:
         for what, v in (("seeding pool size", pool_size), ("seeding max_updates", max_updates)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"{what} must be a positive integer, got {v!r}")
+                raise InputError(f"{what} must be a positive integer, got {v!r}")
         if not isinstance(counted, bool):
-            raise ValueError(f"seeding 'counted' must be true or false, got {counted!r}")
+            raise InputError(f"seeding 'counted' must be true or false, got {counted!r}")
         self.pool_size = pool_size
         self.max_updates = max_updates
         self.fitness = fitness
@@ -77,7 +78,7 @@ class Seeding(Initialisation):
     def pool(self, rep: Representation, n: int, rng: np.random.Generator) -> list[Genome]:
         """M random genomes (M must be at least N)."""
         if self.pool_size < n:
-            raise ValueError(
+            raise InputError(
                 f"the seeding pool (M = {self.pool_size}) must be at least the population (N = {n})"
             )
         return [rep.random(rng) for _ in range(self.pool_size)]

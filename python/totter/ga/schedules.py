@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from totter.errors import InputError
+
 
 @dataclass(frozen=True)
 class LinearSchedule:
@@ -33,12 +35,12 @@ class LinearSchedule:
         for name in ("start", "end"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"schedule {name} must be a finite number, got {v!r}")
+                raise InputError(f"schedule {name} must be a finite number, got {v!r}")
 
     def __call__(self, t: float, horizon: float) -> float:
         """The value at time ``t`` of horizon ``T`` (both in evaluations, T > 0)."""
         if not horizon > 0:
-            raise ValueError(f"the schedule horizon T must be positive, got {horizon!r}")
+            raise InputError(f"the schedule horizon T must be positive, got {horizon!r}")
         frac = min(1.0, max(0.0, float(t) / float(horizon)))
         return self.start + (self.end - self.start) * frac
 
@@ -76,9 +78,9 @@ def replacement_probabilities(fitness: np.ndarray, alpha: float) -> np.ndarray:
     """
     f = np.asarray(fitness, dtype=np.float64)
     if f.size == 0:
-        raise ValueError("empty population")
+        raise InputError("empty population")
     if not np.all(np.isfinite(f)):
-        raise ValueError("fitness values must be finite")
+        raise InputError("fitness values must be finite")
     if f.min() < 0:
         f = f - f.min()
     total = f.sum()

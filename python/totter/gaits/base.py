@@ -27,6 +27,7 @@ from typing import Any, ClassVar, TypeAlias
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.units import KEY_BITS
 
 #: The paper's shortest gap between key presses, in milliseconds.
@@ -41,11 +42,11 @@ Genome: TypeAlias = list[Any]
 def _frozen_masks(values: object, what: str) -> np.ndarray:
     arr = np.array(values, copy=True)
     if arr.ndim != 1:
-        raise ValueError(f"{what} must be 1-D, got shape {arr.shape}")
+        raise InputError(f"{what} must be 1-D, got shape {arr.shape}")
     if arr.size and not np.issubdtype(arr.dtype, np.integer):
-        raise ValueError(f"{what} must hold integer key masks, got dtype {arr.dtype}")
+        raise InputError(f"{what} must hold integer key masks, got dtype {arr.dtype}")
     if arr.size and (arr.min() < 0 or arr.max() > 15):
-        raise ValueError(f"{what} holds masks outside 0-15 (Q=8, W=4, O=2, P=1)")
+        raise InputError(f"{what} holds masks outside 0-15 (Q=8, W=4, O=2, P=1)")
     arr = arr.astype(np.uint8)
     arr.setflags(write=False)
     return arr
@@ -79,13 +80,13 @@ class KeySchedule:
         object.__setattr__(self, "masks", _frozen_masks(self.masks, "masks"))
         object.__setattr__(self, "intro", _frozen_masks(self.intro, "intro"))
         if self.masks.size == 0:
-            raise ValueError("a key schedule's loop must hold at least one update")
+            raise InputError("a key schedule's loop must hold at least one update")
         if isinstance(self.passes, bool) or not isinstance(self.passes, (int, np.integer)):
-            raise ValueError(f"passes must be a positive integer, got {self.passes!r}")
+            raise InputError(f"passes must be a positive integer, got {self.passes!r}")
         if self.passes < 1:
-            raise ValueError(f"passes must be a positive integer, got {self.passes}")
+            raise InputError(f"passes must be a positive integer, got {self.passes}")
         if not isinstance(self.loop, (bool, np.bool_)):
-            raise ValueError(f"loop must be true or false, got {self.loop!r}")
+            raise InputError(f"loop must be true or false, got {self.loop!r}")
         object.__setattr__(self, "loop", bool(self.loop))
 
     @classmethod
@@ -138,7 +139,7 @@ class KeySchedule:
             A new 1-D uint8 array of length ``n``.
         """
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise ValueError(f"n must be a non-negative integer, got {n!r}")
+            raise InputError(f"n must be a non-negative integer, got {n!r}")
         n = int(n)
         head = self.intro[:n]
         rest = n - head.size
@@ -175,7 +176,7 @@ class KeySchedule:
         if isinstance(obj, list):
             return cls(np.array(obj, dtype=np.int64))
         if not isinstance(obj, dict) or "masks" not in obj:
-            raise ValueError("a key schedule must be a list of masks or a dict with 'masks'")
+            raise InputError("a key schedule must be a list of masks or a dict with 'masks'")
         return cls(
             np.array(obj["masks"], dtype=np.int64),
             np.array(obj.get("intro", []), dtype=np.int64),
@@ -245,7 +246,7 @@ def schedule_from_segments(
     """
     for group in (masks, first_pass_masks):
         if group is not None and len(group) and (min(group) < 0 or max(group) > 15):
-            raise ValueError("segment masks must lie in 0-15 (Q=8, W=4, O=2, P=1)")
+            raise InputError("segment masks must lie in 0-15 (Q=8, W=4, O=2, P=1)")
     total = sum(int(d) for d in durations_ms)
     period, passes = loop_period(total)
     if first_pass_masks is None or list(first_pass_masks) == list(masks):
@@ -323,9 +324,9 @@ class Representation(abc.ABC):
         if type(genome) is list and genome and self._plainly_valid(genome):
             return
         if not isinstance(genome, list):
-            raise ValueError(f"a {self.name} genome must be a list, got {type(genome).__name__}")
+            raise InputError(f"a {self.name} genome must be a list, got {type(genome).__name__}")
         if not genome:
-            raise ValueError(f"a {self.name} genome must not be empty")
+            raise InputError(f"a {self.name} genome must not be empty")
         for i, gene in enumerate(genome):
             self._validate_gene(i, gene)
 
@@ -339,7 +340,7 @@ class Representation(abc.ABC):
 
     def _validate_gene(self, i: int, gene: object) -> None:
         if not isinstance(gene, str) or gene not in self.alphabet:
-            raise ValueError(
+            raise InputError(
                 f"gene {i} of a {self.name} genome is {gene!r}; "
                 f"valid letters: {' '.join(self.alphabet)}"
             )

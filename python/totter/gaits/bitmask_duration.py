@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.gaits.base import (
     MIN_PRESS_GAP_MS,
     Genome,
@@ -90,22 +91,22 @@ class BitmaskDuration(Representation):
 
     def _validate_gene(self, i: int, gene: object) -> None:
         if not isinstance(gene, tuple) or len(gene) != 2:
-            raise ValueError(
+            raise InputError(
                 f"gene {i} of a {self.name} genome must be a (letter, ms) pair, got {gene!r}"
             )
         letter, ms = gene
         if not isinstance(letter, str) or letter not in self.alphabet:
-            raise ValueError(
+            raise InputError(
                 f"gene {i} of a {self.name} genome has letter {letter!r}; "
                 f"valid letters: {' '.join(self.alphabet)}"
             )
         if isinstance(ms, bool) or not isinstance(ms, numbers.Integral):
-            raise ValueError(
+            raise InputError(
                 f"gene {i} of a {self.name} genome has duration {ms!r}; "
                 "it must be an integer number of ms"
             )
         if not MIN_DURATION_MS <= ms <= MAX_DURATION_MS:
-            raise ValueError(
+            raise InputError(
                 f"gene {i} of a {self.name} genome has duration {ms} ms; "
                 f"it must be in [{MIN_DURATION_MS}, {MAX_DURATION_MS}]"
             )
@@ -118,14 +119,14 @@ class BitmaskDuration(Representation):
     def from_json(self, obj: object) -> Genome:
         """Parse ``[[letter, ms], ...]`` into a validated list of tuples."""
         if not isinstance(obj, list):
-            raise ValueError(
+            raise InputError(
                 f"a {self.name} genome must be a list of [letter, ms] pairs, "
                 f"got {type(obj).__name__}"
             )
         genome = []
         for i, pair in enumerate(obj):
             if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-                raise ValueError(
+                raise InputError(
                     f"gene {i} of a {self.name} genome must be a [letter, ms] pair, got {pair!r}"
                 )
             genome.append((pair[0], pair[1]))

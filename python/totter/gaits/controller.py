@@ -43,6 +43,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.gaits.base import Genome, KeySchedule, Representation
 from totter.units import DEFAULT_MAX_UPDATES, UPDATES_PER_SECOND
 
@@ -103,14 +104,14 @@ class Controller(Representation):
             ("horizon", horizon, 1),
         ):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
-                raise ValueError(f"controller {what} must be an integer >= {low}, got {v!r}")
+                raise InputError(f"controller {what} must be an integer >= {low}, got {v!r}")
         for what, v in (
             ("init_sd", init_sd),
             ("mutation_sd", mutation_sd),
             ("cma_sigma0", cma_sigma0),
         ):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < math.inf:
-                raise ValueError(f"controller {what} must be a positive number, got {v!r}")
+                raise InputError(f"controller {what} must be a positive number, got {v!r}")
         self.hidden = int(hidden)
         self.decision_interval = int(decision_interval)
         self.horizon = int(horizon)
@@ -118,7 +119,7 @@ class Controller(Representation):
         self.mutation_sd = float(mutation_sd)
         self.cma_sigma0 = float(cma_sigma0)
         if isinstance(clock_init_sd, bool) or not 0 <= clock_init_sd < math.inf:
-            raise ValueError(f"controller clock_init_sd must be >= 0, got {clock_init_sd!r}")
+            raise InputError(f"controller clock_init_sd must be >= 0, got {clock_init_sd!r}")
         self.clock_init_sd = float(clock_init_sd)
         self.length = n_params(self.hidden)
         self.min_length = self.max_length = self.length  # type: ignore[misc]
@@ -148,23 +149,23 @@ class Controller(Representation):
 
     def letter(self, gene: Any) -> str:
         """Controllers have no letters."""
-        raise ValueError("controller genes are real numbers, not letters")
+        raise InputError("controller genes are real numbers, not letters")
 
     # ------------------------------------------------------------ validation
     def validate(self, genome: object) -> None:
         """Raise ValueError unless ``genome`` is a list of ``length`` finite floats."""
         if not isinstance(genome, list):
-            raise ValueError(f"a controller genome must be a list, got {type(genome).__name__}")
+            raise InputError(f"a controller genome must be a list, got {type(genome).__name__}")
         if len(genome) != self.length:
-            raise ValueError(
+            raise InputError(
                 f"a controller genome with {self.hidden} hidden units has {self.length} genes, "
                 f"got {len(genome)}"
             )
         for i, g in enumerate(genome):
             if isinstance(g, bool) or not isinstance(g, (float, int, np.floating)):
-                raise ValueError(f"gene {i} of a controller genome is {g!r}, not a number")
+                raise InputError(f"gene {i} of a controller genome is {g!r}, not a number")
             if not math.isfinite(g):
-                raise ValueError(f"gene {i} of a controller genome is {g!r}, not finite")
+                raise InputError(f"gene {i} of a controller genome is {g!r}, not finite")
 
     def to_json(self, genome: Genome) -> list:
         """The JSON form: the list of floats."""
@@ -174,7 +175,7 @@ class Controller(Representation):
     def from_json(self, obj: object) -> Genome:
         """Parse and validate a list of numbers."""
         if not isinstance(obj, list):
-            raise ValueError(f"a controller genome must be a list, got {type(obj).__name__}")
+            raise InputError(f"a controller genome must be a list, got {type(obj).__name__}")
         self.validate(obj)
         return [float(g) for g in obj]
 

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from totter.atomic import write_text
+from totter.errors import InputError
 from totter.gaits.base import Genome, KeySchedule
 from totter.gaits.registry import get_representation
 
@@ -98,7 +99,7 @@ def stored_max_updates(obj: dict[str, Any]) -> int | None:
         return None
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_FILE_UPDATES:
         shown = repr(value) if len(repr(value)) <= 40 else f"{repr(value)[:40]}..."
-        raise ValueError(
+        raise InputError(
             f"field max_updates must be a whole number of updates in 1..{MAX_FILE_UPDATES} "
             f"(one game hour), got {shown}"
         )
@@ -127,7 +128,7 @@ def play_updates(
     n = replay_updates(schedule, extra)
     if n > MAX_FILE_UPDATES:
         field_name = "max_updates" if "max_updates" in extra else "schedule"
-        raise ValueError(
+        raise InputError(
             f"{path}: field {field_name} makes a play of {n} updates, over the "
             f"{MAX_FILE_UPDATES} (one game hour) a player plays; give {option} to play less"
         )
@@ -179,7 +180,7 @@ def save_gait(
     rep = get_representation(representation_name)
     clash = sorted(set(extra) & FILE_KEYS)
     if clash:
-        raise ValueError(f"extra key {clash[0]!r} is reserved in a gait file")
+        raise InputError(f"extra key {clash[0]!r} is reserved in a gait file")
     schedule = rep.decode(genome)
     obj: dict[str, Any] = {
         "format": "totter-gait",
@@ -212,9 +213,9 @@ def run_genome(masks: np.ndarray) -> list[tuple[str, int]]:
 
     run = np.asarray(masks)
     if run.ndim != 1 or run.size == 0:
-        raise ValueError("a run must be a non-empty 1-D sequence of masks")
+        raise InputError("a run must be a non-empty 1-D sequence of masks")
     if not np.issubdtype(run.dtype, np.integer) or run.min() < 0 or run.max() > 15:
-        raise ValueError("a run's masks must be integers in 0-15")
+        raise InputError("a run's masks must be integers in 0-15")
     letter = {m: c for c, m in BITMASK_TABLE.items()}
     changes = np.flatnonzero(np.diff(run)) + 1
     starts = np.concatenate([[0], changes])
@@ -226,7 +227,7 @@ def run_genome(masks: np.ndarray) -> list[tuple[str, int]]:
         t1 = int(b * 100 // 3) if not last else -(-max(int(b * 100 // 3), t0 + 50) // 100) * 100
         ms = t1 - t0
         if ms < MIN_DURATION_MS:
-            raise ValueError(
+            raise InputError(
                 f"the run holds mask {int(run[a])} for {b - a} update(s) at update {a}: "
                 f"a Bitmask-Duration gene lasts at least {MIN_DURATION_MS} ms (2 updates)"
             )
@@ -252,7 +253,7 @@ def save_run(
 
     clash = sorted(set(extra) & FILE_KEYS)
     if clash:
-        raise ValueError(f"extra key {clash[0]!r} is reserved in a gait file")
+        raise InputError(f"extra key {clash[0]!r} is reserved in a gait file")
     run = np.asarray(masks)
     genome = run_genome(run)
     obj: dict[str, Any] = {
@@ -276,12 +277,12 @@ def file_extras(obj: dict[str, Any]) -> dict[str, Any]:
 
 def _mask_list(raw: object, key: str, *, empty_ok: bool, max_length: int | None) -> np.ndarray:
     if not isinstance(raw, list) or (not raw and not empty_ok):
-        raise ValueError(f"'{key}' must be a non-empty list of key masks (integers 0-15)")
+        raise InputError(f"'{key}' must be a non-empty list of key masks (integers 0-15)")
     if max_length is not None and len(raw) > max_length:
-        raise ValueError(f"'{key}' is longer than {max_length} updates")
+        raise InputError(f"'{key}' is longer than {max_length} updates")
     for i, m in enumerate(raw):
         if isinstance(m, bool) or not isinstance(m, int) or not 0 <= m <= 15:
-            raise ValueError(f"{key}[{i}] = {m!r} is not a key mask (an integer 0-15)")
+            raise InputError(f"{key}[{i}] = {m!r} is not a key mask (an integer 0-15)")
     return np.asarray(raw, dtype=np.uint8)
 
 
@@ -303,17 +304,17 @@ def stored_schedule(
         ValueError: Naming the field at fault.
     """
     if "schedule" not in obj:
-        raise ValueError("the gait has no 'schedule' (a list of per-update key masks)")
+        raise InputError("the gait has no 'schedule' (a list of per-update key masks)")
     masks = _mask_list(obj["schedule"], "schedule", empty_ok=False, max_length=max_length)
     intro = _mask_list(
         obj.get("schedule_intro", []), "schedule_intro", empty_ok=True, max_length=max_length
     )
     passes = obj.get("schedule_passes", default_passes)
     if isinstance(passes, bool) or not isinstance(passes, int) or passes < 1:
-        raise ValueError(f"'schedule_passes' must be a positive integer, got {passes!r}")
+        raise InputError(f"'schedule_passes' must be a positive integer, got {passes!r}")
     loop = obj.get("loop", True)
     if not isinstance(loop, bool):
-        raise ValueError("'loop' must be true or false")
+        raise InputError("'loop' must be true or false")
     return KeySchedule(masks, intro, passes, loop)
 
 
@@ -325,7 +326,7 @@ def _json_int(text: str) -> int:
     """A JSON integer, refused with our own reason when it has too many digits."""
     digits = len(text.lstrip("-"))
     if digits > MAX_INT_DIGITS:
-        raise ValueError(f"it holds an integer of {digits} digits")
+        raise InputError(f"it holds an integer of {digits} digits")
     return int(text)
 
 
@@ -343,40 +344,40 @@ def load_gait(path: str | os.PathLike[str]) -> GaitFile:
     try:
         obj = json.loads(p.read_text(encoding="utf-8"), parse_int=_json_int)
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:
-        raise ValueError(f"{p} is not valid JSON: {exc}") from None
+        raise InputError(f"{p} is not valid JSON: {exc}") from None
     if not isinstance(obj, dict):
-        raise ValueError(f"{p}: a gait file must hold a JSON object")
+        raise InputError(f"{p}: a gait file must hold a JSON object")
     for key in ("representation", "genome"):
         if key not in obj:
-            raise ValueError(f"{p}: missing key {key!r}")
+            raise InputError(f"{p}: missing key {key!r}")
     try:
         rep = get_representation(obj["representation"])
     except ValueError as exc:
-        raise ValueError(f"{p}: {exc}") from None
+        raise InputError(f"{p}: {exc}") from None
     try:
         genome = rep.from_json(obj["genome"])
     except ValueError as exc:
-        raise ValueError(f"{p}: bad genome: {exc}") from None
+        raise InputError(f"{p}: bad genome: {exc}") from None
     decoded = rep.decode(genome)
     loop = obj.get("loop", True)
     if not isinstance(loop, bool):
-        raise ValueError(f"{p}: 'loop' must be true or false, got {loop!r}")
+        raise InputError(f"{p}: 'loop' must be true or false, got {loop!r}")
     if not loop and "schedule" not in obj:
-        raise ValueError(f"{p}: a run file (loop false) needs its 'schedule'")
+        raise InputError(f"{p}: a run file (loop false) needs its 'schedule'")
     schedule = decoded
     if "schedule" in obj:
         try:
             stored = stored_schedule(obj, default_passes=decoded.passes if loop else 1)
         except ValueError as exc:
-            raise ValueError(f"{p}: bad schedule: {exc}") from None
+            raise InputError(f"{p}: bad schedule: {exc}") from None
         if loop and stored != decoded:
-            raise ValueError(
+            raise InputError(
                 f"{p}: the stored schedule does not match the genome's decode "
                 "(edited file, or written by a different version of the representation)"
             )
         n = stored.intro.size + stored.masks.size
         if not loop and not np.array_equal(decoded.unrolled(n), stored.unrolled(n)):
-            raise ValueError(
+            raise InputError(
                 f"{p}: the stored run does not match the genome's decode (edited file?)"
             )
         if not loop:
@@ -385,7 +386,7 @@ def load_gait(path: str | os.PathLike[str]) -> GaitFile:
         pre_click = stored_pre_click_updates(obj)
         stored_max_updates(obj)
     except ValueError as exc:
-        raise ValueError(f"{p}: {exc}") from None
+        raise InputError(f"{p}: {exc}") from None
     return GaitFile(
         representation=rep.name,
         genome=genome,
@@ -406,5 +407,5 @@ def stored_pre_click_updates(obj: dict[str, Any]) -> int:
 
     value = obj.get("pre_click_updates", 0)
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"'pre_click_updates' must be a whole number, got {value!r}")
+        raise InputError(f"'pre_click_updates' must be a whole number, got {value!r}")
     return check_pre_click_updates(value)

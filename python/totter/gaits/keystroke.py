@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+from totter.errors import InputError
 from totter.gaits.base import (
     KEY_BITS,
     MIN_PRESS_GAP_MS,
@@ -38,9 +39,9 @@ class Keystroke(Representation):
 
     def __init__(self, release_ms: int = MIN_PRESS_GAP_MS) -> None:
         if isinstance(release_ms, bool) or not isinstance(release_ms, int):
-            raise ValueError(f"release_ms must be an integer, got {release_ms!r}")
+            raise InputError(f"release_ms must be an integer, got {release_ms!r}")
         if release_ms < MIN_PRESS_GAP_MS:
-            raise ValueError(
+            raise InputError(
                 f"release_ms must be at least {MIN_PRESS_GAP_MS} ms "
                 f"(the paper's minimum gap between key presses), got {release_ms}"
             )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from totter.errors import InputError
 from totter.gaits.base import Representation
 from totter.gaits.bitmask import Bitmask
 from totter.gaits.bitmask_duration import BitmaskDuration
@@ -27,7 +28,7 @@ def get_representation(name: str | Representation) -> Representation:
     try:
         cls = REPRESENTATIONS[name]
     except (KeyError, TypeError):
-        raise ValueError(
+        raise InputError(
             f"unknown representation {name!r} (valid: {', '.join(REPRESENTATIONS)})"
         ) from None
     return cls()

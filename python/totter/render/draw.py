@@ -19,6 +19,7 @@ from functools import cache
 import numpy as np
 
 import totter.render.look as look
+from totter.errors import InputError
 from totter.game import (
     FINISH_X,
     HURDLE_BOXES,
@@ -388,7 +389,7 @@ def draw_frame(
 def _check_bodies(bodies: np.ndarray) -> np.ndarray:
     arr = np.asarray(bodies, dtype=np.float64)
     if arr.shape != (len(PARTS), 6):
-        raise ValueError(f"bodies must have shape ({len(PARTS)}, 6), got {arr.shape}")
+        raise InputError(f"bodies must have shape ({len(PARTS)}, 6), got {arr.shape}")
     return arr
 
 

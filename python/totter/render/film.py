@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.game import PARTS, TRACK_LENGTH_M, UPDATES_PER_SECOND, Game
 
 _TORSO = PARTS.index("torso")
@@ -87,7 +88,7 @@ def play_film(
     """
     keys = np.asarray(masks, dtype=np.uint8)
     if keys.ndim != 1 or keys.size < max_updates:
-        raise ValueError(f"need one mask per update ({max_updates}), got shape {keys.shape}")
+        raise InputError(f"need one mask per update ({max_updates}), got shape {keys.shape}")
     game = Game(pre_click_updates=pre_click_updates)
     bodies, hurdle, score, camera, held = [game.bodies], [game.hurdle], [], [], [0]
     score.append(game.distance)
@@ -144,7 +145,7 @@ def film_from_trace(
     """
     tr = np.asarray(trace, dtype=np.float64)
     if tr.ndim != 3 or tr.shape[1:] != (len(PARTS), 6):
-        raise ValueError(f"a trace must have shape (T + 1, {len(PARTS)}, 6), got {tr.shape}")
+        raise InputError(f"a trace must have shape (T + 1, {len(PARTS)}, 6), got {tr.shape}")
     if n_updates is None:
         finite = np.isfinite(tr[:, 0, 0])
         n_updates = int(np.nonzero(finite)[0][-1]) if finite.any() else 0

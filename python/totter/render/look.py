@@ -20,6 +20,7 @@ import math
 from functools import cache
 from typing import Any
 
+from totter.errors import InputError
 from totter.game import HURDLE_BOXES, PART_HALF_EXTENTS, PARTS, RUNNER_JOINTS, Game
 
 #: Colours of the scene and the HUD (CSS hex).
@@ -339,7 +340,7 @@ def _limb(part: str) -> list[dict]:
             p.disc(knob, 1.0, "skin"),
             p.band(p.capsule(-1, 1, 0.97, "sock"), 0.6, False, "sock"),
         ]
-    raise ValueError(f"no limb drawing for {part}")
+    raise InputError(f"no limb drawing for {part}")
 
 
 def _foot(part: str) -> list[dict]:

@@ -23,10 +23,15 @@ from pathlib import Path
 import numpy as np
 
 from totter.atomic import atomic_path
+from totter.errors import InputError, MissingDependencyError
 from totter.game import UPDATES_PER_SECOND
 
 #: GIF delays are counted in these (seconds).
 GIF_TICK = 0.01
+
+
+class VideoWriterMissingError(MissingDependencyError, RuntimeError):
+    """An MP4 was asked for without imageio-ffmpeg (the message names the extra)."""
 
 
 @dataclass(frozen=True)
@@ -45,9 +50,9 @@ class Clip:
 
     def __post_init__(self) -> None:
         if len(self.frames) != len(self.durations):
-            raise ValueError(f"{len(self.frames)} frames but {len(self.durations)} durations")
+            raise InputError(f"{len(self.frames)} frames but {len(self.durations)} durations")
         if not self.frames:
-            raise ValueError("no frames")
+            raise InputError("no frames")
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -80,7 +85,7 @@ class Clip:
         """
         durations = durations_at(updates, hold)
         if len(frames) != len(durations):
-            raise ValueError("need one frame per update and one per extra hold")
+            raise InputError("need one frame per update and one per extra hold")
         return cls(list(frames), durations, UPDATES_PER_SECOND / stride)
 
 
@@ -102,7 +107,7 @@ class Reel:
 
     def __post_init__(self) -> None:
         if not self.durations:
-            raise ValueError("no frames")
+            raise InputError("no frames")
 
     def __len__(self) -> int:
         return len(self.durations)
@@ -112,10 +117,10 @@ class Reel:
         for frame in self.draw():
             count += 1
             if count > len(self.durations):
-                raise ValueError(f"more frames drawn than the {len(self.durations)} durations")
+                raise InputError(f"more frames drawn than the {len(self.durations)} durations")
             yield frame
         if count != len(self.durations):
-            raise ValueError(f"{count} frames drawn but {len(self.durations)} durations")
+            raise InputError(f"{count} frames drawn but {len(self.durations)} durations")
 
     @property
     def seconds(self) -> float:
@@ -137,7 +142,7 @@ def durations_at(updates: Sequence[int], hold: float | Sequence[float]) -> list[
     """
     holds = [float(hold)] if isinstance(hold, (int, float)) else [float(h) for h in hold]
     if not holds:
-        raise ValueError("need the last frame's hold")
+        raise InputError("need the last frame's hold")
     steps = np.diff(np.asarray(updates, dtype=np.int64)) / UPDATES_PER_SECOND
     return [float(t) for t in steps] + holds
 
@@ -149,9 +154,9 @@ def frame_indices(n_updates: int, stride: int = 1) -> list[int]:
     included so the final pose is shown.
     """
     if stride < 1:
-        raise ValueError(f"stride must be at least 1, got {stride}")
+        raise InputError(f"stride must be at least 1, got {stride}")
     if n_updates < 0:
-        raise ValueError(f"n_updates must be at least 0, got {n_updates}")
+        raise InputError(f"n_updates must be at least 0, got {n_updates}")
     idx = list(range(0, n_updates + 1, stride))
     if idx[-1] != n_updates:
         idx.append(n_updates)
@@ -200,7 +205,7 @@ def _as_clip(frames: Clip | Reel | Sequence[object], fps: float | None) -> Clip 
         return frames
     frames = list(frames)
     if not frames:
-        raise ValueError("no frames to write")
+        raise InputError("no frames to write")
     rate = 15.0 if fps is None else float(fps)
     return Clip(frames, [1.0 / rate] * len(frames), rate)
 
@@ -248,12 +253,13 @@ def save_mp4(
     file is an MP4 whatever its suffix, written atomically (complete or not there).
 
     Raises:
-        RuntimeError: If imageio-ffmpeg is not installed (naming the extra to install).
+        VideoWriterMissingError: If imageio-ffmpeg is not installed (naming the extra to
+            install; a ``RuntimeError`` too).
     """
     try:
         import imageio_ffmpeg
     except ImportError:
-        raise RuntimeError(
+        raise VideoWriterMissingError(
             "MP4 output needs imageio-ffmpeg: pip install 'totter[video]' (or write a GIF instead)"
         ) from None
     clip = _as_clip(frames if isinstance(frames, (Clip, Reel)) else list(frames), fps)
@@ -290,4 +296,4 @@ def save_video(
         return save_gif(frames, path, fps)
     if suffix == ".mp4":
         return save_mp4(frames, path, fps)
-    raise ValueError(f"unknown video format {suffix or '(none)'!r}: use .gif or .mp4")
+    raise InputError(f"unknown video format {suffix or '(none)'!r}: use .gif or .mp4")

@@ -14,6 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.search.base import Run, Search
 from totter.search.config import PolishConfig, SearchConfig, method_class
 from totter.search.engine import SearchEngine
@@ -76,7 +77,7 @@ class AnytimeSearch(Search):
         if then:
             first = self.first.best
             if not (self.first.done and first is not None and first.finished):
-                raise ValueError("a polish is in progress before the first finish")
+                raise InputError("a polish is in progress before the first finish")
             self.polish = self._polish(first)
             self.polish.load_state_arrays(then)
 

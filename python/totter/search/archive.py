@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
 from totter.search.config import ArchiveConfig
 from totter.search.engine import SearchEngine
@@ -107,6 +108,6 @@ class ArchiveSearch(Search):
         keys = [tuple(int(v) for v in row) for row in arrays["cell_keys"]]
         visits = arrays["cell_visits"].tolist()
         if not (len(keys) == len(nodes) == len(visits)) or not nodes:
-            raise ValueError("the archive's cells, nodes and visits disagree")
+            raise InputError("the archive's cells, nodes and visits disagree")
         self.cells = dict(zip(keys, nodes, strict=True))
         self.visits = {k: int(v) for k, v in zip(keys, visits, strict=True) if v}

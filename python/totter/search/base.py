@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.game import MAX_UPDATES_LIMIT, Game, rollout
 from totter.search.config import SearchConfig
 from totter.search.engine import SearchEngine
@@ -149,7 +150,7 @@ class Search(ABC):
         for m in keys:
             game.step(int(m))
             if game.ended:
-                raise ValueError(
+                raise InputError(
                     f"the start keys end the game at update {game.updates} ({game.status})"
                 )
         return Node(game, keys)
@@ -206,10 +207,10 @@ class Search(ABC):
         try:
             meta = json.loads(_untext(arrays["meta"]))
             if not isinstance(meta, dict):
-                raise ValueError("its meta is not a table")
+                raise InputError("its meta is not a table")
             self.steps = _whole(meta.get("steps"), "steps")
             if not isinstance(meta.get("done"), bool):
-                raise ValueError(f"done must be true or false, got {meta.get('done')!r}")
+                raise InputError(f"done must be true or false, got {meta.get('done')!r}")
             self.done = meta["done"]
             self.rng.bit_generator.state = meta["rng"]
             if "best_info" in arrays:
@@ -219,7 +220,7 @@ class Search(ABC):
             self._load_state_arrays(arrays)
         except (KeyError, TypeError, ValueError, OverflowError, IndexError) as exc:
             what = f"{type(exc).__name__} {exc}" if isinstance(exc, KeyError) else str(exc)
-            raise ValueError(f"the checkpoint's search state is unreadable ({what})") from None
+            raise InputError(f"the checkpoint's search state is unreadable ({what})") from None
 
     @abstractmethod
     def _state_arrays(self) -> dict[str, np.ndarray]: ...
@@ -250,14 +251,14 @@ def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray], pre_click_updates: 
     games, game_ends = arrays[f"{prefix}_games"], arrays[f"{prefix}_game_ends"]
     keys, key_ends = arrays[f"{prefix}_keys"], arrays[f"{prefix}_key_ends"]
     if len(game_ends) != len(key_ends):
-        raise ValueError(f"{prefix}: game and key counts differ")
+        raise InputError(f"{prefix}: game and key counts differ")
     nodes, g0, k0 = [], 0, 0
     raw = np.asarray(games, np.uint8).tobytes()
     for g1, k1 in zip(game_ends.tolist(), key_ends.tolist(), strict=True):
         game = Game.from_bytes(raw[g0:g1], pre_click_updates)
         node_keys = np.asarray(keys[k0:k1], np.uint8).copy()
         if game.updates != len(node_keys):
-            raise ValueError(f"{prefix}: a game's update count disagrees with its keys")
+            raise InputError(f"{prefix}: a game's update count disagrees with its keys")
         nodes.append(Node(game, node_keys))
         g0, k0 = g1, k1
     return nodes
@@ -266,7 +267,7 @@ def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray], pre_click_updates: 
 def _whole(value: object, name: str) -> int:
     """A stored count: a whole number >= 0 (not a bool, not a float)."""
     if type(value) is not int or value < 0:
-        raise ValueError(f"{name} must be a whole number >= 0, got {str(value)[:40]}")
+        raise InputError(f"{name} must be a whole number >= 0, got {str(value)[:40]}")
     return value
 
 
@@ -277,15 +278,15 @@ def _replayed(keys: np.ndarray, info: object, pre_click_updates: int) -> Run:
     appeared), which the run then carries.
     """
     if not isinstance(info, dict):
-        raise ValueError("the best run's record is not a table")
+        raise InputError("the best run's record is not a table")
     k = np.asarray(keys)
     if k.ndim != 1 or k.dtype != np.uint8 or (k.size and int(k.max()) > 15):
-        raise ValueError("the best run's keys are not key masks (uint8 0-15)")
+        raise InputError("the best run's keys are not key masks (uint8 0-15)")
     if k.size > MAX_UPDATES_LIMIT:
-        raise ValueError(f"the best run has {k.size} keys, over {MAX_UPDATES_LIMIT}")
+        raise InputError(f"the best run has {k.size} keys, over {MAX_UPDATES_LIMIT}")
     distance = info.get("distance")
     if type(distance) not in (int, float):
-        raise ValueError(f"the best run's distance must be a number, got {distance!r}")
+        raise InputError(f"the best run's distance must be a number, got {distance!r}")
     updates = _whole(info.get("updates"), "updates")
     stored = Run(k.copy(), str(info.get("status")), updates, distance, pre_click_updates)
     replayed = stored.verify() if k.size else stored
@@ -295,7 +296,7 @@ def _replayed(keys: np.ndarray, info: object, pre_click_updates: int) -> Run:
         float(stored.distance),
     )
     if not same or len(replayed.keys) != len(stored.keys):
-        raise ValueError(
+        raise InputError(
             f"the stored best run ({stored.status}, {stored.updates} updates, "
             f"{stored.distance} m) replays as {replayed.status}, {replayed.updates} updates, "
             f"{replayed.distance} m"

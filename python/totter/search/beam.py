@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.game import UPDATES_PER_SECOND, Game
 from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
 from totter.search.config import BeamConfig
@@ -213,11 +214,11 @@ class BeamSearch(Search):
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         beam = unpack_nodes("beam", arrays, self.config.pre_click_updates)
         if not beam:
-            raise ValueError("the beam is empty")
+            raise InputError("the beam is empty")
         strides = np.asarray(arrays["beam_strides"], np.int64)
         periods = max(1, len(self.params.periods[: self.params.lookaheads]))
         if len(strides) != len(beam) or np.any((strides < 0) | (strides >= periods)):
-            raise ValueError("the beam's strides disagree with its games or its periods")
+            raise InputError("the beam's strides disagree with its games or its periods")
         self.beam, self.strides = beam, strides.tolist()
         self.restarts, self.resumed_at = (int(x) for x in arrays["beam_restarts"])
         self.trail.unpack(arrays)

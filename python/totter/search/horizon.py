@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
 from totter.search.config import HorizonConfig
 from totter.search.engine import SearchEngine
@@ -85,7 +86,7 @@ class HorizonSearch(Search):
         nodes = unpack_nodes("node", arrays, self.config.pre_click_updates)
         probs = np.asarray(arrays["probs"], np.float64)
         if len(nodes) != 1 or probs.shape != (self.params.horizon_segments, len(KEY_EFFECTS)):
-            raise ValueError("the horizon search's state has the wrong shape")
+            raise InputError("the horizon search's state has the wrong shape")
         self.node, self.probs = nodes[0], probs
 
 

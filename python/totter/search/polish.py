@@ -215,12 +215,12 @@ class PolishSearch(Search):
         keys = np.asarray(arrays["polish_keys"], np.uint8)
         run = Run.played(keys, self.start.pre_click_updates)
         if not run.finished or run.updates != keys.size:
-            raise ValueError("the polished run does not finish where it ends")
+            raise InputError("the polished run does not finish where it ends")
         if not run.better_than(self.start) and run.updates != self.start.updates:
-            raise ValueError("the polished run is slower than the run it started from")
+            raise InputError("the polished run is slower than the run it started from")
         self._adopt(run)
         if not isinstance(meta, dict) or not isinstance(meta.get("kept"), dict):
-            raise ValueError("its polish meta is not a table with kept")
+            raise InputError("its polish meta is not a table with kept")
         # Each step begins at most one re-search or keeps at most one change.
         self.attempt = _count(meta["attempt"], "polish attempt", self.steps)
         cursor = meta["cursor"]
@@ -232,7 +232,7 @@ class PolishSearch(Search):
         self.research = None
         if meta["research"]:
             if self.attempt < 1:
-                raise ValueError("a re-search is in progress before any began")
+                raise InputError("a re-search is in progress before any began")
             prefix = "research_"
             own = {n[len(prefix) :]: a for n, a in arrays.items() if n.startswith(prefix)}
             self.research = self._research(self.attempt - 1)
@@ -242,7 +242,7 @@ class PolishSearch(Search):
 def _count(value: object, name: str, high: int) -> int:
     """A stored count: a whole number in 0..high (not a bool, not a float)."""
     if type(value) is not int or not 0 <= value <= high:
-        raise ValueError(f"{name} must be a whole number in 0..{high}, got {str(value)[:40]}")
+        raise InputError(f"{name} must be a whole number in 0..{high}, got {str(value)[:40]}")
     return value
 
 

@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.search.base import Search
 from totter.search.beam import BeamSearch
 from totter.search.config import PortfolioConfig
@@ -54,10 +55,10 @@ class PortfolioSearch(Search):
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         if f"lane{len(self.lanes)}_meta" in arrays:
-            raise ValueError("the checkpoint holds more lanes than the settings")
+            raise InputError("the checkpoint holds more lanes than the settings")
         for k, lane in enumerate(self.lanes):
             prefix = f"lane{k}_"
             own = {n[len(prefix) :]: a for n, a in arrays.items() if n.startswith(prefix)}
             if "meta" not in own:
-                raise ValueError(f"the checkpoint has no lane {k + 1}")
+                raise InputError(f"the checkpoint has no lane {k + 1}")
             lane.load_state_arrays(own)

@@ -202,7 +202,7 @@ def _json_field(path: Path, arrays: dict[str, np.ndarray], name: str) -> object:
         raise CheckpointError(f"{path} is corrupt: its {name} are missing")
 
     def refuse(constant: str) -> None:
-        raise ValueError(f"{constant} is not a number")
+        raise InputError(f"{constant} is not a number")
 
     try:
         return json.loads(text, parse_constant=refuse)

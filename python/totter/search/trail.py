@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.game import UPDATES_PER_SECOND, Game
 from totter.search.base import Node
 from totter.search.engine import SearchEngine
@@ -107,7 +108,7 @@ class Trail:
             or shapes[:, 0].sum() != len(strides)
             or np.any(shapes < 0)
         ):
-            raise ValueError("the beam's trail is damaged")
+            raise InputError("the beam's trail is damaged")
         snapshots, k0, s0 = [], 0, 0
         for (n, u), d in zip(shapes.tolist(), distances.tolist(), strict=True):
             snapshots.append(

@@ -261,12 +261,12 @@ def _finite_number(text: str) -> float:
     """A JSON number as a float, refusing what overflows to infinity (``1e400``)."""
     value = float(text)
     if not math.isfinite(value):
-        raise ValueError(f"{text} is too large for a number")
+        raise InputError(f"{text} is too large for a number")
     return value
 
 
 def _no_constant(name: str) -> None:
-    raise ValueError(f"{name} is not a number (JSON has no NaN or Infinity)")
+    raise InputError(f"{name} is not a number (JSON has no NaN or Infinity)")
 
 
 def parse_gait_json(text: str) -> object:

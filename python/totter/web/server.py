@@ -15,6 +15,7 @@ import uvicorn
 from starlette.applications import Starlette
 
 from totter.closing import Closing
+from totter.errors import TotterError
 from totter.web.app import IDLE_SECONDS, MAX_SESSIONS_PER_ADDRESS, WS_MAX_BYTES, create_app
 
 DEFAULT_HOST = "127.0.0.1"
@@ -95,6 +96,10 @@ def serve(
         sock.close()
 
 
+class ServerStartError(TotterError, RuntimeError):
+    """The web server did not start (in time, or at all)."""
+
+
 class ServerThread(Closing):
     """``totter serve`` in a background thread, on a free port unless one is given.
 
@@ -142,7 +147,7 @@ class ServerThread(Closing):
         deadline = time.monotonic() + timeout
         while not self._server.started:
             if not self._thread.is_alive() or time.monotonic() > deadline:
-                raise RuntimeError("the web server did not start")
+                raise ServerStartError("the web server did not start")
             time.sleep(0.02)
         return self
 

@@ -12,6 +12,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
+
 Genome = list[Any]
 
 
@@ -50,7 +52,7 @@ class CutAndSplice(Crossover):
     ) -> tuple[Genome, Genome]:
         """Cut each parent once and splice the heads onto the other's tail."""
         if not a or not b:
-            raise ValueError("cannot cross an empty genome")
+            raise InputError("cannot cross an empty genome")
         while True:
             i, j = _cut(len(a), rng), _cut(len(b), rng)
             c1, c2 = list(a[:i]) + list(b[j:]), list(b[:j]) + list(a[i:])
@@ -73,7 +75,7 @@ class TwoPoint(Crossover):
     ) -> tuple[Genome, Genome]:
         """Swap one common middle segment."""
         if not a or not b:
-            raise ValueError("cannot cross an empty genome")
+            raise InputError("cannot cross an empty genome")
         m = min(len(a), len(b))
         i, j = sorted(int(x) for x in rng.choice(m + 1, size=2, replace=False))
         c1 = list(a[:i]) + list(b[i:j]) + list(a[j:])
@@ -99,10 +101,10 @@ class CrossoverScheme:
         probability: float = 0.9,
     ) -> None:
         if isinstance(operators, str) or not operators:
-            raise ValueError("crossover operators must be a non-empty list of names")
+            raise InputError("crossover operators must be a non-empty list of names")
         for name in operators:
             if name not in CROSSOVERS:
-                raise ValueError(f"unknown crossover {name!r} (valid: {', '.join(CROSSOVERS)})")
+                raise InputError(f"unknown crossover {name!r} (valid: {', '.join(CROSSOVERS)})")
         self.operators = [CROSSOVERS[name]() for name in operators]
         self.probability = check_probability("crossover probability", probability)
 
@@ -119,8 +121,8 @@ class CrossoverScheme:
 def check_probability(what: str, value: object) -> float:
     """Return ``value`` as a float, or raise ValueError unless it is a number in [0, 1]."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{what} must be a number in [0, 1], got {value!r}")
+        raise InputError(f"{what} must be a number in [0, 1], got {value!r}")
     v = float(value)
     if not 0.0 <= v <= 1.0:
-        raise ValueError(f"{what} must be in [0, 1], got {value!r}")
+        raise InputError(f"{what} must be in [0, 1], got {value!r}")
     return v

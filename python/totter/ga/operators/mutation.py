@@ -13,6 +13,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.ga.operators.crossover import check_probability
 from totter.gaits.base import Representation
 
@@ -109,7 +110,7 @@ class DurationCreep(Mutation):
 
     def __init__(self, sd_ms: float = 25.0) -> None:
         if isinstance(sd_ms, bool) or not isinstance(sd_ms, (int, float)) or not sd_ms > 0:
-            raise ValueError(f"creep sd_ms must be a positive number, got {sd_ms!r}")
+            raise InputError(f"creep sd_ms must be a positive number, got {sd_ms!r}")
         self.sd_ms = float(sd_ms)
 
     def mutate(
@@ -117,7 +118,7 @@ class DurationCreep(Mutation):
     ) -> Genome:
         """Creep one duration."""
         if not rep.has_durations:
-            raise ValueError(f"duration creep needs a duration representation, not {rep.name}")
+            raise InputError(f"duration creep needs a duration representation, not {rep.name}")
         out = list(genome)
         i = int(rng.integers(len(out)))
         ms = rep.duration(out[i]) + rng.normal(0.0, self.sd_ms)  # type: ignore[attr-defined]
@@ -157,17 +158,17 @@ class MutationScheme:
         creep_sd_ms: float = 25.0,
     ) -> None:
         if isinstance(operators, str) or not operators:
-            raise ValueError("mutation operators must be a non-empty list of names")
+            raise InputError("mutation operators must be a non-empty list of names")
         if creep not in CREEP_MODES:
-            raise ValueError(f"unknown creep mode {creep!r} (valid: {', '.join(CREEP_MODES)})")
+            raise InputError(f"unknown creep mode {creep!r} (valid: {', '.join(CREEP_MODES)})")
         self.rep = representation
         ops: list[Mutation] = []
         for name in operators:
             if name not in MUTATIONS:
-                raise ValueError(f"unknown mutation {name!r} (valid: {', '.join(MUTATIONS)})")
+                raise InputError(f"unknown mutation {name!r} (valid: {', '.join(MUTATIONS)})")
             cls = MUTATIONS[name]
             if cls.needs_durations and not representation.has_durations:
-                raise ValueError(
+                raise InputError(
                     f"mutation {name!r} needs (letter, duration) genes; "
                     f"{representation.name} has none"
                 )

@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.ga.operators.crossover import Crossover
 from totter.ga.operators.mutation import Mutation
 
@@ -40,7 +41,7 @@ class BlendCrossover(Crossover):
 
     def __init__(self, alpha: float = 0.5) -> None:
         if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or alpha < 0:
-            raise ValueError(f"blend alpha must be a non-negative number, got {alpha!r}")
+            raise InputError(f"blend alpha must be a non-negative number, got {alpha!r}")
         self.alpha = float(alpha)
 
     def cross(
@@ -48,7 +49,7 @@ class BlendCrossover(Crossover):
     ) -> tuple[Genome, Genome]:
         """Two children, each gene uniform in the widened parents' interval."""
         if len(a) != len(b) or not a:
-            raise ValueError("blend crossover needs two non-empty genomes of the same length")
+            raise InputError("blend crossover needs two non-empty genomes of the same length")
         x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
         u = rng.uniform(-self.alpha, 1.0 + self.alpha, size=(2, x.size))
         c1, c2 = x + u[0] * (y - x), x + u[1] * (y - x)
@@ -106,7 +107,7 @@ def operators_for(
         bad = [c for c in crossovers if c not in REAL_CROSSOVER_NAMES]
         bad += [m for m in mutations if m not in REAL_MUTATION_NAMES]
         if bad:
-            raise ValueError(
+            raise InputError(
                 f"operator {bad[0]!r} does not apply to the real-valued {representation} "
                 f"genomes (crossovers: {', '.join(REAL_CROSSOVER_NAMES)}; mutations: "
                 f"{', '.join(REAL_MUTATION_NAMES)})"
@@ -115,7 +116,7 @@ def operators_for(
     bad = [c for c in crossovers if c in REAL_CROSSOVERS]
     bad += [m for m in mutations if m in REAL_MUTATIONS]
     if bad:
-        raise ValueError(
+        raise InputError(
             f"operator {bad[0]!r} is for real-valued genomes, not {representation} genomes"
         )
     return tuple(crossovers), tuple(mutations)

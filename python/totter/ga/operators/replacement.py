@@ -11,6 +11,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.ga.schedules import LinearSchedule, replacement_probabilities
 
 
@@ -36,7 +37,7 @@ class WorstK(Replacement):
 
     def __init__(self, k: int = 5) -> None:
         if isinstance(k, bool) or not isinstance(k, int) or k < 1:
-            raise ValueError(f"replacement k must be a positive integer, got {k!r}")
+            raise InputError(f"replacement k must be a positive integer, got {k!r}")
         self.k = k
 
     def choose(

@@ -10,6 +10,8 @@ from typing import ClassVar
 
 import numpy as np
 
+from totter.errors import InputError
+
 
 def paper_tournament_size(population: int) -> int:
     """The paper's tournament size, population / 4, rounded down (at least 2, at most N)."""
@@ -39,7 +41,7 @@ class TournamentSelection(Selection):
 
     def __init__(self, size: int | None = None) -> None:
         if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
-            raise ValueError(f"tournament size must be a positive integer or None, got {size!r}")
+            raise InputError(f"tournament size must be a positive integer or None, got {size!r}")
         self.size = size
 
     def size_for(self, population: int) -> int:
