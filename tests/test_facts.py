@@ -1,4 +1,6 @@
-"""The facts about the game have one owner each and are read through ``totter.game``."""
+"""The facts about the game are read through ``totter.game``: the engine's from the engine,
+the clock's from ``totter.units`` and the scene's drawing numbers from ``totter.scene``
+(``tests/test_scene.py`` ties those to the engine's world)."""
 
 from __future__ import annotations
 

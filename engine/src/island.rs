@@ -1,6 +1,6 @@
 //! One island: a set of awake bodies connected by touching contacts and
 //! joints, found by a depth-first search from a seed body, and the phases
-//! that solve it. The world (`World::solve_island`) calls the phases in
+//! that solve it. The world (`World::solve_island_alone`) calls the phases in
 //! order; each phase is one loop of the game engine's island solve, with its
 //! arithmetic unchanged.
 

@@ -5,7 +5,8 @@
 //! per-update order is in [`qwop::Game::update`]; many runs at once are in
 //! [`rollout`].
 //!
-//! Modules, each importing only those below it:
+//! Modules, by what they are for (several use one another both ways: a run
+//! and its batches, the world and the game's layout):
 //! - the physics: [`math`]; [`collide`] (box-box manifolds, pure geometry);
 //!   [`body`]; [`step`] (what the joint and contact solvers share);
 //!   [`revolute`] (the joint); [`contact`] (the contact record, the list

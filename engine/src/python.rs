@@ -1,4 +1,8 @@
-//! The Python bindings (kept thin: validation lives in `totter.game`).
+//! The Python bindings (`totter._engine`): games, batches, continuations, the
+//! prefix cache and the engine's facts. Their arguments are checked in
+//! `totter.game` before they get here; the checks left here guard the calls
+//! that come another way (the controllers and the vector environment call the
+//! engine directly) and turn each into a `ValueError` naming the problem.
 
 use crate::continuation::{continue_many_in_lanes, Row, FEATURES_PER_ROW};
 use crate::lockstep::{default_lanes, LANE_WIDTHS};

@@ -1,10 +1,11 @@
 //! The world and one step. [`World::step`] reads top to bottom in the order
 //! of the game's engine: find new contacts, update the contact list (narrow
 //! phase, begin-contact events), then [`World::solve`]: each island of awake
-//! bodies through the phases of `solve_island` (integrate velocities, prepare
-//! contacts, warm start, prepare joints, velocity iterations, store impulses,
-//! integrate positions, position iterations, sleep), then synchronise the
-//! fixtures' bounds and find the contacts the motion made.
+//! bodies through its solve phases (integrate velocities, prepare contacts,
+//! warm start, prepare joints, velocity iterations, store impulses, integrate
+//! positions, position iterations, sleep: `World::solve_island_alone` for one
+//! game, the same phases over lanes in `island_lanes` for several), then
+//! synchronise the fixtures' bounds and find the contacts the motion made.
 
 use serde::{Deserialize, Serialize};
 

@@ -2,13 +2,16 @@
 
 evolve (``evolve.py``), experiment run / resume / list (``experiment.py``), report,
 replay, bench, serve, play-in-browser and sprint: each module parses its options, calls
-the domain below and prints; this module only names them, with their examples.
+the domain below and prints what it did (with its progress display); this module only
+names them, with their examples.
 
 Every user error (bad flag value, unknown preset, arm or parameter, a bad store, a missing
-gait file, ...) ends the command with one ``error: ...`` line on stderr and exit status 2;
-no traceback. Human text goes to stderr; machine-readable output (``--json``) is one JSON
-line at the end of stdout. Options keep one name across commands (``--seconds``, ``--video``,
-``--out`` a file, ``--dir`` a folder); old names are hidden aliases for one release.
+gait file, ...) ends the command with one ``error: ...`` line on stderr and exit status 2,
+no traceback: the group the commands run in is that boundary, once for all of them
+(:class:`~totter.cli.errors.OneLineErrorGroup`). Human text goes to stderr;
+machine-readable output (``--json``) is one JSON line at the end of stdout. Options keep
+one name across commands (``--seconds``, ``--video``, ``--out`` a file, ``--dir`` a
+folder); old names are hidden aliases for one release.
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@ As Gymnasium registers its environments, an evaluator kind is a name and the
 ``"module:name"`` strings of what it is made of (its factory, its settings class, its
 requirement), resolved only when a trial uses it: the core (``totter.experiments``)
 never imports a kind's module, and an optional dependency missing is found out by the
-kind that needs it. Adding a kind is one module and one :func:`register` line; the
-registration is the only place outside that module that names it.
+kind that needs it. Adding a kind is one module and one :func:`register` line; no code
+outside the two names it (the command line's help text describes the browser's options).
 
 A factory takes the trial's settings (any object with ``representation``, ``fitness``,
 ``max_updates`` and ``evaluator_settings``, the kind's own settings, such as a
