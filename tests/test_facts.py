@@ -60,3 +60,35 @@ def test_the_engine_free_layers_load_no_engine():
         "assert 'totter._engine' not in sys.modules and 'totter.game' not in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_game_version_is_written_once():
+    """Only the engine writes the version (docs/architecture.md, a change of the game):
+    no string in the Python package but a docstring names one."""
+    import ast
+    from pathlib import Path
+
+    import totter.envs
+
+    assert game.GAME_VERSION is _engine.GAME_VERSION
+    assert f"totter/{game.GAME_VERSION}" == totter.envs.ENV_ID
+    root = Path(game.__file__).parent
+    named = []
+    for path in root.rglob("*.py"):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        docstrings = {
+            id(node.body[0].value)
+            for node in ast.walk(tree)
+            if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+            and node.body
+            and isinstance(node.body[0], ast.Expr)
+        }
+        named += [
+            f"{path.name}:{node.lineno}"
+            for node in ast.walk(tree)
+            if isinstance(node, ast.Constant)
+            and isinstance(node.value, str)
+            and game.GAME_VERSION in node.value
+            and id(node) not in docstrings
+        ]
+    assert not named, named

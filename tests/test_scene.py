@@ -46,3 +46,53 @@ def test_the_joints_sit_where_the_spawn_pose_puts_them():
         a, b = joint_anchors()[name]
         assert np.allclose(_world(spawn, part, a), point, atol=1e-9), name
         assert np.allclose(_world(spawn, parent, b), point, atol=1e-3), name
+
+
+def test_the_scenes_copy_is_the_engines():
+    """``totter.scene`` loads no engine, so it holds a copy: every number is the engine's."""
+    from totter import _engine, scene
+    from totter.units import KEY_BITS
+
+    facts = {name: list(values) for name, values in _engine.SCENE}
+    ppu = facts["pixels_per_unit"][0]
+    assert ppu == scene.PIXELS_PER_UNIT
+    assert [scene.SCREEN["width"], scene.SCREEN["height"]] == facts["screen_px"]
+    assert facts["track_y"][0] == scene.TRACK_Y
+    assert facts["track_half_extents"][1] == scene.TRACK_HALF_HEIGHT
+    assert facts["track_segment_width"][0] * ppu == scene.SCREEN["width"]
+    assert [scene.WALL[k] for k in ("x", "y", "hw", "hh")] == facts["wall"]
+    assert [list(b) for b in scene.HURDLE_BOXES] == [facts["hurdle_base"], facts["hurdle_top"]]
+    assert (
+        facts["jump_line_px"][0],
+        facts["finish_line_px"][0],
+    ) == (scene.JUMP_LINE_PX, scene.FINISH_LINE_PX)
+    assert (scene.JUMP_X, scene.FINISH_X) == (19780.0 / ppu, 20000.0 / ppu) == (989.0, 1000.0)
+    assert facts["camera_lead"][0] == scene.CAMERA_LEAD
+    assert [float(KEY_BITS[k]) for k in "QWOP"] == facts["key_bits"]
+    # The game's own state at spawn: the hurdle where the scene says, to the bit.
+    hurdle = Game().hurdle
+    assert [(float(x), float(y)) for x, y in hurdle[:, :2]] == [b[:2] for b in scene.HURDLE_BOXES]
+
+
+def test_the_pages_copies_are_the_engines():
+    """The pages draw from ``/api/world``; what they must know before it (the keys, the
+    canvas of the game's screen) is a copy, tied here to the engine's."""
+    import re
+    from pathlib import Path
+
+    from totter import _engine
+
+    facts = {name: list(values) for name, values in _engine.SCENE}
+    static = Path(__file__).resolve().parents[1] / "python" / "totter" / "web" / "static"
+    keys = dict(zip("QWOP", (int(b) for b in facts["key_bits"]), strict=True))
+    for page in ("play.js", "qwop-layout.js"):
+        text = (static / page).read_text(encoding="utf-8")
+        found = re.search(r"const KEYS = \{([^}]*)\}", text)
+        assert found, page
+        pairs = dict(re.findall(r"Key([QWOP]): (\d+)", found.group(1)))
+        assert {k: int(v) for k, v in pairs.items()} == keys, page
+    width, height = (int(v) for v in facts["screen_px"])
+    for page in ("play.html", "watch.html"):
+        text = (static / page).read_text(encoding="utf-8")
+        assert f'width="{width}" height="{height}"' in text, page
+    assert f"let W = {width}, H = {height};" in (static / "qwop-layout.js").read_text()

@@ -637,6 +637,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lane_widths, m)?)?;
     m.add_function(wrap_pyfunction!(lane_counters, m)?)?;
     m.add("GAME_VERSION", GAME_VERSION)?;
+    m.add("SCENE", crate::qwop::scene_facts())?;
     m.add("PART_NAMES", PART_NAMES.to_vec())?;
     m.add("PART_HALF_EXTENTS", part_half_extents().to_vec())?;
     let effective: Vec<u8> = (0..16u8).map(crate::prefix::effective_mask).collect();

@@ -21,9 +21,13 @@ import numpy as np
 from totter import _engine
 from totter.errors import InputError
 from totter.scene import (  # noqa: F401 (re-exported: the facts are read here)
+    CAMERA_LEAD,
+    FINISH_LINE_PX,
     FINISH_X,
     HURDLE_BOXES,
     HURDLE_X,
+    JUMP_LINE_PX,
+    JUMP_X,
     PIXELS_PER_UNIT,
     RUNNER_JOINTS,
     SCREEN,

@@ -36,12 +36,50 @@ pub const RIGHT_FOREARM: usize = 8;
 /// Parts whose touching the track is a fall.
 pub const FALL_PARTS: [usize; 5] = [HEAD, LEFT_ARM, RIGHT_ARM, LEFT_FOREARM, RIGHT_FOREARM];
 
+// The scene: where things are in the game's world (world units, +y down). The
+// game places some of them in pixels; those are written as the game writes
+// them, in pixels, and divided by the scale here, once. Python reads them
+// through the bindings' `SCENE` (`totter.scene` keeps a copy for drawing,
+// tied to this one by `tests/test_scene.py`).
+
 /// The game's drawing scale: world units are pixels / 20.
 pub const PIXELS_PER_UNIT: f64 = 20.0;
+/// The game's screen (its canvas), in pixels.
+pub const SCREEN_WIDTH_PX: f64 = 640.0;
+pub const SCREEN_HEIGHT_PX: f64 = 400.0;
 
+/// Centre y of the track's boxes, and their half-extents.
 pub const TRACK_Y: f64 = 10.74275;
-pub const TRACK_SEGMENT_WIDTH: f64 = 32.0;
+pub const TRACK_HALF_WIDTH: f64 = 16.0;
+pub const TRACK_HALF_HEIGHT: f64 = 1.6;
+/// The track is boxes one screen wide, moved along under the camera.
+pub const TRACK_SEGMENT_WIDTH: f64 = SCREEN_WIDTH_PX / PIXELS_PER_UNIT;
 pub const TRACK_SEGMENTS: usize = 3;
+/// The back wall ("block"): centre x, centre y, half-width, half-height.
+pub const WALL: [f64; 4] = [-39.99625, 2.10625, 6.275, 7.475];
+/// The hurdle's base and top at rest: centre x, centre y, half-width,
+/// half-height. The game places the top in pixels and divides by the scale
+/// at run time: 10017.3 / 20 is 500.86499999999995, one ulp below the
+/// literal 500.865 (the first hurdle contact showed the difference).
+pub const HURDLE_BASE: [f64; 4] = [500.0, 8.775, 1.675, 0.3];
+pub const HURDLE_TOP: [f64; 4] = [
+    10017.3 / PIXELS_PER_UNIT,
+    101.15 / PIXELS_PER_UNIT,
+    0.5375,
+    3.65,
+];
+/// The lines the left foot lands past, in pixels, as the game tests them
+/// (`x * 20 > line`): the jump (98.9 m), then the finish (100 m).
+pub const JUMP_LINE_PX: f64 = 19780.0;
+pub const FINISH_LINE_PX: f64 = 20000.0;
+/// The camera (pixels): its x is `(torso.x - CAMERA_LEAD) * 20`, kept in
+/// `CAMERA_MIN_PX..=CAMERA_MAX_PX`, while the runner stands; once the torso
+/// rises above `CAMERA_RISE_Y`, its y follows it, `CAMERA_Y_OFFSET_PX` above.
+pub const CAMERA_LEAD: f64 = 14.0;
+pub const CAMERA_MIN_PX: f64 = -1200.0;
+pub const CAMERA_MAX_PX: f64 = 20933.0;
+pub const CAMERA_RISE_Y: f64 = -5.0;
+pub const CAMERA_Y_OFFSET_PX: f64 = 210.0;
 
 /// One runner part: (public index, half-extents, spawn pose, density, friction).
 struct PartSpec {
@@ -413,12 +451,13 @@ pub fn build_world() -> (World, Layout) {
         *t = world.create_body(&static_box(
             i as f64 * TRACK_SEGMENT_WIDTH,
             TRACK_Y,
-            16.0,
-            1.6,
+            TRACK_HALF_WIDTH,
+            TRACK_HALF_HEIGHT,
             Tag::Track,
         ));
     }
-    let block = world.create_body(&static_box(-39.99625, 2.10625, 6.275, 7.475, Tag::Block));
+    let [wx, wy, whx, why] = WALL;
+    let block = world.create_body(&static_box(wx, wy, whx, why, Tag::Block));
     let hurdle = |x: f64, y: f64, hx: f64, hy: f64, mask: u16| BodyDef {
         filter: Filter {
             category: 0x0004,
@@ -428,17 +467,10 @@ pub fn build_world() -> (World, Layout) {
         tag: Tag::Hurdle,
         ..BodyDef::boxed(BodyType::Dynamic, Vec2::new(x, y), hx, hy)
     };
-    let hurdle_base = world.create_body(&hurdle(500.0, 8.775, 1.675, 0.3, 0xFFF9));
-    // The game places the hurdle in pixels and divides by the 20 px/unit
-    // scale at run time: 10017.3 / 20 is 500.86499999999995, one ulp below
-    // the literal 500.865 (the first hurdle contact showed the difference).
-    let hurdle_top = world.create_body(&hurdle(
-        10017.3 / PIXELS_PER_UNIT,
-        101.15 / PIXELS_PER_UNIT,
-        0.5375,
-        3.65,
-        0xFFFB,
-    ));
+    let [bx, by, bhx, bhy] = HURDLE_BASE;
+    let hurdle_base = world.create_body(&hurdle(bx, by, bhx, bhy, 0xFFF9));
+    let [tx, ty, thx, thy] = HURDLE_TOP;
+    let hurdle_top = world.create_body(&hurdle(tx, ty, thx, thy, 0xFFFB));
     let mut hj = joint(
         &world,
         hurdle_top,

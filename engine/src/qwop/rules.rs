@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
 
 use super::layout::{
-    build_world, JointId, Layout, FALL_PARTS, HEAD, LEFT_FOOT, TORSO, TRACK_SEGMENT_WIDTH, TRACK_Y,
+    build_world, JointId, Layout, CAMERA_LEAD, CAMERA_MAX_PX, CAMERA_MIN_PX, CAMERA_RISE_Y,
+    CAMERA_Y_OFFSET_PX, FALL_PARTS, FINISH_LINE_PX, HEAD, JUMP_LINE_PX, LEFT_FOOT, PIXELS_PER_UNIT,
+    SCREEN_WIDTH_PX, TORSO, TRACK_SEGMENT_WIDTH, TRACK_Y,
 };
 use super::{KEY_O, KEY_P, KEY_Q, KEY_W, PHYSICS_DT, UPDATE_SECONDS};
 use crate::body::Tag;
@@ -245,7 +247,7 @@ impl Game {
     }
 
     fn reposition_floor(&mut self) {
-        let k = (self.cam_x / 640.0).floor();
+        let k = (self.cam_x / SCREEN_WIDTH_PX).floor();
         for i in 0..self.layout.track.len() {
             let id = self.layout.track[i];
             let x = (k + i as f64) * TRACK_SEGMENT_WIDTH;
@@ -273,10 +275,10 @@ impl Game {
                 }
             }
             if part == LEFT_FOOT && !self.ended && !self.fallen {
-                if !self.jumped && e.max_x * 20.0 > 19780.0 {
+                if !self.jumped && e.max_x * PIXELS_PER_UNIT > JUMP_LINE_PX {
                     self.jumped = true;
                 }
-                if self.jumped && !self.finished && e.max_x * 20.0 > 20000.0 {
+                if self.jumped && !self.finished && e.max_x * PIXELS_PER_UNIT > FINISH_LINE_PX {
                     self.finished = true;
                     self.score = js_round(e.max_x) / 10.0;
                 }
@@ -352,10 +354,11 @@ impl Game {
     /// The update's work after the physics step: camera, score and the end.
     fn after_step(&mut self, was_ended: bool) -> UpdateReport {
         let torso = self.part(TORSO).c;
-        if torso.y < -5.0 {
-            self.cam_y = torso.y * 20.0 - 210.0;
+        if torso.y < CAMERA_RISE_Y {
+            self.cam_y = torso.y * PIXELS_PER_UNIT - CAMERA_Y_OFFSET_PX;
         } else if !self.fallen {
-            self.cam_x = ((torso.x - 14.0) * 20.0).clamp(-1200.0, 20933.0);
+            self.cam_x =
+                ((torso.x - CAMERA_LEAD) * PIXELS_PER_UNIT).clamp(CAMERA_MIN_PX, CAMERA_MAX_PX);
         }
         if !self.finished {
             self.score = js_round(torso.x) / 10.0;
@@ -388,7 +391,7 @@ mod tests {
             g.world
                 .set_position_and_angle(id, Vec2::new(c.x + dx, c.y), a);
         }
-        g.cam_x = (g.part(TORSO).c.x - 14.0) * 20.0;
+        g.cam_x = (g.part(TORSO).c.x - CAMERA_LEAD) * PIXELS_PER_UNIT;
         g
     }
 

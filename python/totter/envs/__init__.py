@@ -28,9 +28,10 @@ from totter.envs.observation import (
 )
 from totter.envs.qwop import REWARDS, EnvOptions, QWOPEnv
 from totter.envs.vector import QWOPVectorEnv
+from totter.game import GAME_VERSION
 
-#: The registered environment id.
-ENV_ID = "totter/QWOP-v1"
+#: The registered environment id: its version is the game's (``totter/QWOP-v1``).
+ENV_ID = f"totter/{GAME_VERSION}"
 
 
 def register() -> None:

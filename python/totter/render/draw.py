@@ -21,10 +21,12 @@ import numpy as np
 import totter.render.look as look
 from totter.errors import InputError
 from totter.game import (
+    CAMERA_LEAD,
     FINISH_X,
     HURDLE_BOXES,
     PARTS,
     PIXELS_PER_UNIT,
+    SCREEN,
     START_X,
     TRACK_END_X,
     TRACK_TOP_Y,
@@ -36,6 +38,8 @@ from totter.render.film import Film, film_from_trace, shown_score
 from totter.render.video import Clip, Reel, durations_at, frame_indices
 
 _TORSO = PARTS.index("torso")
+#: The game's screen, which an image of the default size is.
+SCREEN_W, SCREEN_H = SCREEN["width"], SCREEN["height"]
 #: The hurdle at rest (the state rows of ``Game().hurdle``: x, y, angle).
 _HURDLE_AT_REST = np.array([[x, y, 0.0] for x, y, _, _ in HURDLE_BOXES])
 #: Game seconds the last frame of a single run stays on screen.
@@ -63,10 +67,10 @@ def view_for(bodies: np.ndarray, camera_x: float | None, width: int, height: int
 
     The view rises with the torso when it is high in the air (``look.LAYOUT``).
     """
-    scale = width / 640.0
+    scale = width / SCREEN_W
     torso_x, torso_y = float(bodies[_TORSO, 0]), float(bodies[_TORSO, 1])
     if camera_x is None or not math.isfinite(camera_x):
-        camera_x = (torso_x - 14.0) * PIXELS_PER_UNIT if math.isfinite(torso_x) else -200.0
+        camera_x = (torso_x - CAMERA_LEAD) * PIXELS_PER_UNIT if math.isfinite(torso_x) else -200.0
     lay = look.LAYOUT
     y0 = lay["world_y0"]
     if math.isfinite(torso_y) and torso_y < lay["follow_y"]:
@@ -105,7 +109,7 @@ def _background(img: object, view: View, width: int, height: int) -> None:
     par = view.cam_x * 0.5
     top = view.y0 + TRACK_TOP_Y * PIXELS_PER_UNIT - 120
     first = math.floor(par / 120)
-    for i in range(-1, int(640 / 120) + 3):
+    for i in range(-1, int(SCREEN_W / 120) + 3):
         x = first * 120 + i * 120 - par
         y = top + (10 if (i + first) % 2 else 0)
         d.rectangle([x * s, y * s, (x + 116) * s, (y + 120) * s], fill=_c("stands"))
@@ -247,7 +251,7 @@ def stamp_boxes(
     lines: Sequence[tuple[str, str]], width: int
 ) -> list[tuple[float, float, float, float]]:
     """Where the stamps go: one box per line, stacked from ``look.LAYOUT["stamp"]["y"]``."""
-    st, scale, size = look.LAYOUT["stamp"], width / 640.0, _stamp_size(lines)
+    st, scale, size = look.LAYOUT["stamp"], width / SCREEN_W, _stamp_size(lines)
     font = _font(max(6, round(size * scale)))
     boxes = []
     y = st["y"] * scale
@@ -261,7 +265,7 @@ def stamp_boxes(
 
 
 def _stamps(d: object, lines: Sequence[tuple[str, str]], width: int) -> None:
-    scale = width / 640.0
+    scale = width / SCREEN_W
     font = _font(max(6, round(_stamp_size(lines) * scale)))
     for (text, kind), box in zip(lines, stamp_boxes(lines, width), strict=True):
         fill = _c("stamp_fell" if kind == "fallen" else "stamp")
@@ -307,8 +311,8 @@ def draw_frame(
     *,
     distance: float | None = None,
     game_seconds: float | None = None,
-    width: int = 640,
-    height: int = 400,
+    width: int = SCREEN_W,
+    height: int = SCREEN_H,
     caption: str | None = None,
     ghost: np.ndarray | None = None,
     hurdle: np.ndarray | None = None,
@@ -405,7 +409,7 @@ def end_stamp(film: Film, k: int, *, named: bool = False) -> tuple[str, str] | N
 
 
 def draw_film(
-    film: Film, k: int, *, width: int = 640, height: int = 400, caption: str | None = None
+    film: Film, k: int, *, width: int = SCREEN_W, height: int = SCREEN_H, caption: str | None = None
 ) -> object:
     """The frame of ``film`` at update ``k``: its state, score, clock, keys and stamp."""
     i = film.at(k)
@@ -445,7 +449,13 @@ def race_line(a: Film, b: Film, k: int) -> tuple[Film | None, str]:
 
 
 def draw_race(
-    a: Film, b: Film, k: int, *, width: int = 640, height: int = 400, caption: str | None = None
+    a: Film,
+    b: Film,
+    k: int,
+    *,
+    width: int = SCREEN_W,
+    height: int = SCREEN_H,
+    caption: str | None = None,
 ) -> object:
     """Update ``k`` of a race: ``a`` drawn solid (the camera follows it), ``b`` faded.
 
@@ -485,8 +495,8 @@ def stream_run(
     film: Film,
     *,
     stride: int = 1,
-    width: int = 640,
-    height: int = 400,
+    width: int = SCREEN_W,
+    height: int = SCREEN_H,
     caption: str | None = None,
     hold: float = END_HOLD_SECONDS,
 ) -> Reel:
@@ -509,8 +519,8 @@ def render_run(
     film: Film,
     *,
     stride: int = 1,
-    width: int = 640,
-    height: int = 400,
+    width: int = SCREEN_W,
+    height: int = SCREEN_H,
     caption: str | None = None,
     hold: float = END_HOLD_SECONDS,
 ) -> Clip:
@@ -530,8 +540,8 @@ def stream_race(
     *,
     card: Sequence[str],
     stride: int = 1,
-    width: int = 640,
-    height: int = 400,
+    width: int = SCREEN_W,
+    height: int = SCREEN_H,
     caption: str | None = None,
     card_seconds: float = 2.5,
 ) -> Reel:
@@ -558,8 +568,8 @@ def render_race(
     *,
     card: Sequence[str],
     stride: int = 1,
-    width: int = 640,
-    height: int = 400,
+    width: int = SCREEN_W,
+    height: int = SCREEN_H,
     caption: str | None = None,
     card_seconds: float = 2.5,
 ) -> Clip:
@@ -592,8 +602,8 @@ def render_frames(
     n_updates: int | None = None,
     *,
     stride: int = 1,
-    width: int = 640,
-    height: int = 400,
+    width: int = SCREEN_W,
+    height: int = SCREEN_H,
     caption: str | None = None,
 ) -> list[object]:
     """Draw the frames of one run's bare trace (see :func:`film_from_trace`).
@@ -612,8 +622,8 @@ def iter_frames(
     n_updates: int | None = None,
     *,
     stride: int = 1,
-    width: int = 640,
-    height: int = 400,
+    width: int = SCREEN_W,
+    height: int = SCREEN_H,
     caption: str | None = None,
 ) -> Iterator[object]:
     """The frames of :func:`render_frames`, drawn one at a time as they are taken.
@@ -631,7 +641,7 @@ def _draw_card(frame: object, lines: Sequence[str]) -> object:
     img = frame.copy()  # type: ignore[attr-defined]
     d = ImageDraw.Draw(img)
     w, h = img.size
-    scale = w / 640.0
+    scale = w / SCREEN_W
     font = _font(max(6, round(14 * scale)))
     line_h = 20 * scale
     box_w = max([font.getlength(t) for t in lines] + [40.0]) + 24 * scale  # type: ignore[attr-defined]

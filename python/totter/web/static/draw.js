@@ -17,7 +17,7 @@ const TotterDraw = (() => {
   // totter.render.draw.view_for.
   function viewFor(world, st, W, H) {
     const lay = world.look.layout;
-    const scale = W / 640;
+    const scale = W / world.screen.width; // the game's screen (the engine's)
     const torso = st.b[0];
     let y0 = lay.world_y0;
     if (torso && Number.isFinite(torso[1]) && torso[1] < lay.follow_y) {
@@ -42,7 +42,7 @@ const TotterDraw = (() => {
     const par = v.cam * 0.5;
     const top = v.y0 + world.ground_top * world.scale - 120;
     const first = Math.floor(par / 120);
-    for (let i = -1; i < Math.floor(640 / 120) + 3; i++) {
+    for (let i = -1; i < Math.floor(world.screen.width / 120) + 3; i++) {
       const x = first * 120 + i * 120 - par;
       const y = top + ((i + first) % 2 ? 10 : 0);
       ctx.fillStyle = c.stands;
@@ -228,10 +228,9 @@ const TotterDraw = (() => {
   }
 
   // The stamp at a game's end (totter.render.look.stamp_text), centred, stacked.
-  function stamps(ctx, look, lines, W) {
+  function stamps(ctx, look, lines, W, s) {
     const st = look.layout.stamp;
     const c = look.colours;
-    const s = W / 640;
     ctx.font = `bold ${font(st.size, s)}`;
     ctx.textAlign = "center";
     ctx.textBaseline = "middle";
@@ -334,7 +333,7 @@ const TotterDraw = (() => {
     const showPanel = ended && opts.panel !== false;
     if (ended && !showPanel && opts.hud !== false) {
       const end = st.end || { d: st.d, t: st.t };
-      stamps(ctx, look, [[stampText(look, st.s, end.t, end.d), st.s]], W);
+      stamps(ctx, look, [[stampText(look, st.s, end.t, end.d), st.s]], W, v.scale);
     }
     if (showPanel) panel(ctx, st, W, H, opts.hint !== false);
     if (!st.started && opts.intro !== false) intro(ctx, world, W, H);
