@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
+from totter.search.base import Node, Run, Search, pack_nodes
 from totter.search.config import SearchConfigError
 from totter.search.keys import held
 
@@ -69,7 +69,7 @@ class ToySearch(Search):
         return pack_nodes("toy", [self.node])
 
     def _load_state_arrays(self, arrays):
-        (self.node,) = unpack_nodes("toy", arrays, self.config.pre_click_updates)
+        (self.node,) = self.unpack("toy", arrays)
 '''
 
 

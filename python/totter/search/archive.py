@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from totter.errors import InputError
-from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
+from totter.search.base import Node, Run, Search, pack_nodes
 from totter.search.config import ArchiveConfig
 from totter.search.engine import SearchEngine
 from totter.search.keys import random_segments
@@ -104,7 +104,7 @@ class ArchiveSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        nodes = unpack_nodes("cells", arrays, self.config.pre_click_updates)
+        nodes = self.unpack("cells", arrays)
         keys = [tuple(int(v) for v in row) for row in arrays["cell_keys"]]
         visits = arrays["cell_visits"].tolist()
         if not (len(keys) == len(nodes) == len(visits)) or not nodes:

@@ -155,6 +155,14 @@ class Search(ABC):
                 )
         return Node(game, keys)
 
+    def played(self, keys: np.ndarray) -> Run:
+        """The run these keys make from the search's start (:meth:`Run.played`)."""
+        return Run.played(keys, self.config.pre_click_updates)
+
+    def unpack(self, prefix: str, arrays: dict[str, np.ndarray]) -> list[Node]:
+        """The nodes a checkpoint holds (:func:`unpack_nodes`), from the search's start."""
+        return unpack_nodes(prefix, arrays, self.config.pre_click_updates)
+
     def step(self, engine: SearchEngine) -> None:
         """One iteration; sets :attr:`done` when the search has nothing left to do."""
         if self.done:

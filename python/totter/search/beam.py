@@ -6,7 +6,7 @@ import numpy as np
 
 from totter.errors import InputError
 from totter.game import UPDATES_PER_SECOND, Game
-from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
+from totter.search.base import Node, Run, Search, pack_nodes
 from totter.search.config import BeamConfig
 from totter.search.engine import SearchEngine
 from totter.search.keys import KEY_EFFECTS, held, random_segments, repeat_tail
@@ -212,7 +212,7 @@ class BeamSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        beam = unpack_nodes("beam", arrays, self.config.pre_click_updates)
+        beam = self.unpack("beam", arrays)
         if not beam:
             raise InputError("the beam is empty")
         strides = np.asarray(arrays["beam_strides"], np.int64)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from totter.errors import InputError
-from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
+from totter.search.base import Node, Run, Search, pack_nodes
 from totter.search.config import HorizonConfig
 from totter.search.engine import SearchEngine
 from totter.search.keys import KEY_EFFECTS, held
@@ -83,7 +83,7 @@ class HorizonSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        nodes = unpack_nodes("node", arrays, self.config.pre_click_updates)
+        nodes = self.unpack("node", arrays)
         probs = np.asarray(arrays["probs"], np.float64)
         if len(nodes) != 1 or probs.shape != (self.params.horizon_segments, len(KEY_EFFECTS)):
             raise InputError("the horizon search's state has the wrong shape")

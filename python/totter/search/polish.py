@@ -52,7 +52,7 @@ class PolishSearch(Search):
         self.params: PolishConfig = config.params
         self.fixed_updates = fixed_updates
         given = np.asarray(config.start_run, np.uint8)
-        start = Run.played(given, self.config.pre_click_updates)
+        start = self.played(given)
         if not start.finished:
             raise UnfinishedRunError(
                 f"the run does not finish ({start.status}, {start.distance:.1f} m after "
@@ -90,7 +90,7 @@ class PolishSearch(Search):
 
     def _keep(self, keys: np.ndarray, updates: int, kind: str) -> bool:
         """Adopts the finished run ``keys[:updates]`` once a replay from spawn confirms it."""
-        candidate = Run.played(keys[:updates].copy(), self.start.pre_click_updates)
+        candidate = self.played(keys[:updates].copy())
         if not candidate.finished or candidate.updates != updates:
             return False  # the engine is exact: this would be a bug, and it is not kept
         self._adopt(candidate)
@@ -213,7 +213,7 @@ class PolishSearch(Search):
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         meta = json.loads(_untext(arrays["polish_meta"]))
         keys = np.asarray(arrays["polish_keys"], np.uint8)
-        run = Run.played(keys, self.start.pre_click_updates)
+        run = self.played(keys)
         if not run.finished or run.updates != keys.size:
             raise InputError("the polished run does not finish where it ends")
         if not run.better_than(self.start) and run.updates != self.start.updates:
