@@ -56,6 +56,9 @@ def test_each_keeps_its_built_in_kind():
     assert issubclass(DaskNotInstalledError, ImportError)
     assert issubclass(OcrUnavailableError, MissingDependencyError)
     assert issubclass(OcrUnavailableError, RuntimeError)
+    from totter.game import EngineError  # made by the native engine from the family
+
+    assert issubclass(EngineError, TotterError) and issubclass(EngineError, RuntimeError)
 
 
 #: The built-in errors a user must never meet bare: each raised on purpose for a user is

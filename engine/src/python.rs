@@ -631,7 +631,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continue_games, m)?)?;
     m.add(
         "EngineError",
-        m.py().get_type::<crate::python_boundary::EngineError>(),
+        crate::python_boundary::engine_error_type(m.py())?,
     )?;
     m.add_function(wrap_pyfunction!(sin_cos, m)?)?;
     m.add_function(wrap_pyfunction!(lane_widths, m)?)?;

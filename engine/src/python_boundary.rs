@@ -1,14 +1,15 @@
 //! What every binding that runs the engine goes through: a panic (which
-//! validation is meant to make impossible) becomes an `EngineError` (a
-//! `RuntimeError`) instead of a `PanicException`, which `except Exception`
-//! would not catch, and a
+//! validation is meant to make impossible) becomes an `EngineError` (one of
+//! Totter's errors and a `RuntimeError`) instead of a `PanicException`, which
+//! `except Exception` would not catch, and a
 //! long batch stops when Python's signal handlers raise (Ctrl-C, or the
 //! SIGTERM handler of the command line), without changing any result.
 
 use crate::interrupt::{self, Interrupted};
-use pyo3::create_exception;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
+use pyo3::sync::GILOnceCell;
+use pyo3::types::{PyDict, PyType};
 use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -22,27 +23,53 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 /// within about a tenth of a second anyway, and skip a thread's start-up.
 pub(crate) const WATCHED_UPDATES: usize = 20_000;
 
-create_exception!(
-    _engine,
-    EngineError,
-    PyRuntimeError,
-    "An internal error of the native engine (a bug: please report it with the input)."
-);
+/// `totter._engine.EngineError`, made once: a class defined in Rust cannot
+/// have a Python base, so it is made by `type()` from Totter's family
+/// (`totter.errors.TotterError`) and `RuntimeError`.
+static ENGINE_ERROR: GILOnceCell<Py<PyType>> = GILOnceCell::new();
+
+/// The `EngineError` class (made on first use, by the module's start).
+pub(crate) fn engine_error_type(py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
+    ENGINE_ERROR
+        .get_or_try_init(py, || {
+            let family = py.import("totter.errors")?.getattr("TotterError")?;
+            let bases = (family, py.get_type::<PyRuntimeError>());
+            let body = PyDict::new(py);
+            body.set_item("__module__", "totter._engine")?;
+            body.set_item(
+                "__doc__",
+                "An internal error of the native engine (a bug: please report it with the input).",
+            )?;
+            let made = py
+                .get_type::<PyType>()
+                .call1(("EngineError", bases, body))?;
+            Ok(made.downcast_into::<PyType>()?.unbind())
+        })
+        .map(|t| t.bind(py))
+}
+
+/// An `EngineError` saying `message`.
+fn engine_error(py: Python<'_>, message: String) -> PyErr {
+    match engine_error_type(py) {
+        Ok(t) => PyErr::from_type(t.clone(), message),
+        Err(e) => e,
+    }
+}
 
 /// The `EngineError` for a panic's payload.
-fn panic_error(payload: Box<dyn Any + Send>) -> PyErr {
+fn panic_error(py: Python<'_>, payload: Box<dyn Any + Send>) -> PyErr {
     let what = payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())
         .or_else(|| payload.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "unknown panic".to_string());
-    EngineError::new_err(format!("internal engine error: {what}"))
+    engine_error(py, format!("internal engine error: {what}"))
 }
 
 /// Runs `work` with the GIL released and any panic caught.
 pub(crate) fn guarded<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> PyResult<T> {
     py.allow_threads(|| catch_unwind(AssertUnwindSafe(work)))
-        .map_err(panic_error)
+        .map_err(|payload| panic_error(py, payload))
 }
 
 /// Runs `work` (a batch of about `updates` game updates) with the GIL
@@ -97,9 +124,9 @@ pub(crate) fn interruptible<T: Send>(
     match (outcome, raised) {
         (_, Some(err)) => Err(err),
         (Ok(Ok(value)), None) => Ok(value),
-        (Ok(Err(payload)) | Err(payload), None) if payload.is::<Interrupted>() => {
-            Err(EngineError::new_err("the engine's batch was interrupted"))
-        }
-        (Ok(Err(payload)) | Err(payload), None) => Err(panic_error(payload)),
+        (Ok(Err(payload)) | Err(payload), None) if payload.is::<Interrupted>() => Err(
+            engine_error(py, "the engine's batch was interrupted".into()),
+        ),
+        (Ok(Err(payload)) | Err(payload), None) => Err(panic_error(py, payload)),
     }
 }

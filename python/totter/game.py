@@ -49,7 +49,8 @@ from totter.units import (  # noqa: F401 (re-exported, as above)
 
 #: An internal error of the native engine (a bug, never bad input: every bad input is
 #: refused before it reaches the engine, a bad game state by :meth:`Game.from_bytes`).
-#: A ``RuntimeError``; the command line prints it as one line.
+#: One of Totter's errors (:class:`~totter.errors.TotterError`) and a ``RuntimeError``;
+#: the command line prints it as one line.
 EngineError: type[RuntimeError] = _engine.EngineError
 
 #: Part names in the order of every ``bodies`` / ``trace`` array.

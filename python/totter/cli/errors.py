@@ -73,15 +73,12 @@ def _expected_errors() -> tuple[type[BaseException], ...]:
     """The errors a command shows as one line: Totter's own family, and the system's.
 
     Every error Totter raises on purpose is a :class:`~totter.errors.TotterError` (bad
-    input an :class:`~totter.errors.InputError`, a ``ValueError`` too); an ``OSError`` is
-    the system's word on a file, a folder or a connection. The native engine's
-    ``EngineError`` (raised by compiled code, so it cannot join the family) says an
-    internal error of the engine as one line too. Anything else, a bare ``ValueError``
-    included, is a bug of ours and keeps its traceback.
+    input an :class:`~totter.errors.InputError`, a ``ValueError`` too; the native
+    engine's ``EngineError`` too); an ``OSError`` is the system's word on a file, a
+    folder or a connection. Anything else, a bare ``ValueError`` included, is a bug of
+    ours and keeps its traceback.
     """
-    from totter.game import EngineError
-
-    return (TotterError, OSError, EngineError)
+    return (TotterError, OSError)
 
 
 def boundary_message(exc: BaseException) -> str | None:
