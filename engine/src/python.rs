@@ -1,4 +1,8 @@
-//! The Python bindings (kept thin: validation lives in `totter.game`).
+//! The Python bindings (`totter._engine`): games, batches, continuations, the
+//! prefix cache and the engine's facts. Their arguments are checked in
+//! `totter.game` before they get here; the checks left here guard the calls
+//! that come another way (the controllers and the vector environment call the
+//! engine directly) and turn each into a `ValueError` naming the problem.
 
 use crate::continuation::{continue_many_in_lanes, Row, FEATURES_PER_ROW};
 use crate::lockstep::{default_lanes, LANE_WIDTHS};
@@ -627,12 +631,13 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continue_games, m)?)?;
     m.add(
         "EngineError",
-        m.py().get_type::<crate::python_boundary::EngineError>(),
+        crate::python_boundary::engine_error_type(m.py())?,
     )?;
     m.add_function(wrap_pyfunction!(sin_cos, m)?)?;
     m.add_function(wrap_pyfunction!(lane_widths, m)?)?;
     m.add_function(wrap_pyfunction!(lane_counters, m)?)?;
     m.add("GAME_VERSION", GAME_VERSION)?;
+    m.add("SCENE", crate::qwop::scene_facts())?;
     m.add("PART_NAMES", PART_NAMES.to_vec())?;
     m.add("PART_HALF_EXTENTS", part_half_extents().to_vec())?;
     let effective: Vec<u8> = (0..16u8).map(crate::prefix::effective_mask).collect();

@@ -14,11 +14,11 @@ from dataclasses import replace
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.search.base import Run, Search
-from totter.search.config import PolishConfig, SearchConfig
+from totter.search.config import PolishConfig, SearchConfig, method_class
 from totter.search.engine import SearchEngine
 from totter.search.polish import PolishSearch
-from totter.search.registry import METHODS
 
 
 class AnytimeSearch(Search):
@@ -27,7 +27,7 @@ class AnytimeSearch(Search):
     def __init__(self, config: SearchConfig, rng: np.random.Generator) -> None:
         super().__init__(config, rng)
         # The first phase shares the generator: it draws exactly what the method alone does.
-        self.first = METHODS[config.method](config, rng)
+        self.first = method_class(config.method)(config, rng)
         self.name = self.first.name
         self.polish: PolishSearch | None = None
 
@@ -77,7 +77,7 @@ class AnytimeSearch(Search):
         if then:
             first = self.first.best
             if not (self.first.done and first is not None and first.finished):
-                raise ValueError("a polish is in progress before the first finish")
+                raise InputError("a polish is in progress before the first finish")
             self.polish = self._polish(first)
             self.polish.load_state_arrays(then)
 

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
+from totter.errors import InputError
+from totter.search.base import Node, Run, Search, pack_nodes
 from totter.search.config import ArchiveConfig
 from totter.search.engine import SearchEngine
 from totter.search.keys import random_segments
@@ -25,6 +26,7 @@ class ArchiveSearch(Search):
     """Go-Explore-style archive of cells, each holding the fastest way found to it."""
 
     name = "archive"
+    settings = ArchiveConfig
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
@@ -102,10 +104,10 @@ class ArchiveSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        nodes = unpack_nodes("cells", arrays)
+        nodes = self.unpack("cells", arrays)
         keys = [tuple(int(v) for v in row) for row in arrays["cell_keys"]]
         visits = arrays["cell_visits"].tolist()
         if not (len(keys) == len(nodes) == len(visits)) or not nodes:
-            raise ValueError("the archive's cells, nodes and visits disagree")
+            raise InputError("the archive's cells, nodes and visits disagree")
         self.cells = dict(zip(keys, nodes, strict=True))
         self.visits = {k: int(v) for k, v in zip(keys, visits, strict=True) if v}

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.game import MAX_UPDATES_LIMIT, Game, rollout
 from totter.search.config import SearchConfig
 from totter.search.engine import SearchEngine
@@ -46,12 +47,15 @@ class Run:
         status: ``"finished"``, ``"fallen"`` or ``"running"`` (not ended) after the keys.
         updates: Updates the run lasts (the finish update when finished).
         distance: The game's score there (metres).
+        pre_click_updates: Its start: updates the game ran before its first click (see
+            :class:`totter.game.Game`); the same keys from another start are another run.
     """
 
     keys: np.ndarray
     status: str
     updates: int
     distance: float
+    pre_click_updates: int = 0
 
     @property
     def finished(self) -> bool:
@@ -77,18 +81,13 @@ class Run:
             return self.updates < other.updates
         return (self.distance, self.updates) > (other.distance, other.updates)
 
-    def verify(self, pre_click_updates: int = 0) -> Run:
-        """The run replayed from spawn on the engine (a check that it is what it says).
-
-        Args:
-            pre_click_updates: The start the run was found from (its search's
-                ``SearchConfig.pre_click_updates``).
-        """
+    def verify(self) -> Run:
+        """The run replayed from its start on the engine (a check that it is what it says)."""
         r = rollout(
             self.keys[None, :],
             max(1, len(self.keys)),
             loop=False,
-            pre_click_updates=pre_click_updates,
+            pre_click_updates=self.pre_click_updates,
         )
         status = str(r.status[0])
         return Run(
@@ -96,13 +95,21 @@ class Run:
             status="running" if status == "timeout" else status,
             updates=int(r.updates[0]),
             distance=float(r.distance[0]),
+            pre_click_updates=self.pre_click_updates,
         )
 
     @staticmethod
+    def played(keys: np.ndarray, pre_click_updates: int = 0) -> Run:
+        """The run these keys make from that start, as the engine plays them."""
+        k = np.asarray(keys, np.uint8)
+        return Run(k, "running", k.size, 0.0, pre_click_updates).verify()
+
+    @staticmethod
     def of(node: Node) -> Run:
-        """The run that led to ``node``."""
+        """The run that led to ``node`` (from the start its game reports)."""
         g = node.game
-        return Run(node.keys[: g.updates].copy(), g.status, g.updates, float(g.distance))
+        keys = node.keys[: g.updates].copy()
+        return Run(keys, g.status, g.updates, float(g.distance), g.pre_click_updates)
 
 
 class Search(ABC):
@@ -113,8 +120,13 @@ class Search(ABC):
         rng: Its random generator (the only source of randomness).
     """
 
-    #: The method's registry name.
+    #: The method's registry name (:mod:`totter.search.registry`).
     name: str = ""
+    #: Its settings dataclass (``SearchConfig.params``; ``--param`` fills it in).
+    settings: type
+    #: Whether it ends by itself at its first finish: a search of it then goes on
+    #: polishing that run unless told ``first`` (:mod:`totter.search.anytime`).
+    first_finish: bool = False
 
     def __init__(self, config: SearchConfig, rng: np.random.Generator) -> None:
         self.config = config
@@ -138,10 +150,18 @@ class Search(ABC):
         for m in keys:
             game.step(int(m))
             if game.ended:
-                raise ValueError(
+                raise InputError(
                     f"the start keys end the game at update {game.updates} ({game.status})"
                 )
         return Node(game, keys)
+
+    def played(self, keys: np.ndarray) -> Run:
+        """The run these keys make from the search's start (:meth:`Run.played`)."""
+        return Run.played(keys, self.config.pre_click_updates)
+
+    def unpack(self, prefix: str, arrays: dict[str, np.ndarray]) -> list[Node]:
+        """The nodes a checkpoint holds (:func:`unpack_nodes`), from the search's start."""
+        return unpack_nodes(prefix, arrays, self.config.pre_click_updates)
 
     def step(self, engine: SearchEngine) -> None:
         """One iteration; sets :attr:`done` when the search has nothing left to do."""
@@ -195,19 +215,20 @@ class Search(ABC):
         try:
             meta = json.loads(_untext(arrays["meta"]))
             if not isinstance(meta, dict):
-                raise ValueError("its meta is not a table")
+                raise InputError("its meta is not a table")
             self.steps = _whole(meta.get("steps"), "steps")
             if not isinstance(meta.get("done"), bool):
-                raise ValueError(f"done must be true or false, got {meta.get('done')!r}")
+                raise InputError(f"done must be true or false, got {meta.get('done')!r}")
             self.done = meta["done"]
             self.rng.bit_generator.state = meta["rng"]
             if "best_info" in arrays:
                 info = json.loads(_untext(arrays["best_info"]))
-                self.best = _replayed(arrays["best_keys"], info, self.config.pre_click_updates)
+                start = self.config.pre_click_updates
+                self.best = _replayed(arrays["best_keys"], info, start)
             self._load_state_arrays(arrays)
         except (KeyError, TypeError, ValueError, OverflowError, IndexError) as exc:
             what = f"{type(exc).__name__} {exc}" if isinstance(exc, KeyError) else str(exc)
-            raise ValueError(f"the checkpoint's search state is unreadable ({what})") from None
+            raise InputError(f"the checkpoint's search state is unreadable ({what})") from None
 
     @abstractmethod
     def _state_arrays(self) -> dict[str, np.ndarray]: ...
@@ -229,19 +250,23 @@ def pack_nodes(prefix: str, nodes: list[Node]) -> dict[str, np.ndarray]:
     }
 
 
-def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray]) -> list[Node]:
-    """The nodes :func:`pack_nodes` packed (ValueError for damaged state)."""
+def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray], pre_click_updates: int) -> list[Node]:
+    """The nodes :func:`pack_nodes` packed (ValueError for damaged state).
+
+    A game's bytes hold the effect of its start but not its count: ``pre_click_updates``
+    (the search's start) is what each restored game reports.
+    """
     games, game_ends = arrays[f"{prefix}_games"], arrays[f"{prefix}_game_ends"]
     keys, key_ends = arrays[f"{prefix}_keys"], arrays[f"{prefix}_key_ends"]
     if len(game_ends) != len(key_ends):
-        raise ValueError(f"{prefix}: game and key counts differ")
+        raise InputError(f"{prefix}: game and key counts differ")
     nodes, g0, k0 = [], 0, 0
     raw = np.asarray(games, np.uint8).tobytes()
     for g1, k1 in zip(game_ends.tolist(), key_ends.tolist(), strict=True):
-        game = Game.from_bytes(raw[g0:g1])
+        game = Game.from_bytes(raw[g0:g1], pre_click_updates)
         node_keys = np.asarray(keys[k0:k1], np.uint8).copy()
         if game.updates != len(node_keys):
-            raise ValueError(f"{prefix}: a game's update count disagrees with its keys")
+            raise InputError(f"{prefix}: a game's update count disagrees with its keys")
         nodes.append(Node(game, node_keys))
         g0, k0 = g1, k1
     return nodes
@@ -250,7 +275,7 @@ def unpack_nodes(prefix: str, arrays: dict[str, np.ndarray]) -> list[Node]:
 def _whole(value: object, name: str) -> int:
     """A stored count: a whole number >= 0 (not a bool, not a float)."""
     if type(value) is not int or value < 0:
-        raise ValueError(f"{name} must be a whole number >= 0, got {str(value)[:40]}")
+        raise InputError(f"{name} must be a whole number >= 0, got {str(value)[:40]}")
     return value
 
 
@@ -258,28 +283,28 @@ def _replayed(keys: np.ndarray, info: object, pre_click_updates: int) -> Run:
     """The stored best run, once the engine has replayed it to what ``info`` says.
 
     It is replayed from the search's start (``pre_click_updates`` after the runner
-    appeared).
+    appeared), which the run then carries.
     """
     if not isinstance(info, dict):
-        raise ValueError("the best run's record is not a table")
+        raise InputError("the best run's record is not a table")
     k = np.asarray(keys)
     if k.ndim != 1 or k.dtype != np.uint8 or (k.size and int(k.max()) > 15):
-        raise ValueError("the best run's keys are not key masks (uint8 0-15)")
+        raise InputError("the best run's keys are not key masks (uint8 0-15)")
     if k.size > MAX_UPDATES_LIMIT:
-        raise ValueError(f"the best run has {k.size} keys, over {MAX_UPDATES_LIMIT}")
+        raise InputError(f"the best run has {k.size} keys, over {MAX_UPDATES_LIMIT}")
     distance = info.get("distance")
     if type(distance) not in (int, float):
-        raise ValueError(f"the best run's distance must be a number, got {distance!r}")
+        raise InputError(f"the best run's distance must be a number, got {distance!r}")
     updates = _whole(info.get("updates"), "updates")
-    stored = Run(k.copy(), str(info.get("status")), updates, distance)
-    replayed = stored.verify(pre_click_updates) if k.size else stored
+    stored = Run(k.copy(), str(info.get("status")), updates, distance, pre_click_updates)
+    replayed = stored.verify() if k.size else stored
     same = (replayed.status, replayed.updates, replayed.distance) == (
         stored.status,
         stored.updates,
         float(stored.distance),
     )
     if not same or len(replayed.keys) != len(stored.keys):
-        raise ValueError(
+        raise InputError(
             f"the stored best run ({stored.status}, {stored.updates} updates, "
             f"{stored.distance} m) replays as {replayed.status}, {replayed.updates} updates, "
             f"{replayed.distance} m"

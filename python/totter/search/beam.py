@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from totter.errors import InputError
 from totter.game import UPDATES_PER_SECOND, Game
-from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
+from totter.search.base import Node, Run, Search, pack_nodes
 from totter.search.config import BeamConfig
 from totter.search.engine import SearchEngine
 from totter.search.keys import KEY_EFFECTS, held, random_segments, repeat_tail
@@ -26,6 +27,8 @@ class BeamSearch(Search):
     """Time-synchronous beam search: every game in the beam stands at the same update."""
 
     name = "beam"
+    settings = BeamConfig
+    first_finish = True
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
@@ -209,13 +212,13 @@ class BeamSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        beam = unpack_nodes("beam", arrays)
+        beam = self.unpack("beam", arrays)
         if not beam:
-            raise ValueError("the beam is empty")
+            raise InputError("the beam is empty")
         strides = np.asarray(arrays["beam_strides"], np.int64)
         periods = max(1, len(self.params.periods[: self.params.lookaheads]))
         if len(strides) != len(beam) or np.any((strides < 0) | (strides >= periods)):
-            raise ValueError("the beam's strides disagree with its games or its periods")
+            raise InputError("the beam's strides disagree with its games or its periods")
         self.beam, self.strides = beam, strides.tolist()
         self.restarts, self.resumed_at = (int(x) for x in arrays["beam_restarts"])
         self.trail.unpack(arrays)

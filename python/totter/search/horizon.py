@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from totter.search.base import Node, Run, Search, pack_nodes, unpack_nodes
+from totter.errors import InputError
+from totter.search.base import Node, Run, Search, pack_nodes
 from totter.search.config import HorizonConfig
 from totter.search.engine import SearchEngine
 from totter.search.keys import KEY_EFFECTS, held
@@ -16,6 +17,7 @@ class HorizonSearch(Search):
     """Model-predictive control on the exact game: plan, commit the plan's start, repeat."""
 
     name = "horizon"
+    settings = HorizonConfig
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
@@ -81,10 +83,10 @@ class HorizonSearch(Search):
         return arrays
 
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        nodes = unpack_nodes("node", arrays)
+        nodes = self.unpack("node", arrays)
         probs = np.asarray(arrays["probs"], np.float64)
         if len(nodes) != 1 or probs.shape != (self.params.horizon_segments, len(KEY_EFFECTS)):
-            raise ValueError("the horizon search's state has the wrong shape")
+            raise InputError("the horizon search's state has the wrong shape")
         self.node, self.probs = nodes[0], probs
 
 

@@ -45,13 +45,14 @@ class PolishSearch(Search):
     """
 
     name = "polish"
+    settings = PolishConfig
 
     def __init__(self, config: SearchConfig, rng: np.random.Generator, fixed_updates: int = 0):
         super().__init__(config, rng)
         self.params: PolishConfig = config.params
         self.fixed_updates = fixed_updates
         given = np.asarray(config.start_run, np.uint8)
-        start = Run(given, "running", len(given), 0.0).verify(self.config.pre_click_updates)
+        start = self.played(given)
         if not start.finished:
             raise UnfinishedRunError(
                 f"the run does not finish ({start.status}, {start.distance:.1f} m after "
@@ -89,9 +90,7 @@ class PolishSearch(Search):
 
     def _keep(self, keys: np.ndarray, updates: int, kind: str) -> bool:
         """Adopts the finished run ``keys[:updates]`` once a replay from spawn confirms it."""
-        candidate = Run(keys[:updates].copy(), "finished", updates, 0.0).verify(
-            self.config.pre_click_updates
-        )
+        candidate = self.played(keys[:updates].copy())
         if not candidate.finished or candidate.updates != updates:
             return False  # the engine is exact: this would be a bug, and it is not kept
         self._adopt(candidate)
@@ -214,14 +213,14 @@ class PolishSearch(Search):
     def _load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         meta = json.loads(_untext(arrays["polish_meta"]))
         keys = np.asarray(arrays["polish_keys"], np.uint8)
-        run = Run(keys, "running", keys.size, 0.0).verify(self.config.pre_click_updates)
+        run = self.played(keys)
         if not run.finished or run.updates != keys.size:
-            raise ValueError("the polished run does not finish where it ends")
+            raise InputError("the polished run does not finish where it ends")
         if not run.better_than(self.start) and run.updates != self.start.updates:
-            raise ValueError("the polished run is slower than the run it started from")
+            raise InputError("the polished run is slower than the run it started from")
         self._adopt(run)
         if not isinstance(meta, dict) or not isinstance(meta.get("kept"), dict):
-            raise ValueError("its polish meta is not a table with kept")
+            raise InputError("its polish meta is not a table with kept")
         # Each step begins at most one re-search or keeps at most one change.
         self.attempt = _count(meta["attempt"], "polish attempt", self.steps)
         cursor = meta["cursor"]
@@ -233,7 +232,7 @@ class PolishSearch(Search):
         self.research = None
         if meta["research"]:
             if self.attempt < 1:
-                raise ValueError("a re-search is in progress before any began")
+                raise InputError("a re-search is in progress before any began")
             prefix = "research_"
             own = {n[len(prefix) :]: a for n, a in arrays.items() if n.startswith(prefix)}
             self.research = self._research(self.attempt - 1)
@@ -243,7 +242,7 @@ class PolishSearch(Search):
 def _count(value: object, name: str, high: int) -> int:
     """A stored count: a whole number in 0..high (not a bool, not a float)."""
     if type(value) is not int or not 0 <= value <= high:
-        raise ValueError(f"{name} must be a whole number in 0..{high}, got {str(value)[:40]}")
+        raise InputError(f"{name} must be a whole number in 0..{high}, got {str(value)[:40]}")
     return value
 
 
