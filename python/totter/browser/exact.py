@@ -82,6 +82,9 @@ CLOCK_EPOCH_MS = 1_767_225_600_000
 #: Fake milliseconds the clock advances at a time while the canvas is waited for (nothing
 #: can be clicked before it is there, so a frame at a time).
 CANVAS_TICK_MS = 16
+#: Fake milliseconds the canvas is waited for in one call (a real-time deadline is
+#: checked between two).
+CANVAS_CHUNK_MS = 800.0
 #: Fake milliseconds a page may take to show its canvas.
 CANVAS_WAIT_MS = 20_000.0
 #: Pixels (full size) by which the first update's move may differ from the engine's.
@@ -235,6 +238,24 @@ class Play:
             self.now_ms = t_ms
         self._keep_pace()
 
+    def run_until_there(self, selector: str, t_ms: float) -> None:
+        """Run the clock a frame at a time until ``selector`` matches, or to ``t_ms``.
+
+        In one call from inside the page where its clock allows (as
+        :meth:`click_until`), else a Playwright call a frame.
+        """
+        if self.page_clock is None:
+            self.page_clock = bool(self.page.evaluate(HAS_PAGE_CLOCK_JS))
+        if not self.page_clock:
+            self.advance_to(min(t_ms, self.now_ms + CANVAS_TICK_MS))
+            return
+        self._check_deadline()
+        ran = self.page.evaluate(
+            RUN_UNTIL_THERE_JS, [selector, CANVAS_TICK_MS, max(0.0, t_ms - self.now_ms)]
+        )
+        self.now_ms += float(ran)
+        self._keep_pace()
+
     def jump_to(self, t_ms: float) -> None:
         """Jump the page's clock to ``t_ms``: one frame runs there, none on the way."""
         self._check_deadline()
@@ -375,6 +396,19 @@ def grab_canvas(page: Any, selector: str, size: tuple[int, int]) -> Image.Image 
     return Image.fromarray(np.ascontiguousarray(rgb), "RGB")
 
 
+#: Run the clock ``step`` ms at a time, for at most ``ms``, until an element matches
+#: ``selector``; the milliseconds run.
+RUN_UNTIL_THERE_JS = """async ([selector, step, ms]) => {
+  const clock = window.__pwClock.controller;
+  let ran = 0;
+  while (ran < ms && !document.querySelector(selector)) {
+    const dt = Math.min(step, ms - ran);
+    await clock.runFor(dt);
+    ran += dt;
+  }
+  return ran;
+}"""
+
 #: Most updates run in one jump of the clock (one rendered frame); the loop's 0.25 s cap
 #: allows 7.
 MAX_JUMP_UPDATES = 6
@@ -462,7 +496,7 @@ def wait_for_canvas(page: Any, selector: str, play: Play) -> None:
                 f"no canvas matching {selector!r} after {CANVAS_WAIT_MS / 1000:g} s of the "
                 "page's time: is this a QWOP page (--canvas selects another)?"
             )
-        play.advance_to(play.now_ms + CANVAS_TICK_MS)
+        play.run_until_there(selector, min(limit, play.now_ms + CANVAS_CHUNK_MS))
 
 
 def start(

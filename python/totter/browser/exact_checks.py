@@ -37,6 +37,8 @@ LATE_PANEL_UPDATES = 3
 NOT_GAME_OVER_WORDS = ("click to begin", "click to resume", "having trouble", "need a hand")
 #: Fake milliseconds the page draws its game-over panel before it is read.
 PANEL_SETTLE_MS = 400.0
+#: Clock jumps the panel's settling time is run in.
+PANEL_SETTLE_JUMPS = 2
 
 
 class ExactPlayError(TotterError, RuntimeError):
@@ -169,7 +171,10 @@ def read_end_panel(
             raise LostStepError(end, why)
         run_updates(play, 1)
     # The panel's text is read once the page has drawn it for a while.
-    play.advance_to(play.now_ms + PANEL_SETTLE_MS)  # the loop is not followed from here
+    # The loop is not followed from here, so the clock jumps (one frame drawn a jump, each
+    # under the loop's 0.25 s cap) instead of running every frame on the way.
+    for _ in range(PANEL_SETTLE_JUMPS):
+        play.jump_to(play.now_ms + PANEL_SETTLE_MS / PANEL_SETTLE_JUMPS)
     image = play.canvas()
     # The panel's words and its result are read side by side (Tesseract processes).
     (over, words), (status, read) = side_by_side(
