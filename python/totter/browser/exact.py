@@ -526,7 +526,6 @@ def start(
     play.set_keys(first_mask)
     while True:
         t_frame = next_frame_ms(play.now_ms)
-        play.page.mouse.click(cx, cy)
         if first_mask:
             play.set_keys(first_mask, again=True)
         play.click_until(t_frame, cx, cy)
