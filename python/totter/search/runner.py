@@ -347,18 +347,36 @@ def run_search(
         raise CheckpointError(f"{root} exists and is not a directory")
     check_run_dir_outputs(root, force=force)
     check_memory(config)
-    created = not root.exists()
-    root.mkdir(parents=True, exist_ok=True)
+    created = make_run_dir(root)
+    refused = False
+
+    def busy() -> CheckpointError:
+        nonlocal refused
+        refused = True
+        return _busy(root)
+
     try:
-        with exclusive(root / LOCK_FILE, lambda: _busy(root)):
+        with exclusive(root / LOCK_FILE, busy):
             return _run_locked(config, root, engine, on_step, checkpoint_seconds)
     except BaseException:
-        if created:  # leave nothing behind of a search that could not start
+        # Leave nothing behind of a search that could not start; but a search refused
+        # because another holds the lock touches nothing, even where it made the folder
+        # (the other may have come between its mkdir and its lock, and be writing there).
+        if created and not refused:
             with contextlib.suppress(OSError):
                 if not (root / CHECKPOINT).exists():
                     (root / LOCK_FILE).unlink(missing_ok=True)
                     root.rmdir()
         raise
+
+
+def make_run_dir(root: Path) -> bool:
+    """Make the run folder (and its parents); whether this call made it."""
+    try:
+        root.mkdir(parents=True)
+    except FileExistsError:
+        return False
+    return True
 
 
 def _busy(root: Path) -> CheckpointError:
