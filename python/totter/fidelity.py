@@ -45,6 +45,7 @@ import numpy as np
 
 from totter.errors import InputError
 from totter.game import DEFAULT_MAX_UPDATES, MAX_UPDATES_LIMIT, PARTS, RUN_STATUS, rollout
+from totter.web.replay import finite_json
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -221,23 +222,11 @@ class FidelityReport:
             "summary": asdict(self.summary),
             "runs": runs,
         }
-        return _finite(out)
+        return finite_json(out)
 
 
 def _tkey(threshold: float) -> str:
     return f"{threshold:g}"
-
-
-def _finite(obj: object) -> object:
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return _finite(obj.item())
-    return obj
 
 
 def load_reference(path: str | Path) -> Reference:

@@ -22,8 +22,13 @@ runner = CliRunner()
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory) -> Path:
     """A real checkpoint (and its run) of a small search."""
-    d = tmp_path_factory.mktemp("sprint") / "d"
-    result = runner.invoke(app, ["sprint", "--dir", str(d), *ARGS])
+    return _sprinted(tmp_path_factory.mktemp("sprint"), ARGS)
+
+
+def _sprinted(parent: Path, args: list[str]) -> Path:
+    """The folder (below ``parent``) of a real sprint with ``args``."""
+    d = parent / "d"
+    result = runner.invoke(app, ["sprint", "--dir", str(d), *args])
     assert result.exit_code == 0, result.output
     return d
 
@@ -37,11 +42,14 @@ def _text(obj: object) -> np.ndarray:
     return np.frombuffer(json.dumps(obj).encode(), np.uint8).copy()
 
 
-def _refused(tmp_path: Path, saved: Path, data: bytes, *needles: str) -> None:
+def _refused(
+    tmp_path: Path, saved: Path, data: bytes, *needles: str, args: list[str] = ARGS
+) -> None:
+    """A sprint with ``args`` resuming checkpoint ``data`` is refused, naming ``needles``."""
     d = tmp_path / f"d{len(list(tmp_path.iterdir()))}"
     d.mkdir()
     (d / "checkpoint.npz").write_bytes(data)
-    result = runner.invoke(app, ["sprint", "--dir", str(d), *ARGS])
+    result = runner.invoke(app, ["sprint", "--dir", str(d), *args])
     lines = [line for line in result.output.splitlines() if line.strip()]
     assert result.exit_code == 2 and len(lines) == 1, result.output
     assert lines[0].startswith("error:"), lines
@@ -173,10 +181,7 @@ POLISH = ["--method", "polish", "--start-from", str(FINISHING_RUN), "--param", "
 @pytest.fixture(scope="module")
 def polished(tmp_path_factory) -> Path:
     """A real checkpoint of a short polish."""
-    d = tmp_path_factory.mktemp("polish") / "d"
-    result = runner.invoke(app, ["sprint", "--dir", str(d), *POLISH])
-    assert result.exit_code == 0, result.output
-    return d
+    return _sprinted(tmp_path_factory.mktemp("polish"), POLISH)
 
 
 @pytest.mark.parametrize(
@@ -198,12 +203,5 @@ def test_a_crafted_polish_checkpoint_names_its_field(tmp_path, polished, field, 
     meta = json.loads(arrays["polish_meta"].tobytes())
     assert meta["cursor"] is not None  # (the sweep of local edits is under way)
     arrays["polish_meta"] = _text(dict(meta, **{field: value}))
-    d = tmp_path / "d"
-    d.mkdir()
     data = _npz(arrays, tmp_path / "c.npz")
-    (d / "checkpoint.npz").write_bytes(data)
-    result = runner.invoke(app, ["sprint", "--dir", str(d), *POLISH])
-    lines = [line for line in result.output.splitlines() if line.strip()]
-    assert result.exit_code == 2 and len(lines) == 1, result.output
-    assert lines[0].startswith("error:") and f"polish {field}" in lines[0], lines[0]
-    assert (d / "checkpoint.npz").read_bytes() == data
+    _refused(tmp_path, polished, data, f"polish {field}", args=POLISH)

@@ -220,16 +220,26 @@ def test_crossover_scheme_bad_input():
 REP_NAMES = ["keystroke", "keyup-keydown", "bitmask", "bitmask-duration"]
 
 
+def _mutants(mutation, name, seed, count=500):
+    """``count`` random genomes of representation ``name``, each with its mutant."""
+    rep = get_representation(name)
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        g = rep.random(rng)
+        yield rep, g, mutation.mutate(g, rep, rng)
+
+
+def _changed(g, m):
+    """The positions where a mutant of the same length differs from its genome."""
+    return [i for i in range(len(g)) if g[i] != m[i]]
+
+
 @pytest.mark.parametrize("name", REP_NAMES)
 def test_uniform_replacement(name):
-    rep = get_representation(name)
-    rng = np.random.default_rng(0)
-    for _ in range(500):
-        g = rep.random(rng)
-        m = UniformReplacement().mutate(g, rep, rng)
+    for rep, g, m in _mutants(UniformReplacement(), name, seed=0):
         rep.validate(m)
         assert len(m) == len(g)
-        diff = [i for i in range(len(g)) if g[i] != m[i]]
+        diff = _changed(g, m)
         assert len(diff) == 1
         i = diff[0]
         assert rep.letter(m[i]) != rep.letter(g[i]) and rep.letter(m[i]) in rep.alphabet
@@ -255,17 +265,14 @@ def test_insertion(name):
 
 @pytest.mark.parametrize("name", REP_NAMES)
 def test_swap(name):
-    rep = get_representation(name)
-    rng = np.random.default_rng(2)
-    for _ in range(500):
-        g = rep.random(rng)
-        m = Swap().mutate(g, rep, rng)
+    for _, g, m in _mutants(Swap(), name, seed=2):
         assert len(m) == len(g) and sorted(map(str, m)) == sorted(map(str, g))
-        diff = [i for i in range(len(g)) if g[i] != m[i]]
+        diff = _changed(g, m)
         assert len(diff) in (0, 2)
         if diff:
             i, j = diff
             assert m[i] == g[j] and m[j] == g[i]
+    rng = np.random.default_rng(2)
     assert Swap().mutate(["A"], get_representation("bitmask"), rng) == ["A"]
 
 
@@ -290,7 +297,7 @@ def test_duration_creep():
     for _ in range(5000):
         g = [("A", 1000), ("B", 1000), ("C", 1000)]
         m = DurationCreep(25.0).mutate(g, rep, rng)
-        diff = [i for i in range(3) if g[i] != m[i]]
+        diff = _changed(g, m)
         assert len(diff) <= 1
         for i in diff:
             assert m[i][0] == g[i][0]

@@ -54,6 +54,24 @@ MAX_GAME_SECONDS_LIMIT = 10_000.0
 RENDER_SIDE_RANGE = (16, 4096)
 
 
+def set_rendering(env: Any, render_mode: str | None, render_size: object) -> None:
+    """Check and set an environment's ``render_mode``, ``render_size`` and ``metadata``.
+
+    ``env`` has its ``options`` already (the frame rate follows its frame skip).
+
+    Raises:
+        InputError: For a render mode or size it does not have.
+    """
+    if render_mode is not None and render_mode not in type(env).metadata["render_modes"]:
+        raise InputError(f"unknown render_mode {render_mode!r} (valid: 'rgb_array' or None)")
+    env.render_mode = render_mode
+    env.render_size = check_render_size(render_size)
+    env.metadata = {
+        **type(env).metadata,
+        "render_fps": UPDATES_PER_SECOND / env.options.frame_skip,
+    }
+
+
 def check_render_size(size: object) -> tuple[int, int]:
     """``size`` as a (width, height) pair of ints within :data:`RENDER_SIDE_RANGE`.
 
@@ -204,14 +222,7 @@ class QWOPEnv(gym.Env):
             action_set=action_set,
             clock_period=clock_period,
         )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InputError(f"unknown render_mode {render_mode!r} (valid: 'rgb_array' or None)")
-        self.render_mode = render_mode
-        self.render_size = check_render_size(render_size)
-        self.metadata = {
-            **type(self).metadata,
-            "render_fps": UPDATES_PER_SECOND / self.options.frame_skip,
-        }
+        set_rendering(self, render_mode, render_size)
         self.action_space = self.options.action_space()
         self.observation_space = self.options.observation_space()
         self._masks = self.options.masks

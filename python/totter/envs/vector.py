@@ -25,7 +25,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from totter import _engine
-from totter.envs.qwop import EnvOptions, check_render_size, draw
+from totter.envs.qwop import EnvOptions, draw, set_rendering
 from totter.errors import InputError
 from totter.game import GAME_STATUS, MAX_THREADS, UPDATES_PER_SECOND
 
@@ -71,17 +71,10 @@ class QWOPVectorEnv(VectorEnv):
             raise InputError(
                 f"threads must be an integer in 1..{MAX_THREADS} or None, got {threads!r}"
             )
-        if render_mode is not None and render_mode != "rgb_array":
-            raise InputError(f"unknown render_mode {render_mode!r} (valid: 'rgb_array' or None)")
         self.options = EnvOptions(**kwargs)
         self.num_envs = int(num_envs)
         self.threads = threads
-        self.render_mode = render_mode
-        self.render_size = check_render_size(render_size)
-        self.metadata = {
-            **type(self).metadata,
-            "render_fps": UPDATES_PER_SECOND / self.options.frame_skip,
-        }
+        set_rendering(self, render_mode, render_size)
         self.single_action_space = self.options.action_space()
         self.single_observation_space = self.options.observation_space()
         self.action_space = batch_space(self.single_action_space, self.num_envs)

@@ -92,21 +92,16 @@ class ControllerEvaluator(EngineEvaluator):
             status, updates, distance, seconds, _ = first.representation.run(  # type: ignore[attr-defined]
                 ok, first.max_updates, threads=first.threads
             )
-        offset = 0
-        answers: list[list[Evaluation]] = []
-        for (ev, genomes), (results, batch_ok, where) in zip(requests, plans, strict=True):
-            for j, i in enumerate(where):
-                k = offset + j
-                results[i] = ev._score(
-                    str(RUN_STATUS[int(status[k])]),
-                    float(distance[k]),
-                    float(seconds[k]),
-                    int(updates[k]),
-                )
-            offset += len(batch_ok)
-            ev.count += len(genomes)
-            answers.append(results)  # type: ignore[arg-type]
-        return answers
+
+        def outcome(k: int) -> tuple[str, float, float, int]:
+            return (
+                str(RUN_STATUS[int(status[k])]),
+                float(distance[k]),
+                float(seconds[k]),
+                int(updates[k]),
+            )
+
+        return cls._answers(requests, plans, outcome)  # type: ignore[arg-type]
 
     def _validate_batch(
         self, genomes: Sequence[Genome]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any
 
 import numpy as np
@@ -190,19 +190,38 @@ class EngineEvaluator(Variants):
             out = rollout(
                 rows, first.max_updates, loop=True, threads=first.threads, cache=first.prefix_cache
             )
+
+        def outcome(k: int) -> tuple[str, float, float, int]:
+            assert out is not None
+            return (
+                str(out.status[k]),
+                float(out.distance[k]),
+                float(out.game_seconds[k]),
+                int(out.updates[k]),
+            )
+
+        return cls._answers(requests, plans, outcome)
+
+    @staticmethod
+    def _answers(
+        requests: Sequence[tuple[EngineEvaluator, Sequence[Genome]]],
+        plans: Sequence[tuple[list[Evaluation | None], Sequence[Any], list[int]]],
+        outcome: Callable[[int], tuple[str, float, float, int]],
+    ) -> list[list[Evaluation]]:
+        """Each request's results: its planned runs scored from the one batch, in order.
+
+        Args:
+            requests: The (evaluator, genomes) pairs of the batch.
+            plans: Per request, (its results with the failures filled in, the runs it
+                put in the batch, their positions among its genomes).
+            outcome: The batch's k-th run as (status, distance, game seconds, updates).
+        """
         offset = 0
         answers: list[list[Evaluation]] = []
-        for (ev, genomes), (results, batch_rows, where) in zip(requests, plans, strict=True):
-            assert out is not None or not where
+        for (ev, genomes), (results, batch_runs, where) in zip(requests, plans, strict=True):
             for j, i in enumerate(where):
-                k = offset + j
-                results[i] = ev._score(
-                    str(out.status[k]),  # type: ignore[union-attr]
-                    float(out.distance[k]),  # type: ignore[union-attr]
-                    float(out.game_seconds[k]),  # type: ignore[union-attr]
-                    int(out.updates[k]),  # type: ignore[union-attr]
-                )
-            offset += len(batch_rows)
+                results[i] = ev._score(*outcome(offset + j))
+            offset += len(batch_runs)
             ev.count += len(genomes)
             answers.append(results)  # type: ignore[arg-type]
         return answers

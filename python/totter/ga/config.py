@@ -42,6 +42,21 @@ def _choice(name: str, value: object, valid: Any) -> None:
         raise GAConfigError(f"unknown {name} {value!r} (valid: {', '.join(valid)})")
 
 
+#: The fields that name one of a set of choices, checked in this order.
+_CHOICES: dict[str, Any] = {
+    "algorithm": ALGORITHM_NAMES,
+    "representation": REPRESENTATIONS,
+    "init": INITIALISATIONS,
+    "selection": SELECTIONS,
+    "replacement": REPLACEMENTS,
+    "duration_creep": CREEP_MODES,
+    "neighbourhood": NEIGHBOURHOODS,
+    "mate_choice": MATE_CHOICES,
+    "cell_update": CELL_UPDATES,
+    "cell_replacement": CELL_REPLACEMENTS,
+}
+
+
 def _int(name: str, value: object, low: int) -> None:
     if isinstance(value, bool) or not isinstance(value, int):
         raise GAConfigError(f"{name} must be an integer, got {value!r}")
@@ -156,16 +171,8 @@ class GAConfig:
                 object.__setattr__(self, name, tuple(v))
         if isinstance(self.grid_shape, list):
             object.__setattr__(self, "grid_shape", tuple(self.grid_shape))
-        _choice("algorithm", self.algorithm, ALGORITHM_NAMES)
-        _choice("representation", self.representation, REPRESENTATIONS)
-        _choice("init", self.init, INITIALISATIONS)
-        _choice("selection", self.selection, SELECTIONS)
-        _choice("replacement", self.replacement, REPLACEMENTS)
-        _choice("duration_creep", self.duration_creep, CREEP_MODES)
-        _choice("neighbourhood", self.neighbourhood, NEIGHBOURHOODS)
-        _choice("mate_choice", self.mate_choice, MATE_CHOICES)
-        _choice("cell_update", self.cell_update, CELL_UPDATES)
-        _choice("cell_replacement", self.cell_replacement, CELL_REPLACEMENTS)
+        for name, valid in _CHOICES.items():
+            _choice(name, getattr(self, name), valid)
         _names("crossovers", self.crossovers, CROSSOVERS)
         _names("mutations", self.mutations, MUTATIONS)
         try:  # real-valued genomes (controllers) take the real-valued operators

@@ -15,6 +15,7 @@ import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from functools import cache
+from typing import Any
 
 import numpy as np
 
@@ -515,23 +516,14 @@ def stream_run(
     return Reel(frames, durations_at(idx, hold), UPDATES_PER_SECOND / stride)
 
 
-def render_run(
-    film: Film,
-    *,
-    stride: int = 1,
-    width: int = SCREEN_W,
-    height: int = SCREEN_H,
-    caption: str | None = None,
-    hold: float = END_HOLD_SECONDS,
-) -> Clip:
+def render_run(film: Film, **options: Any) -> Clip:
     """A run's video at game speed: every ``stride``-th update and the last, held at the end.
 
     Each frame lasts until the next one's update (1/30 s per update); the last one lasts
     ``hold`` game seconds, so a finish's stamp stays on screen. Every frame is kept
-    (:func:`stream_run` draws them one at a time instead).
+    (:func:`stream_run`, whose keyword options it takes, draws them one at a time instead).
     """
-    reel = stream_run(film, stride=stride, width=width, height=height, caption=caption, hold=hold)
-    return reel.clip()
+    return stream_run(film, **options).clip()
 
 
 def stream_race(
@@ -562,34 +554,14 @@ def stream_race(
     return Reel(frames, durations_at(idx, holds), UPDATES_PER_SECOND / stride)
 
 
-def render_race(
-    a: Film,
-    b: Film,
-    *,
-    card: Sequence[str],
-    stride: int = 1,
-    width: int = SCREEN_W,
-    height: int = SCREEN_H,
-    caption: str | None = None,
-    card_seconds: float = 2.5,
-) -> Clip:
+def render_race(a: Film, b: Film, **options: Any) -> Clip:
     """Two runs on one track, the second (the ghost) faded, then a card over the last frame.
 
     Both are drawn at the same update; each stops at its own end, stamped there, until the
-    other ends. The camera follows ``a``. Every frame is kept (:func:`stream_race` draws
-    them one at a time instead).
+    other ends. The camera follows ``a``. Every frame is kept (:func:`stream_race`, whose
+    keyword options it takes, ``card`` among them, draws them one at a time instead).
     """
-    reel = stream_race(
-        a,
-        b,
-        card=card,
-        stride=stride,
-        width=width,
-        height=height,
-        caption=caption,
-        card_seconds=card_seconds,
-    )
-    return reel.clip()
+    return stream_race(a, b, **options).clip()
 
 
 def race_frames(n_updates: int, ghost_updates: int, stride: int) -> int:

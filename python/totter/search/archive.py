@@ -27,10 +27,10 @@ class ArchiveSearch(Search):
 
     name = "archive"
     settings = ArchiveConfig
+    params: ArchiveConfig
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
-        self.params: ArchiveConfig = config.params
         start = self.start_node()
         self.cells: dict[tuple[int, int, int], Node] = {self._cell(start.game.bodies): start}
         self.visits: dict[tuple[int, int, int], int] = {}

@@ -28,11 +28,11 @@ class BeamSearch(Search):
 
     name = "beam"
     settings = BeamConfig
+    params: BeamConfig
     first_finish = True
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
-        self.params: BeamConfig = config.params
         self.beam: list[Node] = [self.start_node()]
         #: Per game in the beam: the index in ``periods`` of its best look-ahead (its
         #: stride, as far as the look-aheads tell), which screens its children.

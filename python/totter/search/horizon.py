@@ -18,10 +18,10 @@ class HorizonSearch(Search):
 
     name = "horizon"
     settings = HorizonConfig
+    params: HorizonConfig
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
-        self.params: HorizonConfig = config.params
         self.node = self.start_node()
         self.probs = self._uniform(self.params.horizon_segments)
 

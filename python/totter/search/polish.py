@@ -46,10 +46,10 @@ class PolishSearch(Search):
 
     name = "polish"
     settings = PolishConfig
+    params: PolishConfig
 
     def __init__(self, config: SearchConfig, rng: np.random.Generator, fixed_updates: int = 0):
         super().__init__(config, rng)
-        self.params: PolishConfig = config.params
         self.fixed_updates = fixed_updates
         given = np.asarray(config.start_run, np.uint8)
         start = self.played(given)

@@ -18,11 +18,11 @@ class PortfolioSearch(Search):
 
     name = "portfolio"
     settings = PortfolioConfig
+    params: PortfolioConfig
     first_finish = True
 
     def __init__(self, config, rng) -> None:
         super().__init__(config, rng)
-        self.params: PortfolioConfig = config.params
         # Each lane is the beam search its settings make, with its own generator
         # seeded like a lone beam's: a lane's run does not depend on the other lanes.
         self.lanes = [

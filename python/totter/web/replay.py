@@ -247,13 +247,18 @@ def _file_rank(entry: dict[str, Any]) -> tuple:
 
 
 def finite_json(obj: object) -> object:
-    """``obj`` with every float that is not finite replaced by None (JSON has none)."""
+    """``obj`` with every float that is not finite replaced by None (JSON has none).
+
+    Numpy scalars become Python numbers; tuples become lists.
+    """
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     if isinstance(obj, dict):
         return {k: finite_json(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [finite_json(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return finite_json(obj.item())
     return obj
 
 
