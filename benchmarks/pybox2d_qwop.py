@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -202,6 +203,11 @@ JOINTS: dict[str, tuple] = {
 }
 
 
+def _box(half: tuple[float, float], **fixture: Any) -> Box2D.b2FixtureDef:
+    """A box fixture of these half sides, with the fixture settings given."""
+    return Box2D.b2FixtureDef(shape=Box2D.b2PolygonShape(box=half), **fixture)
+
+
 class _RuleListener(Box2D.b2ContactListener):
     """Begin-contact callback: a fall (head, arms, forearms on the track) or a finish."""
 
@@ -243,20 +249,13 @@ class QwopBox2D:
             world.CreateStaticBody(
                 position=(i * SEGMENT, TRACK_Y),
                 userData="track",
-                fixtures=Box2D.b2FixtureDef(
-                    shape=Box2D.b2PolygonShape(box=TRACK_HALF),
-                    friction=0.2,
-                    categoryBits=0x0001,
-                    maskBits=0xFFFF,
-                ),
+                fixtures=_box(TRACK_HALF, friction=0.2, categoryBits=0x0001, maskBits=0xFFFF),
             )
             for i in range(3)
         ]
         world.CreateStaticBody(
             position=(-39.99625, 2.10625),
-            fixtures=Box2D.b2FixtureDef(
-                shape=Box2D.b2PolygonShape(box=(6.275, 7.475)), friction=0.2
-            ),
+            fixtures=_box((6.275, 7.475), friction=0.2),
         )
         base = self._hurdle((500.0, 8.775), (1.675, 0.3), 0xFFF9)
         top = self._hurdle((500.865, 5.0575), (0.5375, 3.65), 0xFFFB)
@@ -275,8 +274,8 @@ class QwopBox2D:
                 position=(x, y),
                 angle=angle,
                 userData=name,
-                fixtures=Box2D.b2FixtureDef(
-                    shape=Box2D.b2PolygonShape(box=(hx, hy)),
+                fixtures=_box(
+                    (hx, hy),
                     density=density,
                     friction=friction,
                     restitution=0.0,
@@ -319,13 +318,7 @@ class QwopBox2D:
             position=pos,
             awake=False,
             userData="hurdle",
-            fixtures=Box2D.b2FixtureDef(
-                shape=Box2D.b2PolygonShape(box=half),
-                density=1.0,
-                friction=0.2,
-                categoryBits=0x0004,
-                maskBits=mask,
-            ),
+            fixtures=_box(half, density=1.0, friction=0.2, categoryBits=0x0004, maskBits=mask),
         )
 
     def _keys(self, mask: int) -> None:

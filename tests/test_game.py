@@ -86,20 +86,10 @@ def _rng_schedules(n: int, length: int, seed: int = 7) -> list[np.ndarray]:
 
 
 def test_constants():
-    assert PARTS == (
-        "torso",
-        "head",
-        "leftArm",
-        "leftForearm",
-        "leftThigh",
-        "leftCalf",
-        "leftFoot",
-        "rightArm",
-        "rightForearm",
-        "rightThigh",
-        "rightCalf",
-        "rightFoot",
-    )
+    # The public order: torso, head, then each side's arm to foot, left first.
+    limbs = ("Arm", "Forearm", "Thigh", "Calf", "Foot")
+    public_order = ("torso", "head", *(side + limb for side in ("left", "right") for limb in limbs))
+    assert public_order == PARTS
     assert FIELDS == ("x", "y", "angle", "vx", "vy", "omega")
     assert DEFAULT_MAX_UPDATES == 1350
     assert GAME_VERSION.startswith("QWOP-v")

@@ -20,6 +20,15 @@ def _row(i, fitness=1.0, phase="budget"):
     return EvaluationRow(phase, i, f'["A","{i}"]', "fallen", 10 + i, 0.5, 0.3, fitness, None)
 
 
+def _sql(path, *statements):
+    """Change the SQLite file at ``path`` behind the store's back."""
+    con = sqlite3.connect(path)
+    for statement in statements:
+        con.execute(statement)
+    con.commit()
+    con.close()
+
+
 def test_create_open_roundtrip(tmp_path):
     st = Store.create(tmp_path / "run", "QWOP-v1", STUDY)
     st.add_trials([("arm", 0, 42, '{"x": 1}')], "QWOP-v1")
@@ -79,12 +88,12 @@ def test_schema_1_store_is_upgraded_in_place(tmp_path, grouped_progress):
         _fill(st)
         expected = st.progress()
         dump = st.dump()
-    con = sqlite3.connect(tmp_path / STORE_NAME)
-    con.execute("DROP TABLE progress")
-    con.execute("DROP TABLE memo")
-    con.execute("UPDATE meta SET value = '1' WHERE key = 'schema_version'")
-    con.commit()
-    con.close()
+    _sql(
+        tmp_path / STORE_NAME,
+        "DROP TABLE progress",
+        "DROP TABLE memo",
+        "UPDATE meta SET value = '1' WHERE key = 'schema_version'",
+    )
     with Store.open(tmp_path, game_version="QWOP-v1") as st:
         assert st.meta()["schema_version"] == str(SCHEMA_VERSION) == "2"
         assert st.progress() == expected == grouped_progress(tmp_path)
@@ -123,10 +132,10 @@ def test_create_refuses_existing_run(tmp_path):
 
 def test_newer_schema_is_a_clear_error(tmp_path):
     Store.create(tmp_path, "QWOP-v1", STUDY).close()
-    con = sqlite3.connect(tmp_path / STORE_NAME)
-    con.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (SCHEMA_VERSION + 1,))
-    con.commit()
-    con.close()
+    _sql(
+        tmp_path / STORE_NAME,
+        f"UPDATE meta SET value = {SCHEMA_VERSION + 1} WHERE key = 'schema_version'",
+    )
     with pytest.raises(StoreError, match="newer Totter"):
         Store.open(tmp_path)
 
@@ -147,10 +156,7 @@ def test_corrupt_or_missing_store(tmp_path):
     assert (tmp_path / STORE_NAME).read_bytes() == b"this is not sqlite" * 100
     other = tmp_path / "other"
     other.mkdir()
-    con = sqlite3.connect(other / STORE_NAME)
-    con.execute("CREATE TABLE t (x)")
-    con.commit()
-    con.close()
+    _sql(other / STORE_NAME, "CREATE TABLE t (x)")
     with pytest.raises(StoreError, match="not a readable Totter store"):
         Store.open(other)
 

@@ -157,6 +157,14 @@ def test_keyup_keydown_plus_holds_and_no_intro_when_periodic():
     assert s.masks.tolist() == [8] * 9 + [0] * 5 + [8] * 9 + [0] * 4
 
 
+def _passes(first: list[int], steady: list[int], n: int) -> np.ndarray:
+    """The first ``n`` masks of a loop of symbols held 4.5 updates each (150 ms): the
+    first pass's states ``first``, every later pass's ``steady``."""
+    sym = 2 * np.arange(n) // 9
+    size = len(first)
+    return np.where(sym < size, np.array(first)[sym % size], np.array(steady)[sym % size])
+
+
 def test_keyup_keydown_state_carries_over_between_passes():
     rep = get_representation("keyup-keydown")
     s = rep.decode(["P", "p", "Q"])
@@ -166,23 +174,14 @@ def test_keyup_keydown_state_carries_over_between_passes():
     assert s.unrolled(len(expected)).tolist() == expected
     assert s.intro.tolist() == [1] * 5 + [0] * 4 + [8] * 5
     # formula check over 45 s
-    first, steady = [1, 0, 8], [9, 8, 8]
-    k = np.arange(1350)
-    sym = 2 * k // 9
-    want = np.where(sym < 3, np.array(first)[sym % 3], np.array(steady)[sym % 3])
-    assert np.array_equal(s.unrolled(1350), want)
+    assert np.array_equal(s.unrolled(1350), _passes([1, 0, 8], [9, 8, 8], 1350))
 
 
 def test_keyup_keydown_idempotent_press_and_release():
     rep = get_representation("keyup-keydown")
     s = rep.decode(["Q", "Q", "w", "q", "q", "P"])
     # states: 8, 8, 8, 0, 0, 1; later passes start from 1: 9, 9, 9, 1, 1, 1
-    first = [8, 8, 8, 0, 0, 1]
-    steady = [9, 9, 9, 1, 1, 1]
-    k = np.arange(300)
-    sym = 2 * k // 9
-    want = np.where(sym < 6, np.array(first)[sym % 6], np.array(steady)[sym % 6])
-    assert np.array_equal(s.unrolled(300), want)
+    assert np.array_equal(s.unrolled(300), _passes([8, 8, 8, 0, 0, 1], [9, 9, 9, 1, 1, 1], 300))
 
 
 def test_bitmask_duration_decode_hand_computed():

@@ -67,6 +67,18 @@ SchedulerOption = Annotated[
     ),
 ]
 ProgressOption = Annotated[bool, typer.Option(help="Show the progress display.")]
+ThreadsOption = Annotated[
+    int | None,
+    typer.Option(help="Native engine threads in this process (default: all cores)."),
+]
+GaitSecondsOption = Annotated[
+    float | None,
+    typer.Option(
+        help="Time limit in game seconds (default: the file's stored limit, a run file's "
+        "length, or 45)."
+    ),
+]
+FitnessOption = Annotated[str, typer.Option(help="Fitness function to score the run.")]
 JsonOption = Annotated[
     bool,
     typer.Option("--json", help="End stdout with one JSON line (human text is on stderr)."),

@@ -12,6 +12,7 @@ import typer
 
 from totter.cli.common import (
     ForceOption,
+    ThreadsOption,
     finite,
     print_json,
     renamed,
@@ -72,10 +73,7 @@ def evolve(
     out_path: Annotated[
         Path, typer.Option("--out", help="The file to write the best gait to (JSON).")
     ] = Path("best-gait.json"),
-    threads: Annotated[
-        int | None,
-        typer.Option(help="Native engine threads in this process (default: all cores)."),
-    ] = None,
+    threads: ThreadsOption = None,
     time_limit: Annotated[
         float | None,
         typer.Option(

@@ -12,7 +12,7 @@ import typer
 
 from totter.browser.detect import ColourSignature
 from totter.browser.interface import MAX_PACE, MIN_PACE
-from totter.cli.common import ForceOption
+from totter.cli.common import FitnessOption, ForceOption, GaitSecondsOption
 from totter.cli.errors import UserError, check_number, check_writable_file, fail
 from totter.errors import InputError
 from totter.gaits.files import MAX_FILE_UPDATES
@@ -74,13 +74,7 @@ def play_in_browser(
         str | None,
         typer.Option(help="The page to play on (default: start our own `totter serve` page)."),
     ] = None,
-    seconds: Annotated[
-        float | None,
-        typer.Option(
-            help="Time limit in game seconds (default: the file's stored limit, a run file's "
-            "length, or 45)."
-        ),
-    ] = None,
+    seconds: GaitSecondsOption = None,
     max_updates: Annotated[int | None, typer.Option(hidden=True)] = None,  # old: in updates
     page: Annotated[
         str,
@@ -114,7 +108,7 @@ def play_in_browser(
     settle: Annotated[
         float | None, typer.Option(help="Seconds to wait after loading, before the click.")
     ] = None,
-    fitness: Annotated[str, typer.Option(help="Fitness function to score the run.")] = "paper",
+    fitness: FitnessOption = "paper",
     exact: Annotated[
         bool | None,
         typer.Option(

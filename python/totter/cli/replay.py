@@ -16,7 +16,7 @@ from typing import Annotated, Any
 
 import typer
 
-from totter.cli.common import ForceOption
+from totter.cli.common import FitnessOption, ForceOption, GaitSecondsOption
 from totter.cli.errors import (
     UserError,
     check_number,
@@ -264,16 +264,10 @@ def replay(
     ] = None,
     gif: Annotated[Path | None, typer.Option(hidden=True)] = None,  # old name: a GIF
     mp4: Annotated[Path | None, typer.Option(hidden=True)] = None,  # old name: an MP4
-    seconds: Annotated[
-        float | None,
-        typer.Option(
-            help="Time limit in game seconds (default: the file's stored limit, a run file's "
-            "length, or 45)."
-        ),
-    ] = None,
+    seconds: GaitSecondsOption = None,
     stride: Annotated[int, typer.Option(help="Draw every STRIDE-th update.")] = 2,
     width: Annotated[int, typer.Option(help="Video width in pixels (height = 5/8).")] = 640,
-    fitness: Annotated[str, typer.Option(help="Fitness function to score the run.")] = "paper",
+    fitness: FitnessOption = "paper",
     json_out: Annotated[
         bool, typer.Option("--json", help="End the output with one JSON line of the outcome.")
     ] = False,

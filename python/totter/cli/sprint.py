@@ -14,7 +14,7 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
-from totter.cli.common import ForceOption, ProgressOption, print_json, renamed
+from totter.cli.common import ForceOption, ProgressOption, ThreadsOption, print_json, renamed
 from totter.cli.errors import check_writable_dir, err
 from totter.search.config import DEFAULT_METHOD, SearchConfig, SearchConfigError
 from totter.search.inputs import parse_params, search_starts
@@ -98,10 +98,7 @@ def sprint(
             "0: clicked at once, as the exact browser play).",
         ),
     ] = 0,
-    threads: Annotated[
-        int | None,
-        typer.Option(help="Native engine threads in this process (default: all cores)."),
-    ] = None,
+    threads: ThreadsOption = None,
     scheduler: Annotated[
         str | None,
         typer.Option(

@@ -10,12 +10,16 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 from totter.experiments.config import TrialConfig
 from totter.experiments.recording import EvaluationCounter, RecordingEvaluator, genome_json
 from totter.experiments.store import EvaluationRow, Store
+
+#: The fields of a :class:`TrialResult` its stored summary leaves out: the curves (stored
+#: apart) and the counts that depend on what ran before.
+_UNSUMMARISED = frozenset({"best_curve", "mean_curve", "engine_runs", "memo_hits"})
 
 
 @dataclass
@@ -58,19 +62,8 @@ class TrialResult:
     memo_hits: int = 0
 
     def summary(self) -> dict[str, Any]:
-        """The JSON-ready summary (without the curves)."""
-        return {
-            "best_fitness": self.best_fitness,
-            "mean_fitness": self.mean_fitness,
-            "initial_best_fitness": self.initial_best_fitness,
-            "best_genome": self.best_genome,
-            "best_status": self.best_status,
-            "best_distance": self.best_distance,
-            "best_game_seconds": self.best_game_seconds,
-            "evaluations": self.evaluations,
-            "seed_evaluations": self.seed_evaluations,
-            "extra": self.extra,
-        }
+        """The JSON-ready summary: every field, in their order, but the curves and counts."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _UNSUMMARISED}
 
 
 def run_trial(

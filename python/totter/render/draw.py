@@ -569,24 +569,15 @@ def race_frames(n_updates: int, ghost_updates: int, stride: int) -> int:
     return len(frame_indices(max(n_updates, ghost_updates), stride)) + 1
 
 
-def render_frames(
-    trace: np.ndarray,
-    n_updates: int | None = None,
-    *,
-    stride: int = 1,
-    width: int = SCREEN_W,
-    height: int = SCREEN_H,
-    caption: str | None = None,
-) -> list[object]:
+def render_frames(trace: np.ndarray, n_updates: int | None = None, **options: Any) -> list[object]:
     """Draw the frames of one run's bare trace (see :func:`film_from_trace`).
 
     Returns:
         A list of ``PIL.Image.Image``, ``len(frame_indices(n_updates, stride))`` long
-        (:func:`iter_frames` draws them one at a time instead).
+        (:func:`iter_frames`, whose keyword options it takes, draws them one at a time
+        instead).
     """
-    return list(
-        iter_frames(trace, n_updates, stride=stride, width=width, height=height, caption=caption)
-    )
+    return list(iter_frames(trace, n_updates, **options))
 
 
 def iter_frames(
