@@ -7,30 +7,8 @@ use std::time::Instant;
 use totter_engine::lockstep::LANE_WIDTHS;
 use totter_engine::rollout::{run_many_in_lanes, Batch};
 
-/// Deterministic pseudo-random Bitmask gaits (letters held 5, 4, 5, 4...
-/// updates) alternating with a periodic two-phase gait that stays up.
-fn workload(runs: usize) -> Vec<Vec<u8>> {
-    let mut state: u64 = 12345;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 33) as u32
-    };
-    (0..runs)
-        .map(|r| {
-            if r % 2 == 0 {
-                (0..1350)
-                    .map(|k| if (k / 6) % 2 == 0 { 9 } else { 6 })
-                    .collect()
-            } else {
-                let len = 20 + (next() % 21) as usize;
-                let letters: Vec<u8> = (0..len).map(|_| (next() % 16) as u8).collect();
-                (0..1350).map(|k| letters[(2 * k / 9) % len]).collect()
-            }
-        })
-        .collect()
-}
+mod common;
+use common::workload;
 
 fn play(schedules: &[Vec<u8>], lanes: usize) -> u64 {
     let refs: Vec<&[u8]> = schedules.iter().map(|s| &s[..]).collect();

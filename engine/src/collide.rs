@@ -162,6 +162,21 @@ fn feature_key(reference_edge: usize, incident_edge: usize, incident_vertex: u32
     reference_edge as u32 + 256 * incident_edge as u32 + 65536 * incident_vertex
 }
 
+/// The index of the first of `vs` with the least dot product with `n` (the
+/// vertex deepest along `n`, or the normal most against it).
+fn least_along(vs: &[Vec2; 4], n: Vec2) -> usize {
+    let mut index = 0;
+    let mut min_dot = f64::MAX;
+    for (i, v) in vs.iter().enumerate() {
+        let dot = v.dot(n);
+        if dot < min_dot {
+            min_dot = dot;
+            index = i;
+        }
+    }
+    index
+}
+
 /// Separation of `poly2` from edge `edge1` of `poly1`.
 fn edge_separation(
     p1: &BoxShape,
@@ -172,15 +187,7 @@ fn edge_separation(
 ) -> f64 {
     let n_world = xf1.r.mul(p1.normals[edge1]);
     let n = xf2.r.mul_t(n_world);
-    let mut index = 0;
-    let mut min_dot = f64::MAX;
-    for (i, v) in p2.vertices.iter().enumerate() {
-        let dot = v.x * n.x + v.y * n.y;
-        if dot < min_dot {
-            min_dot = dot;
-            index = i;
-        }
-    }
+    let index = least_along(&p2.vertices, n);
     let v1 = xf1.apply(p1.vertices[edge1]);
     let v2 = xf2.apply(p2.vertices[index]);
     (v2.x - v1.x) * n_world.x + (v2.y - v1.y) * n_world.y
@@ -254,16 +261,7 @@ fn find_incident_edge(
     xf2: &Transform,
 ) -> [ClipVertex; 2] {
     let n = xf2.r.mul_t(xf1.r.mul(p1.normals[edge1]));
-    let mut index = 0;
-    let mut min_dot = f64::MAX;
-    for (i, m) in p2.normals.iter().enumerate() {
-        let dot = n.x * m.x + n.y * m.y;
-        if dot < min_dot {
-            min_dot = dot;
-            index = i;
-        }
-    }
-    let i1 = index;
+    let i1 = least_along(&p2.normals, n);
     let i2 = if i1 + 1 < 4 { i1 + 1 } else { 0 };
     [
         ClipVertex {
@@ -367,6 +365,27 @@ pub fn collide_boxes(pa: &BoxShape, xfa: &Transform, pb: &BoxShape, xfb: &Transf
     m
 }
 
+/// The world points of a face manifold, each midway between the incident
+/// point and the reference face (`xf_face`'s, of radius `r_face`); returns the
+/// face's world normal.
+fn face_points(
+    m: &Manifold,
+    xf_face: &Transform,
+    r_face: f64,
+    xf_incident: &Transform,
+    r_incident: f64,
+    pts: &mut [Vec2; 2],
+) -> Vec2 {
+    let n = xf_face.r.mul(m.local_normal);
+    let pp = xf_face.apply_flat(m.local_point);
+    for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
+        let cp = xf_incident.apply_flat(mp.local_point);
+        let s = r_face - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - r_incident;
+        *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
+    }
+    n
+}
+
 /// World-space normal and points of a manifold: each point midway between
 /// the two skin surfaces.
 pub fn world_manifold(
@@ -379,23 +398,11 @@ pub fn world_manifold(
     let mut pts = [Vec2::ZERO; 2];
     match m.kind {
         ManifoldKind::FaceA => {
-            let n = xfa.r.mul(m.local_normal);
-            let pp = xfa.apply_flat(m.local_point);
-            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
-                let cp = xfb.apply_flat(mp.local_point);
-                let s = ra - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - rb;
-                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
-            }
+            let n = face_points(m, xfa, ra, xfb, rb, &mut pts);
             (n, pts)
         }
         ManifoldKind::FaceB => {
-            let n = xfb.r.mul(m.local_normal);
-            let pp = xfb.apply_flat(m.local_point);
-            for (pt, mp) in pts.iter_mut().zip(&m.points[..m.count]) {
-                let cp = xfa.apply_flat(mp.local_point);
-                let s = rb - (cp.x - pp.x) * n.x - (cp.y - pp.y) * n.y - ra;
-                *pt = Vec2::new(cp.x + 0.5 * s * n.x, cp.y + 0.5 * s * n.y);
-            }
+            let n = face_points(m, xfb, rb, xfa, ra, &mut pts);
             // Ensure the normal points from A to B.
             (Vec2::new(-n.x, -n.y), pts)
         }

@@ -435,13 +435,17 @@ pub(crate) fn outcome_arrays<'py>(py: Python<'py>, results: &[RunResult]) -> Out
     )
 }
 
-type RolloutOutput<'py> = (
+/// A batch's outcome arrays (as `outcome_arrays` makes them) and one more
+/// array, of what the batch recorded when asked to.
+pub(crate) type OutcomesAnd<'py, Recorded> = (
     Bound<'py, PyArray1<u8>>,
     Bound<'py, PyArray1<i32>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
-    Option<Bound<'py, PyArray4<f64>>>,
+    Option<Bound<'py, Recorded>>,
 );
+
+type RolloutOutput<'py> = OutcomesAnd<'py, PyArray4<f64>>;
 
 /// Snapshots of games part-way through their schedules (see `prefix.rs`);
 /// `rollout` runs given one start from the longest shared prefix.

@@ -57,13 +57,7 @@ fn policy_clock_period(gene: f64) -> f64 {
     clock_period(gene)
 }
 
-type PolicyOutput<'py> = (
-    Bound<'py, PyArray1<u8>>,
-    Bound<'py, PyArray1<i32>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Option<Bound<'py, PyArray2<u8>>>,
-);
+type PolicyOutput<'py> = crate::python::OutcomesAnd<'py, PyArray2<u8>>;
 
 /// Runs one policy per row of `params` from spawn, in native threads with the
 /// GIL released. Returns (outcome codes: 0 fallen, 1 finished, 2 timeout; end

@@ -62,6 +62,27 @@ fn same(a: &RunResult, b: &RunResult) -> bool {
         && a.game_seconds.to_bits() == b.game_seconds.to_bits()
 }
 
+/// Plays `schedules` (looped, `max_updates` long) from spawn, then as one
+/// batch through `cache` on each of `threads` in turn: every cached batch
+/// ends exactly as from spawn, and `after` checks the cache after each.
+fn cached_batches_are_exact(
+    schedules: &[Vec<u8>],
+    max_updates: usize,
+    cache: &Mutex<PrefixCache>,
+    threads: &[usize],
+    after: impl Fn(&PrefixCache),
+) {
+    let refs: Vec<&[u8]> = schedules.iter().map(|s| s.as_slice()).collect();
+    let plain = run_many(&refs, max_updates, true, &[0], 1, None, None);
+    for &n in threads {
+        let cached = run_many(&refs, max_updates, true, &[0], n, None, Some(cache));
+        for (a, b) in plain.iter().zip(&cached) {
+            assert!(same(a, b), "{a:?} vs {b:?} on {n} threads");
+        }
+        after(&cache.lock().unwrap());
+    }
+}
+
 #[test]
 fn resumed_runs_equal_runs_from_spawn_bit_for_bit() {
     let schedules = family(11, 6, 60);
@@ -95,23 +116,15 @@ fn resumed_runs_equal_runs_from_spawn_bit_for_bit() {
 
 #[test]
 fn a_tiny_cache_evicts_and_stays_exact_on_many_threads() {
-    let schedules = family(5, 4, 40);
-    let refs: Vec<&[u8]> = schedules.iter().map(|s| s.as_slice()).collect();
-    let plain = run_many(&refs, 700, true, &[0], 1, None, None);
     let config = PrefixCacheConfig {
         checkpoints: 7,
         finals: 2,
         ..PrefixCacheConfig::default()
     };
     let cache = Mutex::new(PrefixCache::new(config));
-    for threads in [1, 2, 3] {
-        let cached = run_many(&refs, 700, true, &[0], threads, None, Some(&cache));
-        for (a, b) in plain.iter().zip(&cached) {
-            assert!(same(a, b), "{a:?} vs {b:?} on {threads} threads");
-        }
-        let c = cache.lock().unwrap();
+    cached_batches_are_exact(&family(5, 4, 40), 700, &cache, &[1, 2, 3], |c| {
         assert!(c.len() <= 9, "{} snapshots kept", c.len());
-    }
+    });
     assert!(cache.lock().unwrap().hits > 0);
 }
 
@@ -162,20 +175,12 @@ fn kept_outcomes_answer_repeats_and_respect_the_limit() {
 
 #[test]
 fn repeated_batches_are_answered_from_kept_outcomes() {
-    let schedules = family(21, 5, 30);
-    let refs: Vec<&[u8]> = schedules.iter().map(|s| s.as_slice()).collect();
-    let plain = run_many(&refs, 900, true, &[0], 1, None, None);
     let config = PrefixCacheConfig {
         outcomes: 20,
         ..PrefixCacheConfig::default()
     };
     let cache = Mutex::new(PrefixCache::new(config));
-    for _ in 0..3 {
-        let cached = run_many(&refs, 900, true, &[0], 2, None, Some(&cache));
-        for (a, b) in plain.iter().zip(&cached) {
-            assert!(same(a, b), "{a:?} vs {b:?}");
-        }
-    }
+    cached_batches_are_exact(&family(21, 5, 30), 900, &cache, &[2, 2, 2], |_| {});
     let c = cache.lock().unwrap();
     assert!(c.known > 35, "{} runs answered", c.known);
     assert!(

@@ -205,24 +205,23 @@ impl Game {
         if o {
             self.joint_mut(JointId::RightKnee).motor_speed = 2.5;
             self.joint_mut(JointId::LeftKnee).motor_speed = -2.5;
-            let lh = self.joint_mut(JointId::LeftHip);
-            lh.lower = -1.0;
-            lh.upper = 1.0;
-            let rh = self.joint_mut(JointId::RightHip);
-            rh.lower = -1.3;
-            rh.upper = 0.7;
+            self.set_hip_limits((-1.0, 1.0), (-1.3, 0.7));
         } else if p {
             self.joint_mut(JointId::RightKnee).motor_speed = -2.5;
             self.joint_mut(JointId::LeftKnee).motor_speed = 2.5;
-            let lh = self.joint_mut(JointId::LeftHip);
-            lh.lower = -1.5;
-            lh.upper = 0.5;
-            let rh = self.joint_mut(JointId::RightHip);
-            rh.lower = -0.8;
-            rh.upper = 1.2;
+            self.set_hip_limits((-1.5, 0.5), (-0.8, 1.2));
         } else {
             self.joint_mut(JointId::RightKnee).motor_speed = 0.0;
             self.joint_mut(JointId::LeftKnee).motor_speed = 0.0;
+        }
+    }
+
+    /// Sets the (lower, upper) limits of the left and the right hip.
+    fn set_hip_limits(&mut self, left: (f64, f64), right: (f64, f64)) {
+        for (id, (lower, upper)) in [(JointId::LeftHip, left), (JointId::RightHip, right)] {
+            let hip = self.joint_mut(id);
+            hip.lower = lower;
+            hip.upper = upper;
         }
     }
 
