@@ -9,6 +9,9 @@
 //! lanes ([`Lanes`]); branches on a lane's state are masks. So each lane's
 //! bits equal that game solved alone.
 
+use std::any::Any;
+use std::cell::RefCell;
+
 use crate::body::Body;
 use crate::contact::{ContactConstraint, CONTACT_BAUMGARTE};
 use crate::island::{MAX_ROTATION, MAX_TRANSLATION};
@@ -28,7 +31,9 @@ pub(crate) struct LaneGame<'a> {
 }
 
 /// The island's dynamic bodies (slots) and joints, the same in every lane.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// Two layouts are equal when their slots and joints are (whatever islands
+/// they were made from).
+#[derive(Clone, Debug, Default)]
 pub(crate) struct Layout {
     /// World index of the body in each slot.
     pub(crate) bodies: Vec<usize>,
@@ -36,13 +41,25 @@ pub(crate) struct Layout {
     pub(crate) moving: Vec<bool>,
     /// World index of each joint, in solver order, with its bodies' slots.
     pub(crate) joints: Vec<(usize, usize, usize)>,
+    /// The island's bodies and joints this layout was made from: a layout
+    /// depends on nothing else a game changes (which bodies move and which
+    /// bodies a joint holds are fixed), so an island equal to these needs
+    /// no rebuild.
+    made_from: (Vec<usize>, Vec<usize>),
+}
+
+impl PartialEq for Layout {
+    fn eq(&self, o: &Layout) -> bool {
+        self.bodies == o.bodies && self.moving == o.moving && self.joints == o.joints
+    }
 }
 
 impl Layout {
     /// Becomes the slots and joints of an island (its bodies and joints in
     /// solver order, world indices): its dynamic bodies in order, then any
     /// static body a joint holds (none of the game's joints does). Reuses its
-    /// own space from step to step.
+    /// own space from step to step, and is kept as it is when the island is
+    /// the one it was made from (the runner's island in most steps).
     pub(crate) fn rebuild(
         &mut self,
         island_bodies: &[usize],
@@ -50,11 +67,19 @@ impl Layout {
         bodies: &[Body],
         joints: &[RevoluteJoint],
     ) {
+        if self.made_from.0 == island_bodies && self.made_from.1 == island_joints {
+            return;
+        }
         let Layout {
             bodies: slotted,
             moving,
             joints: js,
+            made_from,
         } = self;
+        made_from.0.clear();
+        made_from.0.extend_from_slice(island_bodies);
+        made_from.1.clear();
+        made_from.1.extend_from_slice(island_joints);
         slotted.clear();
         slotted.extend(
             island_bodies
@@ -90,7 +115,7 @@ impl Layout {
 }
 
 /// A body's state in every lane.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct BodyLanes<const L: usize> {
     cx: Lanes<L>,
     cy: Lanes<L>,
@@ -106,7 +131,7 @@ struct BodyLanes<const L: usize> {
 }
 
 /// A joint's state in every lane.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct JointLanes<const L: usize> {
     la_x: Lanes<L>,
     la_y: Lanes<L>,
@@ -136,27 +161,6 @@ struct JointLanes<const L: usize> {
     arm_ay: Lanes<L>,
     arm_bx: Lanes<L>,
     arm_by: Lanes<L>,
-}
-
-/// Gathers one field of `L` structs into lanes.
-macro_rules! gather {
-    ($items:expr, |$x:ident| $e:expr) => {{
-        let mut out = [0.0; L];
-        for (o, $x) in out.iter_mut().zip($items) {
-            *o = $e;
-        }
-        Lanes(out)
-    }};
-}
-
-macro_rules! gather_mask {
-    ($items:expr, |$x:ident| $e:expr) => {{
-        let mut out = [false; L];
-        for (o, $x) in out.iter_mut().zip($items) {
-            *o = $e;
-        }
-        Mask::from_bools(out)
-    }};
 }
 
 /// `R * v` for a rotation given by its cosine and sine (columns (c, s),
@@ -209,18 +213,49 @@ fn inverse_det<const L: usize>(det: Lanes<L>) -> Lanes<L> {
     det.ne(Lanes::splat(0.0)).select(1.0 / det, det)
 }
 
-/// The island's bodies and joints for all lanes during one solve.
+/// The island's bodies and joints for all lanes during one solve. Each
+/// thread keeps one per lane width from solve to solve ([`with_resident`]),
+/// so a step allocates nothing and fills only what it reads.
+#[derive(Default)]
 pub(crate) struct IslandLanes<const L: usize> {
     bodies: Vec<BodyLanes<L>>,
     joints: Vec<JointLanes<L>>,
 }
 
+thread_local! {
+    /// This thread's lane state, one [`IslandLanes`] per lane width used.
+    static RESIDENT: RefCell<Vec<Box<dyn Any>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Runs `f` on this thread's resident [`IslandLanes`] of width `L`.
+#[inline(always)]
+fn with_resident<const L: usize, R>(f: impl FnOnce(&mut IslandLanes<L>) -> R) -> R {
+    RESIDENT.with(|cell| {
+        let mut all = cell.borrow_mut();
+        let k = match all.iter().position(|b| b.is::<IslandLanes<L>>()) {
+            Some(k) => k,
+            None => {
+                all.push(Box::new(IslandLanes::<L>::default()));
+                all.len() - 1
+            }
+        };
+        let lanes = all[k]
+            .downcast_mut::<IslandLanes<L>>()
+            .expect("the buffer found has this width");
+        f(lanes)
+    })
+}
+
 impl<const L: usize> IslandLanes<L> {
     /// Reads every lane's bodies and joints of `layout`; saves each body's
     /// pose as the start pose of this step's position integration (the
-    /// velocity phases do not move bodies).
+    /// velocity phases do not move bodies). Each lane's game is read once,
+    /// slot by slot; an empty lane reads the first present game (its numbers
+    /// are computed and never stored). The joints' arms, masses and motor
+    /// mass are not read: [`IslandLanes::prepare_joints`] sets them before
+    /// anything reads them (what the buffer held there is never used).
     #[inline(always)]
-    pub(crate) fn load(layout: &Layout, games: &mut [Option<LaneGame<'_>>; L]) -> IslandLanes<L> {
+    pub(crate) fn load(&mut self, layout: &Layout, games: &mut [Option<LaneGame<'_>>; L]) {
         for g in games.iter_mut().flatten() {
             for (&b, _) in layout.bodies.iter().zip(&layout.moving).filter(|(_, &m)| m) {
                 let body = &mut g.bodies[b];
@@ -229,63 +264,47 @@ impl<const L: usize> IslandLanes<L> {
                 body.r0 = body.xf.r;
             }
         }
-        let bodies = layout
-            .bodies
-            .iter()
-            .map(|&b| {
-                let bs = lanes_of(games).map(|g| &g.bodies[b]);
-                BodyLanes {
-                    cx: gather!(bs.clone(), |x| x.c.x),
-                    cy: gather!(bs.clone(), |x| x.c.y),
-                    a: gather!(bs.clone(), |x| x.a),
-                    vx: gather!(bs.clone(), |x| x.v.x),
-                    vy: gather!(bs.clone(), |x| x.v.y),
-                    w: gather!(bs.clone(), |x| x.w),
-                    rc: gather!(bs.clone(), |x| x.xf.r.c1x),
-                    rs: gather!(bs.clone(), |x| x.xf.r.c1y),
-                    inv_mass: gather!(bs.clone(), |x| x.inv_mass),
-                    inv_i: gather!(bs, |x| x.inv_i),
-                }
-            })
-            .collect();
-        let joints = layout
-            .joints
-            .iter()
-            .map(|&(j, _, _)| {
-                let js = lanes_of(games).map(|g| &g.joints[j]);
-                JointLanes {
-                    la_x: gather!(js.clone(), |x| x.local_anchor_a.x),
-                    la_y: gather!(js.clone(), |x| x.local_anchor_a.y),
-                    lb_x: gather!(js.clone(), |x| x.local_anchor_b.x),
-                    lb_y: gather!(js.clone(), |x| x.local_anchor_b.y),
-                    reference: gather!(js.clone(), |x| x.reference_angle),
-                    lower: gather!(js.clone(), |x| x.lower),
-                    upper: gather!(js.clone(), |x| x.upper),
-                    motor_speed: gather!(js.clone(), |x| x.motor_speed),
-                    max_torque: gather!(js.clone(), |x| x.max_motor_torque),
-                    enable_limit: gather_mask!(js.clone(), |x| x.enable_limit),
-                    enable_motor: gather_mask!(js.clone(), |x| x.enable_motor),
-                    at_lower: gather_mask!(js.clone(), |x| x.limit_state == LimitState::AtLower),
-                    at_upper: gather_mask!(js.clone(), |x| x.limit_state == LimitState::AtUpper),
-                    equal: gather_mask!(js.clone(), |x| x.limit_state == LimitState::Equal),
-                    pivot_fx: gather!(js.clone(), |x| x.pivot_force.x),
-                    pivot_fy: gather!(js.clone(), |x| x.pivot_force.y),
-                    motor_force: gather!(js.clone(), |x| x.motor_force),
-                    limit_force: gather!(js.clone(), |x| x.limit_force),
-                    limit_impulse: gather!(js.clone(), |x| x.limit_position_impulse),
-                    pm_c1x: gather!(js.clone(), |x| x.pivot_mass.c1x),
-                    pm_c1y: gather!(js.clone(), |x| x.pivot_mass.c1y),
-                    pm_c2x: gather!(js.clone(), |x| x.pivot_mass.c2x),
-                    pm_c2y: gather!(js.clone(), |x| x.pivot_mass.c2y),
-                    motor_mass: gather!(js.clone(), |x| x.motor_mass),
-                    arm_ax: gather!(js.clone(), |x| x.arm_a.x),
-                    arm_ay: gather!(js.clone(), |x| x.arm_a.y),
-                    arm_bx: gather!(js.clone(), |x| x.arm_b.x),
-                    arm_by: gather!(js, |x| x.arm_b.y),
-                }
-            })
-            .collect();
-        IslandLanes { bodies, joints }
+        self.bodies
+            .resize(layout.bodies.len(), BodyLanes::default());
+        self.joints
+            .resize(layout.joints.len(), JointLanes::default());
+        for (i, g) in lanes_of(games).into_iter().enumerate() {
+            for (l, &b) in self.bodies.iter_mut().zip(&layout.bodies) {
+                let x = &g.bodies[b];
+                l.cx.0[i] = x.c.x;
+                l.cy.0[i] = x.c.y;
+                l.a.0[i] = x.a;
+                l.vx.0[i] = x.v.x;
+                l.vy.0[i] = x.v.y;
+                l.w.0[i] = x.w;
+                l.rc.0[i] = x.xf.r.c1x;
+                l.rs.0[i] = x.xf.r.c1y;
+                l.inv_mass.0[i] = x.inv_mass;
+                l.inv_i.0[i] = x.inv_i;
+            }
+            for (l, &(j, _, _)) in self.joints.iter_mut().zip(&layout.joints) {
+                let x = &g.joints[j];
+                l.la_x.0[i] = x.local_anchor_a.x;
+                l.la_y.0[i] = x.local_anchor_a.y;
+                l.lb_x.0[i] = x.local_anchor_b.x;
+                l.lb_y.0[i] = x.local_anchor_b.y;
+                l.reference.0[i] = x.reference_angle;
+                l.lower.0[i] = x.lower;
+                l.upper.0[i] = x.upper;
+                l.motor_speed.0[i] = x.motor_speed;
+                l.max_torque.0[i] = x.max_motor_torque;
+                l.enable_limit.set(i, x.enable_limit);
+                l.enable_motor.set(i, x.enable_motor);
+                l.at_lower.set(i, x.limit_state == LimitState::AtLower);
+                l.at_upper.set(i, x.limit_state == LimitState::AtUpper);
+                l.equal.set(i, x.limit_state == LimitState::Equal);
+                l.pivot_fx.0[i] = x.pivot_force.x;
+                l.pivot_fy.0[i] = x.pivot_force.y;
+                l.motor_force.0[i] = x.motor_force;
+                l.limit_force.0[i] = x.limit_force;
+                l.limit_impulse.0[i] = x.limit_position_impulse;
+            }
+        }
     }
 
     /// Writes every lane's bodies and joints back.
@@ -668,15 +687,13 @@ impl<const L: usize> IslandLanes<L> {
 
 /// Every lane's game, an empty lane standing in with the first present one
 /// (its numbers are computed and never stored).
-fn lanes_of<'s, 'a, const L: usize>(
-    games: &'s [Option<LaneGame<'a>>; L],
-) -> impl Iterator<Item = &'s LaneGame<'a>> + Clone {
+fn lanes_of<'s, 'a, const L: usize>(games: &'s [Option<LaneGame<'a>>; L]) -> [&'s LaneGame<'a>; L] {
     let first = games
         .iter()
         .flatten()
         .next()
         .expect("a lane group has a game");
-    games.iter().map(move |g| g.as_ref().unwrap_or(first))
+    std::array::from_fn(|i| games[i].as_ref().unwrap_or(first))
 }
 
 /// The body as solved in the active lanes and as it was in the others.
@@ -707,126 +724,91 @@ fn rot_of(c: f64, s: f64) -> Rot {
     }
 }
 
-/// The joint and body phases of one island for `L` games sharing `layout`
+/// What every lane of one lock-step solve shares: the island's layout and
+/// the slot of each world body in it, the step's timing and the solver's
+/// iterations.
+pub(crate) struct LaneStep<'s> {
+    pub(crate) layout: &'s Layout,
+    pub(crate) slots: &'s [usize],
+    pub(crate) step: &'s StepInfo,
+    pub(crate) velocity_iterations: usize,
+    pub(crate) position_iterations: usize,
+}
+
+/// The joint and body phases of one island for `L` games sharing a layout
 /// (each game's contacts already prepared and warm-started): prepare the
 /// joints, the velocity iterations, integrate the positions and the position
 /// iterations, with the fused multiply-add `F` in the sine and cosine.
 #[inline(always)]
-pub(crate) fn solve_lanes<F: FusedMulAdd, const L: usize>(
-    layout: &Layout,
-    slots: &[usize],
+fn solve_lanes<F: FusedMulAdd, const L: usize>(
+    job: &LaneStep<'_>,
     games: &mut [Option<LaneGame<'_>>; L],
-    step: &StepInfo,
-    velocity_iterations: usize,
-    position_iterations: usize,
+    lanes: &mut IslandLanes<L>,
 ) {
-    let mut lanes = IslandLanes::<L>::load(layout, games);
+    let (layout, slots, step) = (job.layout, job.slots, job.step);
+    lanes.load(layout, games);
     lanes.prepare_joints(layout, step);
-    lanes.solve_velocities(layout, slots, games, step, velocity_iterations);
+    lanes.solve_velocities(layout, slots, games, step, job.velocity_iterations);
     lanes.integrate_positions::<F>(layout, step);
-    lanes.solve_positions::<F>(layout, slots, games, position_iterations);
+    lanes.solve_positions::<F>(layout, slots, games, job.position_iterations);
     lanes.store(layout, games);
 }
+
+/// Defines `$name`, [`solve_lanes`] with the hardware multiply-add compiled
+/// for the target features `$features` (the caller checks at run time that
+/// the processor has them; calling it is unsafe for that reason alone).
+#[cfg(target_arch = "x86_64")]
+macro_rules! solve_compiled_for {
+    ($name:ident, $features:literal) => {
+        #[target_feature(enable = $features)]
+        unsafe fn $name<const L: usize>(
+            job: &LaneStep<'_>,
+            games: &mut [Option<LaneGame<'_>>; L],
+            lanes: &mut IslandLanes<L>,
+        ) {
+            solve_lanes::<Hardware, L>(job, games, lanes);
+        }
+    };
+}
+
+#[cfg(target_arch = "x86_64")]
+solve_compiled_for!(with_avx2, "avx2,fma");
+#[cfg(target_arch = "x86_64")]
+solve_compiled_for!(with_avx512, "avx512f,avx512vl,avx512dq,avx2,fma");
 
 /// [`solve_lanes`] compiled for the processor: with its vector and fused
 /// multiply-add instructions when it has them (AVX-512 for eight lanes or
 /// more, else AVX2), else for any x86-64 (or other) processor with the exact
 /// emulated multiply-add. The same bits either way.
-pub(crate) fn solve<const L: usize>(
-    layout: &Layout,
-    slots: &[usize],
+pub(crate) fn solve<const L: usize>(job: &LaneStep<'_>, games: &mut [Option<LaneGame<'_>>; L]) {
+    with_resident(|lanes| solve_compiled(job, games, lanes))
+}
+
+#[inline(always)]
+fn solve_compiled<const L: usize>(
+    job: &LaneStep<'_>,
     games: &mut [Option<LaneGame<'_>>; L],
-    step: &StepInfo,
-    velocity_iterations: usize,
-    position_iterations: usize,
+    lanes: &mut IslandLanes<L>,
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn with_avx2<const L: usize>(
-            layout: &Layout,
-            slots: &[usize],
-            games: &mut [Option<LaneGame<'_>>; L],
-            step: &StepInfo,
-            velocity_iterations: usize,
-            position_iterations: usize,
-        ) {
-            solve_lanes::<Hardware, L>(
-                layout,
-                slots,
-                games,
-                step,
-                velocity_iterations,
-                position_iterations,
-            );
-        }
-        #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma")]
-        unsafe fn with_avx512<const L: usize>(
-            layout: &Layout,
-            slots: &[usize],
-            games: &mut [Option<LaneGame<'_>>; L],
-            step: &StepInfo,
-            velocity_iterations: usize,
-            position_iterations: usize,
-        ) {
-            solve_lanes::<Hardware, L>(
-                layout,
-                slots,
-                games,
-                step,
-                velocity_iterations,
-                position_iterations,
-            );
-        }
         if L >= 8 && wide_vector_units() {
             // SAFETY: the processor has every feature the function is
             // compiled for (asked at run time).
-            unsafe {
-                with_avx512(
-                    layout,
-                    slots,
-                    games,
-                    step,
-                    velocity_iterations,
-                    position_iterations,
-                )
-            };
+            unsafe { with_avx512(job, games, lanes) };
             return;
         }
         if vector_units() {
             // SAFETY: the processor has both features the function is
             // compiled for (asked at run time).
-            unsafe {
-                with_avx2(
-                    layout,
-                    slots,
-                    games,
-                    step,
-                    velocity_iterations,
-                    position_iterations,
-                )
-            };
+            unsafe { with_avx2(job, games, lanes) };
             return;
         }
     }
     #[cfg(target_arch = "aarch64")]
-    return solve_lanes::<Hardware, L>(
-        layout,
-        slots,
-        games,
-        step,
-        velocity_iterations,
-        position_iterations,
-    );
+    return solve_lanes::<Hardware, L>(job, games, lanes);
     #[allow(unreachable_code)]
-    solve_lanes::<Software, L>(
-        layout,
-        slots,
-        games,
-        step,
-        velocity_iterations,
-        position_iterations,
-    )
+    solve_lanes::<Software, L>(job, games, lanes)
 }
 
 /// Whether this processor has AVX2 and fused multiply-add (asked once).

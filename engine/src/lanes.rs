@@ -17,6 +17,20 @@ pub struct Lanes<const L: usize>(pub [f64; L]);
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Mask<const L: usize>(pub [u64; L]);
 
+impl<const L: usize> Default for Lanes<L> {
+    #[inline(always)]
+    fn default() -> Self {
+        Lanes([0.0; L])
+    }
+}
+
+impl<const L: usize> Default for Mask<L> {
+    #[inline(always)]
+    fn default() -> Self {
+        Mask([0; L])
+    }
+}
+
 impl<const L: usize> Lanes<L> {
     #[inline(always)]
     pub fn splat(v: f64) -> Self {

@@ -12,7 +12,7 @@ use crate::body::{Body, BodyDef};
 use crate::broadphase::DynamicTree;
 use crate::contact::{self, BeginContact, Contact};
 use crate::island::Island;
-use crate::island_lanes::{self, LaneGame, Layout};
+use crate::island_lanes::{self, LaneGame, LaneStep, Layout};
 use crate::math::{Aabb, Transform, Vec2};
 use crate::revolute::RevoluteJoint;
 use crate::step::StepInfo;
@@ -319,7 +319,14 @@ impl World {
                     });
                 }
             }
-            island_lanes::solve(&layout, &slots, &mut games, &step, vi, pi);
+            let job = LaneStep {
+                layout: &layout,
+                slots: &slots,
+                step: &step,
+                velocity_iterations: vi,
+                position_iterations: pi,
+            };
+            island_lanes::solve(&job, &mut games);
             let lw = worlds[k].as_deref_mut().expect("the lead lane has a world");
             lw.layout = layout;
             lw.slots = slots;
@@ -530,14 +537,14 @@ impl World {
             joints: &mut self.joints,
             constraints: &mut self.island.constraints,
         })];
-        island_lanes::solve(
-            &self.layout,
-            &slots,
-            &mut game,
+        let job = LaneStep {
+            layout: &self.layout,
+            slots: &slots,
             step,
             velocity_iterations,
             position_iterations,
-        );
+        };
+        island_lanes::solve(&job, &mut game);
         self.slots = slots;
     }
 
