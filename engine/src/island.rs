@@ -36,13 +36,111 @@ pub(crate) struct Island {
     stack: Vec<usize>,
     /// One per island contact, in the same order.
     pub(crate) constraints: Vec<ContactConstraint>,
+    /// What the members above were found from, when they are a step's first
+    /// island (`None` after any other island).
+    made_from: Option<MadeFrom>,
+    /// The world index of each touching contact, in list order (scratch).
+    touching: Vec<usize>,
+}
+
+/// A first island's search as it depends on the world: its seed and the
+/// bodies of each touching contact in the world list's order (the search
+/// passes over the others), and the island's contacts as ranks among the
+/// touching ones.
+#[derive(Debug, Default)]
+struct MadeFrom {
+    seed: usize,
+    touching: Vec<(usize, usize)>,
+    ranks: Vec<usize>,
 }
 
 impl Island {
     /// Collects the island of `seed`, marking its members. A body's contacts
     /// are visited in the world list's order (newest first), then its joints
     /// (newest first); static bodies join an island but do not extend it.
+    ///
+    /// `first`: this is the step's first island, so no body, contact or
+    /// joint is marked yet. Then the search depends only on the seed and on
+    /// the bodies of the touching contacts in list order (which bodies move
+    /// and the joints are fixed), so when those are the ones the members held
+    /// were found from (a runner whose contacts did not change since the last
+    /// step), the members are kept (the contacts renumbered to their places
+    /// in the list now) and only marked (and woken) again.
     pub(crate) fn build(
+        &mut self,
+        seed: usize,
+        first: bool,
+        bodies: &mut [Body],
+        contacts: &mut [Contact],
+        joints: &mut [RevoluteJoint],
+        joint_edges: &[Vec<usize>],
+    ) {
+        self.touching.clear();
+        self.touching.extend(
+            contacts
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.touching)
+                .map(|(ci, _)| ci),
+        );
+        let unchanged = first
+            && self.made_from.as_ref().is_some_and(|m| {
+                m.seed == seed
+                    && m.touching.len() == self.touching.len()
+                    && m.touching
+                        .iter()
+                        .zip(&self.touching)
+                        .all(|(&(a, b), &ci)| contacts[ci].a == a && contacts[ci].b == b)
+            });
+        if unchanged {
+            let m = self
+                .made_from
+                .as_ref()
+                .expect("an unchanged island was made");
+            self.contacts.clear();
+            self.contacts
+                .extend(m.ranks.iter().map(|&r| self.touching[r]));
+            for &bi in &self.bodies {
+                let b = &mut bodies[bi];
+                b.island = true;
+                if !b.awake {
+                    b.set_awake(true);
+                }
+            }
+            for &ci in &self.contacts {
+                contacts[ci].island = true;
+            }
+            for &ji in &self.joints {
+                joints[ji].island = true;
+            }
+            return;
+        }
+        self.search(seed, bodies, contacts, joints, joint_edges);
+        if first {
+            let m = self.made_from.get_or_insert_with(MadeFrom::default);
+            m.seed = seed;
+            m.touching.clear();
+            m.touching.extend(
+                self.touching
+                    .iter()
+                    .map(|&ci| (contacts[ci].a, contacts[ci].b)),
+            );
+            m.ranks.clear();
+            for &ci in &self.contacts {
+                let rank = self
+                    .touching
+                    .iter()
+                    .position(|&t| t == ci)
+                    .expect("an island's contacts touch");
+                m.ranks.push(rank);
+            }
+        } else {
+            self.made_from = None;
+        }
+    }
+
+    /// The depth-first search of [`Island::build`].
+    fn search(
         &mut self,
         seed: usize,
         bodies: &mut [Body],

@@ -278,7 +278,7 @@ impl World {
                 w.clear_island_flags();
                 next[i] = w.next_seed(w.bodies.len());
                 if let Some(seed) = next[i] {
-                    w.begin_island(seed, step);
+                    w.begin_island(seed, true, step);
                 }
             }
         }
@@ -343,7 +343,7 @@ impl World {
                     w.solve_island_alone(step);
                 }
                 w.end_island(step);
-                w.solve_from(seed, step);
+                w.solve_from(seed, false, step);
             } else {
                 w.finish_solve();
             }
@@ -462,7 +462,7 @@ impl World {
     /// date with the motion.
     fn solve(&mut self, step: &StepInfo) {
         self.clear_island_flags();
-        self.solve_from(self.bodies.len(), step);
+        self.solve_from(self.bodies.len(), true, step);
     }
 
     /// The newest body below `below` that seeds an island: awake, dynamic
@@ -475,11 +475,12 @@ impl World {
     }
 
     /// Solves the islands seeded below `below`, then brings the broad phase
-    /// up to date.
-    fn solve_from(&mut self, below: usize, step: &StepInfo) {
-        let mut below = below;
+    /// up to date; `first`: no island of this step has been solved yet.
+    fn solve_from(&mut self, below: usize, first: bool, step: &StepInfo) {
+        let (mut below, mut first) = (below, first);
         while let Some(seed) = self.next_seed(below) {
-            self.begin_island(seed, step);
+            self.begin_island(seed, first, step);
+            first = false;
             self.solve_island_alone(step);
             self.end_island(step);
             below = seed;
@@ -507,11 +508,13 @@ impl World {
     /// Builds the island of `seed` and runs the phases of the game's island
     /// solve that each game does alone before the joints: integrate
     /// velocities, prepare and warm-start the contacts; and finds the
-    /// island's layout (its bodies and joints) for the lane solver.
-    fn begin_island(&mut self, seed: usize, step: &StepInfo) {
+    /// island's layout (its bodies and joints) for the lane solver. `first`:
+    /// the step's first island (nothing is marked as in an island yet).
+    fn begin_island(&mut self, seed: usize, first: bool, step: &StepInfo) {
         let (island, bodies) = (&mut self.island, &mut self.bodies);
         island.build(
             seed,
+            first,
             bodies,
             &mut self.contacts,
             &mut self.joints,
