@@ -18,7 +18,7 @@ use crate::island::{MAX_ROTATION, MAX_TRANSLATION};
 use crate::lanes::{Lanes, Mask};
 use crate::math::{game_min, Rot, Vec2};
 use crate::revolute::{LimitState, RevoluteJoint, MAX_ANGULAR_CORRECTION};
-use crate::step::{StepInfo, ANGULAR_SLOP, LINEAR_SLOP};
+use crate::step::{pair_mut, StepInfo, ANGULAR_SLOP, LINEAR_SLOP};
 use crate::trig::fma::{FusedMulAdd, Hardware, Software};
 use crate::trig::lanes::sin_cos_lanes;
 
@@ -457,7 +457,8 @@ impl<const L: usize> IslandLanes<L> {
         let zero = Lanes::splat(0.0);
         for (k, &(_, s1, s2)) in layout.joints.iter().enumerate() {
             let j = &mut self.joints[k];
-            let (mut b1, mut b2) = (self.bodies[s1], self.bodies[s2]);
+            let (p1, p2) = pair_mut(&mut self.bodies, s1, s2);
+            let (mut b1, mut b2) = (*p1, *p2);
             let (r1x, r1y, r2x, r2y) = (j.arm_ax, j.arm_ay, j.arm_bx, j.arm_by);
             let cdot_x = b2.vx + (-b2.w * r2y) - b1.vx - (-b1.w * r1y);
             let cdot_y = b2.vy + (b2.w * r2x) - b1.vy - (b1.w * r1x);
@@ -499,8 +500,10 @@ impl<const L: usize> IslandLanes<L> {
                 b1.w = limit_on.select(b1.w - b1.inv_i * step.dt * applied, b1.w);
                 b2.w = limit_on.select(b2.w + b2.inv_i * step.dt * applied, b2.w);
             }
-            self.bodies[s1] = b1;
-            self.bodies[s2] = b2;
+            // Only the velocities change here (the copies' other fields are
+            // left unread, so the compiler does not load them).
+            (p1.vx, p1.vy, p1.w) = (b1.vx, b1.vy, b1.w);
+            (p2.vx, p2.vy, p2.w) = (b2.vx, b2.vy, b2.w);
         }
     }
 
@@ -574,8 +577,8 @@ impl<const L: usize> IslandLanes<L> {
         let mut all_ok = Mask::splat(true);
         for (k, &(_, s1, s2)) in layout.joints.iter().enumerate() {
             let j = &mut self.joints[k];
-            let (o1, o2) = (self.bodies[s1], self.bodies[s2]);
-            let (mut b1, mut b2) = (o1, o2);
+            let (p1, p2) = pair_mut(&mut self.bodies, s1, s2);
+            let (mut b1, mut b2) = (*p1, *p2);
             let (r1x, r1y) = rotate(b1.rc, b1.rs, j.la_x, j.la_y);
             let (r2x, r2y) = rotate(b2.rc, b2.rs, j.lb_x, j.lb_y);
             let cx = (b2.cx + r2x) - (b1.cx + r1x);
@@ -637,8 +640,8 @@ impl<const L: usize> IslandLanes<L> {
             let ok = position_error.le(Lanes::splat(LINEAR_SLOP))
                 & angular_error.le(Lanes::splat(ANGULAR_SLOP));
             all_ok = all_ok & ok;
-            self.bodies[s1] = keep_active(active, b1, o1);
-            self.bodies[s2] = keep_active(active, b2, o2);
+            keep_active(active, p1, &b1);
+            keep_active(active, p2, &b2);
         }
         all_ok
     }
@@ -696,21 +699,15 @@ fn lanes_of<'s, 'a, const L: usize>(games: &'s [Option<LaneGame<'a>>; L]) -> [&'
     std::array::from_fn(|i| games[i].as_ref().unwrap_or(first))
 }
 
-/// The body as solved in the active lanes and as it was in the others.
+/// The pose of `new` in the active lanes into `body` (whose other lanes
+/// keep theirs; a position pass changes nothing else).
 #[inline(always)]
-fn keep_active<const L: usize>(
-    active: Mask<L>,
-    new: BodyLanes<L>,
-    old: BodyLanes<L>,
-) -> BodyLanes<L> {
-    BodyLanes {
-        cx: active.select(new.cx, old.cx),
-        cy: active.select(new.cy, old.cy),
-        a: active.select(new.a, old.a),
-        rc: active.select(new.rc, old.rc),
-        rs: active.select(new.rs, old.rs),
-        ..old
-    }
+fn keep_active<const L: usize>(active: Mask<L>, body: &mut BodyLanes<L>, new: &BodyLanes<L>) {
+    body.cx = active.select(new.cx, body.cx);
+    body.cy = active.select(new.cy, body.cy);
+    body.a = active.select(new.a, body.a);
+    body.rc = active.select(new.rc, body.rc);
+    body.rs = active.select(new.rs, body.rs);
 }
 
 /// The rotation whose first column is (c, s).

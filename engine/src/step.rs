@@ -2,8 +2,6 @@
 //! timing, the slop tolerances, and the borrow of a constraint's two bodies.
 //! It sits below both solvers so that neither imports the other.
 
-use crate::body::Body;
-
 /// Penetration the position solvers leave uncorrected (world units): it keeps
 /// resting contacts touching from one step to the next.
 pub const LINEAR_SLOP: f64 = 0.005;
@@ -29,7 +27,7 @@ impl StepInfo {
 
 /// Both bodies of a constraint, mutably (`i != j`).
 #[inline(always)]
-pub(crate) fn pair_mut(bodies: &mut [Body], i: usize, j: usize) -> (&mut Body, &mut Body) {
+pub(crate) fn pair_mut<T>(bodies: &mut [T], i: usize, j: usize) -> (&mut T, &mut T) {
     assert!(i != j);
     if i < j {
         let (lo, hi) = bodies.split_at_mut(j);
