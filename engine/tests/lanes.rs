@@ -309,3 +309,73 @@ fn rollout_in_lanes_equals_rollout_alone_with_and_without_trace_or_cache() {
         assert_eq!(bits(&t_alone), bits(&t), "{lanes} lanes");
     }
 }
+
+/// What a step keeps from the last one (the first island's members while
+/// its touching contacts are the same, the lane layout, each thread's lane
+/// buffers) changes nothing: games stepped on, alone and in four lanes, equal
+/// copies of themselves made afresh before every update (a copy keeps none of
+/// it) and stepped on a thread that has not stepped before, update by update,
+/// with the same last island.
+#[test]
+fn what_a_step_keeps_from_the_last_changes_nothing() {
+    let all = schedules();
+    let picks = [0usize, 3, 8, 12, all.len() - 2];
+    let keys: Vec<Vec<u8>> = picks.iter().map(|&k| all[k].clone()).collect();
+    let n = 900;
+    let mut kept: Vec<Game> = (0..keys.len()).map(|_| spawn_game()).collect();
+    let mut kept_islands = 0usize;
+    for u in 0..n {
+        let masks: Vec<u8> = keys.iter().map(|k| k[u % k.len()]).collect();
+        // Fresh: copies, stepped on a new thread (new lane buffers).
+        let fresh: Vec<Game> = std::thread::scope(|s| {
+            s.spawn(|| {
+                let mut copies: Vec<Game> = kept.to_vec();
+                let (four, rest) = copies.split_at_mut(4);
+                let mut refs: [Option<&mut Game>; 4] = std::array::from_fn(|_| None);
+                for (r, g) in refs.iter_mut().zip(four.iter_mut()) {
+                    *r = Some(g);
+                }
+                Game::update_lanes(&mut refs, std::array::from_fn(|i| masks[i]));
+                rest[0].update(masks[4]);
+                copies
+            })
+            .join()
+            .expect("the fresh steps run")
+        });
+        let before: Vec<Vec<usize>> = kept
+            .iter()
+            .map(|g| g.world.last_island().1.to_vec())
+            .collect();
+        {
+            let (four, rest) = kept.split_at_mut(4);
+            let mut refs: [Option<&mut Game>; 4] = std::array::from_fn(|_| None);
+            for (r, g) in refs.iter_mut().zip(four.iter_mut()) {
+                *r = Some(g);
+            }
+            Game::update_lanes(&mut refs, std::array::from_fn(|i| masks[i]));
+            rest[0].update(masks[4]);
+        }
+        for (i, (k, f)) in kept.iter().zip(&fresh).enumerate() {
+            assert_same(k, f, &format!("game {i} update {u}"));
+            // A copy's last island is empty until it solves one (a game
+            // whose bodies all sleep solves none).
+            if !f.world.last_island().0.is_empty() {
+                assert_eq!(
+                    k.world.last_island(),
+                    f.world.last_island(),
+                    "game {i} update {u}: islands differ"
+                );
+            }
+            let island = k.world.last_island().1;
+            if u > 0 && !island.is_empty() && island == before[i].as_slice() {
+                kept_islands += 1;
+            }
+        }
+    }
+    // The kept island must actually be used, or the test proves nothing.
+    eprintln!("{kept_islands} steps kept their island's contacts");
+    assert!(
+        kept_islands > 200,
+        "only {kept_islands} steps with touching contacts kept"
+    );
+}
