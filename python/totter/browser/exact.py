@@ -216,6 +216,12 @@ class Play:
             if ahead > 0:
                 time.sleep(ahead)
 
+    def _in_page_clock(self) -> bool:
+        """Whether the clock can be run from inside the page (asked once a play)."""
+        if self.page_clock is None:
+            self.page_clock = bool(self.page.evaluate(HAS_PAGE_CLOCK_JS))
+        return self.page_clock
+
     def click_until(self, t_ms: float, x: float, y: float) -> None:
         """Click at ``(x, y)`` after every 1 ms of the page's clock, up to ``t_ms``.
 
@@ -225,9 +231,7 @@ class Play:
         presses). That saves about 5 ms of real time a fake ms (three DevTools calls).
         Else a Playwright click and a clock step a millisecond.
         """
-        if self.page_clock is None:
-            self.page_clock = bool(self.page.evaluate(HAS_PAGE_CLOCK_JS))
-        if not self.page_clock:
+        if not self._in_page_clock():
             while self.now_ms < t_ms:
                 self.page.mouse.click(x, y)
                 self.advance_to(min(t_ms, self.now_ms + 1))
@@ -244,9 +248,7 @@ class Play:
         In one call from inside the page where its clock allows (as
         :meth:`click_until`), else a Playwright call a frame.
         """
-        if self.page_clock is None:
-            self.page_clock = bool(self.page.evaluate(HAS_PAGE_CLOCK_JS))
-        if not self.page_clock:
+        if not self._in_page_clock():
             self.advance_to(min(t_ms, self.now_ms + CANVAS_TICK_MS))
             return
         self._check_deadline()
@@ -509,9 +511,10 @@ def start(
 
     The canvas centre is clicked after every 1 ms of advanced time, and the first
     update's keys pressed again at every animation frame (a key pressed before the page
-    listened is lost); at every frame the track band is compared with the frame before. The frame
-    where it moved as the page's camera first moves ran update :data:`JUMP_UPDATE`, and
-    pins the page's loop down (:meth:`LoopWindow.after_update_frame`).
+    listened is lost); at every frame the track band is compared with the frame before.
+    The frame where it moved as the page's camera first moves ran update
+    :data:`JUMP_UPDATE`, and pins the page's loop down
+    (:meth:`LoopWindow.after_update_frame`).
 
     Returns:
         The canvas (half size) after that update.
