@@ -1,27 +1,31 @@
-"""The anytime search: the beam alone to its first finish, then a polish of that run, each
-faster run written as it is found; --first keeps the stop at the first finish."""
+"""The anytime search: the beam alone to its first finish, wider beams, then a polish of the
+best run, each faster run written as it is found; --first keeps the stop at the first finish."""
 
 from __future__ import annotations
 
 import itertools
 import json
+from dataclasses import replace
 
 import pytest
 
 from totter.gaits import load_gait
 from totter.search import BeamConfig, LocalEngine, SearchConfig, make_search, run_search
-from totter.search.anytime import AnytimeSearch
+from totter.search.anytime import AnytimeSearch, polish_settings
+from totter.search.config import PolishConfig, SearchConfigError
+from totter.search.memory import BYTES_PER_KEPT_GAME, check_memory, estimate_bytes
+from totter.search.npzfile import read_arrays
 
 #: A small beam, started 1.9 s before the finishing run's finish: it finishes in a few
-#: steps, and the polish takes over.
-BEAM = BeamConfig(width=3, lookaheads=2, lookahead_updates=15, periods=(10,))
+#: steps, and the polish takes over (no wider beams between, but where a test asks).
+BEAM = BeamConfig(width=3, lookaheads=2, lookahead_updates=15, periods=(10,), then_widths=())
 
 
 @pytest.fixture
 def near_the_finish(finishing_keys):
-    def config(**kw) -> SearchConfig:
+    def config(params: BeamConfig = BEAM, **kw) -> SearchConfig:
         start = tuple(finishing_keys[:1530].tolist())
-        return SearchConfig(method="beam", seed=1, start_keys=start, params=BEAM, **kw)
+        return SearchConfig(method="beam", seed=1, start_keys=start, params=params, **kw)
 
     return config
 
@@ -78,3 +82,89 @@ def test_a_checkpoint_of_first_is_not_resumed_without_it(near_the_finish, tmp_pa
     run_search(near_the_finish(first=True, max_engine_updates=5_000), tmp_path / "f")
     with pytest.raises(ValueError, match="first True there, False here"):
         run_search(near_the_finish(max_engine_updates=5_000), tmp_path / "f")
+
+
+#: :data:`BEAM` followed by two wider beams.
+LADDER = replace(BEAM, then_widths=(6, 9))
+
+
+def test_wider_beams_follow_the_first_finish_each_only_to_a_faster_one(near_the_finish):
+    alone, engine = make_search(near_the_finish(first=True)), LocalEngine()
+    while not alone.done:
+        alone.step(engine)
+    anytime = make_search(near_the_finish(LADDER))
+    for _ in range(alone.steps):
+        anytime.step(engine)
+    assert anytime.best.keys.tobytes() == alone.best.keys.tobytes()
+    widths, bars = [], []
+    while anytime.polish is None:
+        before = anytime.best.updates
+        best_before_polish = anytime.best.keys.tobytes()
+        anytime.step(engine)
+        if anytime.wider is not None and anytime.wider.params.width not in widths:
+            wider = anytime.wider
+            widths.append(wider.params.width)
+            # Fresh from the same start, stopped where the best run so far finishes.
+            assert wider.params.early_width == wider.params.width
+            assert wider.params.then_widths == ()
+            assert wider.config.start_keys == anytime.config.start_keys
+            assert wider.config.max_updates == before - 1
+            bars.append(before)
+        assert anytime.best.finished and anytime.best.updates <= before
+    assert widths == [6, 9]
+    assert anytime.begun == 2 and anytime.wider is None
+    # The polish starts from the best of all, with re-searches as wide as the widest beam.
+    assert anytime.polish_from.keys.tobytes() == best_before_polish
+    assert anytime.polish.params == polish_settings((6, 9))
+    assert anytime.polish.params.widths == (9, 7, 11)
+    assert min(bars) >= anytime.polish_from.updates
+
+
+def test_a_search_stopped_in_a_wider_beam_resumes_to_the_same_run(near_the_finish, tmp_path):
+    first = run_search(near_the_finish(LADDER, first=True), tmp_path / "first")
+    budget = first.engine_updates + 15_000  # past the first finish: in the wider beam
+    split = run_search(near_the_finish(LADDER, max_engine_updates=budget), tmp_path / "split")
+    search = make_search(near_the_finish(LADDER))
+    search.load_state_arrays(read_arrays(tmp_path / "split" / "checkpoint.npz"))
+    assert search.wider is not None and search.begun == 1
+    whole = run_search(near_the_finish(LADDER, max_engine_updates=300_000), tmp_path / "whole")
+    rest = run_search(near_the_finish(LADDER, max_engine_updates=300_000), tmp_path / "split")
+    assert split.engine_updates < 300_000 and rest.resumed
+    assert rest.run.keys.tobytes() == whole.run.keys.tobytes()
+    assert (rest.engine_updates, rest.steps) == (whole.engine_updates, whole.steps)
+
+    def found(result):
+        return [(i["updates"], i["engine_updates"], i["steps"]) for i in result.improvements]
+
+    assert found(rest) == found(whole)
+
+
+def test_a_checkpoint_polishing_before_the_wider_beams_is_refused(near_the_finish, tmp_path):
+    run_search(near_the_finish(max_engine_updates=200_000), tmp_path / "p")
+    arrays = read_arrays(tmp_path / "p" / "checkpoint.npz")
+    assert any(n.startswith("then_") for n in arrays)
+    with pytest.raises(ValueError, match="before the wider beams are done"):
+        make_search(near_the_finish(LADDER)).load_state_arrays(arrays)
+
+
+def test_the_polish_after_wide_beams_re_searches_as_wide():
+    assert polish_settings(()) == PolishConfig()
+    wide = polish_settings((64, 256))
+    assert wide.widths == (256, 224, 320) and wide.margin_metres == 1.5
+    assert 0.0 not in wide.from_seconds  # spawn was the wider beams' re-search
+
+
+def test_then_widths_must_be_a_list_of_widths():
+    for bad in (256, (0,), (1.5,), "256"):
+        with pytest.raises(SearchConfigError, match="then_widths"):
+            BeamConfig(then_widths=bad).validate()
+
+
+def test_the_memory_estimate_counts_the_wider_beams():
+    narrow = estimate_bytes(SearchConfig(params=BeamConfig(then_widths=())))
+    wide = estimate_bytes(SearchConfig(params=BeamConfig(then_widths=(4096,))))
+    assert wide > narrow + 4096 * BYTES_PER_KEPT_GAME // 2
+    with pytest.raises(SearchConfigError, match="GiB"):
+        check_memory(SearchConfig(params=BeamConfig(then_widths=(40_000,))))
+    # With --first there are no wider beams to hold.
+    assert estimate_bytes(SearchConfig(params=BeamConfig(then_widths=(4096,)), first=True)) < wide

@@ -114,6 +114,13 @@ class BeamConfig:
             (one per game second, over the last 30) this many metres behind its lead.
         restarts: Most times the beam backs up. Each time it keeps fewer children per
             game from then on (``max_children`` halved, at least 1): more lineages.
+        then_widths: Anytime only (a search not told ``first``): after the first finish,
+            one fresh beam of each of these widths in turn (``width`` and
+            ``early_width`` both; the other settings as here), from the same start, to a
+            finish sooner than the best so far, before the polish. A wider beam
+            finishes sooner but costs more (``benchmarks/scaling.py``): the narrow
+            first beam gives a finish quickly, the wide one the better run
+            (empty: polish the first finish at once).
     """
 
     width: int = 32
@@ -128,12 +135,14 @@ class BeamConfig:
     stall_seconds: float = 5.0
     backtrack_metres: float = 10.0
     restarts: int = 4
+    then_widths: tuple[int, ...] = (256,)
 
     def validate(self) -> None:
         """Raises :class:`SearchConfigError` naming a bad value."""
         _check_fields(
             self,
             ints={
+                "then_widths": 100_000,
                 "width": 100_000,
                 "lookaheads": 1000,
                 "lookahead_updates": 3000,
@@ -142,6 +151,10 @@ class BeamConfig:
                 "early_width": 100_000,
             },
         )
+        if not isinstance(self.then_widths, tuple):
+            raise SearchConfigError(
+                f"then_widths must be a list of widths, got {self.then_widths!r}"
+            )
         _whole_in("screen", self.screen, 1000, lower=0)
         _whole_in("restarts", self.restarts, 100, lower=0)
         _finite_in("early_seconds", self.early_seconds, 0.0, 1e4, with_lo=True)
