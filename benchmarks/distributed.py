@@ -3,6 +3,7 @@
 Usage::
 
     python benchmarks/distributed.py [--quick] [--json] [--gaits N] [--workers W]
+                                     [--search-width 256] [--search-steps 6]
 
 Workload: a seeding pool of ``--gaits`` (default 20 000) random Bitmask gaits from the
 gaits package (``Bitmask.random``: 20-40 letters from the 16 key masks, each held 150 ms),
@@ -25,7 +26,13 @@ same cluster also runs a prefix of the pool at a few fixed batch sizes, and meas
 round trip of an empty task. Every measured pass plays gaits no earlier pass played (the
 warm-up and the sweep draw their own), so no prefix cache answers a run it has seen; the
 caches stay on, as in real runs, on both sides, and their hits are printed.
-``--quick`` is a smoke run on 600 gaits; its timings mean little.
+Then a sprint's beam (``--search-width`` games, the default beam's other settings) takes
+``--search-steps`` steps on a local cluster of 1 worker and then of 2 (one task thread and
+one native thread each; the first step, the workers' warm-up, not timed), and on native
+threads here: the ``search scaling ratio`` is seconds a step on 1 worker / on 2, the runs
+are checked identical (the lead game's exact bytes, the best keys, the engine updates), as
+``totter sprint --scheduler`` promises.
+``--quick`` is a smoke run on 600 gaits and a 16-wide beam; its timings mean little.
 ``--json`` ends stdout with one JSON line of the figures.
 """
 
@@ -53,6 +60,7 @@ from totter.distributed import (  # noqa: E402
 from totter.evaluation import EngineEvaluator  # noqa: E402
 from totter.gaits import get_representation  # noqa: E402
 from totter.game import PrefixCache  # noqa: E402
+from totter.search import BeamConfig, LocalEngine, SearchConfig, make_search  # noqa: E402
 
 SEED = 2026
 
@@ -100,6 +108,36 @@ def _reset_worker_cache() -> None:
     reset_shared_prefix_cache()
 
 
+def search_steps(width: int, steps: int, workers: int | None) -> tuple[float, tuple]:
+    """Seconds a step of a ``width``-wide beam, and what it reached (to compare).
+
+    ``workers`` None: native threads here; else a fresh local cluster of that many
+    workers (its first step warms them up and is not timed, nor is it here).
+    """
+    from totter.distributed.search_engine import DaskEngine
+
+    config = SearchConfig(seed=SEED, params=BeamConfig(width=width, early_width=width), first=True)
+    search = make_search(config)
+    cluster = client = None
+    if workers is None:
+        engine = LocalEngine()
+    else:
+        cluster, client = start_local_cluster(workers, threads_per_worker=1)
+        engine = DaskEngine(client)
+    try:
+        search.step(engine)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            search.step(engine)
+        seconds = (time.perf_counter() - t0) / steps
+    finally:
+        if client is not None:
+            client.close()
+            cluster.close()
+    reached = (search.beam[0].game.to_bytes(), search.best.keys.tobytes(), engine.played)
+    return seconds, reached
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gaits", type=int, default=20_000, help="seeding pool size")
@@ -107,10 +145,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="smoke run (600 gaits)")
     ap.add_argument("--json", action="store_true", help="end with one JSON line")
     ap.add_argument("--rounds", type=int, default=4, help="alternating local/dask rounds")
+    ap.add_argument("--search-width", type=int, default=256, help="games of the beam timed")
+    ap.add_argument("--search-steps", type=int, default=6, help="beam steps timed")
     args = ap.parse_args(argv)
     n = 600 if args.quick else args.gaits
-    if n < 1 or args.workers < 1:
-        ap.error("--gaits and --workers must be positive")
+    if n < 1 or args.workers < 1 or args.search_width < 1 or args.search_steps < 1:
+        ap.error("--gaits, --workers, --search-width and --search-steps must be positive")
 
     rep = get_representation("bitmask")
     rng = np.random.default_rng(SEED)
@@ -204,11 +244,31 @@ def main(argv: list[str] | None = None) -> int:
         client.close()
         cluster.close()
 
+    width, steps = (16, 2) if args.quick else (args.search_width, args.search_steps)
+    per_step = {}
+    reached = {}
+    for name, workers in (("local", None), ("1 worker", 1), ("2 workers", 2)):
+        per_step[name], reached[name] = search_steps(width, steps, workers)
+    same_search = len(set(reached.values())) == 1
+    search_ratio = per_step["1 worker"] / per_step["2 workers"]
+    print(
+        f"search ({width}-wide beam, {steps} steps): "
+        + ", ".join(f"{k} {v:.2f} s a step" for k, v in per_step.items())
+    )
+    print(f"search scaling ratio (1 worker / 2 workers, seconds a step): {search_ratio:.2f}")
+    print(f"identical search runs: {'yes' if same_search else 'NO'}")
+    identical = identical and same_search
+
     if args.json:
         print(
             json.dumps(
                 {
                     "quick": args.quick,
+                    "search_width": width,
+                    "search_steps": steps,
+                    "search_seconds_per_step": per_step,
+                    "search_scaling_ratio": search_ratio,
+                    "search_identical": same_search,
                     "gaits": n,
                     "cpus": cpus,
                     "workers": args.workers,
