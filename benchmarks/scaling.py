@@ -244,13 +244,18 @@ def main(argv: list[str] | None = None) -> int:
         masks = load_gait(BEST_RUN).schedule.masks
         start_keys = tuple(int(m) for m in masks[: QUICK_START_SECONDS * 30])
     rows: list[Row] = []
+    from totter.errors import TotterError
+
     with tempfile.TemporaryDirectory() as tmp:
         root = args.dir if args.dir is not None else Path(tmp)
         for width in widths:
             for seed in seeds:
-                row = search_row(
-                    width, seed, budget, args.first, root / f"w{width}-s{seed}", start_keys
-                )
+                try:
+                    row = search_row(
+                        width, seed, budget, args.first, root / f"w{width}-s{seed}", start_keys
+                    )
+                except (TotterError, OSError) as exc:
+                    ap.exit(2, f"error: width {width} seed {seed}: {exc}\n")
                 rows.append(row)
                 first = _cell(row.first_finish_seconds, ".2f")
                 print(

@@ -35,6 +35,12 @@ def test_quick_scaling_reports_each_width_and_writes_the_plot(bench, tmp_path):
         del before["wall_seconds"], after["wall_seconds"]
         assert after == before
 
+    # A directory whose search cannot be resumed is named, not a traceback.
+    (runs / "w4-s1" / "checkpoint.npz").write_bytes(b"not a checkpoint")
+    bad = bench("scaling.py", *args, timeout=300)
+    assert bad.returncode == 2 and "error: width 4 seed 1:" in bad.stderr
+    assert "Traceback" not in bad.stderr
+
 
 def test_bad_arguments_are_refused(bench, tmp_path):
     for args, named in (

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import itertools
 import json
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import pytest
 
@@ -168,3 +168,20 @@ def test_the_memory_estimate_counts_the_wider_beams():
         check_memory(SearchConfig(params=BeamConfig(then_widths=(40_000,))))
     # With --first there are no wider beams to hold.
     assert estimate_bytes(SearchConfig(params=BeamConfig(then_widths=(4096,)), first=True)) < wide
+
+
+def test_then_widths_is_left_out_of_the_identity_where_it_changes_nothing():
+    def params(config: SearchConfig) -> dict:
+        return config.identity()["params"]
+
+    assert "then_widths" in params(SearchConfig())
+    assert params(SearchConfig(params=BeamConfig(then_widths=(64,))))["then_widths"] == [64]
+    # A --first search, a search told none, and a portfolio's lanes: as before it existed.
+    assert "then_widths" not in params(SearchConfig(first=True))
+    assert "then_widths" not in params(SearchConfig(params=BeamConfig(then_widths=())))
+    lanes = params(SearchConfig(method="portfolio"))["lanes"]
+    assert lanes and all("then_widths" not in lane for lane in lanes)
+    # Otherwise every setting is there.
+    assert set(params(SearchConfig(first=True))) == {f.name for f in fields(BeamConfig)} - {
+        "then_widths"
+    }

@@ -469,7 +469,7 @@ class SearchConfig:
             "seed": self.seed,
             "segment": self.segment,
             "max_game_seconds": self.max_game_seconds,
-            "params": asdict(self.params),
+            "params": _params_identity(self.params, self.first),
             "start_keys": _digest(self.start_keys),
             "start_run": _digest(self.start_run),
             "first": self.first,
@@ -483,6 +483,21 @@ class SearchConfig:
     def spawn(self) -> Game:
         """A fresh game as this search plays it (clicked after ``pre_click_updates``)."""
         return Game(pre_click_updates=self.pre_click_updates)
+
+
+def _params_identity(params: Any, first: bool) -> dict[str, Any]:
+    """A method's settings as its identity: every field, but ``then_widths`` where it is idle.
+
+    A beam's ``then_widths`` came later than the other settings; it changes nothing in a
+    ``first`` search, where it is empty, or in a portfolio's lanes, so it is left out
+    there and checkpoints from before it resume.
+    """
+    table = asdict(params)
+    if isinstance(params, BeamConfig) and (first or not params.then_widths):
+        del table["then_widths"]
+    for lane in table.get("lanes", ()) if isinstance(params, PortfolioConfig) else ():
+        del lane["then_widths"]
+    return table
 
 
 def _digest(keys: tuple[int, ...]) -> str | None:
