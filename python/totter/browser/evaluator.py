@@ -57,6 +57,9 @@ class BrowserEvaluator(Closing, Variants):
             ``/play`` page steps the game on the server and cannot be played exactly).
     """
 
+    #: A variant plays on the same page, read the same way (and shares the browser).
+    kept_settings = ("url", "page", "profile", "headless", "executable_path", "exact", "pages")
+
     def __init__(
         self,
         representation: Any,
@@ -85,7 +88,7 @@ class BrowserEvaluator(Closing, Variants):
             raise InputError("the qwop page layout needs the page's url")
         self.url = url
         self.page = page
-        self._profile = profile
+        self.profile = profile
         if exact and profile is None and (problem := exact_play_problem(*exact_page(page, url))):
             raise InputError(problem)
         if isinstance(pages, bool) or not isinstance(pages, int) or not 1 <= pages <= MAX_PAGES:
@@ -126,7 +129,7 @@ class BrowserEvaluator(Closing, Variants):
 
     def _new_player(self) -> BrowserPlayer:
         """A player (not opened) for this evaluator's page."""
-        profile = self._profile
+        profile = self.profile
         if profile is None and self.page == "qwop":
             profile = PageProfile.qwop(str(self.url))
         elif profile is None:
@@ -169,17 +172,6 @@ class BrowserEvaluator(Closing, Variants):
         if self._server is not None:
             self._server.stop()
             self._server = None
-
-    def _kept_settings(self) -> dict[str, Any]:
-        return {
-            "url": self.url,
-            "page": self.page,
-            "profile": self._profile,
-            "headless": self.headless,
-            "executable_path": self.executable_path,
-            "exact": self.exact,
-            "pages": self.pages,
-        }
 
     def variant(
         self, *, fitness: str | None = None, max_updates: int | None = None

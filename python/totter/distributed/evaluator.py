@@ -218,6 +218,10 @@ class DaskEvaluator(Variants):
         ...     results = ev.evaluate(genomes)
     """
 
+    #: A variant uses the same client (never its owner) with the same batches, threads
+    #: and retries.
+    kept_settings = ("client", "batch_size", "threads", "retries")
+
     def __init__(
         self,
         representation: str | Representation,
@@ -298,15 +302,6 @@ class DaskEvaluator(Variants):
             )
         self.count += len(genomes)
         return out
-
-    def _kept_settings(self) -> dict[str, Any]:
-        """The same client, batches, threads and retries."""
-        return {
-            "client": self.client,
-            "batch_size": self.batch_size,
-            "threads": self.threads,
-            "retries": self.retries,
-        }
 
     def close(self) -> None:
         """Close the client if this evaluator opened it."""

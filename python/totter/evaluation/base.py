@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any, Protocol, Self, runtime_checkable
+from typing import Any, ClassVar, Protocol, Self, runtime_checkable
 
 import numpy as np
 
@@ -138,18 +138,22 @@ def check_settings(fitness: str, max_updates: object) -> int:
 class Variants:
     """``variant()`` for an evaluator class: the same kind, another fitness or limit.
 
-    A class lists in :meth:`_kept_settings` the constructor's other keyword arguments,
-    which a variant keeps; the constructor takes the representation first, then
-    ``fitness`` and ``max_updates`` by keyword.
+    A class names in :attr:`kept_settings` the constructor's other keyword arguments,
+    which a variant keeps (or overrides :meth:`_kept_settings` where an argument is not
+    kept as is in the attribute of its name); the constructor takes the representation
+    first, then ``fitness`` and ``max_updates`` by keyword.
     """
 
     representation: Any
     fitness: str
     max_updates: int
+    #: The constructor's keyword arguments, beside fitness and limit, that a variant
+    #: keeps, each read from the attribute of the same name.
+    kept_settings: ClassVar[tuple[str, ...]] = ()
 
     def _kept_settings(self) -> dict[str, Any]:
         """The constructor's keyword arguments, beside fitness and limit, that a variant keeps."""
-        return {}
+        return {name: getattr(self, name) for name in self.kept_settings}
 
     def variant(self, *, fitness: str | None = None, max_updates: int | None = None) -> Self:
         """A new evaluator like this one with another fitness and/or time limit."""
