@@ -34,75 +34,73 @@ class Mutation:
         raise NotImplementedError
 
 
-class UniformReplacement(Mutation):
+class GeneEdit(Mutation):
+    """A mutation that edits one gene of a copy of the genome, in place (``_edit``)."""
+
+    def mutate(
+        self, genome: Sequence[Any], rep: Representation, rng: np.random.Generator
+    ) -> Genome:
+        """A copy of ``genome`` with one gene edited (the genome itself is not modified)."""
+        genes = list(genome)
+        self._edit(genes, rep, rng)
+        return genes
+
+    def _edit(self, genes: Genome, rep: Representation, rng: np.random.Generator) -> None:
+        raise NotImplementedError
+
+
+class UniformReplacement(GeneEdit):
     """Change one gene's letter to a different letter drawn uniformly (duration kept)."""
 
     name: ClassVar[str] = "replacement"
 
-    def mutate(
-        self, genome: Sequence[Any], rep: Representation, rng: np.random.Generator
-    ) -> Genome:
-        """Replace one letter."""
-        out = list(genome)
-        i = int(rng.integers(len(out)))
-        current = rep.letter(out[i])
+    def _edit(self, genes: Genome, rep: Representation, rng: np.random.Generator) -> None:
+        i = int(rng.integers(len(genes)))
+        current = rep.letter(genes[i])
         others = [c for c in rep.alphabet if c != current]
         if others:
-            out[i] = rep.with_letter(out[i], others[int(rng.integers(len(others)))])
-        return out
+            genes[i] = rep.with_letter(genes[i], others[int(rng.integers(len(others)))])
 
 
-class Insertion(Mutation):
-    """Insert a random gene (drawn as the initial genes are) at a uniform position."""
+class Insertion(GeneEdit):
+    """Insert a random gene (drawn as the initial genes are) at one of the len + 1 positions."""
 
     name: ClassVar[str] = "insertion"
 
-    def mutate(
-        self, genome: Sequence[Any], rep: Representation, rng: np.random.Generator
-    ) -> Genome:
-        """Insert one gene at one of the len + 1 positions."""
-        out = list(genome)
-        out.insert(int(rng.integers(len(out) + 1)), rep.random_gene(rng))
-        return out
+    def _edit(self, genes: Genome, rep: Representation, rng: np.random.Generator) -> None:
+        genes.insert(int(rng.integers(len(genes) + 1)), rep.random_gene(rng))
 
 
-class Swap(Mutation):
+class Swap(GeneEdit):
     """Swap two genes at distinct uniform positions (no change for one gene)."""
 
     name: ClassVar[str] = "swap"
 
-    def mutate(
-        self, genome: Sequence[Any], rep: Representation, rng: np.random.Generator
-    ) -> Genome:
-        """Swap two genes."""
-        out = list(genome)
-        if len(out) >= 2:
-            i, j = (int(x) for x in rng.choice(len(out), size=2, replace=False))
-            out[i], out[j] = out[j], out[i]
-        return out
+    def _edit(self, genes: Genome, rep: Representation, rng: np.random.Generator) -> None:
+        if len(genes) >= 2:
+            i, j = (int(x) for x in rng.choice(len(genes), size=2, replace=False))
+            genes[i], genes[j] = genes[j], genes[i]
 
 
-class Deletion(Mutation):
+class Deletion(GeneEdit):
     """Delete one gene at a uniform position (no change for one gene: never empty)."""
 
     name: ClassVar[str] = "deletion"
 
-    def mutate(
-        self, genome: Sequence[Any], rep: Representation, rng: np.random.Generator
-    ) -> Genome:
-        """Delete one gene."""
-        out = list(genome)
-        if len(out) >= 2:
-            del out[int(rng.integers(len(out)))]
-        return out
+    def _edit(self, genes: Genome, rep: Representation, rng: np.random.Generator) -> None:
+        if len(genes) >= 2:
+            del genes[int(rng.integers(len(genes)))]
 
 
-class DurationCreep(Mutation):
+class DurationCreep(GeneEdit):
     """Gaussian creep of one pair's duration: d + N(0, sd), rounded, kept >= 50 ms.
 
     Args:
         sd_ms: Standard deviation of the creep, in ms (default 25, the spread of the
             initial durations; the paper does not give one).
+
+    Raises:
+        InputError: From ``mutate``, for a representation without durations.
     """
 
     name: ClassVar[str] = "creep"
@@ -113,17 +111,12 @@ class DurationCreep(Mutation):
             raise InputError(f"creep sd_ms must be a positive number, got {sd_ms!r}")
         self.sd_ms = float(sd_ms)
 
-    def mutate(
-        self, genome: Sequence[Any], rep: Representation, rng: np.random.Generator
-    ) -> Genome:
-        """Creep one duration."""
+    def _edit(self, genes: Genome, rep: Representation, rng: np.random.Generator) -> None:
         if not rep.has_durations:
             raise InputError(f"duration creep needs a duration representation, not {rep.name}")
-        out = list(genome)
-        i = int(rng.integers(len(out)))
-        ms = rep.duration(out[i]) + rng.normal(0.0, self.sd_ms)  # type: ignore[attr-defined]
-        out[i] = rep.with_duration(out[i], ms)  # type: ignore[attr-defined]
-        return out
+        i = int(rng.integers(len(genes)))
+        ms = rep.duration(genes[i]) + rng.normal(0.0, self.sd_ms)  # type: ignore[attr-defined]
+        genes[i] = rep.with_duration(genes[i], ms)  # type: ignore[attr-defined]
 
 
 #: Registry of mutation operators, keyed by their config name.
