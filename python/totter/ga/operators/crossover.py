@@ -36,7 +36,28 @@ class Crossover:
         raise NotImplementedError
 
 
-class CutAndSplice(Crossover):
+class GeneCrossover(Crossover):
+    """A crossover that works gene by gene, on parents of any lengths but not empty."""
+
+    def cross(
+        self, a: Sequence[Any], b: Sequence[Any], rng: np.random.Generator
+    ) -> tuple[Genome, Genome]:
+        """Two children of parents ``a`` and ``b``.
+
+        Raises:
+            InputError: If either parent is empty.
+        """
+        if not a or not b:
+            raise InputError("cannot cross an empty genome")
+        return self._children(a, b, rng)
+
+    def _children(
+        self, a: Sequence[Any], b: Sequence[Any], rng: np.random.Generator
+    ) -> tuple[Genome, Genome]:
+        raise NotImplementedError
+
+
+class CutAndSplice(GeneCrossover):
     """Single-point cut-and-splice: each parent gets its own cut point.
 
     With cuts ``i`` in ``a`` and ``j`` in ``b`` the children are ``a[:i] + b[j:]`` and
@@ -47,12 +68,9 @@ class CutAndSplice(Crossover):
 
     name: ClassVar[str] = "cut-and-splice"
 
-    def cross(
+    def _children(
         self, a: Sequence[Any], b: Sequence[Any], rng: np.random.Generator
     ) -> tuple[Genome, Genome]:
-        """Cut each parent once and splice the heads onto the other's tail."""
-        if not a or not b:
-            raise InputError("cannot cross an empty genome")
         while True:
             i, j = _cut(len(a), rng), _cut(len(b), rng)
             c1, c2 = list(a[:i]) + list(b[j:]), list(b[:j]) + list(a[i:])
@@ -60,7 +78,7 @@ class CutAndSplice(Crossover):
                 return c1, c2
 
 
-class TwoPoint(Crossover):
+class TwoPoint(GeneCrossover):
     """Two-point crossover at positions shared by both parents.
 
     Draws ``i < j`` in ``0 .. min(len(a), len(b))`` and swaps the segments
@@ -70,12 +88,9 @@ class TwoPoint(Crossover):
 
     name: ClassVar[str] = "two-point"
 
-    def cross(
+    def _children(
         self, a: Sequence[Any], b: Sequence[Any], rng: np.random.Generator
     ) -> tuple[Genome, Genome]:
-        """Swap one common middle segment."""
-        if not a or not b:
-            raise InputError("cannot cross an empty genome")
         m = min(len(a), len(b))
         i, j = sorted(int(x) for x in rng.choice(m + 1, size=2, replace=False))
         c1 = list(a[:i]) + list(b[i:j]) + list(a[j:])
