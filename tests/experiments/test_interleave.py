@@ -3,6 +3,7 @@
 import threading
 
 import pytest
+from tests.experiments.runs import comparable, mixed_study
 
 from totter.evaluation import EngineEvaluator
 from totter.evaluation import batches as batches_module
@@ -17,49 +18,24 @@ from totter.experiments.runner import run_trial
 from totter.experiments.store import Store
 from totter.game import default_lanes
 
-STUDY = """\
-[study]
-name = "side-by-side"
-trials = 2
-seed = 11
-
-[defaults]
-population = 9
-pool = 18
-evaluations = 30
-
-[arms.ss-seeded]
-
-[arms.cell-random]
-algorithm = "cellular"
-init = "random"
-
-[arms.gen-keystroke]
-algorithm = "generational"
-representation = "keystroke"
-
+STUDY = mixed_study(
+    "side-by-side",
+    evaluations=30,
+    more_arms="""\
 [arms.cma-controller]
 algorithm = "cma-es"
 representation = "controller"
 init = "random"
 population = 6
 time_limit_seconds = 10.0
-
-[experiments.x.arms]
+""",
+    experiment_arms="""\
 SS = "ss-seeded"
 Cell = "cell-random"
 Gen = "gen-keystroke"
 CMA = "cma-controller"
-"""
-
-
-def comparable(store):
-    """A store's dump without the code version, and its memo."""
-    dump = store.dump()
-    meta = {k: v for k, v in dump["meta"].items() if k != "code_version"}
-    trials = [t[:4] + t[5:] for t in dump["trials"]]
-    memo = store._conn.execute("SELECT * FROM memo ORDER BY key").fetchall()
-    return {**dump, "meta": meta, "trials": trials, "memo": memo}
+""",
+)
 
 
 #: One trial of each GA kind (and CMA-ES on controllers), with their own seeds.

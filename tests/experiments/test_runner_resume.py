@@ -7,6 +7,7 @@ import sys
 import time
 
 import pytest
+from tests.experiments.runs import comparable, mixed_study
 
 from totter.experiments.config import TrialConfig, parse_study
 from totter.experiments.runner import (
@@ -17,32 +18,13 @@ from totter.experiments.runner import (
 )
 from totter.experiments.store import STORE_NAME, Store, StoreError
 
-STUDY = """\
-[study]
-name = "resume-check"
-trials = 2
-seed = 11
-
-[defaults]
-population = 9
-pool = 18
-evaluations = {evaluations}
-
-[arms.ss-seeded]
-
-# Shares ss-seeded's seeding pools and initial populations (through the store's memo).
+#: Besides the three GA kinds: an arm that shares ss-seeded's seeding pools and initial
+#: populations (through the store's memo).
+MORE_ARMS = """\
 [arms.ss-seeded-mut]
 mutation_probability = 0.5
-
-[arms.cell-random]
-algorithm = "cellular"
-init = "random"
-
-[arms.gen-keystroke]
-algorithm = "generational"
-representation = "keystroke"
-
-[experiments.x.arms]
+"""
+EXPERIMENT_ARMS = """\
 SS = "ss-seeded"
 SSm = "ss-seeded-mut"
 Cell = "cell-random"
@@ -52,7 +34,7 @@ Gen = "gen-keystroke"
 
 def small_study(tmp_path, evaluations=60):
     path = tmp_path / "study.toml"
-    path.write_text(STUDY.format(evaluations=evaluations))
+    path.write_text(mixed_study("resume-check", evaluations, MORE_ARMS, EXPERIMENT_ARMS))
     return path, parse_study(path.read_text(), str(path))
 
 
@@ -60,9 +42,10 @@ def assert_resumes_to(run, ref):
     """The interrupted ``run`` has unfinished trials; resumed, it stores ``ref``."""
     with Store.open(run) as s:
         assert any(t.status != "done" for t in s.trials())
-    execute_run(run, workers=1, progress=False)
+    outcome = execute_run(run, workers=1, progress=False)
+    assert outcome.done == outcome.total
     with Store.open(run) as s:
-        assert {**comparable(s.dump()), "memo": memo_rows(s)} == ref
+        assert comparable(s) == ref
 
 
 def test_run_trial_is_deterministic():
@@ -83,13 +66,11 @@ def test_workers_do_not_change_the_store(tmp_path, grouped_progress):
     o2 = execute_run(tmp_path / "w2", workers=2, progress=False)
     assert o1.done == o2.done == 8 and not o1.interrupted
     with Store.open(tmp_path / "w1") as a, Store.open(tmp_path / "w2") as b:
-        da, db = a.dump(), b.dump()
+        da, db = comparable(a), comparable(b)
         a_progress = a.progress()
-        memo_a, memo_b = memo_rows(a), memo_rows(b)
-    assert comparable(da) == comparable(db)
+    # Memo included: whichever trial computed a shared result first, the memo ends the same.
+    assert da == db and da["memo"]
     assert da["progress"] and a_progress == grouped_progress(tmp_path / "w1")
-    # Whichever trial computed a shared result first, the memo ends the same.
-    assert memo_a and memo_a == memo_b
     # Every evaluation is stored: budget (30 per trial) and seeding (18 per seeded trial).
     assert len(da["evaluations"]) == 8 * 30 + 6 * 18
     assert len(da["history"]) == 8 * 30
@@ -103,19 +84,7 @@ def reference(tmp_path_factory):
     create_run(st, tmp / "run")
     execute_run(tmp / "run", workers=2, progress=False)
     with Store.open(tmp / "run") as s:
-        return path, {**comparable(s.dump()), "memo": memo_rows(s)}
-
-
-def comparable(dump):
-    """A store dump without the code version (other commits may land during a test)."""
-    meta = {k: v for k, v in dump["meta"].items() if k != "code_version"}
-    trials = [t[:4] + t[5:] for t in dump["trials"]]
-    return {**dump, "meta": meta, "trials": trials}
-
-
-def memo_rows(store):
-    """Every memo entry, sorted by key."""
-    return store._conn.execute("SELECT * FROM memo ORDER BY key").fetchall()
+        return path, comparable(s)
 
 
 def _start(path, run_dir):
@@ -216,7 +185,7 @@ def test_resume_after_sigkill_matches_uninterrupted_run(tmp_path, reference, gro
     outcome = execute_run(killed, workers=2, progress=False)
     assert outcome.done == outcome.total == 8
     with Store.open(killed) as s:
-        assert {**comparable(s.dump()), "memo": memo_rows(s)} == ref
+        assert comparable(s) == ref
         assert s.progress() == grouped_progress(killed)
 
 
@@ -265,27 +234,22 @@ linux_only = pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /
 
 @linux_only
 @pytest.mark.slow
-def test_workers_end_within_seconds_after_the_parent_is_killed(tmp_path, reference):
+@pytest.mark.parametrize(
+    ("sig", "exit_code"),
+    [
+        (signal.SIGKILL, -signal.SIGKILL),  # kill -9: the workers must notice by themselves
+        (signal.SIGTERM, 128 + signal.SIGTERM),  # stops the run like Ctrl-C
+    ],
+    ids=["kill-9", "sigterm"],
+)
+def test_a_signalled_run_leaves_no_process_and_resumes(tmp_path, reference, sig, exit_code):
     path, ref = reference
-    run = tmp_path / "orphaned"
-    code, _, left, workers = _signal_parent_only(path, run, signal.SIGKILL, after=200)
-    assert code == -signal.SIGKILL
+    run = tmp_path / "signalled"
+    code, err, left, workers = _signal_parent_only(path, run, sig, after=200)
     assert len(workers) >= 2  # two workers (and multiprocessing's resource tracker)
-    assert left == [], f"processes left after kill -9 of the run: {left}"
-    outcome = execute_run(run, workers=2, progress=False)
-    assert outcome.done == outcome.total == 8
-    with Store.open(run) as s:
-        assert {**comparable(s.dump()), "memo": memo_rows(s)} == ref
-
-
-@linux_only
-@pytest.mark.slow
-def test_sigterm_stops_the_run_like_ctrl_c(tmp_path, reference):
-    path, ref = reference
-    run = tmp_path / "terminated"
-    code, err, left, _ = _signal_parent_only(path, run, signal.SIGTERM, after=200)
-    assert left == [], f"processes left after SIGTERM of the run: {left}"
-    assert code == 128 + signal.SIGTERM, err
-    assert "interrupted" in err and f"totter experiment resume {run}" in err
-    assert "Traceback" not in err
+    assert left == [], f"processes left within seconds of {sig.name} to the run: {left}"
+    assert code == exit_code, err
+    if sig == signal.SIGTERM:  # a kill -9 gives the run no time to say anything
+        assert "interrupted" in err and f"totter experiment resume {run}" in err
+        assert "Traceback" not in err
     assert_resumes_to(run, ref)
