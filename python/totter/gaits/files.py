@@ -46,8 +46,23 @@ FILE_KEYS: frozenset[str] = frozenset(
 )
 
 
+class ScheduledGait:
+    """The base of the classes that hold a gait or run with its key schedule (``schedule``).
+
+    What the schedule alone tells of the gait is answered here, once, for each of them
+    (:class:`GaitFile`, the gaits of the watch page).
+    """
+
+    schedule: KeySchedule
+
+    @property
+    def loop(self) -> bool:
+        """False for a run: ``schedule.masks`` is then the whole run, played once from spawn."""
+        return self.schedule.loop
+
+
 @dataclass(frozen=True)
-class GaitFile:
+class GaitFile(ScheduledGait):
     """A loaded gait file.
 
     Attributes:
@@ -67,11 +82,6 @@ class GaitFile:
     game_version: str
     extra: dict[str, Any] = field(default_factory=dict)
     pre_click_updates: int = 0
-
-    @property
-    def loop(self) -> bool:
-        """False for a run file: ``schedule.masks`` is then the whole run, played once."""
-        return self.schedule.loop
 
     def masks_for(self, max_updates: int) -> np.ndarray:
         """The masks to give ``rollout(..., loop=self.loop)`` for ``max_updates``."""

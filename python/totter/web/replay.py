@@ -20,6 +20,7 @@ from totter.errors import InputError
 from totter.fitness import FITNESS, race_key
 from totter.gaits import KeySchedule, load_gait
 from totter.gaits.files import (
+    ScheduledGait,
     file_extras,
     replay_updates,
     stored_max_updates,
@@ -47,7 +48,7 @@ class GaitNotFoundError(GaitError):
 
 
 @dataclass(frozen=True)
-class GaitData:
+class GaitData(ScheduledGait):
     """What a replay needs from a gait, wherever it was stored.
 
     Attributes:
@@ -68,11 +69,6 @@ class GaitData:
     game_version: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     pre_click_updates: int = 0
-
-    @property
-    def loop(self) -> bool:
-        """False for a run: played once from spawn, with no keys held after it."""
-        return self.schedule.loop
 
     def unrolled(self, n: int) -> np.ndarray:
         """The masks of the first ``n`` updates (see :meth:`KeySchedule.unrolled`)."""
