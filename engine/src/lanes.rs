@@ -153,6 +153,15 @@ impl<const L: usize> Mask<L> {
         Lanes(out)
     }
 
+    /// Lane by lane `f` of the two masks' lanes.
+    #[inline(always)]
+    fn zip(mut self, o: Self, f: impl Fn(u64, u64) -> u64) -> Self {
+        for (m, n) in self.0.iter_mut().zip(o.0) {
+            *m = f(*m, n);
+        }
+        self
+    }
+
     /// Whether the mask holds in any lane.
     #[inline(always)]
     pub fn any(self) -> bool {
@@ -160,15 +169,20 @@ impl<const L: usize> Mask<L> {
     }
 }
 
+/// An operator lane by lane: between two values of `$ty` (`Lanes` or `Mask`, through
+/// their `zip`); without `$ty`, for `Lanes`, also between lanes and a number.
 macro_rules! lanewise {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl<const L: usize> $trait for Lanes<L> {
-            type Output = Lanes<L>;
+    ($ty:ident, $trait:ident, $method:ident, $op:tt) => {
+        impl<const L: usize> $trait for $ty<L> {
+            type Output = $ty<L>;
             #[inline(always)]
-            fn $method(self, o: Lanes<L>) -> Lanes<L> {
+            fn $method(self, o: $ty<L>) -> $ty<L> {
                 self.zip(o, |a, b| a $op b)
             }
         }
+    };
+    ($trait:ident, $method:ident, $op:tt) => {
+        lanewise!(Lanes, $trait, $method, $op);
         impl<const L: usize> $trait<f64> for Lanes<L> {
             type Output = Lanes<L>;
             #[inline(always)]
@@ -190,6 +204,8 @@ lanewise!(Add, add, +);
 lanewise!(Sub, sub, -);
 lanewise!(Mul, mul, *);
 lanewise!(Div, div, /);
+lanewise!(Mask, BitAnd, bitand, &);
+lanewise!(Mask, BitOr, bitor, |);
 
 impl<const L: usize> Neg for Lanes<L> {
     type Output = Lanes<L>;
@@ -217,30 +233,6 @@ impl<const L: usize> MulAssign for Lanes<L> {
     #[inline(always)]
     fn mul_assign(&mut self, o: Lanes<L>) {
         *self = *self * o;
-    }
-}
-
-impl<const L: usize> BitAnd for Mask<L> {
-    type Output = Mask<L>;
-    #[inline(always)]
-    fn bitand(self, o: Mask<L>) -> Mask<L> {
-        let mut out = self.0;
-        for (m, n) in out.iter_mut().zip(o.0) {
-            *m &= n;
-        }
-        Mask(out)
-    }
-}
-
-impl<const L: usize> BitOr for Mask<L> {
-    type Output = Mask<L>;
-    #[inline(always)]
-    fn bitor(self, o: Mask<L>) -> Mask<L> {
-        let mut out = self.0;
-        for (m, n) in out.iter_mut().zip(o.0) {
-            *m |= n;
-        }
-        Mask(out)
     }
 }
 
