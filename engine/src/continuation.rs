@@ -30,22 +30,12 @@ pub struct Row<'a> {
 /// (x, y, angle, vx, vy, omega) as in [`Game::state`].
 pub const FEATURES_PER_ROW: usize = 72;
 
-/// Continues every row on up to `threads` threads. With `keep`, also returns
-/// each row's final game; with `features`, fills `FEATURES_PER_ROW` values
-/// per row. The results do not depend on the number of threads.
-pub fn continue_many(
-    starts: &[Game],
-    rows: &[Row<'_>],
-    threads: usize,
-    keep: bool,
-    features: Option<&mut [f64]>,
-) -> Vec<(Continued, Option<Game>)> {
-    continue_many_in_lanes(starts, rows, threads, keep, features, 1)
-}
-
-/// [`continue_many`] with the rows played `lanes` at a time in lock-step
-/// ([`crate::lockstep::play`]), every thread's lanes taking the next row of
-/// one shared queue; the same bits for any `lanes`.
+/// Continues every row on up to `threads` threads, `lanes` rows at a time in
+/// lock-step ([`crate::lockstep::play`]; 1: each row alone), every thread's lanes
+/// taking the next row of one shared queue. With `keep`, also returns each row's
+/// final game; with `features`, fills `FEATURES_PER_ROW` values per row. The
+/// results do not depend on the number of threads, and are the same bits for any
+/// `lanes`.
 pub fn continue_many_in_lanes(
     starts: &[Game],
     rows: &[Row<'_>],
@@ -140,8 +130,8 @@ mod tests {
         }
         let tails: Vec<Vec<u8>> = (0..6).map(|s| keys(90, s)).collect();
         let rows: Vec<Row> = tails.iter().map(|k| Row { start: 0, keys: k }).collect();
-        let one = continue_many(std::slice::from_ref(&mid), &rows, 1, true, None);
-        let two = continue_many(std::slice::from_ref(&mid), &rows, 2, true, None);
+        let one = continue_many_in_lanes(std::slice::from_ref(&mid), &rows, 1, true, None, 1);
+        let two = continue_many_in_lanes(std::slice::from_ref(&mid), &rows, 2, true, None, 1);
         for (i, tail) in tails.iter().enumerate() {
             let mut g = spawn_game();
             for &m in first.iter().chain(tail) {

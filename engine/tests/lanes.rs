@@ -4,7 +4,7 @@
 //! (and pause), that end at different updates, and lanes left empty.
 
 use std::sync::Mutex;
-use totter_engine::continuation::{continue_many, continue_many_in_lanes, Row};
+use totter_engine::continuation::{continue_many_in_lanes, Row};
 use totter_engine::lockstep::LANE_WIDTHS;
 use totter_engine::prefix::{PrefixCache, PrefixCacheConfig};
 use totter_engine::qwop::Game;
@@ -219,7 +219,7 @@ fn continuing_in_lanes_equals_continuing_alone() {
         })
         .collect();
     let mut f_alone = vec![0.0; rows.len() * 72];
-    let alone = continue_many(&starts, &rows, 1, true, Some(&mut f_alone));
+    let alone = continue_many_in_lanes(&starts, &rows, 1, true, Some(&mut f_alone), 1);
     for &lanes in &LANE_WIDTHS {
         for threads in [1, 2] {
             let mut f = vec![0.0; rows.len() * 72];
