@@ -11,7 +11,7 @@ import pytest
 
 from totter.gaits import load_gait
 from totter.search import BeamConfig, LocalEngine, SearchConfig, make_search, run_search
-from totter.search.anytime import AnytimeSearch, polish_settings
+from totter.search.anytime import AnytimeSearch
 from totter.search.config import PolishConfig, SearchConfigError
 from totter.search.memory import BYTES_PER_KEPT_GAME, check_memory, estimate_bytes
 from totter.search.npzfile import read_arrays
@@ -115,8 +115,7 @@ def test_wider_beams_follow_the_first_finish_each_only_to_a_faster_one(near_the_
     assert anytime.begun == 2 and anytime.wider is None
     # The polish starts from the best of all, with re-searches as wide as the widest beam.
     assert anytime.polish_from.keys.tobytes() == best_before_polish
-    assert anytime.polish.params == polish_settings((6, 9))
-    assert anytime.polish.params.widths == (9, 7, 11)
+    assert anytime.polish.params == PolishConfig()
     assert min(bars) >= anytime.polish_from.updates
 
 
@@ -145,13 +144,6 @@ def test_a_checkpoint_polishing_before_the_wider_beams_is_refused(near_the_finis
     assert any(n.startswith("then_") for n in arrays)
     with pytest.raises(ValueError, match="before the wider beams are done"):
         make_search(near_the_finish(LADDER)).load_state_arrays(arrays)
-
-
-def test_the_polish_after_wide_beams_re_searches_as_wide():
-    assert polish_settings(()) == PolishConfig()
-    wide = polish_settings((64, 256))
-    assert wide.widths == (256, 224, 320) and wide.margin_metres == 1.5
-    assert 0.0 not in wide.from_seconds  # spawn was the wider beams' re-search
 
 
 def test_then_widths_must_be_a_list_of_widths():

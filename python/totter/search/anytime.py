@@ -8,8 +8,8 @@
    each stopped once it stands where the best run finishes (so it ends only with a faster
    finish, or none): a wider beam finishes sooner, and the narrow first one has already
    given a finish;
-3. a :class:`~totter.search.polish.PolishSearch` of the best run so far for the rest of
-   the budget, its re-searches as wide as the widest beam of step 2.
+3. a :class:`~totter.search.polish.PolishSearch` of the best run so far (its default
+   settings) for the rest of the budget.
 
 The search's best is the best of every phase's, so it only ever gets faster.
 """
@@ -101,7 +101,7 @@ class AnytimeSearch(Search):
         config = replace(
             self.config,
             method=PolishSearch.name,
-            params=polish_settings(self.then_widths),
+            params=PolishConfig(),
             start_keys=(),
             start_run=tuple(run.keys.tolist()),
             first=False,
@@ -150,24 +150,6 @@ class AnytimeSearch(Search):
             self.polish_from = start
             self.polish = self._polish(start)
             self.polish.load_state_arrays(then)
-
-
-def polish_settings(then_widths: tuple[int, ...]) -> PolishConfig:
-    """The polish after the wider beams: re-searches about as wide as the widest.
-
-    With no wider beams, the polish's defaults (re-searches from spawn on, for a narrow
-    beam's run). After a wide one, spawn is not re-searched (that beam was the re-search
-    from spawn): the re-searches start 8-20 s into the run, 7/8 to 5/4 as wide, and are
-    given up sooner (``benchmarks/runs/README.md``: the recipe of the record).
-    """
-    if not then_widths:
-        return PolishConfig()
-    widest = max(then_widths)
-    return PolishConfig(
-        widths=(widest, max(1, widest * 7 // 8), widest * 5 // 4),
-        from_seconds=(15.0, 8.0, 20.0, 12.0),
-        margin_metres=1.5,
-    )
 
 
 def _prefixed(arrays: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:

@@ -61,12 +61,10 @@ def estimate_bytes(config: SearchConfig) -> int | None:
         return None
     if method_class(config.method).first_finish and not config.first:
         # Then its wider beams (one at a time) and its polish.
-        from totter.search.anytime import polish_settings
-
         then_widths = params.then_widths if isinstance(params, BeamConfig) else ()
         for width in then_widths:
             need = max(need, _beam_bytes(BeamConfig(width=width, early_width=width), updates))
-        need = max(need, _polish_bytes(polish_settings(then_widths), updates))
+        need = max(need, _polish_bytes(PolishConfig(), updates))
     return SEARCH_BASE_BYTES + need
 
 
