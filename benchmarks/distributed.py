@@ -123,7 +123,7 @@ def search_steps(width: int, steps: int, workers: int | None) -> tuple[float, tu
         engine = LocalEngine()
     else:
         cluster, client = start_local_cluster(workers, threads_per_worker=1)
-        engine = DaskEngine(client)
+        engine = DaskEngine(client, remote_only=True)  # 1 worker too: no run on the client
     try:
         search.step(engine)
         t0 = time.perf_counter()

@@ -372,12 +372,18 @@ def test_a_search_on_dask_workers_finds_the_same_run(client):
         first=True,
     )
     results = []
-    for engine in (LocalEngine(1), DaskEngine(client, rows_per_task=8)):
+    remote = DaskEngine(client, rows_per_task=10**6, remote_only=True)
+
+    def not_here(*args, **kwargs):
+        raise AssertionError("a remote_only engine ran a batch on the client")
+
+    remote._local._continue = not_here  # one task a batch, sent to the workers all the same
+    for engine in (LocalEngine(1), DaskEngine(client, rows_per_task=8), remote):
         search = make_search(config)
         for _ in range(4):
             search.step(engine)
         results.append((search.best.keys.tobytes(), engine.played, search.beam[0].game.to_bytes()))
-    assert results[0] == results[1]
+    assert results[0] == results[1] == results[2]
 
 
 _INTERRUPTED_GATHER = """

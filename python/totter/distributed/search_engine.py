@@ -40,18 +40,21 @@ class DaskEngine(SearchEngine):
     Args:
         client: A ``distributed.Client``.
         rows_per_task: Rows sent to one task at least (smaller batches run here).
+        remote_only: Send even a batch of one task to the cluster (by default one task's
+            worth runs here, where it costs no round trip); for timing the workers alone.
     """
 
-    def __init__(self, client: Any, rows_per_task: int = 64) -> None:
+    def __init__(self, client: Any, rows_per_task: int = 64, remote_only: bool = False) -> None:
         super().__init__()
         self.client = client
         self.rows_per_task = rows_per_task
+        self.remote_only = remote_only
         self._local = LocalEngine()
 
     def _continue(self, games, keys, starts, lengths, states, features) -> ContinueResult:
         n = len(keys)
         tasks = min(worker_slots(self.client), max(1, n // self.rows_per_task))
-        if tasks <= 1:
+        if tasks <= 1 and not (self.remote_only and n):
             return self._local._continue(games, keys, starts, lengths, states, features)
         futures = []
         for rows in np.array_split(np.arange(n), tasks):
