@@ -245,6 +245,7 @@ def main(argv: list[str] | None = None) -> int:
         start_keys = tuple(int(m) for m in masks[: QUICK_START_SECONDS * 30])
     rows: list[Row] = []
     from totter.errors import TotterError
+    from totter.signals import Terminated, exit_code
 
     with tempfile.TemporaryDirectory() as tmp:
         root = args.dir if args.dir is not None else Path(tmp)
@@ -256,6 +257,12 @@ def main(argv: list[str] | None = None) -> int:
                     )
                 except (TotterError, OSError) as exc:
                     ap.exit(2, f"error: width {width} seed {seed}: {exc}\n")
+                except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated)
+                    again = "the same command resumes it" if args.dir else "nothing was kept"
+                    ap.exit(
+                        exit_code(isinstance(exc, Terminated)),
+                        f"stopped at width {width} seed {seed}: {again}\n",
+                    )
                 rows.append(row)
                 first = _cell(row.first_finish_seconds, ".2f")
                 print(

@@ -3,6 +3,13 @@
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
 def test_quick_scaling_reports_each_width_and_writes_the_plot(bench, tmp_path):
@@ -52,3 +59,21 @@ def test_bad_arguments_are_refused(bench, tmp_path):
         proc = bench("scaling.py", *args, timeout=60)
         assert proc.returncode == 2 and named in proc.stderr, (args, proc.stderr)
         assert "Traceback" not in proc.stderr
+
+
+def test_sigterm_stops_it_with_a_line_and_the_search_resumes(tmp_path):
+    runs = tmp_path / "runs"
+    cmd = [sys.executable, str(BENCHMARKS / "scaling.py"), "--widths", "64", "--seeds", "1"]
+    cmd += ["--first", "--dir", str(runs), "--plot", str(tmp_path / "p.png")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    checkpoint = runs / "w64-s1" / "checkpoint.npz"
+    deadline = time.monotonic() + 120
+    while not checkpoint.exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)  # a few steps in
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert "stopped at width 64 seed 1: the same command resumes it" in err
+    assert "Traceback" not in err
+    assert checkpoint.exists()
