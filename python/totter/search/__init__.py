@@ -14,7 +14,8 @@ engine interface (:mod:`.engine`, native threads or Dask):
   when the whole run finishes sooner.
 
 ``beam`` and ``portfolio`` stop at their first finish only when told ``first``;
-otherwise they go on polishing that run until the budget is spent (:mod:`.anytime`).
+otherwise a beam searches again wider (its ``then_widths``) and the best run is polished
+until the budget is spent (:mod:`.anytime`).
 
 Example:
     >>> from totter.search import SearchConfig, run_search

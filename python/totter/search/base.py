@@ -125,7 +125,7 @@ class Search(ABC):
     #: Its settings dataclass (``SearchConfig.params``; ``--param`` fills it in).
     settings: type
     #: Whether it ends by itself at its first finish: a search of it then goes on
-    #: polishing that run unless told ``first`` (:mod:`totter.search.anytime`).
+    #: (wider beams, a polish) unless told ``first`` (:mod:`totter.search.anytime`).
     first_finish: bool = False
 
     def __init__(self, config: SearchConfig, rng: np.random.Generator) -> None:

@@ -102,8 +102,8 @@ class SearchResult:
 def make_search(config: SearchConfig) -> Search:
     """A fresh search of ``config.method`` seeded from ``config.seed``.
 
-    A method that stops at its first finish goes on polishing that run
-    (:class:`~totter.search.anytime.AnytimeSearch`) unless ``config.first``.
+    A method that stops at its first finish goes on (wider beams, then a polish of the
+    best run: :class:`~totter.search.anytime.AnytimeSearch`) unless ``config.first``.
     """
     from totter.search.anytime import AnytimeSearch
 
