@@ -49,8 +49,9 @@ def test_a_finish_ranks_by_time_ahead_of_any_unfinished_run():
 def test_web_index_ranks_gait_files_as_a_race(tmp_path):
     from totter.web.replay import list_gait_files
 
-    for name in ("best-run.json", "beam-192.json"):
-        shutil.copy(RUNS / name, tmp_path / name)
+    # The 42.27 s record of before (benchmarks/runs/polish-42.27.json) as best-run.json.
+    shutil.copy(ROOT / "tests" / "data" / "best-run.json", tmp_path / "best-run.json")
+    shutil.copy(RUNS / "beam-192.json", tmp_path / "beam-192.json")
     shutil.copy(ROOT / "tests" / "data" / "finishing-run.json", tmp_path / "a-slow-run.json")
     gait = json.loads((ROOT / "tests" / "data" / "best-gait.json").read_text())
     (tmp_path / "aa-gait.json").write_text(json.dumps(gait))
@@ -162,7 +163,13 @@ def test_replay_summary_lists_a_race_in_race_order():
 
     result = CliRunner().invoke(
         app,
-        ["replay", str(RUNS / "beam-192.json"), "--ghost", str(RUNS / "best-run.json"), "--json"],
+        [
+            "replay",
+            str(RUNS / "beam-192.json"),
+            "--ghost",
+            str(ROOT / "tests" / "data" / "best-run.json"),
+            "--json",
+        ],
     )
     assert result.exit_code == 0, result.output
     lines = [ln for ln in result.stderr.splitlines() if ln.strip()]

@@ -12,7 +12,8 @@ from totter.gaits import load_gait
 from totter.gaits.files import save_run
 from totter.game import rollout
 
-BEST_RUN = Path(__file__).resolve().parents[2] / "benchmarks" / "runs" / "best-run.json"
+#: The 42.27 s record of before (benchmarks/runs/polish-42.27.json).
+BEST_RUN = Path(__file__).resolve().parents[2] / "tests" / "data" / "best-run.json"
 
 
 def test_a_late_click_run_replays_as_the_late_game(tmp_path):

@@ -11,11 +11,12 @@ from totter.gaits.files import replay_updates
 from totter.render import Film, play_film
 
 ROOT = Path(__file__).resolve().parents[2]
-#: A run that lands past the line (100.0 m in 52.90 s) and the record run, whose runner
+#: A run that lands past the line (100.0 m in 52.90 s) and the record run of before
+#: (``benchmarks/runs/polish-42.27.json``, kept here under its old name), whose runner
 #: falls after the jump rule, short of the line (97.8 m in 42.27 s): both finish.
 RUNS = {
     "finishing-run": ROOT / "tests" / "data" / "finishing-run.json",
-    "best-run": ROOT / "benchmarks" / "runs" / "best-run.json",
+    "best-run": ROOT / "tests" / "data" / "best-run.json",
 }
 
 
