@@ -63,6 +63,8 @@ class Trial:
     seconds: float
     finish_times: list[float] = field(default_factory=list)
     clock_only_distance: float | None = None
+    #: The best genome (for benchmarks/policies.py, which judges it on perturbed starts).
+    best_genome: list[float] | None = None
 
 
 def run_trial(
@@ -127,6 +129,7 @@ def run_trial(
         seconds=wall,
         finish_times=sorted(finishes),
         clock_only_distance=clock_only,
+        best_genome=[float(x) for x in best_genome[0]] if clock_only is not None else None,
     )
 
 

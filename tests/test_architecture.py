@@ -44,6 +44,7 @@ ALLOWED: dict[str, set[str]] = {
     "totter.evaluation": {"totter.game", "totter.gaits", "totter.fitness"},
     "totter.ga": {"totter.gaits", "totter.fitness"},  # genomes, never the game
     "totter.search": {"totter.game", "totter.gaits"},
+    "totter.policy": {"totter.game", "totter.gaits", "totter.search"},
     "totter.experiments": {
         "totter.game",
         "totter.gaits",

@@ -103,6 +103,11 @@ def tiny(args: list[str]) -> list[str]:
         args = [*args, "--no-progress"]
     elif args[:2] == ["experiment", "resume"]:
         args = [*args, "--no-progress"]
+    elif name == "train-policy":
+        for option, value in (("--minutes", "0.01"), ("--expert-runs", "0"), ("--hidden", "8")):
+            args = _set(args, option, value)
+        run = str(ROOT / "tests" / "data" / "best-run.json")
+        args = [*_set(_set(args, "--from-run", run), "--expert", "rollout"), "--no-progress"]
     elif name == "replay" and "--video" in args:
         args = _set(_set(args, "--stride", "10"), "--width", "64")
     return args

@@ -23,8 +23,8 @@ use std::sync::{Arc, Mutex};
 
 /// One QWOP game, stepped update by update.
 #[pyclass(name = "NativeGame", module = "totter._engine")]
-struct NativeGame {
-    game: Game,
+pub(crate) struct NativeGame {
+    pub(crate) game: Game,
 }
 
 #[pymethods]
@@ -578,7 +578,7 @@ fn rollout<'py>(
 }
 
 /// The lane width asked for (`None`: the one that pays here), checked.
-fn lane_width(lanes: Option<usize>) -> PyResult<usize> {
+pub(crate) fn lane_width(lanes: Option<usize>) -> PyResult<usize> {
     match lanes {
         None => Ok(default_lanes()),
         Some(l) if LANE_WIDTHS.contains(&l) => Ok(l),

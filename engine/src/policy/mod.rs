@@ -4,10 +4,15 @@
 //! vector of games stepped together for the Gymnasium environment
 //! ([`vec_game`]).
 
+mod learned;
 mod network;
 mod observation;
 mod vec_game;
 
+pub use learned::n_params as learned_n_params;
+pub use learned::{
+    features, layer_sizes, run_pilots, Course, Net, Pilot, PilotRun, RunStart, FEATURES,
+};
 pub use network::{
     clock_period, mask_of_logits, Policy, PolicySpec, BASE_PERIOD_UPDATES, OUTPUT_KEYS,
 };

@@ -71,6 +71,11 @@ impl<'a> Policy<'a> {
         }
     }
 
+    /// Updates each decision holds its keys for.
+    pub fn decision_interval(&self) -> usize {
+        self.spec.decision_interval.max(1)
+    }
+
     /// The four logits (Q, W, O, P) for an observation.
     pub fn logits(&mut self, obs: &[f64; OBS_DIM]) -> [f64; 4] {
         let w = &self.params[1..];

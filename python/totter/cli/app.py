@@ -29,6 +29,7 @@ from totter.cli.replay import replay
 from totter.cli.report import report
 from totter.cli.serve import serve
 from totter.cli.sprint import sprint
+from totter.cli.train_policy import train_policy
 
 app = typer.Typer(
     name="totter",
@@ -141,6 +142,18 @@ app.command(
         "totter replay runs/polish1/run.json --ghost runs/sprint1/run.json --video race.gif",
     ),
 )(sprint)
+
+
+app.command(
+    "train-policy",
+    cls=TotterCommand,
+    epilog=epilog(
+        "totter train-policy --minutes 60 --seed 1 --out policy.json",
+        "totter train-policy --minutes 2 --hidden 32 --out tiny.json --dir runs/tiny",
+        "python benchmarks/policies.py --policy policy.json --starts 200 --seed 5 --json",
+        "totter replay policy.json --video policy.gif",
+    ),
+)(train_policy)
 
 
 def main() -> None:

@@ -259,6 +259,16 @@ def save_run(
     Raises:
         ValueError: As :func:`run_genome`, or for a clashing extra key.
     """
+    obj = run_object(masks, pre_click_updates=pre_click_updates, **extra)
+    return write_text(path, json.dumps(obj) + "\n")
+
+
+def run_object(masks: np.ndarray, *, pre_click_updates: int = 0, **extra: Any) -> dict[str, Any]:
+    """The JSON object of a run file (what :func:`save_run` writes).
+
+    Raises:
+        ValueError: As :func:`run_genome`, or for a clashing extra key.
+    """
     from totter.game import GAME_VERSION, check_pre_click_updates
 
     clash = sorted(set(extra) & FILE_KEYS)
@@ -277,7 +287,7 @@ def save_run(
     if check_pre_click_updates(pre_click_updates):
         obj["pre_click_updates"] = int(pre_click_updates)
     obj.update(extra)
-    return write_text(path, json.dumps(obj) + "\n")
+    return obj
 
 
 def file_extras(obj: dict[str, Any]) -> dict[str, Any]:
@@ -355,6 +365,16 @@ def load_gait(path: str | os.PathLike[str]) -> GaitFile:
         obj = json.loads(p.read_text(encoding="utf-8"), parse_int=_json_int)
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise InputError(f"{p} is not valid JSON: {exc}") from None
+    return gait_from_object(obj, p)
+
+
+def gait_from_object(obj: object, where: str | os.PathLike[str]) -> GaitFile:
+    """Check a parsed gait or run file (as :func:`load_gait` does); ``where`` names it.
+
+    Raises:
+        ValueError: As :func:`load_gait`.
+    """
+    p = where
     if not isinstance(obj, dict):
         raise InputError(f"{p}: a gait file must hold a JSON object")
     for key in ("representation", "genome"):

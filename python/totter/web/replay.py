@@ -28,6 +28,9 @@ from totter.gaits.files import (
     stored_schedule,
 )
 from totter.game import GAME_VERSION, UPDATES_PER_SECOND, Game, rollout
+from totter.policy import POLICY_FORMAT, is_policy_file
+from totter.policy.network import policy_from_object
+from totter.policy.runs import policy_run, policy_run_object
 
 #: Refuse gait files larger than this (bytes).
 MAX_GAIT_BYTES = 2 * 1024 * 1024
@@ -93,6 +96,11 @@ def gait_from_json(obj: object, name: str) -> GaitData:
     """
     if not isinstance(obj, dict):
         raise GaitError("a gait file must hold a JSON object")
+    if obj.get("format") == POLICY_FORMAT:
+        try:
+            obj = policy_run_object(policy_from_object(obj, name), name)
+        except ValueError as exc:
+            raise GaitError(str(exc)) from None
     try:
         schedule = stored_schedule(obj, max_length=MAX_UPDATES_LIMIT_SCHEDULE)
         pre_click = stored_pre_click_updates(obj)
@@ -133,7 +141,7 @@ def load_gait_file(path: Path) -> GaitData:
     if size > MAX_GAIT_BYTES:
         raise GaitError(f"gait file {path.name} is over {MAX_GAIT_BYTES // 1024} KiB")
     try:
-        g = load_gait(path)
+        g = policy_run(path) if is_policy_file(path) else load_gait(path)
     except (ValueError, OSError) as exc:
         # Name the file, not where it lives on the server.
         raise GaitError(str(exc).replace(str(path), path.name)) from None

@@ -1,0 +1,139 @@
+"""``totter train-policy``: learn a closed-loop policy from the search (imitation, DAgger, ES).
+
+The options are :class:`totter.policy.training.TrainConfig`'s main fields; the stages are
+described there and in docs/envs.md.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from totter.cli.common import JsonOption, ProgressOption, ThreadsOption, print_json
+from totter.cli.errors import UserError, check_writable_dir, err
+
+
+def _hidden(text: str) -> tuple[int, ...]:
+    try:
+        sizes = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise UserError(f"--hidden {text!r}: give layer sizes like 64,64") from None
+    if not sizes or min(sizes) < 1 or max(sizes) > 4096:
+        raise UserError(f"--hidden {text!r}: give 1 or more layer sizes in 1..4096")
+    return sizes
+
+
+def train_policy(
+    out: Annotated[Path, typer.Option(help="The policy file to write (after every round).")],
+    minutes: Annotated[
+        float,
+        typer.Option(
+            help="Budget: minutes of engine work on two cores of the reference machine "
+            "(an engine-update count, so training stops at the same point on any machine)."
+        ),
+    ] = 60.0,
+    seed: Annotated[int, typer.Option(help="Seed of every random choice of the training.")] = 1,
+    hidden: Annotated[str, typer.Option(help="Hidden layer sizes, comma-separated.")] = "64,64",
+    expert_runs: Annotated[
+        int,
+        typer.Option(
+            min=0,
+            max=1000,
+            help="Perturbed starts the imitation stage searches a finished run from.",
+        ),
+    ] = 10,
+    expert: Annotated[
+        str,
+        typer.Option(
+            help="DAgger's teacher: beam (a short beam from each state) or rollout (a "
+            "one-step search with the policy's own rollouts; cheaper).",
+        ),
+    ] = "beam",
+    from_run: Annotated[
+        list[Path] | None,
+        typer.Option(
+            help="A finished run file (as sprint writes) to imitate as well (repeatable).",
+        ),
+    ] = None,
+    run_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--dir",
+            help="Training directory: its checkpoint (resumed when there, with the same "
+            "settings) (default: OUT with .training in place of .json).",
+        ),
+    ] = None,
+    threads: ThreadsOption = None,
+    progress: ProgressOption = True,
+    json_out: JsonOption = False,
+) -> None:
+    """Train a closed-loop policy from the search, then tune it by evolution strategies.
+
+    It imitates the search's exact runs, learns with DAgger with the search as expert,
+    then fine-tunes by evolution strategies in the engine.
+
+    The policy (an MLP over the runner's state and the clock) is judged on perturbed starts
+    (python benchmarks/policies.py --policy OUT); play it with totter replay.
+    """
+    from totter.experiments.progress import make_progress
+    from totter.policy.training import TrainConfig, Trainer
+
+    sizes = _hidden(hidden)
+    directory = run_dir if run_dir is not None else out.with_suffix(".training")
+    check_writable_dir("--dir", directory)
+    check_writable_dir("--out", out.parent)
+    runs = tuple(str(p) for p in from_run or ())
+    for p in from_run or ():
+        if not p.is_file():
+            raise UserError(f"--from-run {p}: no such file")
+    if expert not in ("beam", "rollout"):
+        raise UserError(f"--expert must be beam or rollout, got {expert!r}")
+    if not 0 < minutes <= 10_000:
+        raise UserError(f"--minutes must be in (0, 10000], got {minutes:g}")
+    config = TrainConfig(
+        minutes=minutes,
+        seed=seed,
+        hidden=sizes,
+        expert_runs=expert_runs,
+        from_runs=runs,
+        expert=expert,
+        threads=threads,
+    )
+    trainer = Trainer(config, directory)
+    if trainer.resumed:
+        err.print(f"resuming the training in {directory} ({trainer.state.stage} stage)")
+    started = time.monotonic()
+    prog = make_progress(err, enabled=progress, label="train-policy", counts=False)
+    task = prog.add_task("train", total=config.budget, info="")
+    with prog:
+        while not trainer.done:
+            figures = trainer.step()
+            if trainer.policy is not None:
+                trainer.write_policy(out)
+            p = trainer.progress(figures)
+            shown = "  ".join(f"{k} {v:.3g}" for k, v in figures.items())
+            prog.update(
+                task,
+                completed=min(p.played, p.budget),
+                info=f"{p.stage} round {p.round}  {p.data:,} labels  {shown}",
+            )
+    policy = trainer.policy
+    assert policy is not None
+    trainer.write_policy(out)
+    wall = time.monotonic() - started
+    err.print(
+        f"wrote {out}: {trainer.state.played:,} engine updates, {wall:.0f} s wall this session"
+    )
+    if json_out:
+        print_json(
+            {
+                "out": str(out),
+                "engine_updates": trainer.state.played,
+                "wall_seconds": round(wall, 1),
+                "labels": int(sum(len(m) for m in trainer.state.masks)),
+                "hidden": list(policy.hidden),
+            }
+        )
