@@ -88,6 +88,20 @@ def test_hold_o_and_an_evolved_gait_are_the_engines_on_the_real_page(real_page, 
     assert out["exact"] is True and out["status"] == out["simulated"]["status"], out
 
 
+def test_the_landed_policy_plays_on_the_real_page_as_in_the_engine(real_page):
+    """A learned policy, played exactly in step: the page's run is the engine's."""
+    from totter.policy import load_policy
+    from totter.policy.runs import policy_masks
+
+    policy_file = (
+        Path(__file__).resolve().parents[2] / "benchmarks" / "policies" / "best-policy.json"
+    )
+    masks, status, distance = policy_masks(load_policy(policy_file))
+    out = play(real_page, policy_file)
+    assert out["mode"] == "exact" and out["exact"] is True, out
+    assert (out["status"], out["distance"], out["updates"]) == (status, distance, len(masks))
+
+
 def test_evolve_on_the_real_page_stores_the_engines_trial(real_page, tmp_path):
     """The paper's loop, exactly, on two pages at once: the same rows as the engine's."""
     from tests.browser.test_browser_evolve import TINY, budget_rows

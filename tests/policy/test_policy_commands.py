@@ -18,6 +18,13 @@ ROOT = Path(__file__).resolve().parents[2]
 RUN = ROOT / "tests" / "data" / "best-run.json"
 
 
+def _policies_benchmark(*args: str) -> subprocess.CompletedProcess:
+    script = str(ROOT / "benchmarks" / "policies.py")
+    return subprocess.run(
+        [sys.executable, script, *args], capture_output=True, text=True, timeout=300, check=False
+    )
+
+
 def _cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "totter.cli", *args],
@@ -128,27 +135,10 @@ def test_the_environment_snippet_plays_the_policy_as_the_engine_does(policy_file
 
 def test_policies_benchmark_prints_the_check_interface(policy_file, tmp_path):
     plot = tmp_path / "policies.png"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "benchmarks" / "policies.py"),
-            "--policy",
-            str(policy_file),
-            "--starts",
-            "6",
-            "--seed",
-            "3",
-            "--controller-evaluations",
-            "0",
-            "--plot",
-            str(plot),
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    proc = _policies_benchmark(
+        "--policy", str(policy_file), "--starts", "6", "--seed", "3",
+        "--controller-evaluations", "0", "--plot", str(plot), "--json",
+    )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     res = json.loads(proc.stdout.strip().splitlines()[-1])
     for key in ("success_rate", "median_finish_seconds", "best_finish_seconds"):
@@ -156,20 +146,33 @@ def test_policies_benchmark_prints_the_check_interface(policy_file, tmp_path):
     assert res["starts"] == 6 and 0.0 <= res["success_rate"] <= 1.0
     assert res["pilots"]["open-loop record"]["starts"] == 6
     assert "open-loop record" in proc.stderr and plot.read_bytes()[:4] == b"\x89PNG"
-    bad = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "benchmarks" / "policies.py"),
-            "--policy",
-            str(RUN),
-            "--starts",
-            "2",
-            "--controller-evaluations",
-            "0",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
+    bad = _policies_benchmark(
+        "--policy", str(RUN), "--starts", "2", "--controller-evaluations", "0"
     )
     assert bad.returncode == 2 and "not a policy file" in bad.stderr
+
+
+def test_sigterm_stops_train_policy_with_its_checkpoint_and_the_same_command_resumes(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "p.json"
+    args = [
+        sys.executable, "-m", "totter.cli", "train-policy", "--minutes", "0.2",
+        "--expert-runs", "0", "--from-run", str(RUN), "--hidden", "8", "--expert", "rollout",
+        "--out", str(out), "--no-progress",
+    ]  # fmt: skip
+    proc = subprocess.Popen(args, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    checkpoint = tmp_path / "p.training" / "checkpoint.npz"
+    deadline = time.monotonic() + 120
+    while not checkpoint.exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert checkpoint.exists()
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 143, stderr
+    assert "interrupted" in stderr and "the same command resumes it" in stderr
+    assert "Traceback" not in stderr
+    again = _cli(*args[3:])
+    assert again.returncode == 0, again.stderr
+    assert "resuming the training" in again.stderr

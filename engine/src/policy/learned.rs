@@ -406,20 +406,17 @@ mod tests {
         out.into_iter().map(|(_, r, c)| (r, c)).collect()
     }
 
+    /// A recorded run of a schedule from spawn, its changes late with `prob`.
+    fn play_schedule(sched: &[u8], prob: f64, seed: u64) -> (RunResult, Course) {
+        let pilot = Pilot::Schedule(sched);
+        let run = PilotRun::new(0, spawn_game(), pilot, &[], sched.len(), prob, seed, true);
+        play(vec![run], 1).remove(0)
+    }
+
     #[test]
     fn a_schedule_without_delays_is_the_schedule() {
         let sched: Vec<u8> = (0..200).map(|u| ((u / 11) % 16) as u8).collect();
-        let run = PilotRun::new(
-            0,
-            spawn_game(),
-            Pilot::Schedule(&sched),
-            &[],
-            200,
-            0.0,
-            1,
-            true,
-        );
-        let (r, c) = play(vec![run], 1).remove(0);
+        let (r, c) = play_schedule(&sched, 0.0, 1);
         let mut g = spawn_game();
         let ran = crate::run::press(&mut g, sched.iter().copied());
         assert_eq!(r.updates, ran);
@@ -430,17 +427,7 @@ mod tests {
     #[test]
     fn delays_hold_the_old_keys_one_update() {
         let sched: Vec<u8> = (0..300).map(|u| ((u / 7) % 16) as u8).collect();
-        let run = PilotRun::new(
-            0,
-            spawn_game(),
-            Pilot::Schedule(&sched),
-            &[],
-            300,
-            0.5,
-            9,
-            true,
-        );
-        let (_, c) = play(vec![run], 1).remove(0);
+        let (_, c) = play_schedule(&sched, 0.5, 9);
         let mut late = 0;
         for u in 1..c.masks.len() {
             if c.masks[u] != sched[u] {

@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from totter.cli.common import JsonOption, ProgressOption, ThreadsOption, print_json
 from totter.cli.errors import UserError, check_writable_dir, err
+from totter.signals import terminate_as_interrupt
 
 
 def _hidden(text: str) -> tuple[int, ...]:
@@ -108,18 +109,15 @@ def train_policy(
     started = time.monotonic()
     prog = make_progress(err, enabled=progress, label="train-policy", counts=False)
     task = prog.add_task("train", total=config.budget, info="")
-    with prog:
-        while not trainer.done:
-            figures = trainer.step()
-            if trainer.policy is not None:
-                trainer.write_policy(out)
-            p = trainer.progress(figures)
-            shown = "  ".join(f"{k} {v:.3g}" for k, v in figures.items())
-            prog.update(
-                task,
-                completed=min(p.played, p.budget),
-                info=f"{p.stage} round {p.round}  {p.data:,} labels  {shown}",
+    with terminate_as_interrupt() as caught:
+        try:
+            _train(trainer, out, prog, task)
+        except KeyboardInterrupt:
+            err.print(
+                f"[yellow]interrupted[/yellow]: the checkpoint of round {trainer.state.round} "
+                f"in {directory} stands; the same command resumes it"
             )
+            raise typer.Exit(caught.exit_code) from None
     policy = trainer.policy
     assert policy is not None
     trainer.write_policy(out)
@@ -137,3 +135,19 @@ def train_policy(
                 "hidden": list(policy.hidden),
             }
         )
+
+
+def _train(trainer: Any, out: Path, prog: Any, task: Any) -> None:
+    """Step the training to its end, writing the policy and the progress after each round."""
+    with prog:
+        while not trainer.done:
+            figures = trainer.step()
+            if trainer.policy is not None:
+                trainer.write_policy(out)
+            p = trainer.progress(figures)
+            shown = "  ".join(f"{k} {v:.3g}" for k, v in figures.items())
+            prog.update(
+                task,
+                completed=min(p.played, p.budget),
+                info=f"{p.stage} round {p.round}  {p.data:,} labels  {shown}",
+            )
