@@ -67,7 +67,7 @@ def test_train_policy_at_a_smoke_budget_writes_a_policy_and_resumes(tmp_path):
     res = json.loads(proc.stdout.strip().splitlines()[-1])
     assert res["out"] == str(out) and res["hidden"] == [8] and res["labels"] > 100
     p = load_policy(out)
-    assert p.training["engine_updates"] == res["engine_updates"] >= 240_000
+    assert p.training["engine_updates"] == res["engine_updates"] >= 150_000
     assert (tmp_path / "p.training" / "checkpoint.npz").is_file()
     again = _cli(*args)
     assert again.returncode == 0, again.stderr

@@ -94,3 +94,4 @@ def test_non_finite_parameters_and_broken_json_are_refused(tmp_path):
     with pytest.raises(FileNotFoundError):
         load_policy(tmp_path / "absent.json")
     assert not is_policy_file(tmp_path / "absent.json")
+    assert not is_policy_file("tests/data/best-run.json")  # a run file is not a policy

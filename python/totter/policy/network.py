@@ -178,13 +178,17 @@ def save_policy(policy: PolicyNet, path: str | os.PathLike[str]) -> Path:
 
 
 def is_policy_file(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is a JSON file that says it holds a policy (other files: False)."""
+    """Whether ``path`` is a JSON file whose ``format`` says it holds a policy.
+
+    Anything else (a gait file, a file that is not JSON, no file) is False: the caller's
+    own loader then names the problem.
+    """
     try:
         with open(path, encoding="utf-8") as f:
-            head = f.read(200)
-    except (OSError, UnicodeDecodeError):
+            obj = json.load(f)
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
         return False
-    return POLICY_FORMAT in head
+    return isinstance(obj, dict) and obj.get("format") == POLICY_FORMAT
 
 
 def load_policy(path: str | os.PathLike[str]) -> PolicyNet:

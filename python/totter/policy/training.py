@@ -43,8 +43,10 @@ from totter.policy.harness import JUDGE_MAX_UPDATES, Starts, perturbed_starts, r
 from totter.policy.network import PolicyNet, save_policy
 from totter.search.engine import LocalEngine
 
-#: Engine updates a minute of training is worth (two cores of the reference machine).
-UPDATES_PER_MINUTE = 24_000_000
+#: Engine updates a minute of training is worth: what two cores of the reference machine
+#: (2-core AMD EPYC, 8 lanes) played per minute in a default training, its beams' Python
+#: work included (about 250 k updates a second).
+UPDATES_PER_MINUTE = 15_000_000
 #: Training stages, in order.
 STAGES = ("imitation", "dagger", "es", "done")
 
