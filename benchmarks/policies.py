@@ -158,6 +158,8 @@ def _plot(rows: list[tuple[str, Any, float | None]], path: Path, n: int, seed: i
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from totter.units import HUMAN_RECORD_SECONDS
+
     fig, ax = plt.subplots(figsize=(7, 4))
     for name, j, _ in rows:
         t = np.sort(j.finish_seconds)
@@ -167,8 +169,8 @@ def _plot(rows: list[tuple[str, Any, float | None]], path: Path, n: int, seed: i
             ax.step(t[finite], share[finite], where="post", label=f"{name} ({j.success_rate:.0%})")
         else:
             ax.plot([], [], label=f"{name} (0%)")
-    ax.axvline(45.53, color="grey", ls=":", lw=1)
-    ax.text(45.6, 0.02, "human record", color="grey", fontsize=8)
+    ax.axvline(HUMAN_RECORD_SECONDS, color="grey", ls=":", lw=1)
+    ax.text(HUMAN_RECORD_SECONDS + 0.1, 0.02, "human record", color="grey", fontsize=8)
     ax.set_xlabel("finish time (game s)")
     ax.set_ylabel("share of starts finished by then")
     ax.set_ylim(0, 1)

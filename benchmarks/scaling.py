@@ -34,12 +34,12 @@ import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from totter.units import HUMAN_RECORD_SECONDS, UPDATES_PER_SECOND
+
 #: The run whose first seconds give ``--quick`` searches a head start.
 BEST_RUN = Path(__file__).resolve().parent / "runs" / "best-run.json"
 #: Game seconds of :data:`BEST_RUN` a ``--quick`` search starts from.
 QUICK_START_SECONDS = 40
-#: The human world record for 100 m in HTML5 QWOP (kurodo1916), in seconds.
-HUMAN_RECORD_SECONDS = 45.53
 
 
 @dataclass
@@ -242,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
         from totter.gaits import load_gait
 
         masks = load_gait(BEST_RUN).schedule.masks
-        start_keys = tuple(int(m) for m in masks[: QUICK_START_SECONDS * 30])
+        start_keys = tuple(int(m) for m in masks[: QUICK_START_SECONDS * UPDATES_PER_SECOND])
     rows: list[Row] = []
     from totter.errors import TotterError
     from totter.signals import Terminated, exit_code

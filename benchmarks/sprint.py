@@ -33,10 +33,10 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from totter.units import HUMAN_RECORD_SECONDS
+
 #: The run a ``polish`` row starts from by default.
 BEST_RUN = Path(__file__).resolve().parent / "runs" / "best-run.json"
-#: The human world record for 100 m in HTML5 QWOP (kurodo1916), in seconds.
-HUMAN_RECORD_SECONDS = 45.53
 #: The GA arms: name -> (representation, algorithm).
 GA_ARMS: dict[str, tuple[str, str]] = {
     "paper GA (finish-time)": ("bitmask", "steady-state"),

@@ -23,3 +23,5 @@ SEEDING_MAX_UPDATES = 20 * UPDATES_PER_SECOND
 UNITS_PER_METRE = 10.0
 #: Where the finish line is, in metres.
 TRACK_LENGTH_M = 100.0
+#: The human world record of the 100 m, in game seconds (what the benchmarks compare with).
+HUMAN_RECORD_SECONDS = 45.53
