@@ -109,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.starts < 1:
             raise InputError(f"--starts must be >= 1, got {args.starts}")
+        if args.seed < 0:
+            raise InputError(f"--seed must be >= 0, got {args.seed}")
         if args.controller_evaluations < 0:
             raise InputError("--controller-evaluations must be >= 0")
         starts = perturbed_starts(args.seed, args.starts)

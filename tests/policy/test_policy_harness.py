@@ -37,7 +37,12 @@ def test_starts_come_from_the_seed_and_stay_in_range():
 
 @pytest.mark.parametrize(
     ("args", "message"),
-    [((1, -1), "whole number"), ((1, 3, -2), "max_pre_click"), ((1, 3, 90, 1.5), "delay_prob")],
+    [
+        ((1, -1), "whole number"),
+        ((-1, 3), "seed"),
+        ((1, 3, -2), "max_pre_click"),
+        ((1, 3, 90, 1.5), "delay_prob"),
+    ],
 )
 def test_bad_start_settings_are_refused(args, message):
     with pytest.raises(InputError, match=message):

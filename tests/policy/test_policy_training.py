@@ -98,6 +98,7 @@ def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
     ("change", "message"),
     [
         (dict(minutes=0), "minutes"),
+        (dict(seed=-1), "seed"),
         (dict(expert_runs=0, from_runs=()), "expert_runs"),
         (dict(dagger_share=1.5), "dagger_share"),
         (dict(label_every=7), "label_every"),

@@ -36,7 +36,9 @@ def train_policy(
             "(an engine-update count, so training stops at the same point on any machine)."
         ),
     ] = 60.0,
-    seed: Annotated[int, typer.Option(help="Seed of every random choice of the training.")] = 1,
+    seed: Annotated[
+        int, typer.Option(min=0, help="Seed of every random choice of the training.")
+    ] = 1,
     hidden: Annotated[str, typer.Option(help="Hidden layer sizes, comma-separated.")] = "64,64",
     expert_runs: Annotated[
         int,

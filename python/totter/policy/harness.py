@@ -56,23 +56,30 @@ class Starts:
 
 
 def perturbed_starts(
-    seed: int,
+    seed: int | Sequence[int],
     n: int,
     max_pre_click: int = MAX_PRE_CLICK,
     delay_prob: float = DELAY_PROB,
 ) -> Starts:
     """``n`` perturbed starts drawn from ``seed`` (see the module docs).
 
+    ``seed`` is a whole number >= 0, or several (one stream per tuple).
+
     Raises:
-        InputError: For a negative count, a bad pre-click bound or a probability outside
-            [0, 1].
+        InputError: For a negative seed or count, a bad pre-click bound or a probability
+            outside [0, 1].
     """
+    entropy = [seed] if isinstance(seed, (int, np.integer)) else list(seed)
+    if not entropy or any(
+        isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0 for v in entropy
+    ):
+        raise InputError(f"a start seed must be a whole number >= 0, got {seed!r}")
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise InputError(f"the number of starts must be a whole number >= 0, got {n!r}")
     check_pre_click_updates(max_pre_click, "max_pre_click")
     if not isinstance(delay_prob, (int, float)) or not 0.0 <= delay_prob <= 1.0:
         raise InputError(f"delay_prob must be in [0, 1], got {delay_prob!r}")
-    rng = np.random.default_rng([int(seed), 0x5EED])
+    rng = np.random.default_rng([*(int(v) for v in entropy), 0x5EED])
     pre = rng.integers(0, max_pre_click + 1, size=n)
     seeds = rng.integers(0, 2**63, size=n, dtype=np.uint64)
     return Starts(pre.astype(np.int64), seeds, float(delay_prob))

@@ -116,6 +116,8 @@ class TrainConfig:
 
     def validate(self) -> None:
         """Raise :class:`InputError` naming the first setting that cannot train."""
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise InputError(f"seed must be a whole number >= 0, got {self.seed!r}")
         if not 0 < self.minutes <= 10_000:
             raise InputError(f"minutes must be in (0, 10000], got {self.minutes!r}")
         if self.interval < 1 or not self.hidden or min(self.hidden) < 1:
@@ -318,8 +320,9 @@ class Trainer:
             s.stage, s.round, s.played, self.config.budget, sum(len(m) for m in s.masks), last or {}
         )
 
-    def _play_starts(self, seed_offset: int, n: int) -> Starts:
-        return perturbed_starts(self.config.seed * 1_000_003 + seed_offset, n)
+    def _play_starts(self, stream: int, index: int, n: int) -> Starts:
+        """Starts of one of the training's streams (0 experts, 1 DAgger, 2 check, 3 ES)."""
+        return perturbed_starts((self.config.seed, stream, index), n)
 
     def step(self) -> dict[str, float]:
         """One round of the current stage, then a checkpoint; returns its figures."""
@@ -370,7 +373,7 @@ class Trainer:
         i = len(self.state.experts) - len(c.from_runs)
         out: dict[str, float] = {}
         if i < c.expert_runs:
-            start = self._play_starts(-1, c.expert_runs)
+            start = self._play_starts(0, 0, c.expert_runs)
             before = self.engine.played
             pre = int(start.pre_click[i])
             run = expert_run(pre, self.engine, width=c.expert_width, seed=c.seed + i)
@@ -400,7 +403,7 @@ class Trainer:
         c, s = self.config, self.state
         policy = s.policy
         assert policy is not None
-        starts = self._play_starts(s.round, c.dagger_starts)
+        starts = self._play_starts(1, s.round, c.dagger_starts)
         experts = [(n, k) for n, k in s.experts if len(k)]
         # Half the starts: the policy takes over an expert's run part-way.
         n_take = c.dagger_starts // 2 if experts else 0
@@ -531,7 +534,7 @@ class Trainer:
         return labels
 
     def _check(self, policy: PolicyNet) -> tuple[float, int]:
-        starts = self._play_starts(-2, self.config.check_starts)
+        starts = self._play_starts(2, 0, self.config.check_starts)
         runs = run_pilots(starts, policies=[policy], threads=self.config.threads)
         return float(run_score(runs).mean()), int(runs.updates.sum())
 
@@ -543,7 +546,7 @@ class Trainer:
             s.check_score, played = self._check(policy)
             s.played += played
         trial = PolicyNet(policy.hidden, policy.interval, policy.period, policy.params.copy())
-        starts = self._play_starts(10_000 + s.round, c.es_starts)
+        starts = self._play_starts(3, s.round, c.es_starts)
         mean, played = es_step(trial, es, starts, self.rng, c.es, c.threads)
         s.played += played
         score, played = self._check(trial)
