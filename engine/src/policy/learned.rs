@@ -146,7 +146,6 @@ pub struct PilotRun<'a> {
     forced: &'a [u8],
     /// Updates (from the run's start) played so far.
     step: usize,
-    start_updates: usize,
     max_updates: usize,
     wanted: u8,
     held: u8,
@@ -174,14 +173,12 @@ impl<'a> PilotRun<'a> {
         delay_seed: u64,
         record: bool,
     ) -> PilotRun<'a> {
-        let start_updates = game.updates as usize;
         PilotRun {
             index,
             game,
             pilot,
             forced,
             step: 0,
-            start_updates,
             max_updates,
             wanted: 0,
             held: 0,
@@ -270,11 +267,6 @@ impl<'a> PilotRun<'a> {
     /// The recorded course (empty unless recorded).
     pub fn take_course(&mut self) -> Course {
         self.course.take().unwrap_or_default()
-    }
-
-    /// Updates from spawn at which the run started.
-    pub fn start_updates(&self) -> usize {
-        self.start_updates
     }
 }
 
