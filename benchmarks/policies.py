@@ -155,6 +155,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _plot(rows: list[tuple[str, Any, float | None]], path: Path, n: int, seed: int) -> None:
+    """Two panels over the starts: finish times (sorted) and metres reached (sorted)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -162,22 +163,33 @@ def _plot(rows: list[tuple[str, Any, float | None]], path: Path, n: int, seed: i
 
     from totter.units import HUMAN_RECORD_SECONDS
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
     for name, j, _ in rows:
         t = np.sort(j.finish_seconds)
         finite = np.isfinite(t)
         share = np.arange(1, len(t) + 1) / len(t)
+        label = f"{name} ({j.success_rate:.0%} finish)"
         if finite.any():
-            ax.step(t[finite], share[finite], where="post", label=f"{name} ({j.success_rate:.0%})")
+            ax.step(t[finite], share[finite], where="post", label=label)
         else:
-            ax.plot([], [], label=f"{name} (0%)")
+            ax.plot([], [], label=label)
+        d = np.sort(j.distance)[::-1]
+        bx.step(np.arange(1, len(d) + 1) / len(d), d, where="post", label=name)
     ax.axvline(HUMAN_RECORD_SECONDS, color="grey", ls=":", lw=1)
     ax.text(HUMAN_RECORD_SECONDS + 0.1, 0.02, "human record", color="grey", fontsize=8)
+    ax.set_xlim(35, 90)
     ax.set_xlabel("finish time (game s)")
     ax.set_ylabel("share of starts finished by then")
     ax.set_ylim(0, 1)
-    ax.set_title(f"{n} perturbed starts (seed {seed})")
     ax.legend(loc="upper left", fontsize=8)
+    bx.axhline(100, color="grey", ls=":", lw=1)
+    bx.set_xlabel("share of starts (best first)")
+    bx.set_ylabel("metres reached (90 game s at most)")
+    bx.set_ylim(0, 105)
+    bx.legend(loc="upper right", fontsize=8)
+    fig.suptitle(
+        f"{n} perturbed starts (seed {seed}): first click 0-90 updates late, 5% of key changes late"
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

@@ -246,6 +246,7 @@ class Judgement:
         best_finish_seconds: The fastest finish (``inf`` with none).
         mean_distance: Mean metres reached.
         finish_seconds: Every start's finish time (``inf``: did not finish).
+        distance: Every start's metres reached.
     """
 
     starts: int
@@ -254,6 +255,7 @@ class Judgement:
     best_finish_seconds: float
     mean_distance: float
     finish_seconds: np.ndarray
+    distance: np.ndarray
 
     def as_json(self) -> dict[str, float | int | None]:
         """The figures as JSON numbers (``None`` for infinity)."""
@@ -286,4 +288,5 @@ def judge(runs: PilotRuns) -> Judgement:
         best_finish_seconds=float(ordered[0]),
         mean_distance=float(np.mean(runs.distance)),
         finish_seconds=t,
+        distance=np.asarray(runs.distance, np.float64),
     )
