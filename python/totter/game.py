@@ -40,6 +40,7 @@ from totter.scene import (  # noqa: F401 (re-exported: the facts are read here)
 )
 from totter.units import (  # noqa: F401 (re-exported, as above)
     DEFAULT_MAX_UPDATES,
+    HUMAN_RECORD_SECONDS,
     KEY_BITS,
     SEEDING_MAX_UPDATES,
     TRACK_LENGTH_M,
