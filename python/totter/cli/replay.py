@@ -100,16 +100,13 @@ def _updates_for(path: Path, gf: Any, seconds: float | None) -> int:
 
 
 def _load(path: Path) -> Any:
-    from totter.gaits import load_gait
     from totter.game import GAME_VERSION
-    from totter.policy import is_policy_file
-    from totter.policy.runs import policy_run
+    from totter.policy.runs import load_gait_or_policy
 
-    if is_policy_file(path):
+    gf = load_gait_or_policy(path)
+    if "policy" in gf.extra:
         # A learned policy plays as the run it makes from the reference start.
         err.print(f"{plain(path)} is a policy: playing its run from the reference start")
-        return policy_run(path)
-    gf = load_gait(path)
     if gf.game_version and gf.game_version != GAME_VERSION:
         err.print(
             f"[yellow]warning:[/yellow] {plain(path)} was written for "

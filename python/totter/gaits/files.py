@@ -358,14 +358,23 @@ def load_gait(path: str | os.PathLike[str]) -> GaitFile:
         ValueError: For bad JSON, a missing key, an unknown representation, an invalid
             genome, or a stored schedule that does not match the genome's decode.
     """
+    return gait_from_object(read_gait_json(path), path)
+
+
+def read_gait_json(path: str | os.PathLike[str]) -> object:
+    """The parsed JSON of a gait or run file, not yet checked (:func:`gait_from_object`).
+
+    Raises:
+        FileNotFoundError: If the file does not exist.
+        ValueError: For a file that is not JSON (or holds an integer of too many digits).
+    """
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"no gait file at {p}")
     try:
-        obj = json.loads(p.read_text(encoding="utf-8"), parse_int=_json_int)
+        return json.loads(p.read_text(encoding="utf-8"), parse_int=_json_int)
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise InputError(f"{p} is not valid JSON: {exc}") from None
-    return gait_from_object(obj, p)
 
 
 def gait_from_object(obj: object, where: str | os.PathLike[str]) -> GaitFile:

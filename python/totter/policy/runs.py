@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from totter.gaits.files import GaitFile, gait_from_object, run_object
+from totter.gaits.files import GaitFile, gait_from_object, read_gait_json, run_object
 from totter.policy.harness import JUDGE_MAX_UPDATES, Starts, run_pilots
-from totter.policy.network import PolicyNet, load_policy
+from totter.policy.network import POLICY_FORMAT, PolicyNet, load_policy, policy_from_object
 from totter.units import UPDATES_PER_SECOND
 
 
@@ -54,6 +54,32 @@ def policy_run(
     """
     obj = policy_run_object(load_policy(path), Path(path).name, pre_click, max_updates)
     return gait_from_object(obj, path)
+
+
+def load_gait_or_policy(path: str | os.PathLike[str]) -> GaitFile:
+    """A gait, run or policy file, read once; a policy as its run from the reference start.
+
+    A gait or run file is what :func:`~totter.gaits.files.load_gait` gives. A policy's run
+    (:func:`policy_run`) says so: its ``extra`` has the policy's file name under ``"policy"``.
+
+    Raises:
+        FileNotFoundError: If there is no file.
+        ValueError: For a bad gait, run or policy file (the message names the problem).
+    """
+    return gait_from_object(as_run_object(read_gait_json(path), path), path)
+
+
+def as_run_object(obj: object, where: str | os.PathLike[str]) -> object:
+    """A parsed policy file as the parsed run file of its run; anything else as it is.
+
+    The run is the policy's from the reference start; ``where`` names the file.
+
+    Raises:
+        InputError: For a bad policy file.
+    """
+    if isinstance(obj, dict) and obj.get("format") == POLICY_FORMAT:
+        return policy_run_object(policy_from_object(obj, where), Path(where).name)
+    return obj
 
 
 def policy_run_object(

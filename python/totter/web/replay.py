@@ -18,7 +18,7 @@ import numpy as np
 
 from totter.errors import InputError
 from totter.fitness import FITNESS, race_key
-from totter.gaits import KeySchedule, load_gait
+from totter.gaits import KeySchedule
 from totter.gaits.files import (
     ScheduledGait,
     file_extras,
@@ -28,9 +28,7 @@ from totter.gaits.files import (
     stored_schedule,
 )
 from totter.game import GAME_VERSION, UPDATES_PER_SECOND, Game, rollout
-from totter.policy import POLICY_FORMAT, is_policy_file
-from totter.policy.network import policy_from_object
-from totter.policy.runs import policy_run, policy_run_object
+from totter.policy.runs import as_run_object, load_gait_or_policy
 
 #: Refuse gait files larger than this (bytes).
 MAX_GAIT_BYTES = 2 * 1024 * 1024
@@ -96,12 +94,8 @@ def gait_from_json(obj: object, name: str) -> GaitData:
     """
     if not isinstance(obj, dict):
         raise GaitError("a gait file must hold a JSON object")
-    if obj.get("format") == POLICY_FORMAT:
-        try:
-            obj = policy_run_object(policy_from_object(obj, name), name)
-        except ValueError as exc:
-            raise GaitError(str(exc)) from None
     try:
+        obj = as_run_object(obj, name)
         schedule = stored_schedule(obj, max_length=MAX_UPDATES_LIMIT_SCHEDULE)
         pre_click = stored_pre_click_updates(obj)
         stored_max_updates(obj)
@@ -121,7 +115,9 @@ def gait_from_json(obj: object, name: str) -> GaitData:
 
 
 def load_gait_file(path: Path) -> GaitData:
-    """Read and check a gait or run file with :func:`totter.gaits.load_gait`.
+    """Read and check a gait, run or policy file (a policy as its run).
+
+    :func:`totter.policy.runs.load_gait_or_policy` reads it.
 
     Args:
         path: The file.
@@ -141,7 +137,7 @@ def load_gait_file(path: Path) -> GaitData:
     if size > MAX_GAIT_BYTES:
         raise GaitError(f"gait file {path.name} is over {MAX_GAIT_BYTES // 1024} KiB")
     try:
-        g = policy_run(path) if is_policy_file(path) else load_gait(path)
+        g = load_gait_or_policy(path)
     except (ValueError, OSError) as exc:
         # Name the file, not where it lives on the server.
         raise GaitError(str(exc).replace(str(path), path.name)) from None
