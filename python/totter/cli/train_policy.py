@@ -113,7 +113,8 @@ def train_policy(
     task = prog.add_task("train", total=config.budget, info="")
     with terminate_as_interrupt() as caught:
         try:
-            _train(trainer, out, prog, task)
+            with prog:
+                trainer.run(on_round=lambda p: _show(prog, task, p), out=out)
         except KeyboardInterrupt:
             err.print(
                 f"[yellow]interrupted[/yellow]: the checkpoint of round {trainer.state.round} "
@@ -133,23 +134,17 @@ def train_policy(
                 "out": str(out),
                 "engine_updates": trainer.state.played,
                 "wall_seconds": round(wall, 1),
-                "labels": int(sum(len(m) for m in trainer.state.masks)),
+                "labels": trainer.progress().data,
                 "hidden": list(policy.hidden),
             }
         )
 
 
-def _train(trainer: Any, out: Path, prog: Any, task: Any) -> None:
-    """Step the training to its end, writing the policy and the progress after each round."""
-    with prog:
-        while not trainer.done:
-            figures = trainer.step()
-            if trainer.policy is not None:
-                trainer.write_policy(out)
-            p = trainer.progress(figures)
-            shown = "  ".join(f"{k} {v:.3g}" for k, v in figures.items())
-            prog.update(
-                task,
-                completed=min(p.played, p.budget),
-                info=f"{p.stage} round {p.round}  {p.data:,} labels  {shown}",
-            )
+def _show(prog: Any, task: Any, p: Any) -> None:
+    """Show a round's progress (a :class:`~totter.policy.training.Progress`)."""
+    shown = "  ".join(f"{k} {v:.3g}" for k, v in p.last.items())
+    prog.update(
+        task,
+        completed=min(p.played, p.budget),
+        info=f"{p.stage} round {p.round}  {p.data:,} labels  {shown}",
+    )

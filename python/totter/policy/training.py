@@ -36,6 +36,7 @@ import numpy as np
 
 from totter.atomic import atomic_path
 from totter.errors import InputError
+from totter.game import Game, continue_games
 from totter.policy.evolve import EsSettings, EsState, es_step, run_score
 from totter.policy.expert import expert_continuation, expert_run, rollout_labels
 from totter.policy.fit import FitSettings, fit
@@ -47,8 +48,6 @@ from totter.search.engine import LocalEngine
 #: (2-core AMD EPYC, 8 lanes) played per minute in a default training, its beams' Python
 #: work included (about 250 k updates a second).
 UPDATES_PER_MINUTE = 15_000_000
-#: Training stages, in order.
-STAGES = ("imitation", "dagger", "es", "done")
 
 
 @dataclass(frozen=True)
@@ -266,7 +265,7 @@ def _label_course(
     keys: np.ndarray,
     interval: int,
     threads: int | None,
-) -> tuple[np.ndarray, np.ndarray, int]:
+) -> tuple[np.ndarray, np.ndarray]:
     """The features and keys at each decision of ``keys`` played after ``prefix``."""
     run = run_pilots(
         Starts(np.array([pre_click]), np.zeros(1, np.uint64), 0.0),
@@ -279,7 +278,7 @@ def _label_course(
     )
     assert run.courses is not None
     c = run.courses[0]
-    return c.features, c.wanted, int(run.updates[0]) - len(prefix)
+    return c.features, c.wanted
 
 
 class Trainer:
@@ -361,7 +360,7 @@ class Trainer:
         c = self.config
         self.state.experts.append((pre_click, keys))
         if len(keys):
-            x, y, _ = _label_course(pre_click, keys[:0], keys, c.interval, c.threads)
+            x, y = _label_course(pre_click, keys[:0], keys, c.interval, c.threads)
             self.state.features.append(x)
             self.state.masks.append(y)
 
@@ -407,9 +406,8 @@ class Trainer:
         experts = [(n, k) for n, k in s.experts if len(k)]
         # Half the starts: the policy takes over an expert's run part-way.
         n_take = c.dagger_starts // 2 if experts else 0
-        games, game_index, forced = [], [], []
-        from totter.game import Game
-
+        games: list[Game] = []
+        forced: list[np.ndarray] = []
         for j in range(c.dagger_starts):
             if j < n_take:
                 n_e, keys = experts[int(self.rng.integers(len(experts)))]
@@ -419,12 +417,11 @@ class Trainer:
             else:
                 games.append(Game(int(starts.pre_click[j])))
                 forced.append(np.zeros(0, np.uint8))
-            game_index.append(j)
         runs = run_pilots(
             starts,
             policies=[policy],
             games=games,
-            game_index=game_index,
+            game_index=np.arange(c.dagger_starts),
             forced=forced,
             record=True,
             threads=c.threads,
@@ -432,7 +429,7 @@ class Trainer:
         assert runs.courses is not None
         s.played += int(runs.updates.sum())
         if c.expert == "rollout":
-            labels = self._rollout_labels(policy, runs, games, forced)
+            labels = self._rollout_labels(policy, runs, games)
         else:
             labels = self._beam_labels(runs, games, forced)
         loss = fit(
@@ -454,20 +451,18 @@ class Trainer:
             "own_metres": float(np.mean(runs.distance[n_take:])) if len(own) else 0.0,
         }
 
-    def _rollout_labels(
-        self, policy: PolicyNet, runs: Any, games: list[Any], forced: list[np.ndarray]
-    ) -> int:
+    def _rollout_labels(self, policy: PolicyNet, runs: Any, games: list[Game]) -> int:
         """Label decisions of the runs with :func:`rollout_labels`; returns how many."""
         c, s = self.config, self.state
-        rows: list[tuple[int, int, np.ndarray]] = []  # (run, decision index, its update)
+        every = max(1, c.rollout_every // c.interval) if c.rollout_every else 0
+        rows: list[tuple[int, int, int]] = []  # (run, decision index, its update)
         for j, course in enumerate(runs.courses):
             at = course.decided_at.astype(np.int64) - games[j].updates
             end = len(course.masks)
             tail = end - c.rollout_tail if runs.status[j] != "finished" else end
-            every = max(1, c.rollout_every // c.interval) if c.rollout_every else 0
             for d, u in enumerate(at):
                 if u >= tail or (every and d % every == 0):
-                    rows.append((j, d, np.asarray(u)))
+                    rows.append((j, d, int(u)))
         if not rows:
             return 0
         width = max(len(runs.courses[j].masks) for j, _, _ in rows)
@@ -475,13 +470,11 @@ class Trainer:
         for r, (j, _, _) in enumerate(rows):
             m = runs.courses[j].masks
             keys[r, : len(m)] = m
-        from totter.game import continue_games
-
         reached = continue_games(
             games,
             keys,
             starts=[j for j, _, _ in rows],
-            lengths=[int(u) for _, _, u in rows],
+            lengths=[u for _, _, u in rows],
             threads=c.threads,
             states=True,
         )
@@ -494,12 +487,12 @@ class Trainer:
             delay_seeds=seeds,
             threads=c.threads,
         )
-        s.played += played + int(sum(int(u) for _, _, u in rows))
+        s.played += played + sum(u for _, _, u in rows)
         s.features.append(np.stack([runs.courses[j].features[d] for j, d, _ in rows]))
         s.masks.append(labels)
         return len(rows)
 
-    def _beam_labels(self, runs: Any, games: list[Any], forced: list[np.ndarray]) -> int:
+    def _beam_labels(self, runs: Any, games: list[Game], forced: list[np.ndarray]) -> int:
         """Label states near each run's end with :func:`expert_continuation`."""
         c, s = self.config, self.state
         labels = 0
@@ -526,7 +519,7 @@ class Trainer:
                 )
                 if keys is None:
                     continue
-                x, y, _ = _label_course(pre, full[:u], keys, c.interval, c.threads)
+                x, y = _label_course(pre, full[:u], keys, c.interval, c.threads)
                 s.features.append(x)
                 s.masks.append(y)
                 labels += len(y)
@@ -577,16 +570,3 @@ class Trainer:
                 on_round(self.progress(figures))
         assert self.state.policy is not None
         return self.state.policy
-
-
-def train_policy(
-    config: TrainConfig,
-    directory: str | Path,
-    out: str | Path | None = None,
-    on_round: Callable[[Progress], None] | None = None,
-) -> PolicyNet:
-    """Train a policy (see the module docs); resumes from ``directory``'s checkpoint."""
-    started = time.monotonic()
-    policy = Trainer(config, directory).run(on_round, out)
-    policy.training["wall_seconds_last_session"] = round(time.monotonic() - started, 1)
-    return policy
