@@ -338,9 +338,9 @@ class PolishConfig:
     batch: int = 256
     max_shift: int = 3
     short_segment: int = 5
-    widths: tuple[int, ...] = (96, 128, 192)
-    from_seconds: tuple[float, ...] = (0.0, 3.0, 6.0, 10.0)
-    margin_metres: float = 3.0
+    widths: tuple[int, ...] = (256, 224, 320)
+    from_seconds: tuple[float, ...] = (15.0, 8.0, 20.0, 12.0)
+    margin_metres: float = 1.5
     lookahead_updates: tuple[int, ...] = (60, 75, 45, 90)
 
     def validate(self) -> None:
