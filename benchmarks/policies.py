@@ -9,7 +9,8 @@ Usage::
 
 Every pilot plays the same ``--starts`` perturbed starts drawn from ``--seed``
 (:func:`totter.policy.perturbed_starts`: the first click after 0-90 updates, each key
-change one update late with probability 0.05), natively, up to 90 game seconds. Pilots:
+change one update late with probability 0.05), natively, up to 180 game seconds (the
+judge's limit, :data:`totter.policy.JUDGE_MAX_UPDATES`). Pilots:
 
 - ``policy``: the learned policy file (default ``benchmarks/policies/best-policy.json``);
 - ``open-loop record``: the ``--record`` run file (default ``benchmarks/runs/best-run.json``),

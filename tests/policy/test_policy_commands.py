@@ -47,6 +47,8 @@ def test_train_policy_at_a_smoke_budget_writes_a_policy_and_resumes(tmp_path):
     out = tmp_path / "p.json"
     args = (
         "train-policy",
+        "--recipe",
+        "dagger",
         "--minutes",
         "0.01",
         "--expert-runs",
@@ -82,6 +84,7 @@ def test_train_policy_at_a_smoke_budget_writes_a_policy_and_resumes(tmp_path):
         (("--hidden", "0"), "--hidden"),
         (("--minutes", "0"), "--minutes"),
         (("--from-run", "no-such-run.json"), "no such file"),
+        (("--recipe", "ppo"), "--recipe must be one of rhythm, dagger"),
     ],
 )
 def test_train_policy_refuses_bad_options_in_one_line(tmp_path, extra, message):
@@ -158,8 +161,9 @@ def test_sigterm_stops_train_policy_with_its_checkpoint_and_the_same_command_res
 
     out = tmp_path / "p.json"
     args = [
-        sys.executable, "-m", "totter.cli", "train-policy", "--minutes", "0.2",
-        "--expert-runs", "0", "--from-run", str(RUN), "--hidden", "8", "--expert", "rollout",
+        sys.executable, "-m", "totter.cli", "train-policy", "--recipe", "dagger",
+        "--minutes", "0.2", "--expert-runs", "0", "--from-run", str(RUN), "--hidden", "8",
+        "--expert", "rollout",
         "--out", str(out), "--no-progress",
     ]  # fmt: skip
     proc = subprocess.Popen(args, cwd=ROOT, stderr=subprocess.PIPE, text=True)

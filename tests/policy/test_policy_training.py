@@ -19,6 +19,7 @@ RUN = "tests/data/best-run.json"
 def _tiny(**kw) -> TrainConfig:
     base = dict(
         minutes=0.02,
+        recipe="dagger",
         from_runs=(RUN,),
         expert_runs=0,
         hidden=(8,),

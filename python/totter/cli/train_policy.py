@@ -1,4 +1,4 @@
-"""``totter train-policy``: learn a closed-loop policy from the search (imitation, DAgger, ES).
+"""``totter train-policy``: train a closed-loop policy (rhythm: CMA-ES; dagger: from the search).
 
 The options are :class:`totter.policy.training.TrainConfig`'s main fields; the stages are
 described there and in docs/envs.md.
@@ -39,26 +39,36 @@ def train_policy(
     seed: Annotated[
         int, typer.Option(min=0, help="Seed of every random choice of the training.")
     ] = 1,
-    hidden: Annotated[str, typer.Option(help="Hidden layer sizes, comma-separated.")] = "64,64",
+    recipe: Annotated[
+        str,
+        typer.Option(
+            help="rhythm (a linear clock-driven policy evolved by CMA-ES on perturbed "
+            "starts: the one that finishes) or dagger (an MLP: imitation of the search, "
+            "DAgger with the search as expert, then ES).",
+        ),
+    ] = "rhythm",
+    hidden: Annotated[
+        str, typer.Option(help="dagger: hidden layer sizes, comma-separated.")
+    ] = "64,64",
     expert_runs: Annotated[
         int,
         typer.Option(
             min=0,
             max=1000,
-            help="Perturbed starts the imitation stage searches a finished run from.",
+            help="dagger: perturbed starts the imitation stage searches a run from.",
         ),
     ] = 10,
     expert: Annotated[
         str,
         typer.Option(
-            help="DAgger's teacher: beam (a short beam from each state) or rollout (a "
+            help="dagger: the teacher, beam (a short beam from each state) or rollout (a "
             "one-step search with the policy's own rollouts; cheaper).",
         ),
     ] = "beam",
     from_run: Annotated[
         list[Path] | None,
         typer.Option(
-            help="A finished run file (as sprint writes) to imitate as well (repeatable).",
+            help="dagger: a finished run file (sprint's) to imitate as well (repeatable).",
         ),
     ] = None,
     run_dir: Annotated[
@@ -73,16 +83,20 @@ def train_policy(
     progress: ProgressOption = True,
     json_out: JsonOption = False,
 ) -> None:
-    """Train a closed-loop policy from the search, then tune it by evolution strategies.
+    """Train a closed-loop policy that reads the runner's state and the clock.
 
-    It imitates the search's exact runs, learns with DAgger with the search as expert,
-    then fine-tunes by evolution strategies in the engine.
+    --recipe rhythm (default): random linear policies of several clock periods, the best
+    evolved by CMA-ES into a gait on the reference start, then on fresh perturbed starts
+    (late first click, late keys) towards finishing, and finishing sooner.
 
-    The policy (an MLP over the runner's state and the clock) is judged on perturbed starts
-    (python benchmarks/policies.py --policy OUT); play it with totter replay.
+    --recipe dagger: an MLP imitates the search's exact runs, learns with DAgger with the
+    search as expert, then is fine-tuned by evolution strategies in the engine.
+
+    The policy is judged on perturbed starts (python benchmarks/policies.py --policy OUT);
+    play it with totter replay.
     """
     from totter.experiments.progress import make_progress
-    from totter.policy.training import TrainConfig, Trainer
+    from totter.policy.training import RECIPES, TrainConfig, Trainer
 
     sizes = _hidden(hidden)
     directory = run_dir if run_dir is not None else out.with_suffix(".training")
@@ -92,6 +106,8 @@ def train_policy(
     for p in from_run or ():
         if not p.is_file():
             raise UserError(f"--from-run {p}: no such file")
+    if recipe not in RECIPES:
+        raise UserError(f"--recipe must be one of {', '.join(RECIPES)}, got {recipe!r}")
     if expert not in ("beam", "rollout"):
         raise UserError(f"--expert must be beam or rollout, got {expert!r}")
     if not 0 < minutes <= 10_000:
@@ -99,6 +115,7 @@ def train_policy(
     config = TrainConfig(
         minutes=minutes,
         seed=seed,
+        recipe=recipe,
         hidden=sizes,
         expert_runs=expert_runs,
         from_runs=runs,
@@ -134,6 +151,7 @@ def train_policy(
                 "out": str(out),
                 "engine_updates": trainer.state.played,
                 "wall_seconds": round(wall, 1),
+                "recipe": recipe,
                 "labels": trainer.progress().data,
                 "hidden": list(policy.hidden),
             }
@@ -143,8 +161,9 @@ def train_policy(
 def _show(prog: Any, task: Any, p: Any) -> None:
     """Show a round's progress (a :class:`~totter.policy.training.Progress`)."""
     shown = "  ".join(f"{k} {v:.3g}" for k, v in p.last.items())
+    labels = f"{p.data:,} labels  " if p.data else ""  # the dagger recipe's data set
     prog.update(
         task,
         completed=min(p.played, p.budget),
-        info=f"{p.stage} round {p.round}  {p.data:,} labels  {shown}",
+        info=f"{p.stage} round {p.round}  {labels}{shown}",
     )

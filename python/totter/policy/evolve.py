@@ -29,6 +29,17 @@ def run_score(runs: PilotRuns, max_updates: int = JUDGE_MAX_UPDATES) -> np.ndarr
     )
 
 
+def speed_score(runs: PilotRuns, max_updates: int = JUDGE_MAX_UPDATES) -> np.ndarray:
+    """Per run: metres reached, or for a finish ``100 * limit / its time``.
+
+    Continuous at the limit (a finish just in time scores 100 m), so that a slow, sure gait
+    is led towards a faster one rather than towards a jump at the first finish.
+    """
+    limit = max_updates / 30.0
+    t = np.maximum(np.asarray(runs.game_seconds, np.float64), 1e-9)
+    return np.where(runs.finished, 100.0 * limit / t, np.asarray(runs.distance, np.float64))
+
+
 @dataclass(frozen=True)
 class EsSettings:
     """How :func:`es_step` searches.

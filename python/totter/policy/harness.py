@@ -28,8 +28,9 @@ from totter.units import UPDATES_PER_SECOND
 MAX_PRE_CLICK = 90
 #: The share of key changes applied one update late.
 DELAY_PROB = 0.05
-#: Updates a judged run may last (90 game seconds): a pilot that stands still ends.
-JUDGE_MAX_UPDATES = 90 * UPDATES_PER_SECOND
+#: Updates a judged run may last (180 game seconds, four times the human record): a slow,
+#: sure gait still finishes; a pilot that stands still ends.
+JUDGE_MAX_UPDATES = 180 * UPDATES_PER_SECOND
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,12 @@
-"""``train-policy``: imitation of exact search runs, DAgger with the search as expert, then ES.
+"""``train-policy``: the two recipes that train a closed-loop policy.
 
-The three stages share one budget of engine updates (``minutes`` times
+Every stage shares one budget of engine updates (``minutes`` times
 :data:`UPDATES_PER_MINUTE`, so a training stops at the same point on any machine and its
-result depends only on its settings and seed, never on the thread count):
+result depends only on its settings and seed, never on the thread count).
+
+``recipe="rhythm"`` (the default) evolves a linear policy over the features, its clock
+included, by CMA-ES on perturbed starts (:mod:`totter.policy.rhythm`): the policy that
+finishes. ``recipe="dagger"`` learns an MLP from the search in three stages:
 
 1. **Imitation.** The beam (:func:`~totter.policy.expert.expert_run`) finds a finished
    run from each of ``expert_runs`` perturbed starts; the policy learns their keys
@@ -42,12 +46,25 @@ from totter.policy.expert import expert_continuation, expert_run, rollout_labels
 from totter.policy.fit import FitSettings, fit
 from totter.policy.harness import JUDGE_MAX_UPDATES, Starts, perturbed_starts, run_pilots
 from totter.policy.network import PolicyNet, save_policy
+from totter.policy.rhythm import (
+    RhythmSettings,
+    cma_round,
+    dump_cma,
+    judge_policy,
+    judgement_key,
+    linear_policy,
+    load_cma,
+    new_cma,
+    pool_round,
+)
 from totter.search.engine import LocalEngine
 
 #: Engine updates a minute of training is worth: what two cores of the reference machine
 #: (2-core AMD EPYC, 8 lanes) played per minute in a default training, its beams' Python
 #: work included (about 250 k updates a second).
 UPDATES_PER_MINUTE = 15_000_000
+#: The recipes, the default first.
+RECIPES = ("rhythm", "dagger")
 
 
 @dataclass(frozen=True)
@@ -57,7 +74,11 @@ class TrainConfig:
     Attributes:
         minutes: The budget, as minutes of :data:`UPDATES_PER_MINUTE` engine updates.
         seed: Seed of every random choice (starts, minibatches, ES directions).
-        hidden: Hidden layer sizes of the network.
+        recipe: ``"rhythm"`` (CMA-ES of a linear clock-driven policy, ``rhythm``'s
+            settings; the fields of the MLP stages below are not used) or ``"dagger"``
+            (the MLP: imitation, DAgger, ES).
+        rhythm: The rhythm recipe's settings.
+        hidden: Hidden layer sizes of the network (dagger).
         interval: Updates each decision holds (the beam's segment, so that its runs are
             exactly what such a policy can press).
         from_runs: Run files (finished runs, as ``sprint`` writes them) the imitation
@@ -91,6 +112,8 @@ class TrainConfig:
 
     minutes: float = 60.0
     seed: int = 1
+    recipe: str = "rhythm"
+    rhythm: RhythmSettings = field(default_factory=RhythmSettings)
     hidden: tuple[int, ...] = (64, 64)
     interval: int = 5
     from_runs: tuple[str, ...] = ()
@@ -119,6 +142,9 @@ class TrainConfig:
             raise InputError(f"seed must be a whole number >= 0, got {self.seed!r}")
         if not 0 < self.minutes <= 10_000:
             raise InputError(f"minutes must be in (0, 10000], got {self.minutes!r}")
+        if self.recipe not in RECIPES:
+            raise InputError(f"recipe must be one of {', '.join(RECIPES)}, got {self.recipe!r}")
+        self.rhythm.validate()
         if self.interval < 1 or not self.hidden or min(self.hidden) < 1:
             raise InputError("the network needs hidden layers of >= 1 unit and interval >= 1")
         if self.expert_runs < 0 or (self.expert_runs == 0 and not self.from_runs):
@@ -181,6 +207,11 @@ class _State:
     check_score: float = -np.inf
     rng: dict[str, Any] = field(default_factory=dict)
     wall_seconds: float = 0.0
+    # The rhythm recipe: the pool's best so far (its metres, period, weights), the CMA-ES
+    # state, the best judgement's key.
+    pool_best: tuple[float, float, np.ndarray] | None = None
+    cma: Any = None
+    best_key: tuple[float, float, float] | None = None
 
 
 def _save(directory: Path, config: TrainConfig, state: _State) -> None:
@@ -197,6 +228,10 @@ def _save(directory: Path, config: TrainConfig, state: _State) -> None:
         arrays["params"] = state.policy.params
     if state.es is not None:
         arrays["es_m"], arrays["es_v"] = state.es.m, state.es.v
+    if state.pool_best is not None:
+        arrays["pool_weights"] = state.pool_best[2]
+    if state.cma is not None:
+        arrays["cma"] = dump_cma(state.cma)
     meta = {
         "identity": config.identity(),
         "stage": state.stage,
@@ -206,6 +241,9 @@ def _save(directory: Path, config: TrainConfig, state: _State) -> None:
         "check_score": state.check_score,
         "rng": state.rng,
         "wall_seconds": state.wall_seconds,
+        "pool_best": None if state.pool_best is None else list(state.pool_best[:2]),
+        "best_key": state.best_key,
+        "period": state.policy.period if state.policy is not None else None,
     }
     arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
     with atomic_path(directory / "checkpoint.npz") as tmp, open(tmp, "wb") as f:
@@ -237,7 +275,20 @@ def _load(directory: Path, config: TrainConfig) -> _State | None:
         state.experts.append((int(n), a["expert_keys"][at : at + length]))
         at += int(length)
     if "params" in a:
-        state.policy = PolicyNet(config.hidden, config.interval, 30.0, a["params"])
+        dagger = config.recipe == "dagger"
+        state.policy = PolicyNet(
+            config.hidden if dagger else (),
+            config.interval if dagger else config.rhythm.interval,
+            float(meta.get("period") or 30.0),
+            a["params"],
+        )
+    if meta.get("pool_best") is not None:
+        metres, period = meta["pool_best"]
+        state.pool_best = (float(metres), float(period), a["pool_weights"])
+    if "cma" in a:
+        state.cma = load_cma(a["cma"])
+    if meta.get("best_key") is not None:
+        state.best_key = tuple(float(v) for v in meta["best_key"])
     if "es_m" in a:
         state.es = EsState(a["es_m"], a["es_v"], int(meta["es_step"]))
     return state
@@ -295,7 +346,8 @@ class Trainer:
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
         loaded = _load(self.directory, config)
-        self.state = loaded if loaded is not None else _State()
+        first = "imitation" if config.recipe == "dagger" else "pool"
+        self.state = loaded if loaded is not None else _State(stage=first)
         self.rng = np.random.default_rng(config.seed)
         if self.state.rng:
             self.rng.bit_generator.state = self.state.rng
@@ -320,7 +372,10 @@ class Trainer:
         )
 
     def _play_starts(self, stream: int, index: int, n: int) -> Starts:
-        """Starts of one of the training's streams (0 experts, 1 DAgger, 2 check, 3 ES)."""
+        """Starts of one of the training's streams.
+
+        0 experts, 1 DAgger, 2 check, 3 ES; the rhythm recipe: 2 check, 4 pool, 5 CMA-ES.
+        """
         return perturbed_starts((self.config.seed, stream, index), n)
 
     def step(self) -> dict[str, float]:
@@ -333,6 +388,12 @@ class Trainer:
             out = self._dagger_round()
         elif stage == "es":
             out = self._es_round()
+        elif stage == "pool":
+            out = self._pool_round()
+        elif stage == "gait":
+            out = self._gait_round()
+        elif stage == "robust":
+            out = self._robust_round()
         else:
             return {}
         self.state.round += 1
@@ -550,6 +611,66 @@ class Trainer:
         if s.played >= c.budget:
             s.stage = "done"
         return {"population_score": mean, "check_score": s.check_score, "kept": float(kept)}
+
+    def _pool_round(self) -> dict[str, float]:
+        """One period's random linear policies; the last period starts CMA-ES."""
+        c, s = self.config, self.state
+        r = c.rhythm
+        period = r.periods[s.round]
+        weights, metres, played = pool_round(period, self.rng, r, c.threads)
+        s.played += played
+        if s.pool_best is None or metres > s.pool_best[0]:
+            s.pool_best = (metres, float(period), weights)
+        if s.round + 1 == len(r.periods):
+            assert s.pool_best is not None
+            s.stage = "gait" if r.gait_generations else "robust"
+            sigma0 = r.sigma0 if s.stage == "gait" else r.robust_sigma0
+            s.cma = new_cma(s.pool_best[2], sigma0, r, self.rng)
+        return {"period": float(period), "pool_metres": metres}
+
+    def _gait_round(self) -> dict[str, float]:
+        """One CMA-ES generation on the reference start; the last starts the robust stage."""
+        c, s = self.config, self.state
+        r = c.rhythm
+        assert s.pool_best is not None and s.cma is not None
+        best, mean, played = cma_round(s.cma, s.pool_best[1], None, r, c.threads)
+        s.played += played
+        if s.round + 1 == len(r.periods) + r.gait_generations:
+            s.cma = new_cma(s.cma.result.xbest, r.robust_sigma0, r, self.rng)
+            s.stage = "robust"
+        if s.played >= c.budget:
+            self._judge_mean()
+            s.stage = "done"
+        return {"best_metres": best, "mean_metres": mean}
+
+    def _judge_mean(self) -> dict[str, float]:
+        """Judge the CMA-ES mean on the check set; keep it if it is the best judged."""
+        c, s = self.config, self.state
+        assert s.pool_best is not None and s.cma is not None
+        candidate = linear_policy(s.cma.result.xfavorite, s.pool_best[1], c.rhythm.interval)
+        j, played = judge_policy(candidate, self._play_starts(2, 0, c.check_starts), c.threads)
+        s.played += played
+        key = judgement_key(j)
+        if s.best_key is None or key > s.best_key:
+            s.policy, s.best_key = candidate, key
+        return {"check_success": j.success_rate, "check_metres": j.mean_distance}
+
+    def _robust_round(self) -> dict[str, float]:
+        """One CMA-ES generation on perturbed starts; now and then, the mean judged."""
+        c, s = self.config, self.state
+        r = c.rhythm
+        assert s.pool_best is not None and s.cma is not None
+        generation = s.round - len(r.periods) - r.gait_generations
+        starts = self._play_starts(5, generation, r.starts)
+        best, mean, played = cma_round(s.cma, s.pool_best[1], starts, r, c.threads)
+        s.played += played
+        out = {"best_score": best, "mean_score": mean}
+        over = s.played >= c.budget
+        if (generation + 1) % r.check_every == 0 or over:
+            out.update(self._judge_mean())
+        if over:
+            s.stage = "done"
+        return out
 
     def run(
         self,
