@@ -28,12 +28,18 @@ from totter.policy.rhythm import (
 from totter.policy.training import TrainConfig, Trainer
 
 SMALL = RhythmSettings(
-    periods=(20.0, 30.0), pool=6, gait_generations=2, population=4, starts=2, check_every=2
+    periods=(20.0, 30.0),
+    pool=6,
+    gait_generations=2,
+    population=4,
+    starts=2,
+    check_every=2,
+    max_updates=1800,
 )
 
 
 def _tiny(**kw) -> TrainConfig:
-    base = dict(minutes=0.03, rhythm=SMALL, check_starts=4, threads=1)
+    base = dict(minutes=0.015, rhythm=SMALL, check_starts=4, threads=1)
     base.update(kw)
     return TrainConfig(**base)
 
