@@ -162,8 +162,10 @@ def _plot(rows: list[tuple[str, Any, float | None]], path: Path, n: int, seed: i
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from totter.units import HUMAN_RECORD_SECONDS
+    from totter.policy import JUDGE_MAX_UPDATES
+    from totter.units import HUMAN_RECORD_SECONDS, UPDATES_PER_SECOND
 
+    limit = JUDGE_MAX_UPDATES / UPDATES_PER_SECOND
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
     for name, j, _ in rows:
         t = np.sort(j.finish_seconds)
@@ -178,16 +180,16 @@ def _plot(rows: list[tuple[str, Any, float | None]], path: Path, n: int, seed: i
         bx.step(np.arange(1, len(d) + 1) / len(d), d, where="post", label=name)
     ax.axvline(HUMAN_RECORD_SECONDS, color="grey", ls=":", lw=1)
     ax.text(HUMAN_RECORD_SECONDS + 0.1, 0.02, "human record", color="grey", fontsize=8)
-    ax.set_xlim(35, 90)
+    ax.set_xlim(35, limit)
     ax.set_xlabel("finish time (game s)")
     ax.set_ylabel("share of starts finished by then")
     ax.set_ylim(0, 1)
     ax.legend(loc="upper left", fontsize=8)
     bx.axhline(100, color="grey", ls=":", lw=1)
     bx.set_xlabel("share of starts (best first)")
-    bx.set_ylabel("metres reached (90 game s at most)")
+    bx.set_ylabel(f"metres reached ({limit:g} game s at most)")
     bx.set_ylim(0, 105)
-    bx.legend(loc="upper right", fontsize=8)
+    bx.legend(loc="lower left", fontsize=8)
     fig.suptitle(
         f"{n} perturbed starts (seed {seed}): first click 0-90 updates late, 5% of key changes late"
     )
