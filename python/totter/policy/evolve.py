@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from totter.errors import InputError
-from totter.policy.harness import JUDGE_MAX_UPDATES, PilotRuns, Starts, run_pilots
+from totter.policy.harness import JUDGE_MAX_UPDATES, PilotRuns, Starts, run_each_on_starts
 from totter.policy.network import FEATURES, PolicyNet
 
 #: A finish scores this plus the game seconds it beat the judge's limit by.
@@ -109,17 +109,7 @@ def es_step(
         p[2 * FEATURES :] += sign * settings.sigma * d
         trials.append(PolicyNet(policy.hidden, policy.interval, policy.period, p))
     n = len(starts)
-    runs = run_pilots(
-        Starts(
-            np.tile(starts.pre_click, len(trials)),
-            np.tile(starts.delay_seeds, len(trials)),
-            starts.delay_prob,
-        ),
-        policies=trials,
-        pilot_index=np.repeat(np.arange(len(trials)), n),
-        max_updates=max_updates,
-        threads=threads,
-    )
+    runs = run_each_on_starts(trials, starts, max_updates, threads)
     scores = run_score(runs, max_updates).reshape(len(trials), n).mean(axis=1)
     r = _centred_ranks(scores)
     grad = ((r * signs)[:, None] * dirs).sum(axis=0) / (settings.population * settings.sigma)

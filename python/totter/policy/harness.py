@@ -235,6 +235,26 @@ def run_pilots(
     )
 
 
+def run_each_on_starts(
+    policies: Sequence[PolicyNet],
+    starts: Starts,
+    max_updates: int = JUDGE_MAX_UPDATES,
+    threads: int | None = None,
+) -> PilotRuns:
+    """Every policy (all of one shape) on every one of ``starts``, in one batch.
+
+    The runs come policy-major: policy ``p``'s run from start ``i`` is ``p * len(starts) + i``.
+    """
+    n, k = len(starts), len(policies)
+    return run_pilots(
+        Starts(np.tile(starts.pre_click, k), np.tile(starts.delay_seeds, k), starts.delay_prob),
+        policies=policies,
+        pilot_index=np.repeat(np.arange(k), n),
+        max_updates=max_updates,
+        threads=threads,
+    )
+
+
 @dataclass(frozen=True)
 class Judgement:
     """A pilot's figures over perturbed starts.

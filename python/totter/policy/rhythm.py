@@ -41,6 +41,7 @@ from totter.policy.harness import (
     Starts,
     judge,
     reference_starts,
+    run_each_on_starts,
     run_pilots,
 )
 from totter.policy.network import FEATURES, PolicyNet
@@ -117,22 +118,6 @@ def linear_policy(weights: np.ndarray, period: float, interval: int) -> PolicyNe
     return PolicyNet((), interval, float(period), params)
 
 
-def _pilot_runs(policies: list[PolicyNet], starts: Starts, max_updates: int, threads: Any):
-    """Every policy (all of one period) on every start; returns the runs, policy-major."""
-    n = len(starts)
-    return run_pilots(
-        Starts(
-            np.tile(starts.pre_click, len(policies)),
-            np.tile(starts.delay_seeds, len(policies)),
-            starts.delay_prob,
-        ),
-        policies=policies,
-        pilot_index=np.repeat(np.arange(len(policies)), n),
-        max_updates=max_updates,
-        threads=threads,
-    )
-
-
 def pool_round(
     period: float,
     rng: np.random.Generator,
@@ -145,7 +130,7 @@ def pool_round(
         for f in CLOCK_FEATURES:
             weights[:, k * FEATURES + f] = rng.normal(0.0, settings.clock_sd, settings.pool)
     policies = [linear_policy(w, period, settings.interval) for w in weights]
-    runs = _pilot_runs(policies, reference_starts(), settings.pool_updates, threads)
+    runs = run_each_on_starts(policies, reference_starts(), settings.pool_updates, threads)
     metres = np.asarray(runs.distance, np.float64)
     best = int(np.argmax(metres))  # the first of equals
     return weights[best], float(metres[best]), int(runs.updates.sum())
@@ -212,10 +197,10 @@ def cma_round(
     xs = [np.asarray(x, np.float64) for x in es.ask()]
     policies = [linear_policy(x, period, settings.interval) for x in xs]
     if starts is None:
-        runs = _pilot_runs(policies, reference_starts(), settings.gait_updates, threads)
+        runs = run_each_on_starts(policies, reference_starts(), settings.gait_updates, threads)
         scores = np.asarray(runs.distance, np.float64)
     else:
-        runs = _pilot_runs(policies, starts, settings.max_updates, threads)
+        runs = run_each_on_starts(policies, starts, settings.max_updates, threads)
         scores = speed_score(runs, settings.max_updates).reshape(len(xs), len(starts))
         scores = scores.mean(axis=1)
     es.tell(xs, [-float(s) for s in scores])  # cma minimises
