@@ -163,3 +163,6 @@ def test_a_checkpoint_of_the_other_recipe_is_refused(tmp_path):
         Trainer(_tiny(recipe="dagger", from_runs=("tests/data/best-run.json",)), tmp_path / "a")
     with pytest.raises(InputError, match="recipe must be one of"):
         TrainConfig(recipe="ppo").validate()
+    TrainConfig(expert_runs=0).validate()  # the rhythm recipe needs no expert runs
+    with pytest.raises(InputError, match="expert_runs"):
+        TrainConfig(recipe="dagger", expert_runs=0).validate()

@@ -147,7 +147,8 @@ class TrainConfig:
         self.rhythm.validate()
         if self.interval < 1 or not self.hidden or min(self.hidden) < 1:
             raise InputError("the network needs hidden layers of >= 1 unit and interval >= 1")
-        if self.expert_runs < 0 or (self.expert_runs == 0 and not self.from_runs):
+        dagger = self.recipe == "dagger"  # the rhythm recipe learns from no run
+        if self.expert_runs < 0 or (dagger and self.expert_runs == 0 and not self.from_runs):
             raise InputError("expert_runs must be >= 1, or 0 with from_runs to learn from")
         for name in ("expert_width", "dagger_starts", "label_horizon"):
             if getattr(self, name) < 1:
