@@ -144,13 +144,15 @@ def test_the_rhythm_recipe_is_the_seeds_whatever_the_threads(tmp_path):
     assert not np.array_equal(a.policy.params, c.policy.params)
 
 
-@pytest.mark.parametrize("stop_after", [1, 3, 5])
-def test_a_resumed_rhythm_training_ends_as_an_uninterrupted_one(tmp_path, stop_after):
+def test_a_rhythm_training_resumed_in_each_stage_ends_as_an_uninterrupted_one(tmp_path):
     whole, _ = _train(_tiny(), tmp_path / "whole")
-    part, _ = _train(_tiny(), tmp_path / "part", stop_after=stop_after)
-    assert not part.done
+    # Stopped in the pool (1), the gait stage (3) and the robust stage (5), resumed each time.
+    for stop_after in (1, 3, 5):
+        part, _ = _train(_tiny(), tmp_path / "part", stop_after=stop_after)
+        assert part.resumed == (stop_after > 1) and not part.done
+        assert part.state.round == stop_after
     resumed = Trainer(_tiny(), tmp_path / "part")
-    assert resumed.resumed and resumed.state.round == stop_after
+    assert resumed.resumed and resumed.state.stage == "robust"
     while not resumed.done:
         resumed.step()
     np.testing.assert_array_equal(resumed.policy.params, whole.policy.params)
