@@ -29,6 +29,7 @@ FOUNDATION = {
     "totter.units",
     "totter.errors",
     "totter.atomic",
+    "totter.cma_strategy",
     "totter.outputs",
     "totter.closing",
     "totter.locking",

@@ -18,23 +18,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from totter.cma_strategy import cma_strategy, import_cma
 from totter.errors import InputError
 from totter.ga.base import GeneticAlgorithm
 from totter.gaits.base import Genome
 
 #: Default initial step size for genes of unit scale.
 DEFAULT_SIGMA0 = 0.5
-
-
-def _cma() -> Any:
-    try:
-        import cma
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "the cma-es algorithm needs the cma package: pip install 'totter[gym]' "
-            "(or pip install cma)"
-        ) from None
-    return cma
+#: What the cma package is needed by, in the error when it is missing.
+NEEDED_BY = "the cma-es algorithm"
 
 
 class CMAES(GeneticAlgorithm):
@@ -54,35 +46,20 @@ class CMAES(GeneticAlgorithm):
             raise InputError(
                 f"cma-es needs real-valued genomes; {self.rep.name} genomes are letters"
             )
-        _cma()
+        import_cma(NEEDED_BY)  # refuse at once, not after the initial population
         self._es: Any = None
         self._asked: list[np.ndarray] = []
 
     def _start(self) -> None:
-        cma = _cma()
         x0 = np.asarray(self.population[int(np.argmax(self.fitness))], dtype=np.float64)
         sigma0 = float(getattr(self.rep, "cma_sigma0", DEFAULT_SIGMA0))
-        rng = self.rng
-
-        def randn(*shape: int) -> np.ndarray:
-            return rng.standard_normal(shape)
-
-        self._es = cma.CMAEvolutionStrategy(
+        self._es = cma_strategy(
             x0,
             sigma0,
-            {
-                "popsize": self.config.population,
-                "randn": randn,
-                "seed": float("nan"),
-                "verbose": -9,
-                "verb_disp": 0,
-                "verb_log": 0,
-                "CMA_diagonal": x0.size > 200,
-                "tolfun": 0.0,
-                "tolx": 0.0,
-                "tolfunhist": 0.0,
-                "tolstagnation": 10**9,
-            },
+            self.config.population,
+            self.rng,
+            diagonal=x0.size > 200,
+            needed_by=NEEDED_BY,
         )
 
     def _ask_step(self, limit: int) -> list[Genome]:

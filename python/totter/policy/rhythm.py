@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from totter.cma_strategy import cma_strategy, import_cma
 from totter.errors import InputError
 from totter.policy.evolve import speed_score
 from totter.policy.harness import (
@@ -136,49 +137,17 @@ def pool_round(
     return weights[best], float(metres[best]), int(runs.updates.sum())
 
 
-class _Randn:
-    """CMA-ES's normal draws from a numpy generator (a class, so that it pickles)."""
-
-    def __init__(self, rng: np.random.Generator) -> None:
-        self.rng = rng
-
-    def __call__(self, *shape: int) -> np.ndarray:
-        return self.rng.standard_normal(shape)
-
-
-def _cma() -> Any:
-    try:
-        import cma
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise InputError(
-            "the rhythm recipe needs the cma package: pip install 'totter[gym]' "
-            "(or pip install cma)"
-        ) from None
-    return cma
+#: What the cma package is needed by, in the error when it is missing.
+_NEEDED_BY = "the rhythm recipe"
 
 
 def new_cma(
     x0: np.ndarray, sigma0: float, settings: RhythmSettings, seed_rng: np.random.Generator
 ) -> Any:
     """A diagonal CMA-ES at ``x0`` drawing from its own child of ``seed_rng``."""
-    cma = _cma()
     rng = np.random.default_rng(seed_rng.integers(0, 2**63))
-    return cma.CMAEvolutionStrategy(
-        np.asarray(x0, np.float64),
-        sigma0,
-        {
-            "popsize": settings.population,
-            "randn": _Randn(rng),
-            "seed": float("nan"),
-            "verbose": -9,
-            "verb_disp": 0,
-            "verb_log": 0,
-            "CMA_diagonal": True,
-            "tolfun": 0.0,
-            "tolx": 0.0,
-            "tolfunhist": 0.0,
-            "tolstagnation": 10**9,
-        },
+    return cma_strategy(
+        x0, sigma0, settings.population, rng, True, needed_by=_NEEDED_BY, error=InputError
     )
 
 
@@ -228,6 +197,6 @@ def dump_cma(es: Any) -> np.ndarray:
 
 def load_cma(data: np.ndarray) -> Any:
     """A CMA-ES state written by :func:`dump_cma` (the training's own checkpoint)."""
-    _cma()
+    import_cma(_NEEDED_BY, InputError)
     # Unpickling runs code: only the checkpoint this module wrote is read back.
     return pickle.loads(np.asarray(data, np.uint8).tobytes())
