@@ -104,6 +104,8 @@ def test_a_cma_generation_scores_gaits_by_metres_and_robust_candidates_by_speed(
     x0 = rng.normal(0.0, 1.0, N_WEIGHTS)
     es = new_cma(x0, 0.5, s, np.random.default_rng(6))
     twin = load_cma(dump_cma(es))
+    with pytest.raises(InputError, match="CMA-ES state cannot be read"):
+        load_cma(dump_cma(es)[:-7])
     best, mean, played = cma_round(es, 30.0, None, s)
     xs = [np.asarray(x) for x in twin.ask()]
     runs = run_pilots(

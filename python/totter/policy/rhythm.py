@@ -198,5 +198,12 @@ def dump_cma(es: Any) -> np.ndarray:
 def load_cma(data: np.ndarray) -> Any:
     """A CMA-ES state written by :func:`dump_cma` (the training's own checkpoint)."""
     import_cma(_NEEDED_BY, InputError)
-    # Unpickling runs code: only the checkpoint this module wrote is read back.
-    return pickle.loads(np.asarray(data, np.uint8).tobytes())
+    # Unpickling runs code: only the checkpoint this module wrote is read back. It names
+    # classes by module path, so a state from another version of Totter may not load.
+    try:
+        return pickle.loads(np.asarray(data, np.uint8).tobytes())
+    except Exception as exc:  # any failure to unpickle is a bad checkpoint
+        raise InputError(
+            f"the checkpoint's CMA-ES state cannot be read ({type(exc).__name__}: {exc}); "
+            "train in another directory"
+        ) from None
