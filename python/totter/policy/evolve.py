@@ -16,6 +16,7 @@ import numpy as np
 from totter.errors import InputError
 from totter.policy.harness import JUDGE_MAX_UPDATES, PilotRuns, Starts, run_each_on_starts
 from totter.policy.network import FEATURES, PolicyNet
+from totter.units import UPDATES_PER_SECOND
 
 #: A finish scores this plus the game seconds it beat the judge's limit by.
 FINISH_SCORE = 200.0
@@ -23,7 +24,7 @@ FINISH_SCORE = 200.0
 
 def run_score(runs: PilotRuns, max_updates: int = JUDGE_MAX_UPDATES) -> np.ndarray:
     """Per run: metres reached, or a finish's ``FINISH_SCORE`` + seconds to spare."""
-    limit = max_updates / 30.0
+    limit = max_updates / UPDATES_PER_SECOND
     return np.where(
         runs.finished, FINISH_SCORE + (limit - runs.game_seconds), np.asarray(runs.distance)
     )
@@ -35,7 +36,7 @@ def speed_score(runs: PilotRuns, max_updates: int = JUDGE_MAX_UPDATES) -> np.nda
     Continuous at the limit (a finish just in time scores 100 m), so that a slow, sure gait
     is led towards a faster one rather than towards a jump at the first finish.
     """
-    limit = max_updates / 30.0
+    limit = max_updates / UPDATES_PER_SECOND
     t = np.maximum(np.asarray(runs.game_seconds, np.float64), 1e-9)
     return np.where(runs.finished, 100.0 * limit / t, np.asarray(runs.distance, np.float64))
 
