@@ -4,10 +4,11 @@
 ``first``, a search of one goes on:
 
 1. the method alone (the same generator, the same steps) to its first finish;
-2. for a beam, one fresh beam of each of its ``then_widths`` in turn, from the same start,
+2. for a beam, fresh beams of each of its ``then_widths`` in turn, from the same start,
    each stopped once it stands where the best run finishes (so it ends only with a faster
    finish, or none): a wider beam finishes sooner, and the narrow first one has already
-   given a finish;
+   given a finish. Of each width ``then_race`` beams, each with its own generator, run
+   side by side for the first ``race_seconds``; then the one furthest on goes on alone;
 3. a :class:`~totter.search.polish.PolishSearch` of the best run so far (its default
    settings) for the rest of the budget.
 
@@ -27,6 +28,7 @@ from totter.search.base import Run, Search, _text, _untext
 from totter.search.beam import BeamSearch
 from totter.search.config import BeamConfig, PolishConfig, SearchConfig, method_class
 from totter.search.engine import SearchEngine
+from totter.search.objective import state_values
 from totter.search.polish import PolishSearch
 
 
@@ -43,16 +45,30 @@ class AnytimeSearch(Search):
         self.then_widths: tuple[int, ...] = (
             params.then_widths if isinstance(params, BeamConfig) else ()
         )
-        #: Fresh beams begun so far; the one in progress, if any.
+        self.race: int = params.then_race if isinstance(params, BeamConfig) else 1
+        self.race_updates = (
+            round(params.race_seconds * UPDATES_PER_SECOND) if isinstance(params, BeamConfig) else 0
+        )
+        #: Widths begun so far; the fresh beams of the one in progress, raced side by side
+        #: until the race is decided, then the winner alone (empty between widths).
         self.begun = 0
-        self.wider: BeamSearch | None = None
+        self.racers: list[BeamSearch] = []
+        #: Each racer's number (its generator's), in the order of :attr:`racers`.
+        self.racer_numbers: list[int] = []
         #: The run the polish started from (the best when the wider beams were done).
         self.polish_from: Run | None = None
         self.polish: PolishSearch | None = None
 
+    @property
+    def wider(self) -> BeamSearch | None:
+        """The fresh beam in progress: the first racer while several run, else the one."""
+        return self.racers[0] if self.racers else None
+
     def progress(self) -> tuple[float, float]:
         """(metres, game seconds) of the phase in progress."""
-        return (self.polish or self.wider or self.first).progress()
+        if self.polish is None and self.racers:
+            return max(r.progress() for r in self.racers)
+        return (self.polish or self.first).progress()
 
     def _step(self, engine: SearchEngine) -> None:
         if not self.first.done:
@@ -62,15 +78,16 @@ class AnytimeSearch(Search):
             if self.first.done and not (self.best is not None and self.best.finished):
                 self.done = True  # nothing finished: nothing to polish
             return
-        if self.wider is None and self.begun < len(self.then_widths):
-            self.wider = self._wider(self.begun)
+        if not self.racers and self.begun < len(self.then_widths):
+            self.racer_numbers = list(range(self.race))
+            self.racers = [self._wider(self.begun, j) for j in self.racer_numbers]
             self.begun += 1
-        if self.wider is not None:
-            self.wider.step(engine)
-            if self.wider.best is not None and self.wider.best.finished:
-                self._offer(self.wider.best)
-            if self.wider.done:
-                self.wider = None
+        if self.racers:
+            for racer in self.racers:
+                racer.step(engine)
+            kept = self._after_race_step(self.racers)
+            self.racers = [self.racers[i] for i in kept]
+            self.racer_numbers = [self.racer_numbers[i] for i in kept]
             return
         if self.polish is None:
             assert self.best is not None
@@ -80,8 +97,29 @@ class AnytimeSearch(Search):
         self._offer(self.polish.best)
         self.done = self.polish.done
 
-    def _wider(self, k: int) -> BeamSearch:
-        """Fresh beam number ``k``: ``then_widths[k]`` wide, stopped at the best's finish."""
+    def _after_race_step(self, racers: list[BeamSearch]) -> list[int]:
+        """Which racers go on after a step: all while the race lasts, then the leader.
+
+        A finish ends the race: the racers stand at the same update, so the others can
+        only finish later. So does the race's end (every racer past ``race_updates``):
+        the one whose lead game has the highest value goes on (ties: the lower number).
+        """
+        finishes = [r.best for r in racers if r.best is not None and r.best.finished]
+        for run in finishes:
+            self._offer(run)
+        if finishes:
+            return []
+        going = [i for i, r in enumerate(racers) if not r.done]
+        if len(going) > 1 and min(racers[i].beam[0].updates for i in going) >= self.race_updates:
+            values = [_lead_value(racers[i]) for i in going]
+            going = [going[int(np.argmax(values))]]
+        return going
+
+    def _wider(self, k: int, j: int = 0) -> BeamSearch:
+        """Racer ``j`` of width ``k``: ``then_widths[k]`` wide, stopped at the best's finish.
+
+        Racer 0 draws from the generator a lone fresh beam of that width has always had.
+        """
         assert self.best is not None and self.best.finished
         width = self.then_widths[k]
         params = replace(self.first.params, width=width, early_width=width, then_widths=())
@@ -93,7 +131,8 @@ class AnytimeSearch(Search):
             first=True,
             max_engine_updates=None,
         )
-        return BeamSearch(config, np.random.default_rng([self.config.seed, k]))
+        stream = [self.config.seed, k] if j == 0 else [self.config.seed, k, j]
+        return BeamSearch(config, np.random.default_rng(stream))
 
     def _polish(self, run: Run) -> PolishSearch:
         """The polish of ``run``, a finished run (its start keys stay as they are)."""
@@ -112,9 +151,10 @@ class AnytimeSearch(Search):
 
     def _state_arrays(self) -> dict[str, np.ndarray]:
         arrays = {f"first_{n}": a for n, a in self.first.state_arrays().items()}
-        arrays["anytime_meta"] = _text(json.dumps({"begun": self.begun}))
-        if self.wider is not None:
-            arrays.update({f"wider_{n}": a for n, a in self.wider.state_arrays().items()})
+        meta = {"begun": self.begun, "racers": self.racer_numbers}
+        arrays["anytime_meta"] = _text(json.dumps(meta))
+        for j, racer in zip(self.racer_numbers, self.racers, strict=True):
+            arrays.update({f"{_racer_prefix(j)}{n}": a for n, a in racer.state_arrays().items()})
         if self.polish is not None:
             assert self.polish_from is not None
             arrays["polish_from"] = self.polish_from.keys.copy()
@@ -131,13 +171,30 @@ class AnytimeSearch(Search):
             raise InputError(f"the anytime meta's begun must be 0..{len(self.then_widths)}")
         if begun and not finished:
             raise InputError("a wider beam was begun before the first finish")
-        self.begun, self.wider, self.polish, self.polish_from = begun, None, None, None
-        wider = _prefixed(arrays, "wider_")
-        if wider:
-            if not begun:
-                raise InputError("a wider beam is in progress before any began")
-            self.wider = self._wider(begun - 1)
-            self.wider.load_state_arrays(wider)
+        self.begun, self.polish, self.polish_from = begun, None, None
+        numbers = meta.get("racers", [0] if _prefixed(arrays, "wider_") else [])
+        if (
+            not isinstance(numbers, list)
+            or any(type(j) is not int or not 0 <= j < self.race for j in numbers)
+            or numbers != sorted(set(numbers))
+        ):
+            raise InputError(
+                f"the anytime meta's racers must be distinct numbers 0..{self.race - 1}, in order"
+            )
+        if numbers and not begun:
+            raise InputError("a wider beam is in progress before any began")
+        unknown = {n.split("_", 1)[0] for n in arrays if n.startswith("wider")}
+        if unknown - {_racer_prefix(j)[:-1] for j in numbers}:
+            raise InputError("the checkpoint holds a wider beam its anytime meta does not list")
+        self.racer_numbers, self.racers = numbers, []
+        for j in numbers:
+            racer = self._wider(begun - 1, j)
+            own = _prefixed(arrays, _racer_prefix(j))
+            if not own:
+                raise InputError(f"the checkpoint has no state for wider beam racer {j}")
+            racer.load_state_arrays(own)
+            self.racers.append(racer)
+        wider = bool(numbers)
         then = _prefixed(arrays, "then_")
         if then:
             if not finished or wider or begun < len(self.then_widths):
@@ -150,6 +207,19 @@ class AnytimeSearch(Search):
             self.polish_from = start
             self.polish = self._polish(start)
             self.polish.load_state_arrays(then)
+
+
+def _racer_prefix(j: int) -> str:
+    """Where racer ``j``'s arrays are kept (racer 0 where the lone wider beam always was)."""
+    return "wider_" if j == 0 else f"wider{j}_"
+
+
+def _lead_value(beam: BeamSearch) -> float:
+    """The search's objective for a beam's lead game."""
+    lead = beam.beam[0].game
+    return float(
+        state_values(np.array([lead.status]), np.array([lead.updates]), lead.bodies[None])[0]
+    )
 
 
 def _prefixed(arrays: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:

@@ -121,6 +121,13 @@ class BeamConfig:
             finishes sooner but costs more (``benchmarks/scaling.py``): the narrow
             first beam gives a finish quickly, the wide one the better run
             (empty: polish the first finish at once).
+        then_race: Anytime only: fresh beams of each of ``then_widths`` raced from the
+            start, each with its own generator. Which way of getting going a beam
+            settles on is decided in its first second by its random look-aheads, and
+            the ways differ by seconds at the finish; at ``race_seconds`` the racer
+            whose lead game is furthest on (the search's objective) goes on alone and
+            the others are dropped (1: one beam, no race).
+        race_seconds: Game seconds the ``then_race`` racers run side by side.
     """
 
     width: int = 32
@@ -135,7 +142,9 @@ class BeamConfig:
     stall_seconds: float = 5.0
     backtrack_metres: float = 10.0
     restarts: int = 4
-    then_widths: tuple[int, ...] = (256,)
+    then_widths: tuple[int, ...] = (192,)
+    then_race: int = 4
+    race_seconds: float = 8.0
 
     def validate(self) -> None:
         """Raises :class:`SearchConfigError` naming a bad value."""
@@ -156,6 +165,8 @@ class BeamConfig:
                 f"then_widths must be a list of widths, got {self.then_widths!r}"
             )
         _whole_in("screen", self.screen, 1000, lower=0)
+        _whole_in("then_race", self.then_race, 64, lower=1)
+        _finite_in("race_seconds", self.race_seconds, 0.0, 1e4, with_lo=True)
         _whole_in("restarts", self.restarts, 100, lower=0)
         _finite_in("early_seconds", self.early_seconds, 0.0, 1e4, with_lo=True)
         _finite_in("stall_metres", self.stall_metres, 0.0, 100.0, with_lo=True)
@@ -486,18 +497,25 @@ class SearchConfig:
 
 
 def _params_identity(params: Any, first: bool) -> dict[str, Any]:
-    """A method's settings as its identity: every field, but ``then_widths`` where it is idle.
+    """A method's settings as its identity: every field, but the anytime ones where idle.
 
-    A beam's ``then_widths`` came later than the other settings; it changes nothing in a
-    ``first`` search, where it is empty, or in a portfolio's lanes, so it is left out
-    there and checkpoints from before it resume.
+    A beam's ``then_widths``, ``then_race`` and ``race_seconds`` came later than the other
+    settings; they change nothing in a ``first`` search, where ``then_widths`` is empty,
+    or in a portfolio's lanes, so they are left out there and checkpoints from before
+    them resume.
     """
     table = asdict(params)
     if isinstance(params, BeamConfig) and (first or not params.then_widths):
-        del table["then_widths"]
+        for name in _ANYTIME_FIELDS:
+            del table[name]
     for lane in table.get("lanes", ()) if isinstance(params, PortfolioConfig) else ():
-        del lane["then_widths"]
+        for name in _ANYTIME_FIELDS:
+            del lane[name]
     return table
+
+
+#: A beam's settings that only an anytime search (after its first finish) reads.
+_ANYTIME_FIELDS = ("then_widths", "then_race", "race_seconds")
 
 
 def _digest(keys: tuple[int, ...]) -> str | None:

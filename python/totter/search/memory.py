@@ -60,10 +60,15 @@ def estimate_bytes(config: SearchConfig) -> int | None:
     else:
         return None
     if method_class(config.method).first_finish and not config.first:
-        # Then its wider beams (one at a time) and its polish.
+        # Then its wider beams (one width at a time: its racers side by side for the
+        # race's first seconds, then one) and its polish.
         then_widths = params.then_widths if isinstance(params, BeamConfig) else ()
         for width in then_widths:
-            need = max(need, _beam_bytes(BeamConfig(width=width, early_width=width), updates))
+            wide = BeamConfig(width=width, early_width=width)
+            assert isinstance(params, BeamConfig)
+            race_updates = min(updates, round(params.race_seconds * UPDATES_PER_SECOND))
+            racing = params.then_race * _beam_bytes(wide, race_updates)
+            need = max(need, _beam_bytes(wide, updates), racing)
         need = max(need, _polish_bytes(PolishConfig(), updates))
     return SEARCH_BASE_BYTES + need
 
@@ -77,8 +82,10 @@ def check_memory(config: SearchConfig, limit: int = MAX_SEARCH_BYTES) -> None:
     need = estimate_bytes(config)
     if need is None or need <= limit:
         return
+    wider = isinstance(config.params, BeamConfig) and config.params.then_widths and not config.first
     lower = {
-        "beam": "--param width=N and early_width=N",
+        "beam": "--param width=N and early_width=N"
+        + (", then_widths=[...] or then_race=N" if wider else ""),
         "portfolio": "the lanes' width and early_width (--param lanes=[...])",
         "polish": "--param widths=[...]",
     }.get(config.method, "the method's widths")
