@@ -121,12 +121,15 @@ def sprint(
 ) -> None:
     """Search the exact game for the fastest run to the finish line.
 
-    Anytime: the search uses its whole budget. After its first finish it searches again,
-    wider (a beam's then_widths, default 256 games), then polishes the best run (moved
-    key changes, dropped or re-keyed segments, stretches re-searched from the run's exact
-    states), keeps a change only when the whole run replayed from spawn finishes sooner,
-    and writes each faster run to DIR/run.json as it finds it; the JSON line lists the
-    improvements. --first stops at the first finish instead.
+    Anytime: the search uses its whole budget. After its first finish it
+    searches again, wider (a beam's then_widths, default 192 games; then_race,
+    default 4, such beams race for their first race_seconds, default 8, and the
+    one in front goes on), then polishes the best run (moved key changes,
+    dropped or re-keyed segments, stretches re-searched from the run's exact
+    states), keeps a change only when the whole run replayed from spawn
+    finishes sooner, and writes each faster run to DIR/run.json as it finds it;
+    the JSON line lists the improvements. --first stops at the first finish
+    instead.
 
     --method polish --start-from RUN polishes a finished run file of this game version;
     DIR/run.json is written only if a faster run is found, and RUN is left as it is.
