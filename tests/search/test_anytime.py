@@ -173,7 +173,10 @@ def test_the_anytime_settings_are_left_out_of_the_identity_where_they_change_not
 
     assert anytime <= set(params(SearchConfig()))
     assert params(SearchConfig(params=BeamConfig(then_widths=(64,))))["then_widths"] == [64]
-    assert params(SearchConfig(params=BeamConfig(then_race=1)))["then_race"] == 1
+    assert params(SearchConfig(params=BeamConfig(then_race=2)))["then_race"] == 2
+    # One racer is the sprint of before the race: its checkpoints resume with then_race=1.
+    alone = params(SearchConfig(params=BeamConfig(then_race=1)))
+    assert "then_widths" in alone and not {"then_race", "race_seconds"} & set(alone)
     # A --first search, a search told no wider beams, and a portfolio's lanes: as before
     # these settings existed.
     assert not anytime & set(params(SearchConfig(first=True)))

@@ -501,13 +501,17 @@ def _params_identity(params: Any, first: bool) -> dict[str, Any]:
 
     A beam's ``then_widths``, ``then_race`` and ``race_seconds`` came later than the other
     settings; they change nothing in a ``first`` search, where ``then_widths`` is empty,
-    or in a portfolio's lanes, so they are left out there and checkpoints from before
-    them resume.
+    or in a portfolio's lanes, and the race's two change nothing with ``then_race`` 1, so
+    they are left out there and checkpoints from before them resume.
     """
     table = asdict(params)
     if isinstance(params, BeamConfig) and (first or not params.then_widths):
         for name in _ANYTIME_FIELDS:
             del table[name]
+    elif isinstance(params, BeamConfig) and params.then_race == 1:
+        # One beam, no race: the anytime search of before the race, whose checkpoints
+        # resume with --param then_race=1.
+        del table["then_race"], table["race_seconds"]
     for lane in table.get("lanes", ()) if isinstance(params, PortfolioConfig) else ():
         for name in _ANYTIME_FIELDS:
             del lane[name]
