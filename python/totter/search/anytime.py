@@ -52,12 +52,21 @@ class AnytimeSearch(Search):
         #: Widths begun so far; the fresh beams of the one in progress, raced side by side
         #: until the race is decided, then the winner alone (empty between widths).
         self.begun = 0
-        self.racers: list[BeamSearch] = []
-        #: Each racer's number (its generator's), in the order of :attr:`racers`.
-        self.racer_numbers: list[int] = []
+        #: The racers in progress by number (their generator's), in order.
+        self._racers: dict[int, BeamSearch] = {}
         #: The run the polish started from (the best when the wider beams were done).
         self.polish_from: Run | None = None
         self.polish: PolishSearch | None = None
+
+    @property
+    def racers(self) -> list[BeamSearch]:
+        """The fresh beams in progress, in the order of their numbers."""
+        return list(self._racers.values())
+
+    @property
+    def racer_numbers(self) -> list[int]:
+        """Each racer's number (its generator's), in the order of :attr:`racers`."""
+        return list(self._racers)
 
     @property
     def wider(self) -> BeamSearch | None:
@@ -78,16 +87,13 @@ class AnytimeSearch(Search):
             if self.first.done and not (self.best is not None and self.best.finished):
                 self.done = True  # nothing finished: nothing to polish
             return
-        if not self.racers and self.begun < len(self.then_widths):
-            self.racer_numbers = list(range(self.race))
-            self.racers = [self._wider(self.begun, j) for j in self.racer_numbers]
+        if not self._racers and self.begun < len(self.then_widths):
+            self._racers = {j: self._wider(self.begun, j) for j in range(self.race)}
             self.begun += 1
-        if self.racers:
-            for racer in self.racers:
+        if self._racers:
+            for racer in self._racers.values():
                 racer.step(engine)
-            kept = self._after_race_step(self.racers)
-            self.racers = [self.racers[i] for i in kept]
-            self.racer_numbers = [self.racer_numbers[i] for i in kept]
+            self._racers = self._after_race_step(self._racers)
             return
         if self.polish is None:
             assert self.best is not None
@@ -97,22 +103,22 @@ class AnytimeSearch(Search):
         self._offer(self.polish.best)
         self.done = self.polish.done
 
-    def _after_race_step(self, racers: list[BeamSearch]) -> list[int]:
-        """Which racers go on after a step: all while the race lasts, then the leader.
+    def _after_race_step(self, racers: dict[int, BeamSearch]) -> dict[int, BeamSearch]:
+        """The racers that go on after a step: all while the race lasts, then the leader.
 
         A finish ends the race: the racers stand at the same update, so the others can
         only finish later. So does the race's end (every racer past ``race_updates``):
         the one whose lead game has the highest value goes on (ties: the lower number).
         """
-        finishes = [r.best for r in racers if r.best is not None and r.best.finished]
+        finishes = [r.best for r in racers.values() if r.best is not None and r.best.finished]
         for run in finishes:
             self._offer(run)
         if finishes:
-            return []
-        going = [i for i, r in enumerate(racers) if not r.done]
-        if len(going) > 1 and min(racers[i].beam[0].updates for i in going) >= self.race_updates:
-            values = [_lead_value(racers[i]) for i in going]
-            going = [going[int(np.argmax(values))]]
+            return {}
+        going = {j: r for j, r in racers.items() if not r.done}
+        if len(going) > 1 and min(r.beam[0].updates for r in going.values()) >= self.race_updates:
+            leader = max(going, key=lambda j: _lead_value(going[j]))  # ties: the first
+            going = {leader: going[leader]}
         return going
 
     def _wider(self, k: int, j: int = 0) -> BeamSearch:
@@ -153,7 +159,7 @@ class AnytimeSearch(Search):
         arrays = {f"first_{n}": a for n, a in self.first.state_arrays().items()}
         meta = {"begun": self.begun, "racers": self.racer_numbers}
         arrays["anytime_meta"] = _text(json.dumps(meta))
-        for j, racer in zip(self.racer_numbers, self.racers, strict=True):
+        for j, racer in self._racers.items():
             arrays.update({f"{_racer_prefix(j)}{n}": a for n, a in racer.state_arrays().items()})
         if self.polish is not None:
             assert self.polish_from is not None
@@ -186,14 +192,14 @@ class AnytimeSearch(Search):
         unknown = {n.split("_", 1)[0] for n in arrays if n.startswith("wider")}
         if unknown - {_racer_prefix(j)[:-1] for j in numbers}:
             raise InputError("the checkpoint holds a wider beam its anytime meta does not list")
-        self.racer_numbers, self.racers = numbers, []
+        self._racers = {}
         for j in numbers:
             racer = self._wider(begun - 1, j)
             own = _prefixed(arrays, _racer_prefix(j))
             if not own:
                 raise InputError(f"the checkpoint has no state for wider beam racer {j}")
             racer.load_state_arrays(own)
-            self.racers.append(racer)
+            self._racers[j] = racer
         wider = bool(numbers)
         then = _prefixed(arrays, "then_")
         if then:

@@ -62,13 +62,12 @@ def estimate_bytes(config: SearchConfig) -> int | None:
     if method_class(config.method).first_finish and not config.first:
         # Then its wider beams (one width at a time: its racers side by side for the
         # race's first seconds, then one) and its polish.
-        then_widths = params.then_widths if isinstance(params, BeamConfig) else ()
-        for width in then_widths:
-            wide = BeamConfig(width=width, early_width=width)
-            assert isinstance(params, BeamConfig)
+        if isinstance(params, BeamConfig):
             race_updates = min(updates, round(params.race_seconds * UPDATES_PER_SECOND))
-            racing = params.then_race * _beam_bytes(wide, race_updates)
-            need = max(need, _beam_bytes(wide, updates), racing)
+            for width in params.then_widths:
+                wide = BeamConfig(width=width, early_width=width)
+                racing = params.then_race * _beam_bytes(wide, race_updates)
+                need = max(need, _beam_bytes(wide, updates), racing)
         need = max(need, _polish_bytes(PolishConfig(), updates))
     return SEARCH_BASE_BYTES + need
 
