@@ -14,14 +14,17 @@ Workloads (the same schedules for the engine and the baseline, in the same run):
   150 ms: update k uses letter floor(2k/9) mod L), run until they end (at most 1350).
 
 The native engine runs every schedule on one thread and on all threads (best of
-``--repeats`` timings, alternating them), twice: on its default path (several games per
-thread stepped in lock-step lanes, where the processor has the vector units the lane
-solver is compiled for: ``totter.game.default_lanes()``) and on the scalar path (every
-game alone, ``lanes=1``), alternated so that both see the same load. The pybox2d baseline
-(``benchmarks/pybox2d_qwop.py``, driven from Python) runs on one thread, and in one
-process per core, on a prefix of each workload (the reference schedules truncated to 300
-updates, the first 200 random gaits). Every rate counts only updates actually simulated,
-so the rates compare although the counts differ.
+``--repeats`` timings, alternating them): on its default path (several games per thread
+stepped in lock-step lanes, where the processor has the vector units the lane solver is
+compiled for: ``totter.game.default_lanes()``, ``totter.game.lane_solver_units()``), on
+8 and 4 lanes where the default is wider, and on the scalar path (every game alone,
+``lanes=1``), alternated so that all see the same load (``TOTTER_VECTOR_UNITS=avx2``
+times an AVX2 machine's paths on an AVX-512 one). The pybox2d baseline
+(``benchmarks/pybox2d_qwop.py``, driven from Python) runs on one thread (best of
+``--repeats`` timings too), and in one process per core, on a prefix of each workload (the
+reference schedules truncated to 300 updates, 4 copies per call as for the engine; the
+first 200 random gaits). Every rate
+counts only updates actually simulated, so the rates compare although the counts differ.
 
 The search's path: ``continue_games`` on beam-shaped batches (``totter.search``'s beam
 with its defaults: 32 games times 9 key effects, each held 5 updates, then 6 look-aheads
@@ -316,22 +319,28 @@ def _baseline_warm(_: int) -> int:
     return os.getpid()
 
 
-def baseline_figures(schedules: np.ndarray, max_updates: int, processes: int) -> dict:
-    """pybox2d updates/s on one thread, and in ``processes`` worker processes.
+def baseline_figures(
+    schedules: np.ndarray, max_updates: int, processes: int, repeats: int = 1
+) -> dict:
+    """pybox2d updates/s on one thread (best of ``repeats``, as the engine's), and in
+    ``processes`` worker processes.
 
     Python drives every update, and pybox2d holds the GIL, so "all cores" for the
     baseline means one process per core (started and warmed up before timing).
     """
     import pybox2d_qwop
 
-    s1, c1, u1 = timed(lambda: pybox2d_qwop.run_many(schedules, max_updates))
+    one = best_rates({"one": lambda: pybox2d_qwop.run_many(schedules, max_updates)}, repeats)
+    one = one["one"]
+    u1, s1 = one["updates"], one["seconds"]
     out = {
         "schedules": len(schedules),
         "max_updates": max_updates,
+        "repeats": max(1, repeats),
         "updates": u1,
         "seconds_1_thread": s1,
-        "updates_per_s_1_thread": u1 / s1,
-        "updates_per_cpu_s_1_thread": u1 / c1,
+        "updates_per_s_1_thread": one["updates_per_s"],
+        "updates_per_cpu_s_1_thread": one["updates_per_cpu_s"],
     }
     if processes > 1:
         jobs = [(schedules[i :: 4 * processes], max_updates) for i in range(4 * processes)]
@@ -360,12 +369,13 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
         raise SystemExit(
             "error: the baseline needs Box2D: pip install 'box2d==2.3.10' (extra 'bench')"
         ) from None
-    from totter.game import default_lanes
+    from totter.game import default_lanes, lane_solver_units
 
     threads = os.cpu_count() or 1
     lanes = default_lanes()
-    # The default width, 4 lanes beside it when the default is wider, and the scalar path.
-    widths = tuple(dict.fromkeys(w for w in (lanes, 4 if lanes > 4 else lanes, 1)))
+    # The default width, 8 and 4 lanes beside it where the default is wider, and the
+    # scalar path.
+    widths = tuple(dict.fromkeys(w for w in (lanes, 8, 4, 1) if w <= lanes or w == 1))
     ref, ref_source = reference_schedules()
     rnd = random_gaits(2000, np.random.default_rng(SEED))
     if quick:
@@ -377,7 +387,9 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
         # Most reference runs fall early: 4 copies per call make a measurable timing.
         repeats, ref_copies = repeats or 3, 4
     workloads = {
-        "reference": (ref, ref_copies, base_ref, base_ref_updates),
+        # The baseline's reference prefix is short too (about 5,000 updates, 0.1 s): as
+        # many copies as the engine's, for a timing the host's noise does not swamp.
+        "reference": (ref, ref_copies, np.tile(base_ref, (ref_copies, 1)), base_ref_updates),
         "random": (rnd, 1, base_rnd, rnd.shape[1]),
     }
     out: dict = {
@@ -388,13 +400,14 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
         "python": platform.python_version(),
         "machine": platform.machine(),
         "lanes": lanes,
+        "vector_units": lane_solver_units(),
         "load_average_start": os.getloadavg() if hasattr(os, "getloadavg") else None,
         "workloads": {},
     }
     for name, (native_s, copies, base_s, base_max) in workloads.items():
         per_width = native_figures(native_s, native_s.shape[1], threads, repeats, copies, widths)
         nat, scalar = per_width[lanes], per_width[1]
-        base = baseline_figures(base_s, base_max, threads)
+        base = baseline_figures(base_s, base_max, threads, repeats)
         b1 = base["updates_per_s_1_thread"]
         out["workloads"][name] = {
             "native": nat,
@@ -436,8 +449,9 @@ def w_other(workload: dict) -> list[tuple[str, dict]]:
 def print_lines(res: dict) -> None:
     """Human-readable lines, one per measured figure."""
     print(
-        f"threads: 1 and {res['threads_all']} (all); best of {res['repeats']}; "
-        f"reference schedules: {res['reference_source']}"
+        f"threads: 1 and {res['threads_all']} (all); best of {res['repeats']} (the engine's "
+        f"and the baseline's one-thread timings); reference schedules: "
+        f"{res['reference_source']}; lane solver: {res.get('vector_units', '?')}"
         + ("; QUICK run, timings not meaningful" if res["quick"] else "")
     )
     lanes = res["lanes"]

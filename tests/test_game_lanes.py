@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import sys
@@ -95,6 +96,60 @@ def test_rollout_in_lanes_equals_each_run_alone(lanes):
             _same_rollout(alone, cached)
 
 
+_UNITS_RUN = """
+import hashlib, sys
+import numpy as np
+sys.path.insert(0, {tests!r})
+from test_game_lanes import _schedules
+from totter.game import default_lanes, lane_solver_units, rollout
+s = _schedules()
+print(lane_solver_units(), default_lanes())
+for lanes in (1, 2, 4, 8, 16):
+    r = rollout(s, s.shape[1] + 20, loop=False, trace=True, threads=2, lanes=lanes)
+    h = hashlib.sha256()
+    for a in (r.updates, r.distance, r.game_seconds, r.trace):
+        h.update(np.ascontiguousarray(a).tobytes())
+    print(lanes, h.hexdigest())
+"""
+
+
+@pytest.mark.parametrize(("units", "width"), [("avx2", 8), ("none", 1)])
+def test_every_vector_path_gives_the_same_bits(units, width):
+    """TOTTER_VECTOR_UNITS narrows the lane solver's units: each narrower path plays
+    every width to the same bits as this process's own games played alone."""
+    from totter.game import lane_solver_units
+
+    s = _schedules()
+    alone = rollout(s, s.shape[1] + 20, loop=False, trace=True, threads=1, lanes=1)
+    code = _UNITS_RUN.format(tests=str(Path(__file__).parent))
+    env = {**os.environ, "TOTTER_VECTOR_UNITS": units}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    ).stdout.split("\n")
+    mine = lane_solver_units()
+    if mine == "none" or (mine == "avx2" and units == "avx2"):
+        pytest.skip(f"this processor's lane solver already uses {mine}: nothing narrower")
+    assert out[0].split() == [units, str(width)]
+    h = hashlib.sha256()
+    for a in (alone.updates, alone.distance, alone.game_seconds, alone.trace):
+        h.update(np.ascontiguousarray(a).tobytes())
+    lines = dict(line.split() for line in out[1:] if line)
+    assert lines == {str(w): h.hexdigest() for w in (1, 2, 4, 8, 16)}
+
+
+def test_an_unknown_vector_units_value_leaves_the_processor_s_choice():
+    code = "from totter.game import lane_solver_units as u, default_lanes as d; print(u(), d())"
+    env = {**os.environ, "TOTTER_VECTOR_UNITS": "avx1024"}
+    got = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    ).stdout.split()
+    env.pop("TOTTER_VECTOR_UNITS")
+    plain = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert got == plain
+
+
 @pytest.mark.parametrize("lanes", LANE_WIDTHS)
 def test_continue_games_in_lanes_equals_each_game_alone(lanes):
     s = _schedules()
@@ -119,7 +174,7 @@ def test_continue_games_in_lanes_equals_each_game_alone(lanes):
             assert a.to_bytes() == b.to_bytes()
 
 
-@pytest.mark.parametrize("bad", [0, 3, 16, -4])
+@pytest.mark.parametrize("bad", [0, 3, 32, -4])
 def test_a_lane_width_not_compiled_is_refused(bad):
     s = _schedules()[:2, :10]
     with pytest.raises(ValueError, match="lanes must be one of"):

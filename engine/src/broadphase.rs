@@ -189,7 +189,9 @@ impl DynamicTree {
             let d2 = center(&self.nodes[c2].aabb);
             let norm1 = (d1.x - c.x).abs() + (d1.y - c.y).abs();
             let norm2 = (d2.x - c.x).abs() + (d2.y - c.y).abs();
-            sibling = if norm1 < norm2 { c1 } else { c2 };
+            // An index rather than a branch: the nearer child is a coin toss
+            // to the branch predictor, and a conditional move costs nothing.
+            sibling = [c2, c1][usize::from(norm1 < norm2)];
         }
         let node1 = self.nodes[sibling].parent;
         let node2 = self.allocate();

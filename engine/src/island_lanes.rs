@@ -808,6 +808,19 @@ fn solve_compiled<const L: usize>(
     solve_lanes::<Software, L>(job, games, lanes)
 }
 
+/// The vector units [`solve`] uses for eight lanes or more: `"avx512"`,
+/// `"avx2"` or `"none"`.
+#[cfg(feature = "python")]
+pub(crate) fn units_in_use() -> &'static str {
+    if wide_vector_units() {
+        "avx512"
+    } else if vector_units() {
+        "avx2"
+    } else {
+        "none"
+    }
+}
+
 /// Whether this processor has AVX2 and fused multiply-add (asked once).
 #[cfg(not(target_arch = "x86_64"))]
 pub(crate) fn vector_units() -> bool {
@@ -815,32 +828,58 @@ pub(crate) fn vector_units() -> bool {
 }
 
 /// Whether this processor also has AVX-512 (F, VL, DQ): eight doubles a
-/// register, for eight lanes (asked once).
+/// register (asked once).
 #[cfg(not(target_arch = "x86_64"))]
 pub(crate) fn wide_vector_units() -> bool {
     false
 }
 
-/// Whether this processor also has AVX-512 (F, VL, DQ): eight doubles a
-/// register, for eight lanes (asked once).
+/// The widest vector units the lane solver may use: the environment variable
+/// `TOTTER_VECTOR_UNITS` set to `avx2` leaves AVX-512 unused and `none` both
+/// (the portable code with the emulated multiply-add), so that one machine
+/// can run, time and test every compiled path; unset or any other value
+/// leaves the choice to the processor. Asked once. The bits are the same
+/// whichever path runs.
+#[cfg(target_arch = "x86_64")]
+fn allowed_vector_units() -> u8 {
+    use std::sync::OnceLock;
+    static ALLOWED: OnceLock<u8> = OnceLock::new();
+    *ALLOWED.get_or_init(|| {
+        match std::env::var("TOTTER_VECTOR_UNITS")
+            .as_deref()
+            .map(str::trim)
+        {
+            Ok("none") => 0,
+            Ok("avx2") => 1,
+            _ => 2,
+        }
+    })
+}
+
+/// Whether this processor also has AVX-512 (F, VL, DQ), and the lane solver
+/// may use it: eight doubles a register (asked once).
 #[cfg(target_arch = "x86_64")]
 pub(crate) fn wide_vector_units() -> bool {
     use std::sync::OnceLock;
     static HAS: OnceLock<bool> = OnceLock::new();
     *HAS.get_or_init(|| {
-        vector_units()
+        allowed_vector_units() >= 2
+            && vector_units()
             && std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("avx512vl")
             && std::arch::is_x86_feature_detected!("avx512dq")
     })
 }
 
-/// Whether this processor has AVX2 and fused multiply-add (asked once).
+/// Whether this processor has AVX2 and fused multiply-add, and the lane
+/// solver may use them (asked once).
 #[cfg(target_arch = "x86_64")]
 pub(crate) fn vector_units() -> bool {
     use std::sync::OnceLock;
     static HAS: OnceLock<bool> = OnceLock::new();
     *HAS.get_or_init(|| {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        allowed_vector_units() >= 1
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
     })
 }

@@ -52,13 +52,18 @@ pub trait LaneRun {
 }
 
 /// The lane widths [`play`] is compiled for.
-pub const LANE_WIDTHS: [usize; 4] = [1, 2, 4, 8];
+pub const LANE_WIDTHS: [usize; 5] = [1, 2, 4, 8, 16];
 
 /// The lane width batches use when the caller does not say: the environment
 /// variable `TOTTER_LANES` when it names one of [`LANE_WIDTHS`], else the
-/// width that pays on this processor: 8 with AVX-512, 4 with AVX2 and FMA
-/// (x86-64; the lane solver is compiled for both and chosen at run time),
-/// else 1 (every run alone, the scalar path). Asked once.
+/// width that pays on this processor: 8 with AVX-512 or with AVX2 and FMA
+/// (x86-64; the lane solver is compiled for both and chosen at run time,
+/// which `TOTTER_VECTOR_UNITS` can narrow), else 1 (every run alone, the
+/// scalar path). With AVX2, eight lanes are two registers a value: the lane
+/// solver's passes are chains of dependent operations, and two groups of four
+/// in flight keep the vector units busier than one (engine/NOTES.md). Sixteen
+/// lanes do the same for AVX-512 on large batches, but their tails cost more
+/// than that on small ones and with threads. Asked once.
 pub fn default_lanes() -> usize {
     static LANES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
     *LANES.get_or_init(|| {
@@ -66,10 +71,8 @@ pub fn default_lanes() -> usize {
             .ok()
             .and_then(|v| v.trim().parse::<usize>().ok())
             .filter(|w| LANE_WIDTHS.contains(w));
-        asked.unwrap_or(if crate::island_lanes::wide_vector_units() {
+        asked.unwrap_or(if crate::island_lanes::vector_units() {
             8
-        } else if crate::island_lanes::vector_units() {
-            4
         } else {
             1
         })
@@ -97,6 +100,7 @@ fn play_counted<R: LaneRun>(
         2 => play_in_lanes::<R, 2>(runs, done, counts),
         4 => play_in_lanes::<R, 4>(runs, done, counts),
         8 => play_in_lanes::<R, 8>(runs, done, counts),
+        16 => play_in_lanes::<R, 16>(runs, done, counts),
         _ => play_alone(runs, done, counts),
     }
 }

@@ -595,6 +595,14 @@ fn lane_widths() -> (usize, Vec<usize>) {
     (default_lanes(), LANE_WIDTHS.to_vec())
 }
 
+/// The vector units the lane solver uses on this processor: `"avx512"`,
+/// `"avx2"` (with FMA) or `"none"` (the portable code; see
+/// `TOTTER_VECTOR_UNITS`).
+#[pyfunction]
+fn lane_solver_units() -> &'static str {
+    crate::island_lanes::units_in_use()
+}
+
 /// The lock-step driver's counters of this process so far: (lock-step
 /// updates, games stepped in them, lanes they had).
 #[pyfunction]
@@ -639,6 +647,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add_function(wrap_pyfunction!(sin_cos, m)?)?;
     m.add_function(wrap_pyfunction!(lane_widths, m)?)?;
+    m.add_function(wrap_pyfunction!(lane_solver_units, m)?)?;
     m.add_function(wrap_pyfunction!(lane_counters, m)?)?;
     m.add("GAME_VERSION", GAME_VERSION)?;
     m.add("SCENE", crate::qwop::scene_facts())?;

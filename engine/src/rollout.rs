@@ -592,7 +592,7 @@ mod tests {
             .map(|s| run_one(s, 400, true, 0, None))
             .collect();
         for threads in [1, 2, 3, 40] {
-            for lanes in [2, 4, 8] {
+            for lanes in [2, 4, 8, 16] {
                 let got = run_many_in_lanes(&refs, &batch, threads, None, None, lanes);
                 assert_eq!(bits(&got), bits(&alone), "{threads} threads, {lanes} lanes");
             }

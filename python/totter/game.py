@@ -386,12 +386,24 @@ def default_lanes() -> int:
     """The lane width batches use by default on this processor (1: each game alone).
 
     Games step in lock-step, several per thread, where the engine's lane solver is
-    compiled for the processor's vector units (x86-64: 8 with AVX-512, 4 with AVX2 and
-    FMA); elsewhere each game steps alone. The environment variable ``TOTTER_LANES`` (one of
+    compiled for the processor's vector units (x86-64: 8 with AVX-512 or with AVX2 and
+    FMA; with AVX2 that is two registers a value, two groups of lanes in flight at once);
+    elsewhere each game steps alone. The environment variable ``TOTTER_LANES`` (one of
     :data:`LANE_WIDTHS`, read once per process) sets it instead; any other value is
     ignored. Either way the results are the same bits.
     """
     return int(_engine.lane_widths()[0])
+
+
+def lane_solver_units() -> str:
+    """The vector units the lane solver uses here: ``avx512``, ``avx2`` or ``none``.
+
+    ``none`` is the portable code (with an exact emulated multiply-add). The environment
+    variable ``TOTTER_VECTOR_UNITS`` (``avx2`` or ``none``, read once per process) keeps
+    the solver from wider units than it names, so that one machine can time and test
+    every path; the results are the same bits on each.
+    """
+    return str(_engine.lane_solver_units())
 
 
 @dataclass(frozen=True)

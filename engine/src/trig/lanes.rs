@@ -11,7 +11,7 @@
 
 use super::fma::FusedMulAdd;
 use super::tables::*;
-use super::{high_word, sin_cos_with, LARGE, MEDIUM, ROW_ROUNDER, SERIES_ONLY, SMALL};
+use super::{sin_cos_with, LARGE, MEDIUM, ROW_ROUNDER, SERIES_ONLY, SMALL};
 use super::{COS_TINY, SIN_TINY, TO_INTEGER};
 use crate::lanes::{Lanes, Mask};
 
@@ -67,9 +67,14 @@ fn series_sin<F: FusedMulAdd, const L: usize>(a: Lanes<L>, da: Lanes<L>) -> Lane
     a + t
 }
 
-/// `super::rem_sin` lane by lane (the series below 0.126, else the table).
+/// `super::rem_sin` lane by lane (the series below 0.126, else the table),
+/// with the table rows of `ROW_ROUNDER + |a|` already read.
 #[inline(always)]
-fn rem_sin<F: FusedMulAdd, const L: usize>(a: Lanes<L>, da: Lanes<L>) -> Lanes<L> {
+fn rem_sin<F: FusedMulAdd, const L: usize>(
+    a: Lanes<L>,
+    da: Lanes<L>,
+    row: [Lanes<L>; 4],
+) -> Lanes<L> {
     let aa = a.abs();
     let series = aa.lt(splat(SERIES_ONLY));
     let mut out = splat(0.0);
@@ -80,7 +85,7 @@ fn rem_sin<F: FusedMulAdd, const L: usize>(a: Lanes<L>, da: Lanes<L>) -> Lanes<L
         let d = a.le(splat(0.0)).select(-da, da);
         let u = aa + ROW_ROUNDER;
         let r = aa - (u - ROW_ROUNDER);
-        let [sn, ssn, cs, ccs] = rows(u);
+        let [sn, ssn, cs, ccs] = row;
         let xx = r * r;
         let s = r + fma::<F, L>(r * xx, fma::<F, L>(xx, splat(SN5), splat(SN3)), d);
         let c = fma::<F, L>(
@@ -94,14 +99,19 @@ fn rem_sin<F: FusedMulAdd, const L: usize>(a: Lanes<L>, da: Lanes<L>) -> Lanes<L
     out
 }
 
-/// `super::rem_cos`, lane by lane.
+/// `super::rem_cos`, lane by lane, with the table rows of
+/// `ROW_ROUNDER + |a|` already read.
 #[inline(always)]
-fn rem_cos<F: FusedMulAdd, const L: usize>(a: Lanes<L>, da: Lanes<L>) -> Lanes<L> {
+fn rem_cos<F: FusedMulAdd, const L: usize>(
+    a: Lanes<L>,
+    da: Lanes<L>,
+    row: [Lanes<L>; 4],
+) -> Lanes<L> {
     let d = a.lt(splat(0.0)).select(-da, da);
     let aa = a.abs();
     let u = aa + ROW_ROUNDER;
     let r = aa - (u - ROW_ROUNDER) + d;
-    let [sn, ssn, cs, ccs] = rows(u);
+    let [sn, ssn, cs, ccs] = row;
     let xx = r * r;
     let s = fma::<F, L>(r * xx, fma::<F, L>(xx, splat(SN5), splat(SN3)), r);
     let c = xx * fma::<F, L>(xx, fma::<F, L>(xx, splat(CS6), splat(CS4)), splat(CS2));
@@ -136,16 +146,19 @@ fn reduce_medium<F: FusedMulAdd, const L: usize>(
 /// `(sin x, cos x)` of every lane, with the fused multiply-add `F`.
 #[inline(always)]
 pub(crate) fn sin_cos_lanes<F: FusedMulAdd, const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
-    let k: [u32; L] = std::array::from_fn(|i| high_word(x.0[i]));
-    if L == 1 || k.iter().any(|&k| k >= LARGE) {
+    let ax = x.abs();
+    // |x| below a bound on its high word is |x| below that bound's value (a
+    // NaN is below none, so it takes the scalar code with the large angles).
+    let below = |word: u32| ax.lt(splat(f64::from_bits(u64::from(word) << 32)));
+    if L == 1 || (!below(LARGE)).any() {
         let (mut s, mut c) = ([0.0; L], [0.0; L]);
         for i in 0..L {
             (s[i], c[i]) = sin_cos_with::<F>(x.0[i]);
         }
         return (Lanes(s), Lanes(c));
     }
-    let small = Mask::from_bools(k.map(|k| k < SMALL));
-    let medium = Mask::from_bools(k.map(|k| (SMALL..MEDIUM).contains(&k)));
+    let small = below(SMALL);
+    let medium = !small & below(MEDIUM);
     let beyond = !(small | medium);
     let zero = splat(0.0);
     // The sine-type remainder (a, da) and the cosine-type one (ac, dac) of
@@ -172,11 +185,18 @@ pub(crate) fn sin_cos_lanes<F: FusedMulAdd, const L: usize>(x: Lanes<L>) -> (Lan
         odd = beyond & o;
         half = beyond & h;
     }
-    let s = rem_sin::<F, L>(a, da);
-    let c = rem_cos::<F, L>(ac, dac);
+    // One table row serves both remainders where they fall in the same row
+    // (always below 0.855 and beyond 2.426, where they are one remainder).
+    let u_sin = a.abs() + ROW_ROUNDER;
+    let u_cos = ac.abs() + ROW_ROUNDER;
+    let row_cos = rows(u_cos);
+    let same_row = (0..L).all(|i| u_sin.0[i].to_bits() as u32 == u_cos.0[i].to_bits() as u32);
+    let row_sin = if same_row { row_cos } else { rows(u_sin) };
+    let s = rem_sin::<F, L>(a, da, row_sin);
+    let c = rem_cos::<F, L>(ac, dac, row_cos);
     // Below 0.855: (s, c), tiny angles answering themselves.
-    let sin_tiny = Mask::from_bools(k.map(|k| k < SIN_TINY));
-    let cos_tiny = Mask::from_bools(k.map(|k| k < COS_TINY));
+    let sin_tiny = below(SIN_TINY);
+    let cos_tiny = below(COS_TINY);
     let mut sin = sin_tiny.select(x, s);
     let mut cos = cos_tiny.select(splat(1.0), c);
     // Up to 2.426: the sine is the cosine type's value, signed as x; the
@@ -274,6 +294,7 @@ mod tests {
         // Neighbours of every kind in one group of lanes, in many orders.
         check::<Hardware, 4>(&xs);
         check::<Hardware, 8>(&xs);
+        check::<Hardware, 16>(&xs);
         check::<Hardware, 2>(&xs);
         xs.reverse();
         check::<Hardware, 4>(&xs[1..]);
