@@ -23,8 +23,8 @@ times an AVX2 machine's paths on an AVX-512 one). The pybox2d baseline
 (``benchmarks/pybox2d_qwop.py``, driven from Python) runs on one thread (best of
 ``--repeats`` timings too), and in one process per core, on a prefix of each workload (the
 reference schedules truncated to 300 updates, 4 copies per call as for the engine; the
-first 200 random gaits). Every rate
-counts only updates actually simulated, so the rates compare although the counts differ.
+first 200 random gaits). Every rate counts only updates actually simulated, so the rates
+compare although the counts differ.
 
 The search's path: ``continue_games`` on beam-shaped batches (``totter.search``'s beam
 with its defaults: 32 games times 9 key effects, each held 5 updates, then 6 look-aheads
@@ -330,8 +330,8 @@ def baseline_figures(
     """
     import pybox2d_qwop
 
-    one = best_rates({"one": lambda: pybox2d_qwop.run_many(schedules, max_updates)}, repeats)
-    one = one["one"]
+    runs = {"one": lambda: pybox2d_qwop.run_many(schedules, max_updates)}
+    one = best_rates(runs, repeats)["one"]
     u1, s1 = one["updates"], one["seconds"]
     out = {
         "schedules": len(schedules),

@@ -58,20 +58,22 @@ def test_the_default_lane_width_is_one_of_the_widths():
     assert 1 in LANE_WIDTHS and default_lanes() in LANE_WIDTHS
 
 
+def _python(code: str, **env: str | None) -> str:
+    """The output of ``code`` run by a fresh interpreter, with ``env`` set over this
+    process's environment (a value of None unsets the variable)."""
+    full = {**os.environ, **env}
+    full = {k: v for k, v in full.items() if v is not None}
+    return subprocess.run(
+        [sys.executable, "-c", code], env=full, capture_output=True, text=True, check=True
+    ).stdout
+
+
 @pytest.mark.parametrize(("value", "expected"), [("1", 1), ("8", 8), ("3", None), ("x", None)])
 def test_totter_lanes_sets_the_default_width(value, expected):
     code = "from totter.game import default_lanes; print(default_lanes())"
-    env = {**os.environ, "TOTTER_LANES": value}
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    )
-    got = int(out.stdout.strip())
+    got = int(_python(code, TOTTER_LANES=value).strip())
     if expected is None:  # ignored: the processor's choice
-        env.pop("TOTTER_LANES")
-        plain = subprocess.run(
-            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-        )
-        expected = int(plain.stdout.strip())
+        expected = int(_python(code, TOTTER_LANES=None).strip())
     assert got == expected
 
 
@@ -96,20 +98,24 @@ def test_rollout_in_lanes_equals_each_run_alone(lanes):
             _same_rollout(alone, cached)
 
 
-_UNITS_RUN = """
-import hashlib, sys
-import numpy as np
-sys.path.insert(0, {tests!r})
-from test_game_lanes import _schedules
-from totter.game import default_lanes, lane_solver_units, rollout
-s = _schedules()
-print(lane_solver_units(), default_lanes())
-for lanes in (1, 2, 4, 8, 16):
-    r = rollout(s, s.shape[1] + 20, loop=False, trace=True, threads=2, lanes=lanes)
+def _digest(r) -> str:
+    """One hash of a traced rollout's every result, bit for bit."""
     h = hashlib.sha256()
     for a in (r.updates, r.distance, r.game_seconds, r.trace):
         h.update(np.ascontiguousarray(a).tobytes())
-    print(lanes, h.hexdigest())
+    return h.hexdigest()
+
+
+_UNITS_RUN = """
+import sys
+sys.path.insert(0, {tests!r})
+from test_game_lanes import _digest, _schedules
+from totter.game import LANE_WIDTHS, default_lanes, lane_solver_units, rollout
+s = _schedules()
+print(lane_solver_units(), default_lanes())
+for lanes in LANE_WIDTHS:
+    r = rollout(s, s.shape[1] + 20, loop=False, trace=True, threads=2, lanes=lanes)
+    print(lanes, _digest(r))
 """
 
 
@@ -119,35 +125,23 @@ def test_every_vector_path_gives_the_same_bits(units, width):
     every width to the same bits as this process's own games played alone."""
     from totter.game import lane_solver_units
 
-    s = _schedules()
-    alone = rollout(s, s.shape[1] + 20, loop=False, trace=True, threads=1, lanes=1)
-    code = _UNITS_RUN.format(tests=str(Path(__file__).parent))
-    env = {**os.environ, "TOTTER_VECTOR_UNITS": units}
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    ).stdout.split("\n")
     mine = lane_solver_units()
     if mine == "none" or (mine == "avx2" and units == "avx2"):
         pytest.skip(f"this processor's lane solver already uses {mine}: nothing narrower")
+    s = _schedules()
+    alone = rollout(s, s.shape[1] + 20, loop=False, trace=True, threads=1, lanes=1)
+    code = _UNITS_RUN.format(tests=str(Path(__file__).parent))
+    out = _python(code, TOTTER_VECTOR_UNITS=units).split("\n")
     assert out[0].split() == [units, str(width)]
-    h = hashlib.sha256()
-    for a in (alone.updates, alone.distance, alone.game_seconds, alone.trace):
-        h.update(np.ascontiguousarray(a).tobytes())
     lines = dict(line.split() for line in out[1:] if line)
-    assert lines == {str(w): h.hexdigest() for w in (1, 2, 4, 8, 16)}
+    assert lines == {str(w): _digest(alone) for w in LANE_WIDTHS}
+    assert set(LANE_WIDTHS) >= {1, 2, 4, 8, 16}
 
 
 def test_an_unknown_vector_units_value_leaves_the_processor_s_choice():
     code = "from totter.game import lane_solver_units as u, default_lanes as d; print(u(), d())"
-    env = {**os.environ, "TOTTER_VECTOR_UNITS": "avx1024"}
-    got = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    ).stdout.split()
-    env.pop("TOTTER_VECTOR_UNITS")
-    plain = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    ).stdout.split()
-    assert got == plain
+    got = _python(code, TOTTER_VECTOR_UNITS="avx1024").split()
+    assert got == _python(code, TOTTER_VECTOR_UNITS=None).split()
 
 
 @pytest.mark.parametrize("lanes", LANE_WIDTHS)
