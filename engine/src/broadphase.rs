@@ -168,6 +168,13 @@ impl DynamicTree {
         &self.nodes[proxy].aabb
     }
 
+    /// Whether node `id` passes [`DynamicTree::query`]'s test for `aabb` and
+    /// `mask` (the query returns a leaf when it and its ancestors pass).
+    pub fn passes(&self, id: usize, aabb: &Aabb, mask: u16) -> bool {
+        let node = &self.nodes[id];
+        node.categories & mask != 0 && node.aabb.overlaps(aabb)
+    }
+
     /// Re-inserts a proxy with new fat bounds.
     pub fn move_proxy(&mut self, proxy: usize, fat: Aabb) {
         self.remove_leaf(proxy);
@@ -289,8 +296,8 @@ impl DynamicTree {
         self.stack.clear();
         self.stack.push(self.root);
         while let Some(id) = self.stack.pop() {
-            let node = &self.nodes[id];
-            if node.categories & mask != 0 && node.aabb.overlaps(aabb) {
+            if self.passes(id, aabb, mask) {
+                let node = &self.nodes[id];
                 if node.is_leaf() {
                     out.push(node.body);
                 } else {

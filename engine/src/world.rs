@@ -207,6 +207,11 @@ impl World {
         let mut moved = std::mem::take(&mut self.move_buffer);
         let mut found = std::mem::take(&mut self.query_out);
         for &q in &moved {
+            if !self.may_pair_anew(q) {
+                #[cfg(test)]
+                tests::check_skip(self, q);
+                continue;
+            }
             let fat = self.bodies[q].fat_aabb;
             let mask = self.bodies[q].filter.mask;
             self.tree.query(&fat, mask, &mut found);
@@ -222,25 +227,42 @@ impl World {
         self.query_out = found;
     }
 
+    /// Whether the tree query of moved proxy `q` could make a contact: some
+    /// other body's leaf passes the query's test (the leaves a query returns
+    /// are among these) and [`World::add_pair`] would keep the pair. Most
+    /// steps the answer is no (a moved part overlaps nothing it may touch, or
+    /// only bodies it already has contacts with), and the query, which would
+    /// add nothing, is skipped: the leaves are read in a row, not down the
+    /// tree.
+    fn may_pair_anew(&self, q: usize) -> bool {
+        let (fat, mask) = (&self.bodies[q].fat_aabb, self.bodies[q].filter.mask);
+        self.proxies.iter().enumerate().any(|(o, &proxy)| {
+            o != q && self.tree.passes(proxy, fat, mask) && self.pair_wanted(q.min(o), q.max(o))
+        })
+    }
+
+    /// Whether two overlapping proxies (`a < b`) get a contact: one of them
+    /// moves, their filters accept each other, no joint connects them, and
+    /// they have none yet.
+    fn pair_wanted(&self, a: usize, b: usize) -> bool {
+        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
+        (ba.is_dynamic() || bb.is_dynamic())
+            && ba.filter.collides(&bb.filter)
+            && !self.joint_edges.get(a).is_some_and(|edges| {
+                edges
+                    .iter()
+                    .any(|&ji| self.joints[ji].a == b || self.joints[ji].b == b)
+            })
+            && !contact::exists(&self.contacts, a, b)
+    }
+
     /// Makes a contact for a pair of overlapping proxies (`a < b`), unless
     /// the two cannot collide: neither moves, their filters reject each
     /// other, or a joint connects them.
     fn add_pair(&mut self, a: usize, b: usize) {
-        let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
-        if !ba.is_dynamic() && !bb.is_dynamic() {
-            return;
+        if self.pair_wanted(a, b) {
+            contact::create(&mut self.contacts, &mut self.next_seq, a, b);
         }
-        if !ba.filter.collides(&bb.filter) {
-            return;
-        }
-        if self.joint_edges.get(a).is_some_and(|edges| {
-            edges
-                .iter()
-                .any(|&ji| self.joints[ji].a == b || self.joints[ji].b == b)
-        }) {
-            return;
-        }
-        contact::create(&mut self.contacts, &mut self.next_seq, a, b);
     }
 
     /// One physics step of `dt` seconds.
@@ -588,5 +610,60 @@ impl World {
             bm.end_aabb_xf = xf2;
             self.move_proxy(id, displacement);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::run::spawn_game;
+    use std::cell::Cell;
+
+    thread_local! {
+        /// Queries skipped on this thread, each checked by [`check_skip`].
+        static SKIPPED: Cell<usize> = const { Cell::new(0) };
+    }
+
+    /// Runs the query `find_new_contacts` skipped for moved body `q`, on a
+    /// copy of the world, and checks that it would have made no contact.
+    pub(super) fn check_skip(w: &super::World, q: usize) {
+        let mut copy = w.clone();
+        let mut found = Vec::new();
+        let (fat, mask) = (copy.bodies[q].fat_aabb, copy.bodies[q].filter.mask);
+        copy.tree.query(&fat, mask, &mut found);
+        for &other in found.iter().filter(|&&o| o != q) {
+            copy.add_pair(q.min(other), q.max(other));
+        }
+        assert_eq!(
+            copy.contacts.len(),
+            w.contacts.len(),
+            "the skipped query of body {q} makes a contact"
+        );
+        SKIPPED.with(|n| n.set(n.get() + 1));
+    }
+
+    #[test]
+    fn a_skipped_query_is_one_that_would_make_no_contact() {
+        let mut state = 11u64;
+        let mut made = 0;
+        for _ in 0..6 {
+            let mut g = spawn_game();
+            for _ in 0..600 {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let before = g.world.next_seq;
+                g.update((state >> 60) as u8);
+                made += g.world.next_seq - before;
+                if g.ended {
+                    break;
+                }
+            }
+        }
+        // Queries must be skipped, and contacts made, or this proves nothing.
+        let skipped = SKIPPED.with(Cell::get);
+        assert!(
+            skipped > 1000 && made > 10,
+            "{skipped} skipped, {made} made"
+        );
     }
 }

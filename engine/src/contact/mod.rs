@@ -40,13 +40,16 @@ pub struct BeginContact {
     pub(crate) max_x: f64,
 }
 
-/// Adds a contact between bodies `a < b` at the front of `contacts` (the
-/// newest first), unless the pair already has one. `next_seq` numbers
-/// contacts in creation order.
+/// Whether bodies `a < b` have a contact.
+pub(crate) fn exists(contacts: &[Contact], a: usize, b: usize) -> bool {
+    contacts.iter().any(|c| c.a == a && c.b == b)
+}
+
+/// Adds a contact between bodies `a < b`, which have none, at the front of
+/// `contacts` (the newest first). `next_seq` numbers contacts in creation
+/// order.
 pub(crate) fn create(contacts: &mut Vec<Contact>, next_seq: &mut u64, a: usize, b: usize) {
-    if contacts.iter().any(|c| c.a == a && c.b == b) {
-        return;
-    }
+    debug_assert!(!exists(contacts, a, b), "the pair has a contact");
     let seq = *next_seq;
     *next_seq += 1;
     contacts.insert(
