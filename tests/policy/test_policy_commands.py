@@ -109,6 +109,16 @@ def test_a_policy_replays_as_its_run(policy_file, tmp_path):
     assert gif.read_bytes()[:3] == b"GIF"
 
 
+def test_the_landed_policy_plays_as_the_run_file_of_a_finish():
+    """The landed policy's run from the reference start is a run file (every key state
+    held at least a gene's 2 updates) that finishes, as its README says."""
+    landed = ROOT / "benchmarks" / "policies" / "best-policy.json"
+    masks, status, _ = policy_masks(load_policy(landed))
+    run = policy_run(landed)
+    np.testing.assert_array_equal(run.schedule.masks, masks)
+    assert status == "finished" and run.extra["finished"] is True
+
+
 def test_the_watch_page_loads_a_policy_as_its_run(policy_file):
     from totter.web.replay import gait_from_json, load_gait_file
 

@@ -1,6 +1,7 @@
-"""The rhythm recipe at smoke budgets: a linear policy is the engine's function, the pool and
-the CMA-ES generations score what they say, the stages run in order, the result is the
-seed's whatever the thread count, and a resumed training ends as an uninterrupted one."""
+"""The rhythm recipe at smoke budgets: a linear policy is the engine's function, a window
+gait holds each key over its window, the pool and the CMA-ES generations score what they
+say, the stages run in order, the result is the seed's whatever the thread count, and a
+resumed training ends as an uninterrupted one."""
 
 from __future__ import annotations
 
@@ -11,12 +12,14 @@ import pytest
 
 from totter.errors import InputError
 from totter.game import Game
-from totter.policy import PilotRuns, load_policy, perturbed_starts, reference_starts, run_pilots
+from totter.policy import PilotRuns, load_policy, perturbed_starts
 from totter.policy.evolve import speed_score
+from totter.policy.harness import run_each_on_starts
 from totter.policy.network import FEATURES
 from totter.policy.rhythm import (
     CLOCK_FEATURES,
     N_WEIGHTS,
+    N_WINDOW_PARAMS,
     RhythmSettings,
     cma_round,
     dump_cma,
@@ -24,17 +27,22 @@ from totter.policy.rhythm import (
     load_cma,
     new_cma,
     pool_round,
+    window_policy,
 )
 from totter.policy.training import TrainConfig, Trainer
 
 SMALL = RhythmSettings(
     periods=(20.0, 30.0),
     pool=6,
+    pool_starts=2,
+    pool_updates=600,
     gait_generations=2,
+    gait_starts=2,
+    gait_updates=600,
     population=4,
     starts=2,
     check_every=2,
-    max_updates=1800,
+    max_updates=900,
 )
 
 
@@ -80,49 +88,68 @@ def test_speed_score_is_metres_or_the_speed_of_a_finish_and_meets_at_the_limit()
     np.testing.assert_allclose(s, [200.0, 100.0, 7.5, 60.0])
 
 
-def test_the_pool_keeps_its_furthest_random_policy_from_the_reference_start():
+def test_a_window_gait_holds_each_key_over_its_window_of_the_clock():
+    rng = np.random.default_rng(8)
+    windows = rng.random(N_WINDOW_PARAMS)
+    windows[1] = 0.0  # Q never held
+    windows[3] = 1.3  # W always held (lengths are clipped to the cycle)
+    windows[4] += 2.0  # starts are taken modulo the cycle
+    p = window_policy(windows, 24.0, 1)
+    assert p.period == 24.0 and p.interval == 1
+    phases = (np.arange(400) + 0.5) / 400
+    x = np.zeros((len(phases), FEATURES))
+    x[:, CLOCK_FEATURES[0]] = np.sin(2 * np.pi * phases)
+    x[:, CLOCK_FEATURES[1]] = np.cos(2 * np.pi * phases)
+    masks = p.masks(x)
+    for k, bit in enumerate((8, 4, 2, 1)):  # Q, W, O, P
+        start, length = windows[2 * k] % 1.0, min(windows[2 * k + 1], 1.0)
+        inside = (phases - start) % 1.0
+        held = (masks & bit) != 0
+        clear = np.minimum(np.abs(inside - length), np.minimum(inside, 1 - inside)) > 1e-3
+        np.testing.assert_array_equal(held[clear], (inside < length)[clear], err_msg=str(k))
+    assert not np.any(masks & 8) and np.all(masks & 4)
+    with pytest.raises(InputError, match=f"{N_WINDOW_PARAMS} parameters"):
+        window_policy(windows[:-1], 24.0, 1)
+
+
+def test_the_pool_keeps_the_window_gait_whose_worst_start_gets_furthest():
     s = SMALL
-    w, metres, played = pool_round(30.0, np.random.default_rng(2), s)
-    again = np.random.default_rng(2)
-    weights = again.normal(0.0, s.init_sd, (s.pool, N_WEIGHTS))
-    for k in range(4):
-        for f in CLOCK_FEATURES:
-            weights[:, k * FEATURES + f] = again.normal(0.0, s.clock_sd, s.pool)
-    runs = run_pilots(
-        reference_starts(s.pool),
-        policies=[linear_policy(v, 30.0, s.interval) for v in weights],
-        pilot_index=np.arange(s.pool),
-        max_updates=s.pool_updates,
-    )
-    assert metres == runs.distance.max() and 0 < played <= s.pool * s.pool_updates
-    np.testing.assert_array_equal(w, weights[int(np.argmax(runs.distance))])
+    starts = perturbed_starts(3, s.pool_starts)
+    windows, score, played = pool_round(30.0, np.random.default_rng(2), starts, s)
+    drawn = np.random.default_rng(2).random((s.pool, N_WINDOW_PARAMS))
+    runs = run_each_on_starts([window_policy(w, 30.0, s.interval) for w in drawn], starts, 600)
+    worst = speed_score(runs, 600).reshape(s.pool, len(starts)).min(axis=1)
+    assert score == worst.max() and played == runs.updates.sum()
+    np.testing.assert_array_equal(windows, drawn[int(np.argmax(worst))])
 
 
-def test_a_cma_generation_scores_gaits_by_metres_and_robust_candidates_by_speed():
+def test_a_cma_generation_scores_window_gaits_and_robust_candidates_by_speed():
     s = SMALL
     rng = np.random.default_rng(5)
-    x0 = rng.normal(0.0, 1.0, N_WEIGHTS)
-    es = new_cma(x0, 0.5, s, np.random.default_rng(6))
-    twin = load_cma(dump_cma(es))
+    starts = perturbed_starts(9, 2)
+    for windows, x0, limit in (
+        (True, rng.random(N_WINDOW_PARAMS), s.gait_updates),
+        (False, rng.normal(0.0, 1.0, N_WEIGHTS), s.max_updates),
+    ):
+        es = new_cma(x0, 0.5, s, np.random.default_rng(6), diagonal=not windows)
+        twin = load_cma(dump_cma(es))
+        best, mean, played = cma_round(es, 30.0, starts, s, windows)
+        xs = [np.asarray(x) for x in twin.ask()]
+        make = window_policy if windows else linear_policy
+        runs = run_each_on_starts([make(x, 30.0, s.interval) for x in xs], starts, limit)
+        scores = speed_score(runs, limit).reshape(len(xs), len(starts)).mean(axis=1)
+        assert best == scores.max() and mean == pytest.approx(scores.mean())
+        assert played == runs.updates.sum()
     with pytest.raises(InputError, match="CMA-ES state cannot be read"):
         load_cma(dump_cma(es)[:-7])
-    best, mean, played = cma_round(es, 30.0, None, s)
-    xs = [np.asarray(x) for x in twin.ask()]
-    runs = run_pilots(
-        reference_starts(len(xs)),
-        policies=[linear_policy(x, 30.0, s.interval) for x in xs],
-        pilot_index=np.arange(len(xs)),
-        max_updates=s.gait_updates,
-    )
-    assert best == runs.distance.max() and mean == pytest.approx(runs.distance.mean())
-    assert played == runs.updates.sum()
-    starts = perturbed_starts(9, 2)
-    best, mean, _ = cma_round(es, 30.0, starts, s)
-    assert best >= mean and np.isfinite(best)
     with pytest.raises(InputError, match="population"):
         RhythmSettings(population=1).validate()
     with pytest.raises(InputError, match="periods"):
         RhythmSettings(periods=()).validate()
+    with pytest.raises(InputError, match="gait_starts"):
+        RhythmSettings(gait_starts=0).validate()
+    with pytest.raises(InputError, match=r"interval must be in 2\.\.30"):
+        RhythmSettings(interval=1).validate()
 
 
 def test_the_rhythm_stages_run_in_order_and_write_a_linear_policy(tmp_path):

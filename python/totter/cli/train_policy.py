@@ -85,9 +85,10 @@ def train_policy(
 ) -> None:
     """Train a closed-loop policy that reads the runner's state and the clock.
 
-    --recipe rhythm (default): random linear policies of several clock periods, the best
-    evolved by CMA-ES into a gait on the reference start, then on fresh perturbed starts
-    (late first click, late keys) towards finishing, and finishing sooner.
+    --recipe rhythm (default): random window gaits of several clock periods (each key held
+    over one window of the cycle) on perturbed starts (late first click, late keys), the
+    best evolved by CMA-ES into the fastest such rhythm, then, as a linear policy of the
+    runner's state and the clock, on fresh perturbed starts towards running faster.
 
     --recipe dagger: an MLP imitates the search's exact runs, learns with DAgger with the
     search as expert, then is fine-tuned by evolution strategies in the engine.

@@ -5,18 +5,23 @@ x) is a gait and its feedback in one: the clock's ``sin`` and ``cos`` give each 
 window of the cycle, the body's state moves the windows. Three stages, one period or one
 generation of work a round:
 
-1. **Pool.** For each clock period in ``periods``, ``pool`` random policies (clock weights
-   large, the others small) each play the reference start for ``pool_updates``; the one
-   that gets furthest starts the evolution with its period.
-2. **Gait.** CMA-ES (the ``cma`` package, diagonal) over the weights and biases for
-   ``gait_generations``, each candidate scored by its metres after ``gait_updates`` from
-   the reference start: one exact start is the cheapest way to a gait that runs.
-3. **Robust.** A fresh CMA-ES (step ``robust_sigma0``) from the gait's best: every
-   generation plays each of ``population`` candidates on the same ``starts`` fresh
-   perturbed starts, scored by :func:`~totter.policy.evolve.speed_score` (a finish by its
-   speed, anything else by its metres), so robustness comes first and speed after. Every
-   ``check_every`` generations the distribution's mean is judged on a fixed check set; the
-   best one judged (most finishes, then the faster median, then metres) is the policy.
+1. **Pool.** For each clock period in ``periods``, ``pool`` random *window gaits* (each
+   key held over one window of the cycle, its start and length drawn uniformly: a linear
+   policy with weights on the clock alone, :func:`window_policy`) each play the same
+   ``pool_starts`` perturbed starts for ``pool_updates``; the one whose worst start gets
+   furthest starts the evolution. A gait of the clock alone cannot be knocked off its
+   rhythm, so the pool finds gaits that run from any start.
+2. **Gait.** CMA-ES (the ``cma`` package) over the window gait's starts and lengths (its
+   period kept) for ``gait_generations``, every candidate scored by its mean
+   :func:`~totter.policy.evolve.speed_score` over the same ``gait_starts`` fresh perturbed
+   starts of ``gait_updates``: the fastest open-loop rhythm.
+3. **Robust.** A fresh diagonal CMA-ES (step ``robust_sigma0``) over every weight of the
+   linear policy, from the best window gait: every generation plays each of
+   ``population`` candidates on the same ``starts`` fresh perturbed starts of
+   ``max_updates``, scored by their mean speed score, so that the body's state moves the
+   windows to run faster without falling. Every ``check_every`` generations the
+   distribution's mean is judged on a fixed check set (to the judge's limit); the best
+   one judged (most finishes, then the faster median, then metres) is the policy.
 
 The network sees its features scaled by ``1/sqrt(FEATURES)`` (stored as the policy's input
 scale), so weights of unit size give logits of unit size. CMA-ES draws from the training's
@@ -37,11 +42,9 @@ from totter.cma_strategy import cma_strategy, import_cma
 from totter.errors import InputError
 from totter.policy.evolve import speed_score
 from totter.policy.harness import (
-    JUDGE_MAX_UPDATES,
     Judgement,
     Starts,
     judge,
-    reference_starts,
     run_each_on_starts,
     run_pilots,
 )
@@ -53,6 +56,14 @@ N_WEIGHTS = 4 * FEATURES + 4
 CLOCK_FEATURES = (FEATURES - 4, FEATURES - 3)
 
 
+#: Logit of a window gait's key at the middle of its window, above its threshold (the
+#: clock's weights then dwarf the state's, as a rhythm's should).
+WINDOW_GAIN = 20.0
+#: A window gait's parameters: per key (Q, W, O, P) its window's start and length, as
+#: shares of the cycle (its period is the clock's).
+N_WINDOW_PARAMS = 8
+
+
 @dataclass(frozen=True)
 class RhythmSettings:
     """How the rhythm recipe searches (see the module docs).
@@ -60,53 +71,65 @@ class RhythmSettings:
     Attributes:
         interval: Updates each decision holds its keys for.
         periods: Clock periods (updates) the pool tries.
-        pool: Random policies per period.
+        pool: Random window gaits per period.
+        pool_starts: Perturbed starts every pool gait plays (scored by its worst).
         pool_updates: Updates each pool run may last.
-        init_sd: Standard deviation of a pool policy's weights and biases.
-        clock_sd: Standard deviation of its weights on the clock's sin and cos.
         gait_generations: Generations of the gait stage.
-        gait_updates: Updates each gait-stage run lasts (its metres there are its score).
-        sigma0: The gait stage's initial step size.
+        gait_starts: Perturbed starts each gait-stage candidate plays per generation.
+        gait_updates: Updates each gait-stage run may last.
+        sigma0: The gait stage's initial step size (in window parameters).
         population: CMA-ES candidates per generation (both stages).
         starts: Perturbed starts each candidate plays per robust generation.
-        robust_sigma0: The robust stage's initial step size.
+        robust_sigma0: The robust stage's initial step size (in weights).
         check_every: Robust generations between judgements of the mean on the check set.
         max_updates: Updates a robust-stage run may last.
     """
 
-    interval: int = 3
-    periods: tuple[float, ...] = (15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 80.0)
-    pool: int = 64
-    pool_updates: int = 600
-    init_sd: float = 0.3
-    clock_sd: float = 6.0
+    interval: int = 2
+    periods: tuple[float, ...] = (14.0, 18.0, 22.0, 26.0, 30.0, 36.0, 44.0, 52.0)
+    pool: int = 256
+    pool_starts: int = 4
+    pool_updates: int = 1800
     gait_generations: int = 60
-    gait_updates: int = 1350
-    sigma0: float = 0.5
-    population: int = 16
+    gait_starts: int = 8
+    gait_updates: int = 1800
+    sigma0: float = 0.1
+    population: int = 24
     starts: int = 16
-    robust_sigma0: float = 0.2
+    robust_sigma0: float = 2.0
     check_every: int = 10
-    max_updates: int = JUDGE_MAX_UPDATES
+    max_updates: int = 3600
 
     def validate(self) -> None:
         """Raise :class:`InputError` naming the first setting that cannot search."""
         if not self.periods or not all(1.0 <= p <= 3000.0 for p in self.periods):
             raise InputError("rhythm periods must be one or more update counts in 1..3000")
-        names = ("interval", "pool", "pool_updates", "gait_updates", "starts", "check_every")
+        names = (
+            "pool",
+            "pool_starts",
+            "pool_updates",
+            "gait_starts",
+            "gait_updates",
+            "starts",
+            "check_every",
+            "max_updates",
+        )
         for name in names:
             if getattr(self, name) < 1:
                 raise InputError(f"rhythm {name} must be >= 1, got {getattr(self, name)!r}")
         if self.population < 2:
             raise InputError(f"rhythm population must be >= 2, got {self.population!r}")
-        if self.interval > 30 or self.gait_generations < 0:
-            raise InputError("rhythm interval must be in 1..30 and gait_generations >= 0")
+        if not 2 <= self.interval <= 30:
+            # A run file's genes last at least 2 updates: a policy deciding every update
+            # could make runs that replay, the watch page and the browser cannot play.
+            raise InputError(
+                f"rhythm interval must be in 2..30 updates (a run file holds a key state "
+                f"at least 2), got {self.interval!r}"
+            )
+        if self.gait_generations < 0:
+            raise InputError("rhythm gait_generations must be >= 0")
         if not (self.sigma0 > 0 and self.robust_sigma0 > 0):
             raise InputError("rhythm sigma0 and robust_sigma0 must be > 0")
-        if not (self.init_sd >= 0 and self.clock_sd >= 0):
-            raise InputError("rhythm init_sd and clock_sd must be >= 0")
-        if self.max_updates < 1:
-            raise InputError("rhythm max_updates must be >= 1")
 
 
 def linear_policy(weights: np.ndarray, period: float, interval: int) -> PolicyNet:
@@ -119,22 +142,52 @@ def linear_policy(weights: np.ndarray, period: float, interval: int) -> PolicyNe
     return PolicyNet((), interval, float(period), params)
 
 
+def window_weights(windows: np.ndarray) -> np.ndarray:
+    """The linear policy's weights that hold each key over its window of the cycle.
+
+    Key ``k`` (Q, W, O, P) is held while the clock's phase is within its window,
+    ``(phase - windows[2k]) mod 1 < windows[2k + 1]``: while ``cos(2 pi (phase - centre))``,
+    the clock's ``sin`` and ``cos`` weighted by the centre's, is above ``cos(pi length)``.
+    Starts are taken modulo 1 and lengths clipped to [0, 1].
+    """
+    p = np.asarray(windows, np.float64)
+    if p.shape != (N_WINDOW_PARAMS,):
+        raise InputError(f"a window gait has {N_WINDOW_PARAMS} parameters, got shape {p.shape}")
+    w = np.zeros(N_WEIGHTS)
+    amplitude = WINDOW_GAIN * math.sqrt(FEATURES)  # the features are scaled by 1/sqrt(F)
+    for k in range(4):
+        start, length = p[2 * k] % 1.0, float(np.clip(p[2 * k + 1], 0.0, 1.0))
+        centre = 2 * math.pi * (start + length / 2)
+        w[k * FEATURES + CLOCK_FEATURES[0]] = amplitude * math.sin(centre)
+        w[k * FEATURES + CLOCK_FEATURES[1]] = amplitude * math.cos(centre)
+        w[4 * FEATURES + k] = -WINDOW_GAIN * math.cos(math.pi * length)
+    return w
+
+
+def window_policy(windows: np.ndarray, period: float, interval: int) -> PolicyNet:
+    """The window gait ``windows`` with a clock of ``period``, as a linear policy."""
+    return linear_policy(window_weights(windows), period, interval)
+
+
 def pool_round(
     period: float,
     rng: np.random.Generator,
+    starts: Starts,
     settings: RhythmSettings,
     threads: int | None = None,
 ) -> tuple[np.ndarray, float, int]:
-    """Random policies of one period: (the best's weights, its metres, updates played)."""
-    weights = rng.normal(0.0, settings.init_sd, (settings.pool, N_WEIGHTS))
-    for k in range(4):
-        for f in CLOCK_FEATURES:
-            weights[:, k * FEATURES + f] = rng.normal(0.0, settings.clock_sd, settings.pool)
-    policies = [linear_policy(w, period, settings.interval) for w in weights]
-    runs = run_each_on_starts(policies, reference_starts(), settings.pool_updates, threads)
-    metres = np.asarray(runs.distance, np.float64)
-    best = int(np.argmax(metres))  # the first of equals
-    return weights[best], float(metres[best]), int(runs.updates.sum())
+    """Random window gaits of one period on ``starts``.
+
+    Returns the best's parameters, its worst start's metres (a finish counts by its
+    speed) and the updates played.
+    """
+    params = rng.random((settings.pool, N_WINDOW_PARAMS))
+    policies = [window_policy(p, period, settings.interval) for p in params]
+    runs = run_each_on_starts(policies, starts, settings.pool_updates, threads)
+    scores = speed_score(runs, settings.pool_updates).reshape(settings.pool, len(starts))
+    worst = scores.min(axis=1)
+    best = int(np.argmax(worst))  # the first of equals
+    return params[best], float(worst[best]), int(runs.updates.sum())
 
 
 #: What the cma package is needed by, in the error when it is missing.
@@ -142,36 +195,47 @@ _NEEDED_BY = "the rhythm recipe"
 
 
 def new_cma(
-    x0: np.ndarray, sigma0: float, settings: RhythmSettings, seed_rng: np.random.Generator
+    x0: np.ndarray,
+    sigma0: float,
+    settings: RhythmSettings,
+    seed_rng: np.random.Generator,
+    diagonal: bool = True,
 ) -> Any:
-    """A diagonal CMA-ES at ``x0`` drawing from its own child of ``seed_rng``."""
+    """A CMA-ES at ``x0`` drawing from its own child of ``seed_rng``.
+
+    ``diagonal``: a diagonal covariance (the robust stage's hundreds of weights); the gait
+    stage's nine window parameters learn a full one.
+    """
     rng = np.random.default_rng(seed_rng.integers(0, 2**63))
     return cma_strategy(
-        x0, sigma0, settings.population, rng, True, needed_by=_NEEDED_BY, error=InputError
+        x0, sigma0, settings.population, rng, diagonal, needed_by=_NEEDED_BY, error=InputError
     )
 
 
 def cma_round(
     es: Any,
     period: float,
-    starts: Starts | None,
+    starts: Starts,
     settings: RhythmSettings,
+    windows: bool = False,
     threads: int | None = None,
 ) -> tuple[float, float, int]:
     """One generation: (best candidate's mean score, the population's mean, updates).
 
-    ``starts=None``: the gait stage (metres after ``gait_updates`` from the reference
-    start); else the robust stage on those perturbed starts.
+    ``windows``: the gait stage (the candidates are window gaits, their runs last
+    ``gait_updates``); else the robust stage (linear policies, runs of ``max_updates``).
+    Either has a clock of ``period`` and scores a candidate by its mean speed score on
+    ``starts``.
     """
     xs = [np.asarray(x, np.float64) for x in es.ask()]
-    policies = [linear_policy(x, period, settings.interval) for x in xs]
-    if starts is None:
-        runs = run_each_on_starts(policies, reference_starts(), settings.gait_updates, threads)
-        scores = np.asarray(runs.distance, np.float64)
+    if windows:
+        policies = [window_policy(x, period, settings.interval) for x in xs]
+        limit = settings.gait_updates
     else:
-        runs = run_each_on_starts(policies, starts, settings.max_updates, threads)
-        scores = speed_score(runs, settings.max_updates).reshape(len(xs), len(starts))
-        scores = scores.mean(axis=1)
+        policies = [linear_policy(x, period, settings.interval) for x in xs]
+        limit = settings.max_updates
+    runs = run_each_on_starts(policies, starts, limit, threads)
+    scores = speed_score(runs, limit).reshape(len(xs), len(starts)).mean(axis=1)
     es.tell(xs, [-float(s) for s in scores])  # cma minimises
     return float(scores.max()), float(scores.mean()), int(runs.updates.sum())
 

@@ -56,6 +56,8 @@ from totter.policy.rhythm import (
     load_cma,
     new_cma,
     pool_round,
+    window_policy,
+    window_weights,
 )
 from totter.search.engine import LocalEngine
 
@@ -208,8 +210,8 @@ class _State:
     check_score: float = -np.inf
     rng: dict[str, Any] = field(default_factory=dict)
     wall_seconds: float = 0.0
-    # The rhythm recipe: the pool's best so far (its metres, period, weights), the CMA-ES
-    # state, the best judgement's key.
+    # The rhythm recipe: the pool's best window gait so far (its worst start's score, its
+    # period, its windows), the CMA-ES state, the best judgement's key.
     pool_best: tuple[float, float, np.ndarray] | None = None
     cma: Any = None
     best_key: tuple[float, float, float] | None = None
@@ -375,7 +377,8 @@ class Trainer:
     def _play_starts(self, stream: int, index: int, n: int) -> Starts:
         """Starts of one of the training's streams.
 
-        0 experts, 1 DAgger, 2 check, 3 ES; the rhythm recipe: 2 check, 4 pool, 5 CMA-ES.
+        0 experts, 1 DAgger, 2 check, 3 ES; the rhythm recipe: 2 check, 4 pool, 5 robust
+        CMA-ES, 6 gait CMA-ES.
         """
         return perturbed_starts((self.config.seed, stream, index), n)
 
@@ -614,41 +617,55 @@ class Trainer:
         return {"population_score": mean, "check_score": s.check_score, "kept": float(kept)}
 
     def _pool_round(self) -> dict[str, float]:
-        """One period's random linear policies; the last period starts CMA-ES."""
+        """One period's random window gaits; the last period starts CMA-ES."""
         c, s = self.config, self.state
         r = c.rhythm
         period = r.periods[s.round]
-        weights, metres, played = pool_round(period, self.rng, r, c.threads)
+        starts = self._play_starts(4, 0, r.pool_starts)
+        windows, score, played = pool_round(period, self.rng, starts, r, c.threads)
         s.played += played
-        if s.pool_best is None or metres > s.pool_best[0]:
-            s.pool_best = (metres, float(period), weights)
+        if s.pool_best is None or score > s.pool_best[0]:
+            s.pool_best = (score, float(period), windows)
         if s.round + 1 == len(r.periods):
             assert s.pool_best is not None
-            s.stage = "gait" if r.gait_generations else "robust"
-            sigma0 = r.sigma0 if s.stage == "gait" else r.robust_sigma0
-            s.cma = new_cma(s.pool_best[2], sigma0, r, self.rng)
-        return {"period": float(period), "pool_metres": metres}
+            if r.gait_generations:
+                s.stage = "gait"
+                s.cma = new_cma(s.pool_best[2], r.sigma0, r, self.rng, diagonal=False)
+            else:
+                self._start_robust(s.pool_best[2])
+        return {"period": float(period), "pool_score": score}
+
+    def _start_robust(self, windows: np.ndarray) -> None:
+        """The robust stage's CMA-ES, from the linear policy of window gait ``windows``."""
+        c, s = self.config, self.state
+        s.cma = new_cma(window_weights(windows), c.rhythm.robust_sigma0, c.rhythm, self.rng)
+        s.stage = "robust"
 
     def _gait_round(self) -> dict[str, float]:
-        """One CMA-ES generation on the reference start; the last starts the robust stage."""
+        """One CMA-ES generation of window gaits; the last starts the robust stage."""
         c, s = self.config, self.state
         r = c.rhythm
         assert s.pool_best is not None and s.cma is not None
-        best, mean, played = cma_round(s.cma, s.pool_best[1], None, r, c.threads)
+        generation = s.round - len(r.periods)
+        starts = self._play_starts(6, generation, r.gait_starts)
+        best, mean, played = cma_round(s.cma, s.pool_best[1], starts, r, True, c.threads)
         s.played += played
-        if s.round + 1 == len(r.periods) + r.gait_generations:
-            s.cma = new_cma(s.cma.result.xbest, r.robust_sigma0, r, self.rng)
-            s.stage = "robust"
         if s.played >= c.budget:
             self._judge_mean()
             s.stage = "done"
-        return {"best_metres": best, "mean_metres": mean}
+        elif generation + 1 == r.gait_generations:
+            self._start_robust(s.cma.result.xfavorite)
+        return {"best_score": best, "mean_score": mean}
 
     def _judge_mean(self) -> dict[str, float]:
         """Judge the CMA-ES mean on the check set; keep it if it is the best judged."""
         c, s = self.config, self.state
         assert s.pool_best is not None and s.cma is not None
-        candidate = linear_policy(s.cma.result.xfavorite, s.pool_best[1], c.rhythm.interval)
+        mean = s.cma.result.xfavorite
+        if s.stage == "gait":
+            candidate = window_policy(mean, s.pool_best[1], c.rhythm.interval)
+        else:
+            candidate = linear_policy(mean, s.pool_best[1], c.rhythm.interval)
         j, played = judge_policy(candidate, self._play_starts(2, 0, c.check_starts), c.threads)
         s.played += played
         key = judgement_key(j)
@@ -663,7 +680,7 @@ class Trainer:
         assert s.pool_best is not None and s.cma is not None
         generation = s.round - len(r.periods) - r.gait_generations
         starts = self._play_starts(5, generation, r.starts)
-        best, mean, played = cma_round(s.cma, s.pool_best[1], starts, r, c.threads)
+        best, mean, played = cma_round(s.cma, s.pool_best[1], starts, r, threads=c.threads)
         s.played += played
         out = {"best_score": best, "mean_score": mean}
         over = s.played >= c.budget
