@@ -212,19 +212,25 @@ impl World {
                 tests::check_skip(self, q);
                 continue;
             }
-            let fat = self.bodies[q].fat_aabb;
-            let mask = self.bodies[q].filter.mask;
-            self.tree.query(&fat, mask, &mut found);
-            for &other in &found {
-                if other == q {
-                    continue;
-                }
-                self.add_pair(q.min(other), q.max(other));
-            }
+            self.pair_with_overlaps(q, &mut found);
         }
         moved.clear();
         self.move_buffer = moved;
         self.query_out = found;
+    }
+
+    /// Queries the tree with moved proxy `q`'s fat bounds and mask (into the
+    /// scratch `found`) and offers each leaf found to [`World::add_pair`], in
+    /// the query's order.
+    fn pair_with_overlaps(&mut self, q: usize, found: &mut Vec<usize>) {
+        let fat = self.bodies[q].fat_aabb;
+        let mask = self.bodies[q].filter.mask;
+        self.tree.query(&fat, mask, found);
+        for &other in found.iter() {
+            if other != q {
+                self.add_pair(q.min(other), q.max(other));
+            }
+        }
     }
 
     /// Whether the tree query of moved proxy `q` could make a contact: some
@@ -256,9 +262,8 @@ impl World {
             && !contact::exists(&self.contacts, a, b)
     }
 
-    /// Makes a contact for a pair of overlapping proxies (`a < b`), unless
-    /// the two cannot collide: neither moves, their filters reject each
-    /// other, or a joint connects them.
+    /// Makes a contact for a pair of overlapping proxies (`a < b`) that
+    /// [`World::pair_wanted`] keeps.
     fn add_pair(&mut self, a: usize, b: usize) {
         if self.pair_wanted(a, b) {
             contact::create(&mut self.contacts, &mut self.next_seq, a, b);
@@ -627,12 +632,7 @@ mod tests {
     /// copy of the world, and checks that it would have made no contact.
     pub(super) fn check_skip(w: &super::World, q: usize) {
         let mut copy = w.clone();
-        let mut found = Vec::new();
-        let (fat, mask) = (copy.bodies[q].fat_aabb, copy.bodies[q].filter.mask);
-        copy.tree.query(&fat, mask, &mut found);
-        for &other in found.iter().filter(|&&o| o != q) {
-            copy.add_pair(q.min(other), q.max(other));
-        }
+        copy.pair_with_overlaps(q, &mut Vec::new());
         assert_eq!(
             copy.contacts.len(),
             w.contacts.len(),
