@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -194,6 +195,67 @@ def test_ocr_reads_the_qwop_panel_and_distance_in_their_boxes(size):
             read = read_result(img)
             assert read.distance == d, (text, px, read.text)
             assert read.seconds == (t if "seconds" in text else None), (text, px, read.text)
+
+
+def finish_panel(text: str, overhang: tuple[int, int] = (6, 2)) -> Image.Image:
+    """A canvas with the real page's finish panel: ``text`` in white on its dark bar.
+
+    As on the real page, the bar may be narrower than the text, whose first and last
+    letters then stand out over the light panel by ``overhang`` pixels (left, right;
+    negative: the bar is wider); the scene beyond the panel is dark.
+    """
+    from totter.browser.detect import QWOP_PANEL_RGB
+
+    img = Image.new("RGB", (640, 400), (30, 36, 60))
+    draw = ImageDraw.Draw(img)
+    draw.rectangle((127, 100, 512, 300), fill=QWOP_PANEL_RGB)
+    if Path(LIBERATION_BOLD).is_file():
+        font = ImageFont.truetype(LIBERATION_BOLD, 21)
+    else:
+        font = ImageFont.load_default(21)
+    left, _, right, _ = draw.textbbox((320, 233), text, font=font, anchor="mm")
+    draw.rectangle((left + overhang[0], 217, right - overhang[1], 250), fill=(42, 42, 42))
+    draw.text((320, 233), text, fill=(255, 255, 255), font=font, anchor="mm")
+    return img
+
+
+def test_finish_bar_keeps_the_letters_that_stand_out_of_it():
+    """The crop read on a finish holds the text beyond the bar's ends, on the bar's colour."""
+    from totter.browser.page import PageProfile, _dark_bar, crop
+
+    profile = PageProfile.qwop("http://127.0.0.1/")
+    img = finish_panel("100.1 metres in 10.6 seconds")
+    grey = np.asarray(img.convert("L"))
+    bar_cols = 127 + np.flatnonzero(grey[218, 127:513] < 96)
+    white_cols = np.flatnonzero((grey[217:251] >= 250).any(axis=0))
+    assert white_cols[0] < bar_cols[0] and white_cols[-1] > bar_cols[-1]  # it stands out
+    bar = np.asarray(_dark_bar(crop(img, profile.finish_box)).convert("L"))
+    assert bar.shape[0] == 34  # the bar's rows, not the panel's
+    # Every white pixel of the text is in the crop, and nothing light but the text.
+    assert (bar >= 250).sum() == (grey[217:251] >= 250).sum()
+    stand_out = (17 + bar_cols[0] - white_cols[0], 17 + white_cols[-1] - bar_cols[-1])
+    outside = np.concatenate([bar[:, : stand_out[0]], bar[:, bar.shape[1] - stand_out[1] :]], 1)
+    assert not ((outside > 96) & (outside < 250)).any()
+    assert (bar[:, :3] <= 96).all() and (bar[:, -3:] <= 96).all()  # a dark margin
+    # A text that fits the bar is cropped to the bar and its margin alone.
+    fits = finish_panel("5.2 metres in 0.6 seconds", overhang=(-20, -20))
+    width = int((np.asarray(fits.convert("L"))[218, 127:513] < 96).sum())
+    short = _dark_bar(crop(fits, profile.finish_box))
+    assert short.width == width + 2 * (34 // 2)
+
+
+@pytest.mark.skipif(
+    shutil.which("tesseract") is None, reason="no tesseract (apt-get install tesseract-ocr)"
+)
+@pytest.mark.parametrize(("distance", "seconds"), [(100.1, 10.6), (100.9, 15.9), (101.4, 9.8)])
+def test_a_finish_that_stands_out_of_its_bar_is_read_whole(distance, seconds):
+    """The real page's "100.1 metres in 10.6 seconds" was read as 0.1 m: its 1 overhangs."""
+    pytest.importorskip("pytesseract")
+    from totter.browser.page import PageProfile, read_panel
+
+    img = finish_panel(f"{distance} metres in {seconds} seconds")
+    status, read = read_panel(PageProfile.qwop("http://127.0.0.1/"), img, agreed=True)
+    assert (status, read.distance, read.seconds) == ("finished", distance, seconds), read.text
 
 
 class _TimedPlayer:

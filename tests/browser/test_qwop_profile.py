@@ -7,6 +7,7 @@ import math
 import random
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from tests.browser.conftest import run_totter
 
@@ -104,6 +105,18 @@ def test_panel_and_running_distance_are_read_exactly(qwop_player):
             # The finish panel shows the timer rounded to a whole second, over ten.
             shown = math.floor(t + 0.5) / 10 if status == "finished" else None
             assert panel.seconds == shown, (t, panel.text)
+        # The real page's bar is narrower than a long result, which stands out of it
+        # (a finish at 100.1 m after 106.3 s was once read as 0.1 m): read whole.
+        draw(qwop_player, s="finished", d=99.4, t=107.0, end={"d": 100.1, "t": 106.3})
+        img = qwop_player.sample(box)
+        grey = np.asarray(img.convert("L"))
+        rows = slice(round(0.5425 * img.height) + 2, round(0.6275 * img.height) - 2)
+        bar = np.flatnonzero((grey[rows] < 96).all(axis=0))
+        bar = bar[(bar > 0.2 * img.width) & (bar < 0.8 * img.width)]
+        white = np.flatnonzero((grey[rows] >= 250).any(axis=0))
+        assert white[0] < bar[0] and white[-1] > bar[-1], (white[[0, -1]], bar[[0, -1]])
+        read_status, panel = read_panel(prof, img, agreed=True)
+        assert (read_status, panel.distance, panel.seconds) == ("finished", 100.1, 10.6), panel
         # A whole play's result from that panel: the shown time, back in game seconds.
         draw(qwop_player, s="finished", d=100.9, end={"d": 100.3, "t": 58.7})
         assert prof.game_over.matches(qwop_player.sample_small(box))

@@ -112,8 +112,10 @@ class PageProfile:
         ("N.N metres") is at the top centre. On a fall a light grey panel, RGB (237, 237,
         237), covers about 24 % of the canvas (within a tolerance of 40; about 3 % during
         play), with the result ("N.N metres") in the middle; a finish's panel (NATIONAL
-        HERO) shows "<d> metres in <s> seconds" in white on a dark bar at about 0.55-0.62
-        of the canvas height, ``s`` being the timer rounded to a second, over ten. Both
+        HERO) shows "<d> metres in <s> seconds" in white on a dark bar at about 0.54-0.63
+        of the canvas height and 0.26-0.75 of its width, which a long result overhangs
+        (its first and last letters stand on the light panel), ``s`` being the timer
+        rounded to a second, over ten. Both
         end panels say "press space to restart"; the intro ("click to begin") and help
         ("click to resume") panels are light too, and say neither. The server's
         ``/qwop-layout`` page draws our game the same way (for tests).
@@ -245,22 +247,76 @@ def screenshot(
     return image
 
 
-def _dark_bar(image: Image.Image) -> Image.Image:
-    """The dark bar inside ``image`` that holds a finish's light text, or ``image``.
+#: Grey level under which a pixel is the finish bar's (or the scene's), not the panel's.
+BAR_DARK = 96
+#: Grey level from which a pixel is the finish text's white (the panel is 237).
+TEXT_WHITE = 250
+#: Grey level under which a column beside the bar is no longer the light panel (its
+#: frame, or the scene beyond): the text cannot overflow past it.
+PANEL_EDGE = 150
 
-    A bar is the rows and columns that are mostly dark (grey level under 96); the text
-    on it is light, so a row or column of the bar is dark in most of its pixels.
+
+def _dark_bar(image: Image.Image) -> Image.Image:
+    """The dark bar inside ``image`` with a finish's light text on it, or ``image``.
+
+    The bar is the rows that are mostly dark across the middle of ``image`` and, in
+    them, the run of columns through the middle whose top and bottom rows are dark
+    (the scene beyond the panel may be dark too, but the light panel separates it from
+    the bar). The real
+    page's bar is narrower than a long result ("100.1 metres in 10.6 seconds"), whose
+    first and last letters then stand out over the panel, white on light grey: the
+    columns beside the bar that hold such white are kept, with everything in them that
+    is not that white painted the bar's colour, and a margin of it added on both sides,
+    so the reading sees the whole text on one dark bar.
     """
     grey = np.asarray(image.convert("L"), dtype=np.int16)
-    dark = grey < 96
-    rows = np.flatnonzero(dark.mean(axis=1) > 0.5)
+    w = grey.shape[1]
+    middle = grey[:, w * 3 // 10 : max(w * 3 // 10 + 1, w * 7 // 10)]
+    rows = np.flatnonzero((middle < BAR_DARK).mean(axis=1) > 0.5)
     if rows.size < 8:
         return image
-    band = dark[rows[0] : rows[-1] + 1]
-    cols = np.flatnonzero(band.mean(axis=0) > 0.5)
-    if cols.size < 16:
+    band = grey[rows[0] : rows[-1] + 1]
+    # The text keeps off the bar's top and bottom rows: a column is the bar's where
+    # those are dark, through the letters too.
+    edges = np.concatenate([band[:3], band[-3:]])
+    dark_cols = (edges < BAR_DARK).all(axis=0)
+    centre = w // 2
+    if not dark_cols[centre]:
         return image
-    return image.crop((int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1))
+    left, right = centre, centre
+    while left > 0 and dark_cols[left - 1]:
+        left -= 1
+    while right < w - 1 and dark_cols[right + 1]:
+        right += 1
+    if right - left + 1 < 16:
+        return image
+    reach = 2 * band.shape[0]  # a letter or two: how far the text may stand out
+    first = _overflow(band, range(left - 1, max(-1, left - 1 - reach), -1), left)
+    last = _overflow(band, range(right + 1, min(w, right + 1 + reach)), right)
+    bar_colour = int(np.median(band[:, left : right + 1][band[:, left : right + 1] < BAR_DARK]))
+    out = band[:, first : last + 1].copy()
+    outside = np.ones(out.shape[1], dtype=bool)
+    outside[left - first : right - first + 1] = False
+    out[:, outside] = np.where(out[:, outside] >= TEXT_WHITE, out[:, outside], bar_colour)
+    pad = np.full((out.shape[0], band.shape[0] // 2), bar_colour, dtype=out.dtype)
+    out = np.concatenate([pad, out, pad], axis=1)
+    return Image.fromarray(out.astype(np.uint8), mode="L").convert("RGB")
+
+
+def _overflow(band: np.ndarray, columns: range, edge: int) -> int:
+    """The outermost column with the text's white beside the bar, else ``edge``.
+
+    ``columns`` walk outwards from the bar's ``edge`` column; the walk stops where the
+    light panel ends (a darker pixel: its frame, or the scene).
+    """
+    found = edge
+    for x in columns:
+        column = band[:, x]
+        if (column < PANEL_EDGE).any():
+            break
+        if (column >= TEXT_WHITE).any():
+            found = x
+    return found
 
 
 def read_panel(

@@ -32,8 +32,9 @@
 //     running distance "N.N metres" is in the box (0.36, 0.05, 0.63, 0.13); on a fall a
 //     light grey panel, RGB 237, 237, 237, covers about a quarter of the canvas with
 //     "<d> metres" in the box (0.325, 0.46, 0.666, 0.5475); on a finish the panel says
-//     NATIONAL HERO and shows "<d> metres in <s> seconds" in white on a dark bar at 0.55-
-//     0.62 of the height, s being the game time rounded to a whole second, over ten.
+//     NATIONAL HERO and shows "<d> metres in <s> seconds" in white on a dark bar at 0.54-
+//     0.63 of the height and 0.26-0.75 of the width (a long result stands out of it
+//     over the panel), s being the game time rounded to a whole second, over ten.
 //     Both end panels say "press space to restart". Space restarts without a page load.
 //   - ?gl=1 shows the picture on a WebGL canvas, as the real page does (its picture is
 //     drawn on a hidden canvas and shown as a texture, redrawn every frame): a copy of it
@@ -317,11 +318,13 @@
       text("NATIONAL HERO", W / 2, 0.39 * H, 28, "#333");
       text("You ran to the end of the track and jumped!", W / 2, 0.45 * H, 15, "#333");
       text("In the end, you went:", W / 2, 0.51 * H, 15, "#333");
+      // The real page's bar (0.261-0.748 of the width) is narrower than a long result,
+      // whose first and last letters then stand out over the light panel.
       ctx.fillStyle = BAR;
-      ctx.fillRect(0.22 * W, 0.545 * H, 0.56 * W, 0.08 * H);
+      ctx.fillRect(0.261 * W, 0.5425 * H, 0.487 * W, 0.085 * H);
       // The game shows its timer rounded to a whole second, over ten.
       const shown = Math.round(end.t) / 10;
-      text(`${end.d} metres in ${shown} seconds`, W / 2, 0.605 * H, 22, "#fff", 0.52 * W);
+      text(`${end.d} metres in ${shown} seconds`, W / 2, 0.605 * H, 23.4, "#fff");
       text("press space to restart", W / 2, 0.675 * H, 14, "#555");
     } else if (st.s === "fallen") {
       panelBox(0.2, 0.3, 0.8, 0.7);
