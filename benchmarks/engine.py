@@ -21,7 +21,8 @@ compiled for: ``totter.game.default_lanes()``, ``totter.game.lane_solver_units()
 ``lanes=1``), alternated so that all see the same load (``TOTTER_VECTOR_UNITS=avx2``
 times an AVX2 machine's paths on an AVX-512 one). The pybox2d baseline
 (``benchmarks/pybox2d_qwop.py``, driven from Python) runs on one thread (best of
-``--repeats`` timings too), and in one process per core, on a prefix of each workload (the
+``--repeats`` timings too, each round's among the engine's, so that the ratio's two sides
+see the same load), and in one process per core, on a prefix of each workload (the
 reference schedules truncated to 300 updates, 4 copies per call as for the engine; the
 first 200 random gaits). Every rate counts only updates actually simulated, so the rates
 compare although the counts differ.
@@ -148,12 +149,16 @@ def native_figures(
     repeats: int,
     copies: int = 1,
     lanes: tuple[int, ...] = (1,),
-) -> dict[int, dict]:
+    baseline: Callable[[], int] | None = None,
+) -> tuple[dict[int, dict], dict | None]:
     """Native updates/s on one thread and on ``threads`` threads, per lane width.
 
     ``copies`` > 1 runs that many copies of the batch per timed call, for a timing long
     enough to measure (the rate is unchanged: every copy's updates are counted). Every
-    width's timings alternate with the others', so that all see the same load.
+    width's timings alternate with the others', and with the ``baseline``'s one-thread
+    run if one is given, so that all see the same load (the host's speed drifts over
+    seconds: a baseline timed apart once read half its rate). Returns the figures per
+    width and the baseline's timing (as :func:`best_rates` gives it), or None.
     """
     from totter.game import rollout
 
@@ -164,7 +169,9 @@ def native_figures(
             rollout(schedules, max_updates, loop=False, threads=t, lanes=w).updates.sum()
         )
 
-    runs = {(t, w): run(t, w) for w in lanes for t in (1, threads)}
+    runs: dict = {(t, w): run(t, w) for w in lanes for t in (1, threads)}
+    if baseline is not None:
+        runs["baseline"] = baseline
     rates = best_rates(runs, repeats)
     out = {}
     for w in lanes:
@@ -182,7 +189,7 @@ def native_figures(
             "updates_per_s_all_threads": all_["updates_per_s"],
             "thread_scaling": all_["updates_per_s"] / one["updates_per_s"],
         }
-    return out
+    return out, rates.get("baseline")
 
 
 def search_figures(threads: int, repeats: int, lanes: int, quick: bool = False) -> dict:
@@ -319,19 +326,22 @@ def _baseline_warm(_: int) -> int:
     return os.getpid()
 
 
+def baseline_run(schedules: np.ndarray, max_updates: int) -> Callable[[], int]:
+    """One timed call of the pybox2d baseline on one thread: the updates it simulated."""
+    import pybox2d_qwop
+
+    return lambda: pybox2d_qwop.run_many(schedules, max_updates)
+
+
 def baseline_figures(
-    schedules: np.ndarray, max_updates: int, processes: int, repeats: int = 1
+    schedules: np.ndarray, max_updates: int, processes: int, one: dict, repeats: int
 ) -> dict:
-    """pybox2d updates/s on one thread (best of ``repeats``, as the engine's), and in
-    ``processes`` worker processes.
+    """pybox2d updates/s on one thread (``one``: its best of ``repeats``, timed among the
+    engine's runs by :func:`native_figures`), and in ``processes`` worker processes.
 
     Python drives every update, and pybox2d holds the GIL, so "all cores" for the
     baseline means one process per core (started and warmed up before timing).
     """
-    import pybox2d_qwop
-
-    runs = {"one": lambda: pybox2d_qwop.run_many(schedules, max_updates)}
-    one = best_rates(runs, repeats)["one"]
     u1, s1 = one["updates"], one["seconds"]
     out = {
         "schedules": len(schedules),
@@ -405,9 +415,18 @@ def run_benchmark(quick: bool = False, repeats: int | None = None) -> dict:
         "workloads": {},
     }
     for name, (native_s, copies, base_s, base_max) in workloads.items():
-        per_width = native_figures(native_s, native_s.shape[1], threads, repeats, copies, widths)
+        per_width, base_one = native_figures(
+            native_s,
+            native_s.shape[1],
+            threads,
+            repeats,
+            copies,
+            widths,
+            baseline=baseline_run(base_s, base_max),
+        )
         nat, scalar = per_width[lanes], per_width[1]
-        base = baseline_figures(base_s, base_max, threads, repeats)
+        assert base_one is not None
+        base = baseline_figures(base_s, base_max, threads, base_one, repeats)
         b1 = base["updates_per_s_1_thread"]
         out["workloads"][name] = {
             "native": nat,
