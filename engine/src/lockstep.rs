@@ -4,7 +4,9 @@
 //! grouping of runs into lanes change nothing but the speed.
 
 use crate::qwop::Game;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Mutex, MutexGuard};
+use std::time::Duration;
 
 /// How full the lanes were: counted by every [`play`] of this process.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -56,14 +58,14 @@ pub const LANE_WIDTHS: [usize; 5] = [1, 2, 4, 8, 16];
 
 /// The lane width batches use when the caller does not say: the environment
 /// variable `TOTTER_LANES` when it names one of [`LANE_WIDTHS`], else the
-/// width that pays on this processor: 8 with AVX-512 or with AVX2 and FMA
+/// width that pays on this processor: 16 with AVX-512, 8 with AVX2 and FMA
 /// (x86-64; the lane solver is compiled for both and chosen at run time,
 /// which `TOTTER_VECTOR_UNITS` can narrow), else 1 (every run alone, the
-/// scalar path). With AVX2, eight lanes are two registers a value: the lane
-/// solver's passes are chains of dependent operations, and two groups of four
-/// in flight keep the vector units busier than one (engine/NOTES.md). Sixteen
-/// lanes do the same for AVX-512 on large batches, but their tails cost more
-/// than that on small ones and with threads. Asked once.
+/// scalar path). Each is two registers a value: the lane solver's passes are
+/// chains of dependent operations, and two groups in flight keep the vector
+/// units busier than one (engine/NOTES.md). The tail of a batch costs the
+/// wider lanes little: they narrow as runs end, and threads hand runs to each
+/// other ([`Handoff`]). Asked once.
 pub fn default_lanes() -> usize {
     static LANES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
     *LANES.get_or_init(|| {
@@ -71,7 +73,9 @@ pub fn default_lanes() -> usize {
             .ok()
             .and_then(|v| v.trim().parse::<usize>().ok())
             .filter(|w| LANE_WIDTHS.contains(w));
-        asked.unwrap_or(if crate::island_lanes::vector_units() {
+        asked.unwrap_or(if crate::island_lanes::wide_vector_units() {
+            16
+        } else if crate::island_lanes::vector_units() {
             8
         } else {
             1
@@ -86,8 +90,101 @@ pub fn default_lanes() -> usize {
 /// on in half as many lanes (no lane computes for nothing).
 pub fn play<R: LaneRun>(runs: impl IntoIterator<Item = R>, lanes: usize, done: impl FnMut(R)) {
     let mut counts = LaneCounters::default();
-    play_counted(runs, lanes, done, &mut counts);
+    play_counted(runs, lanes, done, &mut counts, None);
     count(&counts);
+}
+
+/// [`play`] for one of several threads sharing a batch: once no run is left
+/// for a free lane, half the runs in its lanes go to `share` whenever another
+/// thread waits there for runs (so that the batch's tail is not one thread's).
+pub(crate) fn play_sharing<R: LaneRun>(
+    runs: impl IntoIterator<Item = R>,
+    lanes: usize,
+    done: impl FnMut(R),
+    share: &Handoff<R>,
+) {
+    let mut counts = LaneCounters::default();
+    play_counted(runs, lanes, done, &mut counts, Some(share));
+    count(&counts);
+}
+
+/// Runs handed between the threads of one batch (`rollout::play_shared`): a
+/// thread whose lanes are empty waits here ([`Handoff::wait`]) while another
+/// still plays, and one that plays two runs or more once no fresh run is left
+/// gives it half of them. Each run's bits are its own, so which thread plays
+/// it changes nothing but the time.
+pub(crate) struct Handoff<R> {
+    pool: Mutex<Vec<R>>,
+    /// Threads in [`Handoff::wait`].
+    waiting: AtomicUsize,
+    /// Threads playing (not waiting, not finished).
+    playing: AtomicUsize,
+    /// Runs given so far (counted for the tests).
+    #[cfg(test)]
+    given: AtomicUsize,
+}
+
+impl<R> Handoff<R> {
+    /// A handoff for `threads` threads, all playing.
+    pub(crate) fn new(threads: usize) -> Self {
+        Handoff {
+            pool: Mutex::new(Vec::new()),
+            waiting: AtomicUsize::new(0),
+            playing: AtomicUsize::new(threads),
+            #[cfg(test)]
+            given: AtomicUsize::new(0),
+        }
+    }
+
+    fn pool(&self) -> MutexGuard<'_, Vec<R>> {
+        // A run is moved in or out whole: a panic elsewhere leaves the pool sound.
+        self.pool.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// A run another thread gave, if one is left.
+    pub(crate) fn take(&self) -> Option<R> {
+        self.pool().pop()
+    }
+
+    /// Whether a thread waits for runs and none is there for it yet.
+    fn wanted(&self) -> bool {
+        self.waiting.load(Ordering::SeqCst) > 0 && self.pool().is_empty()
+    }
+
+    fn give(&self, runs: Vec<R>) {
+        #[cfg(test)]
+        self.given.fetch_add(runs.len(), Ordering::Relaxed);
+        self.pool().extend(runs);
+    }
+
+    /// Runs given from one thread to another so far.
+    #[cfg(test)]
+    pub(crate) fn given(&self) -> usize {
+        self.given.load(Ordering::Relaxed)
+    }
+
+    /// Called by a thread that has no run in its lanes and found none to take:
+    /// waits until another thread gives some (true: take them) or no thread
+    /// plays any more (false: the batch is done).
+    pub(crate) fn wait(&self) -> bool {
+        self.waiting.fetch_add(1, Ordering::SeqCst);
+        self.playing.fetch_sub(1, Ordering::SeqCst);
+        let got = loop {
+            if !self.pool().is_empty() {
+                break true;
+            }
+            // No thread plays, so none can give: the pool is final.
+            if self.playing.load(Ordering::SeqCst) == 0 {
+                break !self.pool().is_empty();
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        };
+        if got {
+            self.playing.fetch_add(1, Ordering::SeqCst);
+        }
+        self.waiting.fetch_sub(1, Ordering::SeqCst);
+        got
+    }
 }
 
 fn play_counted<R: LaneRun>(
@@ -95,12 +192,13 @@ fn play_counted<R: LaneRun>(
     lanes: usize,
     done: impl FnMut(R),
     counts: &mut LaneCounters,
+    share: Option<&Handoff<R>>,
 ) {
     match lanes {
-        2 => play_in_lanes::<R, 2>(runs, done, counts),
-        4 => play_in_lanes::<R, 4>(runs, done, counts),
-        8 => play_in_lanes::<R, 8>(runs, done, counts),
-        16 => play_in_lanes::<R, 16>(runs, done, counts),
+        2 => play_in_lanes::<R, 2>(runs, done, counts, share),
+        4 => play_in_lanes::<R, 4>(runs, done, counts, share),
+        8 => play_in_lanes::<R, 8>(runs, done, counts, share),
+        16 => play_in_lanes::<R, 16>(runs, done, counts, share),
         _ => play_alone(runs, done, counts),
     }
 }
@@ -128,6 +226,7 @@ fn play_in_lanes<R: LaneRun, const L: usize>(
     runs: impl IntoIterator<Item = R>,
     mut done: impl FnMut(R),
     counts: &mut LaneCounters,
+    share: Option<&Handoff<R>>,
 ) {
     let mut queue = runs.into_iter();
     let mut lane: [Option<R>; L] = std::array::from_fn(|_| None);
@@ -151,14 +250,26 @@ fn play_in_lanes<R: LaneRun, const L: usize>(
                 }
             }
         }
-        let busy = lane.iter().filter(|r| r.is_some()).count();
+        let mut busy = lane.iter().filter(|r| r.is_some()).count();
         if busy == 0 {
             return;
+        }
+        if let Some(share) = share.filter(|s| drained && busy >= 2 && s.wanted()) {
+            // The last lanes' runs go to a thread with none (each asks for its
+            // mask again there).
+            let given: Vec<R> = lane
+                .iter_mut()
+                .rev()
+                .filter_map(Option::take)
+                .take(busy / 2)
+                .collect();
+            busy -= given.len();
+            share.give(given);
         }
         if drained && L > 2 && busy <= L / 2 {
             // Each run asks for the same mask again in the narrower lanes.
             let left: Vec<R> = lane.into_iter().flatten().collect();
-            return play_counted(left, L / 2, done, counts);
+            return play_counted(left, L / 2, done, counts, share);
         }
         counts.steps += 1;
         counts.games += busy as u64;

@@ -307,7 +307,7 @@ pub fn run_many_in_lanes(
 /// each run's bits are its own. Under an interrupt request (see
 /// [`crate::interrupt`]) no run starts once it is set, the runs in the lanes
 /// finish, and the batch unwinds instead of returning.
-pub(crate) fn play_shared<R: LaneRun, O: Send>(
+pub(crate) fn play_shared<R: LaneRun + Send, O: Send>(
     n: usize,
     threads: usize,
     lanes: usize,
@@ -317,16 +317,30 @@ pub(crate) fn play_shared<R: LaneRun, O: Send>(
     let threads = threads.max(1).min(n.max(1));
     let request = interrupt::current();
     let next = AtomicUsize::new(0);
+    let share = lockstep::Handoff::new(threads);
     let worker = || {
         let mut done: Vec<(usize, O)> = Vec::new();
-        let runs = std::iter::from_fn(|| {
-            if interrupt::requested(&request) {
-                return None;
+        loop {
+            // Fresh runs first (none once an interrupt is asked for), then the
+            // runs other threads gave: those have started, and finish.
+            let runs = std::iter::from_fn(|| {
+                if !interrupt::requested(&request) {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i < n {
+                        return Some(make(i));
+                    }
+                }
+                share.take()
+            });
+            if threads == 1 {
+                lockstep::play(runs, lanes, |r| done.push(finish(r)));
+                break;
             }
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            (i < n).then(|| make(i))
-        });
-        lockstep::play(runs, lanes, |r| done.push(finish(r)));
+            lockstep::play_sharing(runs, lanes, |r| done.push(finish(r)), &share);
+            if !share.wait() {
+                break;
+            }
+        }
         done
     };
     let parts: Vec<Vec<(usize, O)>> = if threads == 1 {
@@ -341,6 +355,8 @@ pub(crate) fn play_shared<R: LaneRun, O: Send>(
                 .collect()
         })
     };
+    #[cfg(test)]
+    tests::HANDED_HERE.with(|c| c.set(c.get() + share.given()));
     if interrupt::requested(&request) {
         interrupt::stop();
     }
@@ -555,6 +571,11 @@ impl LaneRun for CachedRun<'_> {
 mod tests {
     use super::*;
 
+    thread_local! {
+        /// Runs handed between threads by the batches this thread asked for.
+        pub(super) static HANDED_HERE: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
     fn bits(rs: &[RunResult]) -> Vec<(Outcome, u32, u64, u64)> {
         rs.iter()
             .map(|r| {
@@ -608,6 +629,43 @@ mod tests {
             .zip(&three)
             .all(|(a, b)| a.to_bits() == b.to_bits()));
         assert!(run_many_in_lanes(&[], &batch, 2, None, None, 4).is_empty());
+    }
+
+    #[test]
+    fn a_thread_out_of_runs_takes_half_of_anothers_and_no_result_changes() {
+        // Runs 0-3 stand (no key: the whole limit); 4-15 fall at once (O held).
+        // The thread that takes the falls runs out of runs while the other has
+        // four in its lanes: it is given two, and every result stays its own.
+        let schedules: Vec<Vec<u8>> = (0..16).map(|i| vec![if i < 4 { 0 } else { 2 }]).collect();
+        let refs: Vec<&[u8]> = schedules.iter().map(|s| &s[..]).collect();
+        let batch = Batch {
+            max_updates: 900,
+            looped: true,
+            pre_click: &[0],
+        };
+        let alone: Vec<RunResult> = refs
+            .iter()
+            .map(|s| run_one(s, 900, true, 0, None))
+            .collect();
+        assert!(alone[..4].iter().all(|r| r.updates == 900));
+        assert!(alone[4..].iter().all(|r| r.updates < 200));
+        HANDED_HERE.with(|c| c.set(0));
+        for _ in 0..5 {
+            for lanes in [4, 16] {
+                let got = run_many_in_lanes(&refs, &batch, 2, None, None, lanes);
+                assert_eq!(bits(&got), bits(&alone), "{lanes} lanes");
+            }
+        }
+        // Threads start when they start: runs are handed on nearly every try.
+        let handed = HANDED_HERE.with(std::cell::Cell::get);
+        assert!(handed > 0, "no run was handed to the idle thread");
+        let one = run_many_in_lanes(&refs, &batch, 1, None, None, 16);
+        assert_eq!(bits(&one), bits(&alone));
+        assert_eq!(
+            HANDED_HERE.with(std::cell::Cell::get),
+            handed,
+            "one thread hands nothing"
+        );
     }
 
     #[test]

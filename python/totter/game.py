@@ -386,8 +386,8 @@ def default_lanes() -> int:
     """The lane width batches use by default on this processor (1: each game alone).
 
     Games step in lock-step, several per thread, where the engine's lane solver is
-    compiled for the processor's vector units (x86-64: 8 with AVX-512 or with AVX2 and
-    FMA; with AVX2 that is two registers a value, two groups of lanes in flight at once);
+    compiled for the processor's vector units (x86-64: 16 with AVX-512, 8 with AVX2 and
+    FMA: two registers a value either way, two groups of lanes in flight at once);
     elsewhere each game steps alone. The environment variable ``TOTTER_LANES`` (one of
     :data:`LANE_WIDTHS`, read once per process) sets it instead; any other value is
     ignored. Either way the results are the same bits.
