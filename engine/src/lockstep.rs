@@ -163,6 +163,13 @@ impl<R> Handoff<R> {
         self.given.load(Ordering::Relaxed)
     }
 
+    /// A guard for a thread of the batch: should the thread panic, it stops
+    /// counting as playing, so that the others do not wait for it (and the
+    /// panic reaches the batch's caller when the threads are joined).
+    pub(crate) fn leave_on_panic(&self) -> LeaveOnPanic<'_, R> {
+        LeaveOnPanic(self)
+    }
+
     /// Called by a thread that has no run in its lanes and found none to take:
     /// waits until another thread gives some (true: take them) or no thread
     /// plays any more (false: the batch is done).
@@ -184,6 +191,18 @@ impl<R> Handoff<R> {
         }
         self.waiting.fetch_sub(1, Ordering::SeqCst);
         got
+    }
+}
+
+/// See [`Handoff::leave_on_panic`].
+pub(crate) struct LeaveOnPanic<'a, R>(&'a Handoff<R>);
+
+impl<R> Drop for LeaveOnPanic<'_, R> {
+    fn drop(&mut self) {
+        // A thread panics only while it plays (waiting runs no caller's code).
+        if std::thread::panicking() {
+            self.0.playing.fetch_sub(1, Ordering::SeqCst);
+        }
     }
 }
 

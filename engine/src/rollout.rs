@@ -319,6 +319,7 @@ pub(crate) fn play_shared<R: LaneRun + Send, O: Send>(
     let next = AtomicUsize::new(0);
     let share = lockstep::Handoff::new(threads);
     let worker = || {
+        let _leaves = share.leave_on_panic();
         let mut done: Vec<(usize, O)> = Vec::new();
         loop {
             // Fresh runs first (none once an interrupt is asked for), then the
@@ -666,6 +667,53 @@ mod tests {
             handed,
             "one thread hands nothing"
         );
+    }
+
+    /// A run that panics before its `panic_at`-th update (if it has one).
+    struct Failing {
+        game: Game,
+        left: u32,
+        panic_at: Option<u32>,
+    }
+
+    impl LaneRun for Failing {
+        fn game(&mut self) -> &mut Game {
+            &mut self.game
+        }
+        fn next_mask(&mut self) -> Option<u8> {
+            assert!(self.panic_at != Some(self.left), "a run fails");
+            (self.left > 0).then_some(0)
+        }
+        fn after_update(&mut self, _: u8) {
+            self.left -= 1;
+        }
+    }
+
+    #[test]
+    fn a_thread_that_panics_is_not_waited_for() {
+        // Whichever thread plays the failing run, the other must not wait for
+        // it: the batch ends, and its caller sees the panic.
+        let (sent, got) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let played = std::panic::catch_unwind(|| {
+                play_shared(
+                    12,
+                    2,
+                    4,
+                    |i| Failing {
+                        game: spawn_game(),
+                        left: if i < 4 { 400 } else { 30 },
+                        panic_at: (i == 7).then_some(10),
+                    },
+                    |r| (0, r.left),
+                )
+            });
+            sent.send(played.is_err()).expect("the test waits");
+        });
+        let panicked = got
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .expect("the batch ended");
+        assert!(panicked, "the run's panic reaches the caller");
     }
 
     #[test]
