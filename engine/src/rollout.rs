@@ -600,19 +600,26 @@ mod tests {
             .collect()
     }
 
+    /// A looped batch of `max_updates` from the spawn state, and each of
+    /// `refs` played alone in it.
+    fn looped_and_alone(refs: &[&[u8]], max_updates: usize) -> (Batch<'static>, Vec<RunResult>) {
+        let batch = Batch {
+            max_updates,
+            looped: true,
+            pre_click: &[0],
+        };
+        let alone = refs
+            .iter()
+            .map(|s| run_one(s, max_updates, true, 0, None))
+            .collect();
+        (batch, alone)
+    }
+
     #[test]
     fn shared_lanes_give_every_run_its_own_result_in_run_order() {
         let schedules = gaits(23);
         let refs: Vec<&[u8]> = schedules.iter().map(|s| &s[..]).collect();
-        let batch = Batch {
-            max_updates: 400,
-            looped: true,
-            pre_click: &[0],
-        };
-        let alone: Vec<RunResult> = refs
-            .iter()
-            .map(|s| run_one(s, 400, true, 0, None))
-            .collect();
+        let (batch, alone) = looped_and_alone(&refs, 400);
         for threads in [1, 2, 3, 40] {
             for lanes in [2, 4, 8, 16] {
                 let got = run_many_in_lanes(&refs, &batch, threads, None, None, lanes);
@@ -639,15 +646,7 @@ mod tests {
         // four in its lanes: it is given two, and every result stays its own.
         let schedules: Vec<Vec<u8>> = (0..16).map(|i| vec![if i < 4 { 0 } else { 2 }]).collect();
         let refs: Vec<&[u8]> = schedules.iter().map(|s| &s[..]).collect();
-        let batch = Batch {
-            max_updates: 900,
-            looped: true,
-            pre_click: &[0],
-        };
-        let alone: Vec<RunResult> = refs
-            .iter()
-            .map(|s| run_one(s, 900, true, 0, None))
-            .collect();
+        let (batch, alone) = looped_and_alone(&refs, 900);
         assert!(alone[..4].iter().all(|r| r.updates == 900));
         assert!(alone[4..].iter().all(|r| r.updates < 200));
         HANDED_HERE.with(|c| c.set(0));
