@@ -115,9 +115,9 @@ class PageProfile:
         HERO) shows "<d> metres in <s> seconds" in white on a dark bar at about 0.54-0.63
         of the canvas height and 0.26-0.75 of its width, which a long result overhangs
         (its first and last letters stand on the light panel), ``s`` being the timer
-        rounded to a second, over ten. Both
-        end panels say "press space to restart"; the intro ("click to begin") and help
-        ("click to resume") panels are light too, and say neither. The server's
+        rounded to a second, over ten. Both end panels say "press space to restart"; the
+        intro ("click to begin") and help ("click to resume") panels are light too, and
+        say neither. The server's
         ``/qwop-layout`` page draws our game the same way (for tests).
         """
         return cls(
@@ -262,12 +262,11 @@ def _dark_bar(image: Image.Image) -> Image.Image:
     The bar is the rows that are mostly dark across the middle of ``image`` and, in
     them, the run of columns through the middle whose top and bottom rows are dark
     (the scene beyond the panel may be dark too, but the light panel separates it from
-    the bar). The real
-    page's bar is narrower than a long result ("100.1 metres in 10.6 seconds"), whose
-    first and last letters then stand out over the panel, white on light grey: the
-    columns beside the bar that hold such white are kept, with everything in them that
-    is not that white painted the bar's colour, and a margin of it added on both sides,
-    so the reading sees the whole text on one dark bar.
+    the bar). The real page's bar is narrower than a long result ("100.1 metres in 10.6
+    seconds"), whose first and last letters then stand out over the panel, white on
+    light grey: the columns beside the bar that hold such white are kept, with
+    everything in them that is not that white painted the bar's colour, and a margin of
+    it added on both sides, so the reading sees the whole text on one dark bar.
     """
     grey = np.asarray(image.convert("L"), dtype=np.int16)
     w = grey.shape[1]
@@ -300,7 +299,7 @@ def _dark_bar(image: Image.Image) -> Image.Image:
     out[:, outside] = np.where(out[:, outside] >= TEXT_WHITE, out[:, outside], bar_colour)
     pad = np.full((out.shape[0], band.shape[0] // 2), bar_colour, dtype=out.dtype)
     out = np.concatenate([pad, out, pad], axis=1)
-    return Image.fromarray(out.astype(np.uint8), mode="L").convert("RGB")
+    return Image.fromarray(out.astype(np.uint8)).convert("RGB")
 
 
 def _overflow(band: np.ndarray, columns: range, edge: int) -> int:
