@@ -204,7 +204,7 @@ def new_cma(
     """A CMA-ES at ``x0`` drawing from its own child of ``seed_rng``.
 
     ``diagonal``: a diagonal covariance (the robust stage's hundreds of weights); the gait
-    stage's nine window parameters learn a full one.
+    stage's eight window parameters learn a full one.
     """
     rng = np.random.default_rng(seed_rng.integers(0, 2**63))
     return cma_strategy(
