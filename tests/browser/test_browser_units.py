@@ -202,7 +202,9 @@ def finish_panel(text: str, overhang: tuple[int, int] = (6, 2)) -> Image.Image:
 
     As on the real page, the bar may be narrower than the text, whose first and last
     letters then stand out over the light panel by ``overhang`` pixels (left, right;
-    negative: the bar is wider); the scene beyond the panel is dark.
+    negative: the bar is wider); the scene beyond the panel is dark. The overhang is
+    counted from the text's white pixels, not its box, so that it holds for whichever
+    font this machine has (a fallback font's edge strokes are grey).
     """
     from totter.browser.detect import QWOP_PANEL_RGB
 
@@ -213,7 +215,10 @@ def finish_panel(text: str, overhang: tuple[int, int] = (6, 2)) -> Image.Image:
         font = ImageFont.truetype(LIBERATION_BOLD, 21)
     else:
         font = ImageFont.load_default(21)
-    left, _, right, _ = draw.textbbox((320, 233), text, font=font, anchor="mm")
+    alone = Image.new("L", img.size, 0)
+    ImageDraw.Draw(alone).text((320, 233), text, fill=255, font=font, anchor="mm")
+    white = np.flatnonzero((np.asarray(alone) >= 250).any(axis=0))
+    left, right = int(white[0]), int(white[-1])
     draw.rectangle((left + overhang[0], 217, right - overhang[1], 250), fill=(42, 42, 42))
     draw.text((320, 233), text, fill=(255, 255, 255), font=font, anchor="mm")
     return img
