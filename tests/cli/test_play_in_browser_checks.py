@@ -61,6 +61,9 @@ def test_a_video_that_cannot_be_saved_never_hides_the_result(tmp_path, monkeypat
     import totter.render.video
 
     monkeypatch.setattr(exact, "play_exact", played)
+    # No browser is started: the player is entered without one (so this runs where no
+    # Chromium is installed) and the play is the stand-in above.
+    monkeypatch.setattr(interface.BrowserPlayer, "_open", lambda self: self)
     monkeypatch.setattr(interface.BrowserPlayer, "_browser_or_open", lambda self: None)
     monkeypatch.setattr(totter.render.video, "save_video", full_disk)
     video = tmp_path / "v.gif"
