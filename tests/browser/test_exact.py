@@ -214,3 +214,19 @@ def test_play_in_browser_exact_shows_the_finish_and_saves_the_canvas(server, tmp
 
     panel = ColourSignature(QWOP_PANEL_RGB, 40, 0.16)
     assert panel.matches(Image.open(shot))
+
+
+def test_a_run_that_brakes_at_a_check_plays_exactly(exact_player, server):
+    """The page draws each update with the camera of the update before: a run whose camera
+    slows from 8 px an update to 3 at the check after update 60 (the first 150 updates of
+    the PPO baseline's run) was called a lost step on the real page, and is exact here."""
+    from totter.browser.exact import engine_prediction
+    from totter.gaits.files import load_gait
+
+    masks = load_gait(DATA / "braking-run.json").schedule.unrolled(150)
+    want = engine_prediction(masks, 150)
+    moves = np.diff(want.camera_px)
+    assert moves[59] > 7.5 and moves[60] < 3.5  # it brakes over update 61
+    run = exact_player.play(masks, 150)
+    assert run.mode == "exact" and run.error is None, run
+    assert (run.status, run.distance, run.updates) == (want.status, want.distance, want.updates)

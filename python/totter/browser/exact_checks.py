@@ -94,8 +94,18 @@ def check_no_panel(play: Play, profile: Any, k: int, end: int, *, final: bool = 
 def check_track_move(
     play: Play, prediction: Prediction, before: Image.Image, after: Image.Image, k: int
 ) -> None:
-    """The track moved over update ``k + 1`` as the engine's camera did (half-size images)."""
-    expected = -float(prediction.camera_px[k + 1] - prediction.camera_px[k]) / 2
+    """The track moved over update ``k + 1`` as the page draws the engine's camera.
+
+    The page draws each update's picture with the camera of the update before (the game
+    moves its camera after the physics step; the picture of update ``k + 1`` shows where
+    it stood after update ``k``): so the track's move from the picture after ``k``
+    updates to the one after ``k + 1`` is the engine's camera move over update ``k``. On
+    the real page every one of 97 checks (two runs) matched so, where a third of them
+    missed the camera move of update ``k + 1`` itself: a run that brakes hard at a check
+    (the camera slowing from 8 to 3 pixels an update) was called a lost step though the
+    page went on to the engine's finish. ``k`` >= 1 (the checks start later).
+    """
+    expected = -float(prediction.camera_px[k] - prediction.camera_px[k - 1]) / 2
     if abs(expected) < 1.0:
         return  # too small a move to tell from none
     play.checks += 1

@@ -196,6 +196,8 @@ class PPOConfig:
         learning_rate: Adam's step.
         gamma: The discount per decision (0.99, Stable-Baselines3's: over 5 updates, a
             horizon of about 17 game seconds; 0.995 ran no faster in a first trial).
+        entropy: The entropy bonus's weight (Stable-Baselines3's ``ent_coef``; 0 = its
+            default).
         check_every: Steps between judgements of the policy so far (the curve).
         check_starts: Perturbed starts of each judgement (seed ``check_seed``).
         check_seed: Seed of those starts.
@@ -213,6 +215,7 @@ class PPOConfig:
     batch: int = 256
     learning_rate: float = 3e-4
     gamma: float = 0.99
+    entropy: float = 0.0
     check_every: int = 100_000
     check_starts: int = 16
     check_seed: int = 99
@@ -222,6 +225,10 @@ class PPOConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise InputError(f"{name} must be a whole number >= 1, got {v!r}")
+        if isinstance(self.entropy, bool) or not isinstance(self.entropy, (int, float)):
+            raise InputError(f"entropy must be a number >= 0, got {self.entropy!r}")
+        if not 0 <= self.entropy < 1:
+            raise InputError(f"entropy must be a number >= 0, got {self.entropy!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise InputError(f"seed must be a whole number >= 0, got {self.seed!r}")
         if not self.hidden or not all(isinstance(h, int) and 1 <= h <= 4096 for h in self.hidden):
@@ -316,6 +323,7 @@ def train_ppo(
         n_steps=config.rollout_steps,
         batch_size=config.batch,
         gamma=config.gamma,
+        ent_coef=config.entropy,
         policy_kwargs={
             "net_arch": {"pi": list(config.hidden), "vf": list(config.hidden)},
             "activation_fn": torch.nn.Tanh,

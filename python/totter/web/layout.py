@@ -97,9 +97,14 @@ class LayoutSession(PlaySession):
                 return self.layout_frame()
             self.started = True
             self.game = Game(pre_click_updates=self.pre_click_updates)
-            self._camera_before = self.game.camera_x
+        self._camera_before = self.game.camera_x
         self.tick(1)
         return self.layout_frame()
+
+    def reset(self) -> None:
+        """Back to spawn (space after the end); the picture's camera with it."""
+        super().reset()
+        self._camera_before = self.game.camera_x
 
     def layout_frame(self) -> dict[str, Any]:
         """The frame now, with the counts the tests read."""
@@ -108,8 +113,9 @@ class LayoutSession(PlaySession):
         assert frame is not None
         frame["pre"] = self.pre_click_updates
         frame["page_updates"] = self.page_updates
-        if self.started and self.game.updates == 1:
-            # As in the real page, the camera stays where it was for the first world step
+        if self.started:
+            # As in the real page, an update's picture shows the camera where it stood
+            # after the update before: it stays where it was for the first world step
             # and jumps to the torso at the second (the physics does not depend on it).
             frame["cam"] = self._camera_before
         return frame

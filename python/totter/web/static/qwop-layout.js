@@ -22,8 +22,9 @@
 //     intro panel (light grey, like a game-over panel) and a dark overlay, which the
 //     click takes away at once, before the game's first world step. Updates between the
 //     runner's appearance and the first click only add to the head's torque, as in the
-//     game (the server counts them). The camera stays where it was before the click for
-//     the first world step and jumps to the torso at the second (the server says so).
+//     game (the server counts them). Each update's picture shows the camera where it
+//     stood after the update before (the server says so): it stays where it was before
+//     the click for the first world step and jumps to the torso at the second.
 //   - A help panel: a click on the "?" at the top left shows it (light grey too) and
 //     pauses the game; a click anywhere takes it away.
 //   - ?intro=stuck: the intro panel stays drawn after the click while the game runs (a
