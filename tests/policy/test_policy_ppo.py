@@ -131,7 +131,15 @@ def test_layers_that_do_not_chain_are_refused():
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("steps", 0), ("envs", -1), ("seed", -2), ("gamma", 1.0), ("hidden", ()), ("batch", 1.5)],
+    [
+        ("steps", 0),
+        ("envs", -1),
+        ("seed", -2),
+        ("gamma", 1.0),
+        ("hidden", ()),
+        ("batch", 1.5),
+        ("entropy", -0.1),
+    ],
 )
 def test_bad_training_settings_are_refused(field, value):
     with pytest.raises(InputError, match=field):

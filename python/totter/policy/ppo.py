@@ -225,10 +225,9 @@ class PPOConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise InputError(f"{name} must be a whole number >= 1, got {v!r}")
-        if isinstance(self.entropy, bool) or not isinstance(self.entropy, (int, float)):
-            raise InputError(f"entropy must be a number >= 0, got {self.entropy!r}")
-        if not 0 <= self.entropy < 1:
-            raise InputError(f"entropy must be a number >= 0, got {self.entropy!r}")
+        e = self.entropy
+        if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0 <= e < 1:
+            raise InputError(f"entropy must be a number in [0, 1), got {e!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise InputError(f"seed must be a whole number >= 0, got {self.seed!r}")
         if not self.hidden or not all(isinstance(h, int) and 1 <= h <= 4096 for h in self.hidden):
