@@ -91,6 +91,7 @@ def test_an_episode_ends_at_a_fall_with_the_penalty_or_at_its_time_limit():
         ({"max_pre_click": -3}, "max_pre_click"),
         ({"delay_prob": 1.5}, "delay_prob"),
         ({"fall_penalty": float("nan")}, "fall_penalty"),
+        ({"max_game_seconds": True}, "max_game_seconds"),
     ],
 )
 def test_bad_env_settings_are_refused(kwargs, message):

@@ -42,6 +42,11 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
     raise ImportError("the PPO baseline needs Gymnasium: pip install 'totter[gym]'") from exc
 
 
+def _is_number(value: object) -> bool:
+    """Whether ``value`` is an int or a float (not a bool)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 class PerturbedStartsEnv(gym.Env):
     """QWOP from a perturbed start, seen as a policy sees it (see the module docs).
 
@@ -70,15 +75,15 @@ class PerturbedStartsEnv(gym.Env):
     ) -> None:
         # PolicyNet checks the interval and the period as a policy file would.
         PolicyNet.random((), np.random.default_rng(0), interval=interval, period=period)
-        if not (isinstance(max_game_seconds, (int, float)) and 0 < max_game_seconds <= 3600):
+        if not (_is_number(max_game_seconds) and 0 < max_game_seconds <= 3600):
             raise InputError(f"max_game_seconds must be in (0, 3600], got {max_game_seconds!r}")
         if isinstance(max_pre_click, bool) or not isinstance(max_pre_click, int):
             raise InputError(f"max_pre_click must be a whole number, got {max_pre_click!r}")
         if not 0 <= max_pre_click <= 10_000:
             raise InputError(f"max_pre_click must be in 0..10000, got {max_pre_click!r}")
-        if not (isinstance(delay_prob, (int, float)) and 0.0 <= delay_prob <= 1.0):
+        if not (_is_number(delay_prob) and 0.0 <= delay_prob <= 1.0):
             raise InputError(f"delay_prob must be in [0, 1], got {delay_prob!r}")
-        if not (isinstance(fall_penalty, (int, float)) and math.isfinite(fall_penalty)):
+        if not (_is_number(fall_penalty) and math.isfinite(fall_penalty)):
             raise InputError(f"fall_penalty must be a finite number, got {fall_penalty!r}")
         self.interval, self.period = int(interval), float(period)
         self.max_updates = round(max_game_seconds * UPDATES_PER_SECOND)
@@ -226,7 +231,7 @@ class PPOConfig:
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise InputError(f"{name} must be a whole number >= 1, got {v!r}")
         e = self.entropy
-        if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0 <= e < 1:
+        if not _is_number(e) or not 0 <= e < 1:
             raise InputError(f"entropy must be a number in [0, 1), got {e!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise InputError(f"seed must be a whole number >= 0, got {self.seed!r}")
