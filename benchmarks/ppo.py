@@ -33,10 +33,6 @@ def _fmt(v: float) -> str:
     return "none" if not math.isfinite(v) else f"{v:.2f}"
 
 
-def _num(v: float) -> float | None:
-    return round(v, 4) if math.isfinite(v) else None
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=1_000_000)
@@ -50,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from totter.errors import InputError
-    from totter.policy import judge, perturbed_starts, run_pilots, save_policy
+    from totter.policy import MAX_PRE_CLICK, judge, perturbed_starts, run_pilots, save_policy
     from totter.policy.ppo import PPOConfig, train_ppo
 
     steps, n_starts = (2048, 8) if args.quick else (args.steps, args.starts)
@@ -77,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         t0 = time.monotonic()
-        policy, curve, _ = train_ppo(config, on_check=show, threads=args.threads)
+        policy, _, _ = train_ppo(config, on_check=show, threads=args.threads)
         trained = time.monotonic() - t0
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -86,8 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     j = judge(run_pilots(starts, policies=[policy], threads=args.threads))
     print(f"wrote {args.out}")
     print(
-        f"{n_starts} perturbed starts from seed {args.start_seed}: first click after 0-90 "
-        "updates, key changes late with p=0.05"
+        f"{n_starts} perturbed starts from seed {args.start_seed}: first click after "
+        f"0-{MAX_PRE_CLICK} updates, key changes late with p={starts.delay_prob}"
     )
     print(f"{'pilot':>8}  {'success':>7}  {'median s':>8}  {'best s':>7}  {'mean m':>6}  trained s")
     print(
@@ -101,15 +97,7 @@ def main(argv: list[str] | None = None) -> int:
             "seed": args.seed,
             "start_seed": args.start_seed,
             "trained_seconds": round(trained, 1),
-            "curve": [
-                {
-                    "steps": p.steps,
-                    "mean_distance": round(p.mean_distance, 3),
-                    "success_rate": p.success_rate,
-                    "median_finish_seconds": _num(p.median_finish_seconds),
-                }
-                for p in curve
-            ],
+            "curve": policy.training["curve"],  # as the policy file holds it
         }
         print(json.dumps(out))
     return 0

@@ -32,7 +32,7 @@ from totter.policy.harness import (
     perturbed_starts,
     run_pilots,
 )
-from totter.policy.network import FEATURES, OUTPUT_BITS, PolicyNet
+from totter.policy.network import FEATURES, OUTPUT_BITS, PolicyNet, _check_shape
 from totter.units import UPDATES_PER_SECOND
 
 try:
@@ -73,8 +73,7 @@ class PerturbedStartsEnv(gym.Env):
         delay_prob: float = DELAY_PROB,
         fall_penalty: float = 5.0,
     ) -> None:
-        # PolicyNet checks the interval and the period as a policy file would.
-        PolicyNet.random((), np.random.default_rng(0), interval=interval, period=period)
+        _check_shape((), interval, period)  # as a policy file's are checked
         if not (_is_number(max_game_seconds) and 0 < max_game_seconds <= 3600):
             raise InputError(f"max_game_seconds must be in (0, 3600], got {max_game_seconds!r}")
         if isinstance(max_pre_click, bool) or not isinstance(max_pre_click, int):
