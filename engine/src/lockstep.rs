@@ -90,7 +90,7 @@ pub fn default_lanes() -> usize {
 /// on in half as many lanes (no lane computes for nothing).
 pub fn play<R: LaneRun>(runs: impl IntoIterator<Item = R>, lanes: usize, done: impl FnMut(R)) {
     let mut counts = LaneCounters::default();
-    play_counted(runs, lanes, done, &mut counts, None);
+    play_counted(runs, lanes, done, &mut counts, None, false);
     count(&counts);
 }
 
@@ -104,7 +104,7 @@ pub(crate) fn play_sharing<R: LaneRun>(
     share: &Handoff<R>,
 ) {
     let mut counts = LaneCounters::default();
-    play_counted(runs, lanes, done, &mut counts, Some(share));
+    play_counted(runs, lanes, done, &mut counts, Some(share), false);
     count(&counts);
 }
 
@@ -206,18 +206,21 @@ impl<R> Drop for LeaveOnPanic<'_, R> {
     }
 }
 
+/// `last`: `runs` are the last of the batch and all fit the lanes (the
+/// runs left when lanes narrow), so the queue is dry once they are in.
 fn play_counted<R: LaneRun>(
     runs: impl IntoIterator<Item = R>,
     lanes: usize,
     done: impl FnMut(R),
     counts: &mut LaneCounters,
     share: Option<&Handoff<R>>,
+    last: bool,
 ) {
     match lanes {
-        2 => play_in_lanes::<R, 2>(runs, done, counts, share),
-        4 => play_in_lanes::<R, 4>(runs, done, counts, share),
-        8 => play_in_lanes::<R, 8>(runs, done, counts, share),
-        16 => play_in_lanes::<R, 16>(runs, done, counts, share),
+        2 => play_in_lanes::<R, 2>(runs, done, counts, share, last),
+        4 => play_in_lanes::<R, 4>(runs, done, counts, share, last),
+        8 => play_in_lanes::<R, 8>(runs, done, counts, share, last),
+        16 => play_in_lanes::<R, 16>(runs, done, counts, share, last),
         _ => play_alone(runs, done, counts),
     }
 }
@@ -246,6 +249,7 @@ fn play_in_lanes<R: LaneRun, const L: usize>(
     mut done: impl FnMut(R),
     counts: &mut LaneCounters,
     share: Option<&Handoff<R>>,
+    last: bool,
 ) {
     let mut queue = runs.into_iter();
     let mut lane: [Option<R>; L] = std::array::from_fn(|_| None);
@@ -269,6 +273,9 @@ fn play_in_lanes<R: LaneRun, const L: usize>(
                 }
             }
         }
+        // Narrowed lanes may all be full, so that no empty one finds the
+        // queue dry: it is, and the runs may still be shared.
+        drained |= last;
         let mut busy = lane.iter().filter(|r| r.is_some()).count();
         if busy == 0 {
             return;
@@ -288,7 +295,7 @@ fn play_in_lanes<R: LaneRun, const L: usize>(
         if drained && L > 2 && busy <= L / 2 {
             // Each run asks for the same mask again in the narrower lanes.
             let left: Vec<R> = lane.into_iter().flatten().collect();
-            return play_counted(left, L / 2, done, counts, share);
+            return play_counted(left, L / 2, done, counts, share, true);
         }
         counts.steps += 1;
         counts.games += busy as u64;
@@ -321,4 +328,117 @@ fn lane_index<R, const L: usize>(lane: &[Option<R>; L]) -> usize {
     lane.iter()
         .position(Option::is_some)
         .expect("a lane is busy")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::spawn_game;
+    use std::sync::atomic::AtomicBool;
+    use std::thread::ThreadId;
+    use std::time::Instant;
+
+    /// A run that goes on until some run is seen on a thread other than the
+    /// one that made it (then `tail` updates more), or until `deadline`.
+    struct UntilMoved<'a> {
+        game: Game,
+        maker: ThreadId,
+        moved: &'a AtomicBool,
+        deadline: Instant,
+        tail: u32,
+        updates: u32,
+        played_on: Vec<ThreadId>,
+    }
+
+    impl LaneRun for UntilMoved<'_> {
+        fn game(&mut self) -> &mut Game {
+            &mut self.game
+        }
+        fn next_mask(&mut self) -> Option<u8> {
+            let here = std::thread::current().id();
+            if here != self.maker {
+                self.moved.store(true, Ordering::SeqCst);
+            }
+            if self.moved.load(Ordering::SeqCst) {
+                if self.tail == 0 {
+                    return None;
+                }
+                self.tail -= 1;
+            } else if Instant::now() > self.deadline {
+                return None;
+            }
+            Some(0)
+        }
+        fn after_update(&mut self, _: u8) {
+            self.updates += 1;
+            let here = std::thread::current().id();
+            if self.played_on.last() != Some(&here) {
+                self.played_on.push(here);
+            }
+        }
+    }
+
+    #[test]
+    fn an_idle_thread_is_handed_half_of_a_busy_ones_runs_and_each_finishes_once() {
+        // One thread holds two runs that never end by themselves; the other
+        // has none and waits. However the threads are scheduled, the busy one
+        // must give it one run (its lanes are not full and its queue is dry),
+        // and the batch then ends with every run played once, to its end.
+        let moved = AtomicBool::new(false);
+        let deadline = Instant::now() + Duration::from_secs(30);
+        for lanes in [4, 16] {
+            moved.store(false, Ordering::SeqCst);
+            let share: Handoff<UntilMoved<'_>> = Handoff::new(2);
+            let done = Mutex::new(Vec::new());
+            std::thread::scope(|scope| {
+                let busy = scope.spawn(|| {
+                    let maker = std::thread::current().id();
+                    let runs: Vec<_> = (0..2)
+                        .map(|_| UntilMoved {
+                            game: spawn_game(),
+                            maker,
+                            moved: &moved,
+                            deadline,
+                            tail: 40,
+                            updates: 0,
+                            played_on: Vec::new(),
+                        })
+                        .collect();
+                    let mut played = Vec::new();
+                    play_sharing(runs, lanes, |r| played.push(r), &share);
+                    assert!(!share.wait(), "nothing comes back to the giver");
+                    played
+                });
+                let idle = scope.spawn(|| {
+                    let mut played = Vec::new();
+                    while share.wait() {
+                        let runs = std::iter::from_fn(|| share.take());
+                        play_sharing(runs, lanes, |r| played.push(r), &share);
+                    }
+                    played
+                });
+                for h in [busy, idle] {
+                    done.lock()
+                        .unwrap()
+                        .push(h.join().expect("no thread panics"));
+                }
+            });
+            let [busy, idle]: [Vec<UntilMoved<'_>>; 2] =
+                done.into_inner().unwrap().try_into().ok().unwrap();
+            assert!(
+                Instant::now() < deadline,
+                "{lanes} lanes: no run was handed"
+            );
+            assert_eq!((busy.len(), idle.len()), (1, 1), "{lanes} lanes");
+            assert_eq!(share.given(), 1, "{lanes} lanes: half of two runs");
+            // The handed run was made by the busy thread (whose lanes may
+            // have stepped it before giving it) and finished on the other.
+            let handed = &idle[0];
+            assert_eq!(handed.maker, busy[0].maker, "{lanes} lanes");
+            assert!(handed.played_on.last() != Some(&handed.maker));
+            assert!(handed.played_on.len() <= 2, "{lanes} lanes: handed once");
+            assert!(handed.tail == 0 && busy[0].tail == 0, "{lanes} lanes");
+            assert_eq!(busy[0].played_on, vec![busy[0].maker]);
+        }
+    }
 }

@@ -640,30 +640,29 @@ mod tests {
     }
 
     #[test]
-    fn a_thread_out_of_runs_takes_half_of_anothers_and_no_result_changes() {
+    fn runs_handed_between_threads_keep_their_results() {
         // Runs 0-3 stand (no key: the whole limit); 4-15 fall at once (O held).
         // The thread that takes the falls runs out of runs while the other has
-        // four in its lanes: it is given two, and every result stays its own.
+        // standing ones in its lanes, and is often handed some (whether it is
+        // depends on when the threads start: lockstep's own test makes it
+        // certain); every result stays its own either way.
         let schedules: Vec<Vec<u8>> = (0..16).map(|i| vec![if i < 4 { 0 } else { 2 }]).collect();
         let refs: Vec<&[u8]> = schedules.iter().map(|s| &s[..]).collect();
         let (batch, alone) = looped_and_alone(&refs, 900);
         assert!(alone[..4].iter().all(|r| r.updates == 900));
         assert!(alone[4..].iter().all(|r| r.updates < 200));
-        HANDED_HERE.with(|c| c.set(0));
         for _ in 0..5 {
             for lanes in [4, 16] {
                 let got = run_many_in_lanes(&refs, &batch, 2, None, None, lanes);
                 assert_eq!(bits(&got), bits(&alone), "{lanes} lanes");
             }
         }
-        // Threads start when they start: runs are handed on nearly every try.
-        let handed = HANDED_HERE.with(std::cell::Cell::get);
-        assert!(handed > 0, "no run was handed to the idle thread");
+        HANDED_HERE.with(|c| c.set(0));
         let one = run_many_in_lanes(&refs, &batch, 1, None, None, 16);
         assert_eq!(bits(&one), bits(&alone));
         assert_eq!(
             HANDED_HERE.with(std::cell::Cell::get),
-            handed,
+            0,
             "one thread hands nothing"
         );
     }

@@ -193,9 +193,12 @@ mod tests {
         }
     }
 
+    /// A named way to damage a game's state.
+    type Craft = (&'static str, Box<dyn FnOnce(&mut Game)>);
+
     #[test]
     fn crafted_states_with_a_good_checksum_are_refused_with_a_reason() {
-        let cases: Vec<(&str, Box<dyn FnOnce(&mut Game)>)> = vec![
+        let cases: Vec<Craft> = vec![
             (
                 "iteration",
                 Box::new(|g| g.world.velocity_iterations = usize::MAX),
