@@ -122,8 +122,8 @@ def test_the_comparison_catches_results_given_to_the_wrong_trial(alone_runs, mon
     """A pool that handed one trial another's results (or genomes) would fail the test above."""
     real = batches_module.evaluate_batches
 
-    def swapped(requests):
-        answers = real(requests)
+    def swapped(requests, threads=None):
+        answers = real(requests, threads)
         return answers[1:] + answers[:1] if len(answers) > 1 else answers
 
     monkeypatch.setattr(interleave, "evaluate_batches", swapped)

@@ -5,7 +5,9 @@ evaluators with equal keys (not ``None``) are evaluated together by the class me
 ``evaluate_batches`` of the first one's type, which returns one result list per batch,
 each what that evaluator's own ``evaluate`` would return (the engine's results do not
 depend on what else a batch holds). The experiment runner uses it to put the children of
-many trials into one batch, so that the engine's lanes are full.
+many trials into one batch, so that the engine's lanes are full. Such a class method
+takes ``threads``: the native threads of that call in place of the evaluators' own (a run's
+bits do not depend on them), so that a worker process can use cores another has freed.
 """
 
 from __future__ import annotations
@@ -33,11 +35,16 @@ def batch_key(evaluator: Any) -> Hashable | None:
     return key(evaluator)
 
 
-def evaluate_batches(requests: Sequence[Request]) -> list[list[Any]]:
+def evaluate_batches(requests: Sequence[Request], threads: int | None = None) -> list[list[Any]]:
     """Evaluate every request; one result list per request, in order.
 
     Requests whose evaluators have equal :func:`batch_key` go to the engine in one call;
     the others are evaluated one by one with their own ``evaluate``.
+
+    Args:
+        requests: (evaluator, genomes) pairs.
+        threads: Native threads for the shared calls (None: each group's evaluators'
+            own). No result depends on it.
     """
     out: list[list[Any] | None] = [None] * len(requests)
     groups: dict[Hashable, list[int]] = {}
@@ -49,7 +56,11 @@ def evaluate_batches(requests: Sequence[Request]) -> list[list[Any]]:
             groups.setdefault(key, []).append(i)
     for members in groups.values():
         first = requests[members[0]][0]
-        results = type(first).evaluate_batches([requests[i] for i in members])
+        group = [requests[i] for i in members]
+        if threads is None:
+            results = type(first).evaluate_batches(group)
+        else:
+            results = type(first).evaluate_batches(group, threads=threads)
         if len(results) != len(members):
             raise RuntimeError(
                 f"{type(first).__name__}.evaluate_batches returned {len(results)} result "

@@ -77,11 +77,14 @@ class ControllerEvaluator(EngineEvaluator):
 
     @classmethod
     def evaluate_batches(  # type: ignore[override]
-        cls, requests: Sequence[tuple[ControllerEvaluator, Sequence[Genome]]]
+        cls,
+        requests: Sequence[tuple[ControllerEvaluator, Sequence[Genome]]],
+        threads: int | None = None,
     ) -> list[list[Evaluation]]:
         """Evaluate the batches of evaluators with one :meth:`batch_key` in one native call.
 
-        Each result list is what that evaluator's :meth:`evaluate` gives.
+        Each result list is what that evaluator's :meth:`evaluate` gives, whatever
+        ``threads`` (the native threads of this call; None: the evaluators' own).
         """
         if len({ev.batch_key() for ev, _ in requests}) > 1:
             raise InputError("evaluate_batches needs evaluators with one batch_key")
@@ -90,7 +93,7 @@ class ControllerEvaluator(EngineEvaluator):
         first = requests[0][0]
         if ok:
             status, updates, distance, seconds, _ = first.representation.run(  # type: ignore[attr-defined]
-                ok, first.max_updates, threads=first.threads
+                ok, first.max_updates, threads=first.threads if threads is None else threads
             )
 
         def outcome(k: int) -> tuple[str, float, float, int]:

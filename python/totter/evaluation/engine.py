@@ -173,12 +173,15 @@ class EngineEvaluator(Variants):
 
     @classmethod
     def evaluate_batches(
-        cls, requests: Sequence[tuple[EngineEvaluator, Sequence[Genome]]]
+        cls,
+        requests: Sequence[tuple[EngineEvaluator, Sequence[Genome]]],
+        threads: int | None = None,
     ) -> list[list[Evaluation]]:
         """Evaluate the batches of evaluators with one :meth:`batch_key` in one ``rollout``.
 
         Each result list is what that evaluator's :meth:`evaluate` gives: a run's bits do
-        not depend on the other runs of its batch.
+        not depend on the other runs of its batch, nor on ``threads`` (the native threads
+        of this call; None: the evaluators' own).
         """
         if len({ev.batch_key() for ev, _ in requests}) > 1:
             raise InputError("evaluate_batches needs evaluators with one batch_key")
@@ -188,7 +191,11 @@ class EngineEvaluator(Variants):
         if rows:
             first = requests[0][0]
             out = rollout(
-                rows, first.max_updates, loop=True, threads=first.threads, cache=first.prefix_cache
+                rows,
+                first.max_updates,
+                loop=True,
+                threads=first.threads if threads is None else threads,
+                cache=first.prefix_cache,
             )
 
         def outcome(k: int) -> tuple[str, float, float, int]:

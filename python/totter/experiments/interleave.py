@@ -97,17 +97,29 @@ class TrialPool:
         slots: Trials run at once (at least 1).
         stop: Polled before each round; True stops every trial (each raises
             :class:`~totter.experiments.recording.TrialInterruptedError` at its next batch).
+        threads: Asked before each round: the native threads of that round's shared
+            engine calls (None, or a call returning None: the evaluators' own). A worker
+            process gives its share of the cores the run's other workers have freed; no
+            result depends on it.
 
     Example:
         >>> pool = TrialPool(slots=4)
         >>> results = pool.run(jobs)  # doctest: +SKIP
     """
 
-    def __init__(self, slots: int = DEFAULT_SLOTS, stop: Callable[[], bool] | None = None) -> None:
+    def __init__(
+        self,
+        slots: int = DEFAULT_SLOTS,
+        stop: Callable[[], bool] | None = None,
+        threads: Callable[[], int | None] | None = None,
+    ) -> None:
         if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
             raise InputError(f"slots must be a positive integer, got {slots!r}")
+        if threads is not None and not callable(threads):
+            raise InputError(f"threads must be a callable or None, got {threads!r}")
         self.slots = slots
         self._outer_stop = stop
+        self._threads = threads
         self._stopping = False
         self._yielded = threading.Semaphore(0)
         #: The trial holding the turn, while the pool's thread waits for it.
@@ -278,7 +290,8 @@ class TrialPool:
         requests = [t.request for t in asking]
         for t in asking:
             t.request = None
-        answers = _evaluate(requests)  # type: ignore[arg-type]
+        threads = self._threads() if self._threads is not None else None
+        answers = _evaluate(requests, threads)  # type: ignore[arg-type]
         self.stats.rounds += 1
         self.stats.requests += len(requests)
         self.stats.genomes += sum(len(g) for _, g in requests)  # type: ignore[misc]
@@ -303,14 +316,15 @@ def _unchanged(inner: Any, phase: str) -> Any:
     return inner
 
 
-def _evaluate(requests: list[tuple[Any, list[Any]]]) -> list[Any]:
+def _evaluate(requests: list[tuple[Any, list[Any]]], threads: int | None) -> list[Any]:
     """One result list (or the exception it raised) per request.
 
-    The batches go to the engine together; if that fails, each is evaluated alone, so
-    that an error reaches the trial that asked for it.
+    The batches go to the engine together (on ``threads`` native threads, None: the
+    evaluators' own); if that fails, each is evaluated alone, so that an error reaches
+    the trial that asked for it.
     """
     try:
-        return evaluate_batches(requests)
+        return evaluate_batches(requests, threads)
     except Exception:
         answers: list[Any] = []
         for inner, genomes in requests:

@@ -25,7 +25,12 @@ from totter.experiments.progress import RunOutcome, RunProgress, expected_evalua
 from totter.experiments.recording import EvaluationCounter, TrialInterruptedError
 from totter.experiments.store import Store, TrialRow, run_lock
 from totter.experiments.trial import run_stored_trial
-from totter.experiments.workers import queued_trials_task, single_threaded_libraries, worker_init
+from totter.experiments.workers import (
+    CoreShare,
+    queued_trials_task,
+    single_threaded_libraries,
+    worker_init,
+)
 
 if TYPE_CHECKING:
     from totter.game import LaneCounters
@@ -218,11 +223,13 @@ def _run_in_pool(
     # Spread the trials over the workers: no worker takes more than its share at first.
     n_workers = min(workers, max(1, len(pending)))
     slots = max(1, min(slots, -(-len(pending) // n_workers)))
+    # A worker out of trials gives its core to those still running (CoreShare).
+    core_share = CoreShare(ctx.Value("i", n_workers), n_workers)
     pool = cf.ProcessPoolExecutor(
         max_workers=n_workers,
         mp_context=ctx,
         initializer=worker_init,
-        initargs=(stop_event, os.getpid(), trial_queue),
+        initargs=(stop_event, os.getpid(), trial_queue, core_share),
     )
     with single_threaded_libraries():
         futures = {

@@ -13,6 +13,7 @@ import signal
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from totter.experiments.config import TrialConfig
@@ -48,8 +49,37 @@ def single_threaded_libraries() -> Any:
                 os.environ.pop(k, None)
 
 
+@dataclass(frozen=True)
+class CoreShare:
+    """The run's cores shared among its workers, for the engine's native threads.
+
+    A worker whose queue is empty has finished its trials, and its core would idle while
+    another still runs its last ones (the longest trials are queued first, so one worker
+    often holds the slowest). Each round of a worker's trials therefore runs on its share
+    of the cores among the workers still running: one thread each while all run, all the
+    cores for the last. No result depends on the thread count.
+
+    Attributes:
+        running: A shared ``multiprocessing.Value("i")``: workers still running trials.
+        cores: The cores the run uses (one per worker).
+    """
+
+    running: Any
+    cores: int
+
+    def threads(self) -> int:
+        """Native threads for this worker's next round."""
+        return max(1, self.cores // max(1, int(self.running.value)))
+
+    def leave(self) -> None:
+        """This worker has run out of trials: its core goes to the others."""
+        with self.running.get_lock():
+            self.running.value -= 1
+
+
 _STOP_EVENT: Any = None
 _TRIAL_QUEUE: Any = None
+_CORE_SHARE: CoreShare | None = None
 _PARENT_PID: int | None = None
 _TERMINATED = False
 #: How often a worker checks that its parent is alive (where the OS cannot tell it).
@@ -58,7 +88,9 @@ PARENT_WATCH_SECONDS = 0.5
 _PR_SET_PDEATHSIG = 1
 
 
-def worker_init(stop_event: Any, parent_pid: int, trial_queue: Any = None) -> None:
+def worker_init(
+    stop_event: Any, parent_pid: int, trial_queue: Any = None, core_share: CoreShare | None = None
+) -> None:
     """Pool initializer: the parent handles Ctrl-C and SIGTERM; die with the parent.
 
     SIGINT is ignored (Ctrl-C reaches the whole process group; the parent tells the
@@ -66,13 +98,15 @@ def worker_init(stop_event: Any, parent_pid: int, trial_queue: Any = None) -> No
     batch, as the stop event does. If the parent dies, even by SIGKILL, the worker is
     killed at once (Linux: ``prctl(PR_SET_PDEATHSIG)``) or within
     :data:`PARENT_WATCH_SECONDS` (a thread watching the parent's pid): an idle worker
-    waits on the pool's pipe and would otherwise never notice.
+    waits on the pool's pipe and would otherwise never notice. ``core_share`` (if any)
+    sets the native threads of each round of :func:`queued_trials_task`.
     """
-    global _STOP_EVENT, _PARENT_PID, _TRIAL_QUEUE
+    global _STOP_EVENT, _PARENT_PID, _TRIAL_QUEUE, _CORE_SHARE
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_terminate)
     _STOP_EVENT = stop_event
     _TRIAL_QUEUE = trial_queue
+    _CORE_SHARE = core_share
     _PARENT_PID = parent_pid
     _die_with_parent(parent_pid)
 
@@ -162,7 +196,8 @@ def queued_trials_task(
 ) -> tuple[list[tuple[int, str]], LaneCounters]:
     """Run trials from the worker's queue, ``slots`` side by side, until it is empty.
 
-    The trials' batches are evaluated together (:class:`TrialPool`).
+    The trials' batches are evaluated together (:class:`TrialPool`), on this worker's
+    share of the run's cores (:class:`CoreShare`) when the pool gave one.
 
     Returns:
         (trial id, "done" or "interrupted") per trial taken, in the order they were
@@ -180,6 +215,12 @@ def queued_trials_task(
             taken.append(trial_id)
             yield trial_job(store_path, trial_id, threads)
 
+    share = _CORE_SHARE
     before = lane_counters()
-    statuses = TrialPool(slots=slots, stop=stopped).run(jobs())
+    try:
+        pool = TrialPool(slots=slots, stop=stopped, threads=share.threads if share else None)
+        statuses = pool.run(jobs())
+    finally:
+        if share is not None:
+            share.leave()
     return list(zip(taken, statuses, strict=True)), lane_counters() - before
