@@ -1,7 +1,6 @@
 """A worker out of trials gives its core to the others: rounds run on their share of cores."""
 
 import multiprocessing
-import queue
 from typing import ClassVar
 
 import numpy as np
@@ -12,6 +11,7 @@ from totter.evaluation.batches import evaluate_batches
 from totter.evaluation.controller import ControllerEvaluator
 from totter.experiments import workers
 from totter.experiments.interleave import TrialPool
+from totter.experiments.store import StoreError
 from totter.experiments.workers import CoreShare, queued_trials_task
 
 
@@ -76,17 +76,42 @@ def test_the_cores_go_to_the_workers_still_running():
     assert share.threads() == 4  # never zero, never a division by zero
 
 
+def _dealt(ids, workers_=2):
+    return workers.DealtQueues(multiprocessing.get_context("spawn"), ids, workers_)
+
+
 def test_a_worker_whose_queue_is_empty_leaves_the_share(monkeypatch, tmp_path):
     share = CoreShare(multiprocessing.Value("i", 2), 2)
-    monkeypatch.setattr(workers, "_TRIAL_QUEUE", queue.Queue())
+    monkeypatch.setattr(workers, "_TRIALS", _dealt([]))
     monkeypatch.setattr(workers, "_CORE_SHARE", share)
     statuses, _ = queued_trials_task(str(tmp_path / "unused"), 1, 4)
     assert statuses == []
     assert share.running.value == 1 and share.threads() == 2
-    # A worker that fails leaves too: the other is not held to one core.
-    bad = queue.Queue()
-    bad.put("not an id")
-    monkeypatch.setattr(workers, "_TRIAL_QUEUE", bad)
-    with pytest.raises(ValueError):
-        queued_trials_task(str(tmp_path / "unused"), 1, 4)
+    # A worker whose trial fails (here: no store) leaves too: the other is not held to
+    # one core.
+    monkeypatch.setattr(workers, "_TRIALS", _dealt([7]))
+    with pytest.raises(StoreError):
+        queued_trials_task(str(tmp_path / "no store here"), 1, 4)
     assert share.running.value == 0
+
+
+def test_trials_are_dealt_in_turn_and_an_idle_worker_takes_the_others_unbegun():
+    trials = _dealt([10, 11, 12, 13, 14])
+    first, second = trials.claim(), trials.claim()
+    assert (first, second) == (0, 1)
+    # Longest first, dealt in turn: each worker's own queue holds every other trial, and
+    # a trial is there the moment the parent dealt it (no pipe to flush).
+    assert [trials.take(second), trials.take(second)] == [11, 13]
+    # Its own queue empty, a worker takes what the other has not begun, in order.
+    assert trials.take(second) == 10
+    assert [trials.take(first), trials.take(first)] == [12, 14]
+    assert trials.take(first) is None and trials.take(second) is None
+    assert trials.claim() == 0  # a third claim (a process running a second task) wraps
+
+
+def test_a_worker_takes_trials_from_its_own_queue_first(monkeypatch):
+    monkeypatch.setattr(workers, "_TRIALS", _dealt([1, 2, 3]))
+    monkeypatch.setattr(workers, "_OWN_QUEUE", 1)
+    assert list(workers._queued_ids()) == [2, 1, 3]
+    monkeypatch.setattr(workers, "_TRIALS", None)
+    assert list(workers._queued_ids()) == []

@@ -27,6 +27,7 @@ from totter.experiments.store import Store, TrialRow, run_lock
 from totter.experiments.trial import run_stored_trial
 from totter.experiments.workers import (
     CoreShare,
+    DealtQueues,
     queued_trials_task,
     single_threaded_libraries,
     worker_init,
@@ -208,8 +209,8 @@ def _run_in_pool(
     """Run the trials in worker processes; (whether they were stopped, lane counters).
 
     Stopped means by Ctrl-C or SIGTERM; the lane counters are the workers' engines'. The
-    workers take trial ids from one queue (longest first), each running up to
-    ``slots`` trials side by side.
+    trial ids are dealt in turn into one queue per worker (longest first,
+    :class:`DealtQueues`), each running up to ``slots`` trials side by side.
 
     Raises:
         Exception: The first error of a trial, once the other workers have stopped.
@@ -217,11 +218,9 @@ def _run_in_pool(
     interrupted = False
     ctx = multiprocessing.get_context("spawn")
     stop_event = ctx.Event()
-    trial_queue = ctx.Queue()
-    for t in pending:
-        trial_queue.put(t.id)
     # Spread the trials over the workers: no worker takes more than its share at first.
     n_workers = min(workers, max(1, len(pending)))
+    trials = DealtQueues(ctx, [t.id for t in pending], n_workers)
     slots = max(1, min(slots, -(-len(pending) // n_workers)))
     # A worker out of trials gives its core to those still running (CoreShare).
     core_share = CoreShare(ctx.Value("i", n_workers), n_workers)
@@ -229,7 +228,7 @@ def _run_in_pool(
         max_workers=n_workers,
         mp_context=ctx,
         initializer=worker_init,
-        initargs=(stop_event, os.getpid(), trial_queue, core_share),
+        initargs=(stop_event, os.getpid(), trials, core_share),
     )
     with single_threaded_libraries():
         futures = {
@@ -270,8 +269,6 @@ def _run_in_pool(
             cf.wait(futures)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
-        trial_queue.close()
-        trial_queue.cancel_join_thread()
     if error is not None:
         raise error
     return interrupted, lanes

@@ -77,8 +77,53 @@ class CoreShare:
             self.running.value -= 1
 
 
+class DealtQueues:
+    """The run's trials dealt in turn into one queue per worker, each taking its own first.
+
+    The trials come longest first, so dealing them in turn gives every worker the same mix
+    to start with; from one shared queue the worker that started first took the longest
+    ones for its slots. A worker whose own queue is empty takes trials no one has begun
+    from the others' queues, so none is left idle while trials wait.
+
+    Args:
+        ctx: The multiprocessing context the workers are started in.
+        trial_ids: The trials, in the order they should run.
+        workers: Worker processes (queues).
+    """
+
+    def __init__(self, ctx: Any, trial_ids: list[int], workers: int) -> None:
+        # Shared arrays, not pipes: a trial put in a multiprocessing queue reaches it
+        # through a feeder thread, so a worker asking at once could find it empty.
+        self._n = max(1, workers)
+        self._ids = ctx.Array("q", list(trial_ids) or [0], lock=False)
+        self._count = len(trial_ids)
+        # Queue k holds the trials at k, k + n, k + 2n...: the next one's position.
+        self._next = ctx.Array("q", list(range(self._n)), lock=False)
+        self._claimed = ctx.Value("i", 0, lock=False)
+        self._lock = ctx.Lock()
+
+    def claim(self) -> int:
+        """A worker's own queue (called once per worker process)."""
+        with self._lock:
+            own = self._claimed.value % self._n
+            self._claimed.value += 1
+        return own
+
+    def take(self, own: int) -> int | None:
+        """The next trial for the worker whose queue is ``own``, None when none is left."""
+        with self._lock:
+            for k in range(self._n):
+                q = (own + k) % self._n
+                i = self._next[q]
+                if i < self._count:
+                    self._next[q] = i + self._n
+                    return int(self._ids[i])
+        return None
+
+
 _STOP_EVENT: Any = None
-_TRIAL_QUEUE: Any = None
+_TRIALS: DealtQueues | None = None
+_OWN_QUEUE = 0
 _CORE_SHARE: CoreShare | None = None
 _PARENT_PID: int | None = None
 _TERMINATED = False
@@ -89,7 +134,10 @@ _PR_SET_PDEATHSIG = 1
 
 
 def worker_init(
-    stop_event: Any, parent_pid: int, trial_queue: Any = None, core_share: CoreShare | None = None
+    stop_event: Any,
+    parent_pid: int,
+    trials: DealtQueues | None = None,
+    core_share: CoreShare | None = None,
 ) -> None:
     """Pool initializer: the parent handles Ctrl-C and SIGTERM; die with the parent.
 
@@ -98,14 +146,16 @@ def worker_init(
     batch, as the stop event does. If the parent dies, even by SIGKILL, the worker is
     killed at once (Linux: ``prctl(PR_SET_PDEATHSIG)``) or within
     :data:`PARENT_WATCH_SECONDS` (a thread watching the parent's pid): an idle worker
-    waits on the pool's pipe and would otherwise never notice. ``core_share`` (if any)
-    sets the native threads of each round of :func:`queued_trials_task`.
+    waits on the pool's pipe and would otherwise never notice. :func:`queued_trials_task`
+    takes its trials from ``trials`` (this worker's queue first) and runs each round on
+    its share of the cores (``core_share``, if any).
     """
-    global _STOP_EVENT, _PARENT_PID, _TRIAL_QUEUE, _CORE_SHARE
+    global _STOP_EVENT, _PARENT_PID, _TRIALS, _OWN_QUEUE, _CORE_SHARE
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_terminate)
     _STOP_EVENT = stop_event
-    _TRIAL_QUEUE = trial_queue
+    _TRIALS = trials
+    _OWN_QUEUE = trials.claim() if trials is not None else 0
     _CORE_SHARE = core_share
     _PARENT_PID = parent_pid
     _die_with_parent(parent_pid)
@@ -181,14 +231,12 @@ def trial_job(store_path: str, trial_id: int, threads: int | None) -> Job:
 
 
 def _queued_ids() -> Any:
-    """The trial ids left in this worker's queue, taken one at a time as asked for."""
-    import queue
-
-    while not stopped():
-        try:
-            yield int(_TRIAL_QUEUE.get_nowait())
-        except queue.Empty:
+    """The trial ids left for this worker (its queue first), taken one at a time as asked."""
+    while _TRIALS is not None and not stopped():
+        trial_id = _TRIALS.take(_OWN_QUEUE)
+        if trial_id is None:
             return
+        yield trial_id
 
 
 def queued_trials_task(
