@@ -55,9 +55,10 @@ class CoreShare:
 
     A worker whose queue is empty has finished its trials, and its core would idle while
     another still runs its last ones (trials of one length in evaluations can differ in
-    time several-fold, so one worker may be left with the slowest). Each round of a worker's trials therefore runs on its share
-    of the cores among the workers still running: one thread each while all run, all the
-    cores for the last. No result depends on the thread count.
+    time several-fold, so one worker may be left with the slowest). Each round of a
+    worker's trials therefore runs on its share of the cores among the workers still
+    running: one thread each while all run, all the cores for the last. No result depends
+    on the thread count.
 
     Attributes:
         running: A shared ``multiprocessing.Value("i")``: workers still running trials.
