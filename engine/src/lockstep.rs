@@ -346,7 +346,6 @@ mod tests {
         moved: &'a AtomicBool,
         deadline: Instant,
         tail: u32,
-        updates: u32,
         played_on: Vec<ThreadId>,
     }
 
@@ -370,7 +369,6 @@ mod tests {
             Some(0)
         }
         fn after_update(&mut self, _: u8) {
-            self.updates += 1;
             let here = std::thread::current().id();
             if self.played_on.last() != Some(&here) {
                 self.played_on.push(here);
@@ -389,8 +387,7 @@ mod tests {
         for lanes in [4, 16] {
             moved.store(false, Ordering::SeqCst);
             let share: Handoff<UntilMoved<'_>> = Handoff::new(2);
-            let done = Mutex::new(Vec::new());
-            std::thread::scope(|scope| {
+            let (busy, idle) = std::thread::scope(|scope| {
                 let busy = scope.spawn(|| {
                     let maker = std::thread::current().id();
                     let runs: Vec<_> = (0..2)
@@ -400,7 +397,6 @@ mod tests {
                             moved: &moved,
                             deadline,
                             tail: 40,
-                            updates: 0,
                             played_on: Vec::new(),
                         })
                         .collect();
@@ -417,14 +413,9 @@ mod tests {
                     }
                     played
                 });
-                for h in [busy, idle] {
-                    done.lock()
-                        .unwrap()
-                        .push(h.join().expect("no thread panics"));
-                }
+                let busy = busy.join().expect("the busy thread does not panic");
+                (busy, idle.join().expect("the idle thread does not panic"))
             });
-            let [busy, idle]: [Vec<UntilMoved<'_>>; 2] =
-                done.into_inner().unwrap().try_into().ok().unwrap();
             assert!(
                 Instant::now() < deadline,
                 "{lanes} lanes: no run was handed"
