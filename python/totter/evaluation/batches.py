@@ -5,9 +5,10 @@ evaluators with equal keys (not ``None``) are evaluated together by the class me
 ``evaluate_batches`` of the first one's type, which returns one result list per batch,
 each what that evaluator's own ``evaluate`` would return (the engine's results do not
 depend on what else a batch holds). The experiment runner uses it to put the children of
-many trials into one batch, so that the engine's lanes are full. Such a class method
-takes ``threads``: the native threads of that call in place of the evaluators' own (a run's
-bits do not depend on them), so that a worker process can use cores another has freed.
+many trials into one batch, so that the engine's lanes are full. A caller may give
+``threads``, the native threads of that call in place of the evaluators' own (a run's bits
+do not depend on them), so that a worker process can use cores another has freed; it is
+passed to the class method only when given, so one that does not take it still works.
 """
 
 from __future__ import annotations
